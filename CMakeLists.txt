@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.18)
+project(plcr VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+option(PLCR_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PLCR_NATIVE "Compile for this CPU (-march=native)" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsSolver.h REQUIRED)
+
+# Every .cc under src/ except the executable's main goes into the one library.
+file(GLOB_RECURSE PLCR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cc)
+list(FILTER PLCR_CORE_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cc$")
+add_library(plcr_core STATIC ${PLCR_CORE_SOURCES})
+add_library(plcr::core ALIAS plcr_core)
+target_include_directories(plcr_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_include_directories(plcr_core SYSTEM PUBLIC ${SPECTRA_INCLUDE_DIR})
+target_link_libraries(plcr_core PUBLIC Eigen3::Eigen CLI11::CLI11 nlohmann_json::nlohmann_json
+                                       fmt::fmt Threads::Threads)
+target_compile_options(plcr_core PRIVATE -Wall -Wextra)
+target_compile_definitions(plcr_core PUBLIC PLCR_VERSION="${PROJECT_VERSION}"
+                           PLCR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(PLCR_NATIVE)
+  target_compile_options(plcr_core PUBLIC -march=native)
+endif()
+
+add_executable(plcr src/cli/main.cc)
+target_link_libraries(plcr PRIVATE plcr::core)
+
+if(PLCR_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cc)
+  add_executable(plcr_tests ${PLCR_TEST_SOURCES})
+  target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(plcr_tests PRIVATE
+      PLCR_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
+      PLCR_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+      PLCR_BINARY="$<TARGET_FILE:plcr>")
+  add_dependencies(plcr_tests plcr)
+  include(GoogleTest)
+  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60)
+endif()
