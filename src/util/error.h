@@ -30,6 +30,12 @@ class OptionError : public InputError {
   OptionError(const std::string& option, const std::string& what) : InputError(option, what) {}
 };
 
+// An output that could not be written (permissions, full disk, ...).
+class OutputError : public InputError {
+ public:
+  OutputError(const std::string& path, const std::string& what) : InputError(path, what) {}
+};
+
 [[noreturn]] void CheckFailed(const char* expr, const char* file, int line, const std::string& msg);
 
 }  // namespace plcr

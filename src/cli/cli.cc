@@ -1,0 +1,58 @@
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "util/error.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+namespace plcr {
+
+std::string DefaultModelPath() {
+  if (const char* env = std::getenv("PLCR_MODEL"); env && *env) return env;
+  return std::string(PLCR_SOURCE_DIR) + "/models/default.plcr";
+}
+
+int RunCli(int argc, char** argv) {
+  CLI::App app{"plcr: 3D human pose from 2D keypoints (Pose Locality Constrained Representation, Fan et al. 2014)",
+               "plcr"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("plcr ") + PLCR_VERSION);
+  app.footer("Run 'plcr <command> --help' for a command's options. Exit codes: README, section 'Exit codes'.");
+  std::vector<std::pair<CLI::App*, CommandRunner>> commands;
+  auto add = [&](CommandRunner (*make)(CLI::App&), const char* name, const char* description) {
+    CLI::App* sub = app.add_subcommand(name, description);
+    commands.emplace_back(sub, make(*sub));
+  };
+  add(AddTrainCommand, "train", "train a model (pose tree + block dictionary) from BVH motion capture");
+  add(AddModelCommand, "model", "inspect a model file");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& [sub, run] : commands)
+      if (sub->parsed()) return run();
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "plcr: error: %s\n", e.what());
+    return kExitOutputError;
+  } catch (const OptionError& e) {
+    std::fprintf(stderr, "plcr: error: %s\n", e.what());
+    return kExitBadOption;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "plcr: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "plcr: error: out of memory\n");
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "plcr: error: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitFailure;
+}
+
+}  // namespace plcr

@@ -1,0 +1,69 @@
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "io/model_file.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+
+namespace plcr {
+
+CommandRunner AddModelCommand(CLI::App& app) {
+  app.require_subcommand(1);
+  auto path = std::make_shared<std::string>();
+  CLI::App* info = app.add_subcommand("info", "print a model's tree, blocks, options and training data");
+  info->add_option("file", *path, "model file (default: the bundled model)");
+  return [path] { return RunModelInfo(path->empty() ? DefaultModelPath() : *path); };
+}
+
+std::string DescribeModel(const PoseModel& model, const std::string& path) {
+  std::string s;
+  s += fmt::format("model      {}\n", path);
+  s += fmt::format("id         {} (format version {})\n", ModelId(model), kModelFormatVersion);
+  s += fmt::format("tree       {} nodes, {} leaves, depth {}, {} bases in all\n", model.NumNodes(), model.NumLeaves(),
+                   model.Depth(), model.NumBases());
+  const int depth = model.Depth();
+  std::vector<int> nodes(depth + 1), leaves(depth + 1), poses(depth + 1), bases(depth + 1);
+  std::map<int, int> block_sizes;
+  std::map<std::string, int> reasons;
+  for (int i = 0; i < model.NumNodes(); ++i) {
+    const PoseTreeNode& n = model.nodes[i];
+    ++nodes[n.depth];
+    poses[n.depth] += n.num_poses;
+    bases[n.depth] += static_cast<int>(model.blocks[i].bases.cols());
+    if (n.children.empty()) {
+      ++leaves[n.depth];
+      ++reasons[n.leaf_reason];
+    }
+    ++block_sizes[static_cast<int>(model.blocks[i].bases.cols())];
+  }
+  s += "depth      nodes  leaves  poses   bases\n";
+  for (int d = 0; d <= depth; ++d)
+    s += fmt::format("  {:<8} {:>5}  {:>6}  {:>6}  {:>5}\n", d, nodes[d], leaves[d], poses[d], bases[d]);
+  s += "block size";
+  for (const auto& [size, count] : block_sizes) s += fmt::format(" {}x{}", count, size);
+  s += " (count x columns, incl. the node-mean column)\n";
+  s += "leaves by ";
+  for (const auto& [reason, count] : reasons) s += fmt::format(" {} {}", reason.empty() ? "?" : reason, count);
+  s += "\n";
+  s += fmt::format("data       {} poses from {} trials, stride {}\n", model.data.num_poses, model.data.num_trials,
+                   model.data.stride);
+  for (const auto& [category, count] : model.data.poses_per_category)
+    s += fmt::format("  {:<10} {}\n", category, count);
+  s += "bones (cm)";
+  for (const Bone& b : Bones())
+    s += fmt::format(" {}-{} {:.1f}", JointName(b.parent), JointName(b.child), model.skeleton.mean_bone_length()[b.child - 1]);
+  s += "\noptions\n";
+  for (const auto& [key, value] : model.training_options) s += fmt::format("  {:<20} {}\n", key, value);
+  return s;
+}
+
+int RunModelInfo(const std::string& path) {
+  const PoseModel model = ReadModel(path);
+  std::fputs(DescribeModel(model, path).c_str(), stdout);
+  return kExitOk;
+}
+
+}  // namespace plcr

@@ -1,0 +1,124 @@
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "io/manifest.h"
+#include "io/model_file.h"
+#include "util/error.h"
+#include "util/timer.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <unistd.h>
+
+namespace plcr {
+
+CommandRunner AddTrainCommand(CLI::App& app) {
+  auto args = std::make_shared<TrainCommandArgs>();
+  TrainOptions& o = args->options;
+  app.add_option("--data", args->data_dir, "folder with <trial>.bvh files (or a bvh/ subfolder)")->required();
+  app.add_option("--manifest", args->manifest, "manifest.csv (category, role, subject, trial); default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--out,-o", args->out, "model file to write")->capture_default_str();
+  app.add_option("--role", o.role, "train on the manifest rows with this role ('' = all)")->capture_default_str();
+  app.add_option("--stride", o.stride, "keep every N-th frame (the data is 120 fps)")->capture_default_str();
+  app.add_option("--branch-factor,-K", o.branch_factor, "children per inner node (paper: K)")->capture_default_str();
+  app.add_option("--max-depth", o.max_depth, "deepest level of the tree (root = 0)")->capture_default_str();
+  app.add_option("--min-node-size", o.min_node_size, "do not split nodes with fewer poses")->capture_default_str();
+  app.add_option("--min-child-size", o.min_child_size, "refuse a split that makes a smaller child")->capture_default_str();
+  app.add_option("--use-subspace-count", o.use_subspace_count,
+                 "stop splitting when LRR's subspace-count estimate is < K")->capture_default_str();
+  app.add_option("--subspace-tau", o.subspace_tau, "tau of the subspace-count estimate")->capture_default_str();
+  app.add_option("--lrr-lambda", o.lrr.lambda, "LRR weight of the ||E||_2,1 term (data at unit mean column norm)")->capture_default_str();
+  app.add_option("--lrr-rho", o.lrr.rho, "LRR inexact-ALM penalty growth")->capture_default_str();
+  app.add_option("--lrr-mu", o.lrr.mu_initial, "LRR initial penalty")->capture_default_str();
+  app.add_option("--lrr-tolerance", o.lrr.tolerance, "LRR stop: max constraint residual")->capture_default_str();
+  app.add_option("--lrr-max-iterations", o.lrr.max_iterations, "LRR iteration cap")->capture_default_str();
+  app.add_option("--affinity-rank", o.affinity_rank, "leading singular directions of Z used in the affinity")->capture_default_str();
+  app.add_option("--kmeans-restarts", o.kmeans_restarts, "k-means++ restarts in spectral clustering")->capture_default_str();
+  app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")->capture_default_str();
+  app.add_option("--max-bases", o.max_bases_per_node, "PCs per node: at most this many")->capture_default_str();
+  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")->capture_default_str();
+  app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
+  app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  return [args] { return RunTrain(*args); };
+}
+
+int RunTrain(const TrainCommandArgs& args) {
+  namespace fs = std::filesystem;
+  std::string why;
+  if (!args.options.Check(&why)) throw OptionError("train", why);
+  std::string manifest = args.manifest;
+  if (manifest.empty()) {
+    for (const fs::path& candidate : {fs::path(args.data_dir) / "manifest.csv", fs::path(args.data_dir) / ".." / "manifest.csv"})
+      if (fs::exists(candidate)) {
+        manifest = candidate.string();
+        break;
+      }
+    if (manifest.empty())
+      throw OptionError("--manifest", "not given, and there is no manifest.csv in " + args.data_dir + " or its parent");
+  }
+  // Fail on an unwritable output before the long work, not after.
+  const fs::path out_dir = fs::absolute(args.out).parent_path();
+  if (!fs::is_directory(out_dir)) throw OutputError(args.out, "its folder does not exist");
+  if (::access(out_dir.c_str(), W_OK) != 0) throw OutputError(args.out, "its folder is not writable");
+
+  const bool tty = !args.quiet && ::isatty(fileno(stderr));
+  ProgressFn progress;
+  if (!args.quiet)
+    progress = [tty](const std::string& line) {
+      std::fprintf(stderr, tty ? "\r\33[2Ktrain: %s" : "train: %s\n", line.c_str());
+      std::fflush(stderr);
+    };
+  Timer timer;
+  const std::vector<ManifestEntry> entries = ReadManifest(manifest);
+  Dataset dataset = LoadDataset(args.data_dir, entries, args.options.role, args.options.stride, progress);
+  const double load_seconds = timer.Seconds();
+  if (tty) std::fputc('\n', stderr);
+  std::vector<JointPositions> poses;
+  poses.reserve(dataset.NumPoses());
+  TrainingDataSummary data;
+  data.stride = args.options.stride;
+  for (const DatasetTrial& t : dataset.trials) {
+    poses.insert(poses.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
+    data.poses_per_category[t.entry.category] += static_cast<int>(t.clip.joints_in_world.size());
+    data.trials.push_back(t.entry.trial);
+  }
+  data.num_trials = static_cast<int>(dataset.trials.size());
+  data.num_poses = static_cast<int>(poses.size());
+  if (progress)
+    progress(fmt::format("{} poses from {} trials in {:.1f} s; clustering", poses.size(), dataset.trials.size(),
+                         load_seconds));
+  if (tty) std::fputc('\n', stderr);
+  TrainSummary summary;
+  auto line_progress = progress ? ProgressFn([](const std::string& line) {
+    std::fprintf(stderr, "train: %s\n", line.c_str());
+  })
+                                : ProgressFn();
+  PoseModel model = TrainModel(poses, args.options, &summary, line_progress);
+  model.data = data;
+  WriteModel(model, args.out);
+  const double total = timer.Seconds();
+
+  std::printf("trained %s\n", args.out.c_str());
+  std::printf("  data       %d poses from %d trials (role %s, stride %d)", data.num_poses, data.num_trials,
+              args.options.role.empty() ? "any" : args.options.role.c_str(), data.stride);
+  for (const auto& [category, count] : data.poses_per_category) std::printf(" %s %d", category.c_str(), count);
+  std::printf("\n  tree       %d nodes, %d leaves, depth %d, %d bases\n", summary.num_nodes, summary.num_leaves,
+              summary.depth, summary.num_bases);
+  std::printf("  per depth ");
+  for (size_t d = 0; d < summary.nodes_per_depth.size(); ++d)
+    std::printf(" %zu:%d(%d leaves)", d, summary.nodes_per_depth[d], summary.leaves_per_depth[d]);
+  std::printf("\n  leaves by  ");
+  for (const auto& [reason, count] : summary.leaf_reasons) std::printf(" %s %d", reason.c_str(), count);
+  std::printf("\n  lrr        max %d iterations, %d nodes not converged\n", summary.lrr_iterations_max,
+              summary.lrr_not_converged);
+  std::printf("  time       %.2f s total (read %.2f, cluster %.2f, blocks %.2f)\n", total, load_seconds,
+              summary.cluster_seconds, summary.blocks_seconds);
+  std::printf("  memory     peak %.1f MiB\n", static_cast<double>(PeakMemoryBytes()) / (1024.0 * 1024.0));
+  std::printf("  model id   %s\n", ModelId(model).c_str());
+  return kExitOk;
+}
+
+}  // namespace plcr

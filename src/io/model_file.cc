@@ -1,0 +1,284 @@
+#include "io/model_file.h"
+
+#include "util/error.h"
+#include "util/file.h"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace plcr {
+namespace {
+
+constexpr char kMagic[8] = {'P', 'L', 'C', 'R', 'M', 'O', 'D', 'L'};
+constexpr size_t kHeaderSize = 32;
+
+class Writer {
+ public:
+  void U8(uint8_t v) { out_.push_back(static_cast<char>(v)); }
+  void U32(uint32_t v) {
+    for (int i = 0; i < 4; ++i) U8(static_cast<uint8_t>(v >> (8 * i)));
+  }
+  void I32(int32_t v) { U32(static_cast<uint32_t>(v)); }
+  void U64(uint64_t v) {
+    for (int i = 0; i < 8; ++i) U8(static_cast<uint8_t>(v >> (8 * i)));
+  }
+  void F64(double v) {
+    uint64_t bits;
+    std::memcpy(&bits, &v, 8);
+    U64(bits);
+  }
+  void Str(const std::string& s) {
+    U32(static_cast<uint32_t>(s.size()));
+    out_ += s;
+  }
+  std::string& bytes() { return out_; }
+
+ private:
+  std::string out_;
+};
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, size_t begin, const std::string& path)
+      : bytes_(bytes), pos_(begin), path_(path) {}
+  void Need(size_t n, const std::string& field) {
+    if (bytes_.size() - pos_ < n)
+      Fail(field, fmt::format("file ends early: needs {} bytes, {} left (truncated file?)", n, bytes_.size() - pos_));
+  }
+  [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
+    throw InputError(fmt::format("{}: byte {}", path_, pos_), fmt::format("{}: {}", field, what));
+  }
+  uint8_t U8(const std::string& field) {
+    Need(1, field);
+    return static_cast<uint8_t>(bytes_[pos_++]);
+  }
+  uint32_t U32(const std::string& field) {
+    Need(4, field);
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(bytes_[pos_ + i])) << (8 * i);
+    pos_ += 4;
+    return v;
+  }
+  int32_t I32(const std::string& field) { return static_cast<int32_t>(U32(field)); }
+  uint64_t U64(const std::string& field) {
+    Need(8, field);
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(bytes_[pos_ + i])) << (8 * i);
+    pos_ += 8;
+    return v;
+  }
+  double F64(const std::string& field) {
+    const uint64_t bits = U64(field);
+    double v;
+    std::memcpy(&v, &bits, 8);
+    if (!std::isfinite(v)) {
+      pos_ -= 8;
+      Fail(field, "is not a finite number");
+    }
+    return v;
+  }
+  uint32_t Count(const std::string& field, uint32_t max) {
+    const uint32_t v = U32(field);
+    if (v > max) {
+      pos_ -= 4;
+      Fail(field, fmt::format("count {} is larger than the limit {}", v, max));
+    }
+    return v;
+  }
+  std::string Str(const std::string& field) {
+    const uint32_t size = Count(field + " length", 1 << 20);
+    Need(size, field);
+    std::string s = bytes_.substr(pos_, size);
+    pos_ += size;
+    return s;
+  }
+  size_t pos() const { return pos_; }
+  size_t size() const { return bytes_.size(); }
+
+ private:
+  const std::string& bytes_;
+  size_t pos_;
+  const std::string& path_;
+};
+
+std::string Payload(const PoseModel& model) {
+  Writer w;
+  for (double l : model.skeleton.mean_bone_length()) w.F64(l);
+  for (const Eigen::Vector3d& d : model.skeleton.rigid_direction_in_parent())
+    for (int k = 0; k < 3; ++k) w.F64(d[k]);
+  for (int k = 0; k < kPoseDim; ++k) w.F64(model.global_mean[k]);
+  w.U32(static_cast<uint32_t>(model.nodes.size()));
+  for (size_t i = 0; i < model.nodes.size(); ++i) {
+    const PoseTreeNode& node = model.nodes[i];
+    w.I32(node.parent);
+    w.I32(node.depth);
+    w.I32(node.num_poses);
+    w.F64(node.estimated_subspaces);
+    w.Str(node.leaf_reason);
+    w.U32(static_cast<uint32_t>(node.children.size()));
+    for (int c : node.children) w.I32(c);
+    const NodeBlock& block = model.blocks[i];
+    w.U32(static_cast<uint32_t>(block.bases.cols()));
+    w.U8(block.has_mean_column ? 1 : 0);
+    w.F64(block.explained_variance);
+    for (int k = 0; k < kPoseDim; ++k) w.F64(block.node_mean[k]);
+    for (Eigen::Index c = 0; c < block.bases.cols(); ++c)
+      for (int k = 0; k < kPoseDim; ++k) w.F64(block.bases(k, c));
+    for (Eigen::Index c = 0; c < block.variances.size(); ++c) w.F64(block.variances[c]);
+  }
+  w.U32(static_cast<uint32_t>(model.training_options.size()));
+  for (const auto& [key, value] : model.training_options) {
+    w.Str(key);
+    w.Str(value);
+  }
+  w.I32(model.data.num_trials);
+  w.I32(model.data.num_poses);
+  w.I32(model.data.stride);
+  w.U32(static_cast<uint32_t>(model.data.poses_per_category.size()));
+  for (const auto& [category, count] : model.data.poses_per_category) {
+    w.Str(category);
+    w.I32(count);
+  }
+  w.U32(static_cast<uint32_t>(model.data.trials.size()));
+  for (const std::string& t : model.data.trials) w.Str(t);
+  return std::move(w.bytes());
+}
+
+uint64_t Fnv1a(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+}  // namespace
+
+uint32_t Crc32(const void* data, size_t size) {
+  static const std::array<uint32_t, 256> table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  uint32_t crc = 0xFFFFFFFFu;
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
+}
+
+std::string SerializeModel(const PoseModel& model) {
+  const std::string invalid = model.Validate();
+  PLCR_CHECK_MSG(invalid.empty(), "refusing to write an invalid model: " + invalid);
+  const std::string payload = Payload(model);
+  Writer header;
+  for (char c : kMagic) header.U8(static_cast<uint8_t>(c));
+  header.U32(kModelFormatVersion);
+  header.U32(0);  // flags
+  header.U64(payload.size());
+  header.U32(Crc32(payload.data(), payload.size()));
+  header.U32(0);  // reserved
+  PLCR_CHECK(header.bytes().size() == kHeaderSize);
+  return header.bytes() + payload;
+}
+
+PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
+  if (bytes.size() < kHeaderSize)
+    throw InputError(path, fmt::format("not a plcr model: {} bytes, shorter than the {}-byte header", bytes.size(),
+                                       kHeaderSize));
+  if (std::memcmp(bytes.data(), kMagic, 8) != 0)
+    throw InputError(path + ": byte 0", "not a plcr model (expected the magic 'PLCRMODL')");
+  Reader header(bytes, 8, path);
+  const uint32_t version = header.U32("format version");
+  if (version != kModelFormatVersion)
+    throw InputError(path + ": byte 8", fmt::format("model format version {} is not supported (this plcr reads "
+                                                    "version {}); retrain it with this plcr",
+                                                    version, kModelFormatVersion));
+  header.U32("flags");
+  const uint64_t payload_size = header.U64("payload size");
+  const uint32_t crc = header.U32("checksum");
+  if (payload_size != bytes.size() - kHeaderSize)
+    throw InputError(path, fmt::format("the header says {} payload bytes, the file has {} (truncated or padded)",
+                                       payload_size, bytes.size() - kHeaderSize));
+  const uint32_t actual = Crc32(bytes.data() + kHeaderSize, payload_size);
+  if (actual != crc)
+    throw InputError(path, fmt::format("checksum mismatch (header {:08x}, contents {:08x}): the file is corrupted",
+                                       crc, actual));
+
+  Reader r(bytes, kHeaderSize, path);
+  PoseModel model;
+  std::array<double, kNumBones> lengths{};
+  std::array<Eigen::Vector3d, kNumBones> directions;
+  for (int b = 0; b < kNumBones; ++b) {
+    lengths[b] = r.F64(fmt::format("skeleton bone {} length", b));
+    if (lengths[b] < 0) r.Fail("skeleton", "negative bone length");
+  }
+  for (int b = 0; b < kNumBones; ++b)
+    for (int k = 0; k < 3; ++k) directions[b][k] = r.F64(fmt::format("skeleton rigid direction {}", b));
+  model.skeleton = SkeletonNormalizer(lengths, directions);
+  for (int k = 0; k < kPoseDim; ++k) model.global_mean[k] = r.F64("global mean");
+  const uint32_t num_nodes = r.Count("node count", 1 << 20);
+  if (num_nodes == 0) r.Fail("node count", "is 0, a model needs at least the root");
+  model.nodes.resize(num_nodes);
+  model.blocks.resize(num_nodes);
+  for (uint32_t i = 0; i < num_nodes; ++i) {
+    const std::string field = fmt::format("node {}", i);
+    PoseTreeNode& node = model.nodes[i];
+    node.parent = r.I32(field + " parent");
+    node.depth = r.I32(field + " depth");
+    node.num_poses = r.I32(field + " pose count");
+    node.estimated_subspaces = r.F64(field + " subspace estimate");
+    node.leaf_reason = r.Str(field + " leaf reason");
+    const uint32_t children = r.Count(field + " child count", num_nodes);
+    for (uint32_t c = 0; c < children; ++c) node.children.push_back(r.I32(field + " child"));
+    NodeBlock& block = model.blocks[i];
+    const uint32_t cols = r.Count(field + " block size", kPoseDim + 1);
+    if (cols == 0) r.Fail(field + " block size", "is 0");
+    block.has_mean_column = r.U8(field + " mean-column flag") != 0;
+    block.explained_variance = r.F64(field + " explained variance");
+    for (int k = 0; k < kPoseDim; ++k) block.node_mean[k] = r.F64(field + " mean");
+    block.bases.resize(kPoseDim, cols);
+    for (uint32_t c = 0; c < cols; ++c)
+      for (int k = 0; k < kPoseDim; ++k) block.bases(k, c) = r.F64(field + " bases");
+    block.variances.resize(cols);
+    for (uint32_t c = 0; c < cols; ++c) block.variances[c] = r.F64(field + " variances");
+  }
+  const uint32_t num_options = r.Count("option count", 4096);
+  for (uint32_t i = 0; i < num_options; ++i) {
+    std::string key = r.Str("option name");
+    model.training_options[key] = r.Str("option " + key);
+  }
+  model.data.num_trials = r.I32("data trial count");
+  model.data.num_poses = r.I32("data pose count");
+  model.data.stride = r.I32("data stride");
+  const uint32_t categories = r.Count("category count", 4096);
+  for (uint32_t i = 0; i < categories; ++i) {
+    std::string c = r.Str("category name");
+    model.data.poses_per_category[c] = r.I32("category " + c + " poses");
+  }
+  const uint32_t trials = r.Count("trial list count", 1 << 20);
+  for (uint32_t i = 0; i < trials; ++i) model.data.trials.push_back(r.Str("trial id"));
+  if (r.pos() != r.size())
+    r.Fail("end of model", fmt::format("{} unexpected bytes after the last field", r.size() - r.pos()));
+  const std::string invalid = model.Validate();
+  if (!invalid.empty()) throw InputError(path, "invalid model: " + invalid);
+  return model;
+}
+
+void WriteModel(const PoseModel& model, const std::string& path) {
+  WriteFileAtomically(path, SerializeModel(model));
+}
+
+PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileToString(path), path); }
+
+std::string ModelId(const PoseModel& model) { return fmt::format("{:016x}", Fnv1a(Payload(model))); }
+
+}  // namespace plcr

@@ -1,0 +1,84 @@
+#include "model/pose_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace plcr {
+
+int PoseModel::NumLeaves() const {
+  return static_cast<int>(std::count_if(nodes.begin(), nodes.end(),
+                                        [](const PoseTreeNode& n) { return n.children.empty(); }));
+}
+
+int PoseModel::Depth() const {
+  int depth = 0;
+  for (const PoseTreeNode& n : nodes) depth = std::max(depth, n.depth);
+  return depth;
+}
+
+int PoseModel::NumBases() const {
+  int total = 0;
+  for (const NodeBlock& b : blocks) total += static_cast<int>(b.bases.cols());
+  return total;
+}
+
+int PoseModel::NodeDistance(int a, int b) const {
+  int distance = 0;
+  while (a != b) {
+    if (nodes[a].depth >= nodes[b].depth)
+      a = nodes[a].parent;
+    else
+      b = nodes[b].parent;
+    ++distance;
+  }
+  return distance;
+}
+
+std::vector<int> PoseModel::PathFromRoot(int node) const {
+  std::vector<int> path;
+  for (int n = node; n >= 0; n = nodes[n].parent) path.push_back(n);
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+std::string PoseModel::Validate() const {
+  const int m = NumNodes();
+  if (m == 0) return "the tree has no nodes";
+  if (static_cast<int>(blocks.size()) != m)
+    return "the tree has " + std::to_string(m) + " nodes but " + std::to_string(blocks.size()) + " blocks";
+  if (nodes[0].parent != -1 || nodes[0].depth != 0) return "node 0 is not a root at depth 0";
+  for (int i = 0; i < m; ++i) {
+    const PoseTreeNode& n = nodes[i];
+    const std::string where = "node " + std::to_string(i) + ": ";
+    if (i > 0) {
+      if (n.parent < 0 || n.parent >= i) return where + "parent " + std::to_string(n.parent) + " is not an earlier node";
+      if (n.depth != nodes[n.parent].depth + 1) return where + "depth is not its parent's + 1";
+      const auto& siblings = nodes[n.parent].children;
+      if (std::find(siblings.begin(), siblings.end(), i) == siblings.end())
+        return where + "its parent does not list it as a child";
+    }
+    int child_poses = 0;
+    for (int c : n.children) {
+      if (c <= i || c >= m) return where + "child " + std::to_string(c) + " out of range";
+      if (nodes[c].parent != i) return where + "child " + std::to_string(c) + " names another parent";
+      child_poses += nodes[c].num_poses;
+    }
+    if (!n.children.empty() && child_poses != n.num_poses)
+      return where + "children hold " + std::to_string(child_poses) + " poses, the node " +
+             std::to_string(n.num_poses);
+    if (n.num_poses <= 0) return where + "has no poses";
+    const NodeBlock& b = blocks[i];
+    if (b.bases.rows() != kPoseDim) return where + "block has " + std::to_string(b.bases.rows()) + " rows, expected 54";
+    if (b.bases.cols() < 1) return where + "block has no bases";
+    if (b.variances.size() != b.bases.cols()) return where + "block variances do not match its bases";
+    for (Eigen::Index c = 0; c < b.bases.cols(); ++c)
+      if (std::abs(b.bases.col(c).norm() - 1.0) > 1e-6) return where + "basis " + std::to_string(c) + " is not unit norm";
+    if (!b.bases.allFinite() || !b.variances.allFinite() || !b.node_mean.allFinite())
+      return where + "block has non-finite numbers";
+  }
+  if (!global_mean.allFinite()) return "global mean has non-finite numbers";
+  return "";
+}
+
+}  // namespace plcr

@@ -1,0 +1,75 @@
+// The trained PLCR model: skeleton statistics, global mean pose, the
+// hierarchical pose tree and one PCA block per node (paper Sec. 3.2-3.3).
+// Pure data plus queries; Eigen only. Training is in model/train.h, the file
+// format in io/model_file.h.
+#pragma once
+
+#include "skeleton/skeleton.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace plcr {
+
+struct PoseTreeNode {
+  int parent = -1;            // -1 for the root (node 0)
+  std::vector<int> children;  // empty for a leaf
+  int depth = 0;              // root = 0
+  int num_poses = 0;          // training poses in this node's cluster
+  // Why the node is a leaf ("" for inner nodes): "max_depth", "min_node_size",
+  // "subspace_count", "min_child_size".
+  std::string leaf_reason;
+  // LRR's estimate of the number of subspaces in the node (-1 when not computed).
+  double estimated_subspaces = -1.0;
+};
+
+// The bases of one node, in the model frame (54-vectors, unit norm columns).
+struct NodeBlock {
+  // Column 0 is the node mean minus the global mean when has_mean_column,
+  // then the node's principal components by decreasing variance.
+  Eigen::MatrixXd bases;  // 54 x D_i
+  // Variance of the training poses' coefficient along each column (for the
+  // mean column, |node_mean - global_mean|^2): the scale of a Gaussian prior.
+  Eigen::VectorXd variances;
+  bool has_mean_column = false;
+  PoseVector node_mean = PoseVector::Zero();
+  // Share of the node's variance explained by its principal components.
+  double explained_variance = 0.0;
+};
+
+// Where the training data came from.
+struct TrainingDataSummary {
+  int num_trials = 0;
+  int num_poses = 0;
+  int stride = 1;
+  std::map<std::string, int> poses_per_category;
+  std::vector<std::string> trials;  // trial ids used, in order
+};
+
+class PoseModel {
+ public:
+  SkeletonNormalizer skeleton;
+  PoseVector global_mean = PoseVector::Zero();
+  std::vector<PoseTreeNode> nodes;  // node 0 is the root; parents before children
+  std::vector<NodeBlock> blocks;    // one per node
+  // Training options as "name" -> value text (what `plcr train` was given).
+  std::map<std::string, std::string> training_options;
+  TrainingDataSummary data;
+
+  int NumNodes() const { return static_cast<int>(nodes.size()); }
+  int NumLeaves() const;
+  int Depth() const;  // max node depth
+  int NumBases() const;
+  // Shortest-path length (edges) between two nodes of the tree.
+  int NodeDistance(int a, int b) const;
+  // Nodes from the root down to `node` (inclusive).
+  std::vector<int> PathFromRoot(int node) const;
+  // Structural invariants (tree shape, block sizes); "" when fine.
+  std::string Validate() const;
+};
+
+}  // namespace plcr

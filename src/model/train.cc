@@ -1,0 +1,353 @@
+#include "model/train.h"
+
+#include "util/error.h"
+#include "util/timer.h"
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+namespace plcr {
+
+bool TrainOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (stride < 1) return fail("stride must be >= 1, got " + std::to_string(stride));
+  if (branch_factor < 2) return fail("branch factor K must be >= 2, got " + std::to_string(branch_factor));
+  if (max_depth < 0 || max_depth > 30) return fail("max_depth must be in [0, 30], got " + std::to_string(max_depth));
+  if (min_child_size < 1) return fail("min_child_size must be >= 1, got " + std::to_string(min_child_size));
+  if (min_node_size < branch_factor * min_child_size)
+    return fail(fmt::format("min_node_size ({}) must be >= K * min_child_size ({})", min_node_size,
+                            branch_factor * min_child_size));
+  if (!(subspace_tau > 0 && subspace_tau <= 1)) return fail(fmt::format("subspace_tau must be in (0, 1], got {}", subspace_tau));
+  if (!lrr.Check(error)) return false;
+  if (affinity_rank < 1 || affinity_rank > kPoseDim)
+    return fail(fmt::format("affinity_rank must be in [1, {}], got {}", kPoseDim, affinity_rank));
+  if (kmeans_restarts < 1) return fail("kmeans_restarts must be >= 1");
+  if (!(explained_variance > 0 && explained_variance <= 1))
+    return fail(fmt::format("explained_variance must be in (0, 1], got {}", explained_variance));
+  if (max_bases_per_node < 1 || max_bases_per_node > kPoseDim)
+    return fail(fmt::format("max_bases_per_node must be in [1, {}], got {}", kPoseDim, max_bases_per_node));
+  if (threads < 0) return fail("threads must be >= 0");
+  return true;
+}
+
+std::map<std::string, std::string> TrainOptions::ToMap() const {
+  return {
+      {"role", role},
+      {"stride", std::to_string(stride)},
+      {"branch_factor", std::to_string(branch_factor)},
+      {"max_depth", std::to_string(max_depth)},
+      {"min_node_size", std::to_string(min_node_size)},
+      {"min_child_size", std::to_string(min_child_size)},
+      {"use_subspace_count", use_subspace_count ? "true" : "false"},
+      {"subspace_tau", fmt::format("{}", subspace_tau)},
+      {"lrr_lambda", fmt::format("{}", lrr.lambda)},
+      {"lrr_rho", fmt::format("{}", lrr.rho)},
+      {"lrr_mu_initial", fmt::format("{}", lrr.mu_initial)},
+      {"lrr_tolerance", fmt::format("{}", lrr.tolerance)},
+      {"lrr_max_iterations", std::to_string(lrr.max_iterations)},
+      {"affinity_rank", std::to_string(affinity_rank)},
+      {"kmeans_restarts", std::to_string(kmeans_restarts)},
+      {"explained_variance", fmt::format("{}", explained_variance)},
+      {"max_bases_per_node", std::to_string(max_bases_per_node)},
+      {"node_mean_column", node_mean_column ? "true" : "false"},
+      {"seed", std::to_string(seed)},
+  };
+}
+
+int Dataset::NumPoses() const {
+  int n = 0;
+  for (const DatasetTrial& t : trials) n += static_cast<int>(t.clip.joints_in_world.size());
+  return n;
+}
+
+Dataset LoadDataset(const std::string& data_dir, const std::vector<ManifestEntry>& manifest,
+                    const std::string& role, int stride, const ProgressFn& progress) {
+  namespace fs = std::filesystem;
+  if (stride < 1) throw OptionError("--stride", "must be >= 1, got " + std::to_string(stride));
+  if (!fs::is_directory(data_dir)) throw InputError(data_dir, "no such directory (expected the BVH data folder)");
+  Dataset dataset;
+  int index = 0;
+  for (const ManifestEntry& entry : manifest) {
+    if (!role.empty() && entry.role != role) continue;
+    fs::path path = fs::path(data_dir) / (entry.trial + ".bvh");
+    if (!fs::exists(path)) path = fs::path(data_dir) / "bvh" / (entry.trial + ".bvh");
+    if (!fs::exists(path))
+      throw InputError(data_dir, fmt::format("trial {} (manifest line {}) has no file {}.bvh here or in bvh/",
+                                             entry.trial, entry.line, entry.trial));
+    MotionClip clip = LoadMotionClip(path.string());
+    std::vector<JointPositions> kept;
+    for (size_t f = 0; f < clip.joints_in_world.size(); f += static_cast<size_t>(stride))
+      kept.push_back(clip.joints_in_world[f]);
+    clip.joints_in_world = std::move(kept);
+    clip.frame_time *= stride;
+    ++index;
+    if (progress)
+      progress(fmt::format("read {} ({}, {}): {} poses", entry.trial, entry.category, clip.rig,
+                           clip.joints_in_world.size()));
+    dataset.trials.push_back({entry, std::move(clip)});
+  }
+  if (dataset.trials.empty())
+    throw InputError("manifest", role.empty() ? "lists no trials" : "lists no trials with role '" + role + "'");
+  return dataset;
+}
+
+PoseVector PrepareTrainingPose(const SkeletonNormalizer& skeleton, const JointPositions& joints_in_world) {
+  const JointPositions canonical = ToCanonicalFrame(joints_in_world);
+  return ToPoseVector(ToCanonicalFrame(skeleton.Normalize(canonical)));
+}
+
+NodeBlock MakeBlock(const Eigen::MatrixXd& poses, const PoseVector& global_mean, bool mean_column,
+                    double explained_variance, int max_bases) {
+  PLCR_CHECK(poses.rows() == kPoseDim && poses.cols() >= 1);
+  NodeBlock block;
+  block.node_mean = poses.rowwise().mean();
+  const Eigen::MatrixXd centred = poses.colwise() - block.node_mean;
+  const Eigen::MatrixXd covariance = centred * centred.transpose() / static_cast<double>(poses.cols());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(covariance);
+  const Eigen::VectorXd& values = eig.eigenvalues();  // ascending
+  const double total = std::max(values.sum(), 0.0);
+  int count = 0;
+  double explained = 0.0;
+  while (count < max_bases && count < kPoseDim) {
+    const double v = std::max(values[kPoseDim - 1 - count], 0.0);
+    if (v <= 1e-12 * std::max(total, 1e-300)) break;  // nothing left to explain
+    explained += v;
+    ++count;
+    if (total > 0 && explained >= explained_variance * total) break;
+  }
+  const PoseVector offset = block.node_mean - global_mean;
+  const double offset_norm = offset.norm();
+  block.has_mean_column = mean_column && offset_norm > 1e-9 * std::max(global_mean.norm(), 1.0);
+  const int columns = count + (block.has_mean_column ? 1 : 0);
+  if (columns == 0) {
+    // A degenerate node (all poses identical and equal to the mean): keep one
+    // direction so the block is never empty.
+    block.bases = Eigen::MatrixXd::Zero(kPoseDim, 1);
+    block.bases.col(0) = eig.eigenvectors().col(kPoseDim - 1);
+    block.variances = Eigen::VectorXd::Constant(1, 1e-12);
+    return block;
+  }
+  block.bases.resize(kPoseDim, columns);
+  block.variances.resize(columns);
+  int c = 0;
+  if (block.has_mean_column) {
+    block.bases.col(c) = offset / offset_norm;
+    block.variances[c] = offset_norm * offset_norm;
+    ++c;
+  }
+  for (int i = 0; i < count; ++i, ++c) {
+    Eigen::VectorXd v = eig.eigenvectors().col(kPoseDim - 1 - i);
+    // Deterministic sign: largest-magnitude entry positive.
+    Eigen::Index arg;
+    v.cwiseAbs().maxCoeff(&arg);
+    if (v[arg] < 0) v = -v;
+    block.bases.col(c) = v.normalized();
+    block.variances[c] = std::max(values[kPoseDim - 1 - i], 0.0);
+  }
+  block.explained_variance = total > 0 ? explained / total : 1.0;
+  return block;
+}
+
+namespace {
+
+struct NodeWork {
+  std::vector<int> members;  // pose indices
+};
+
+struct SplitOutcome {
+  std::vector<std::vector<int>> children;  // empty = leaf
+  std::string leaf_reason;
+  double estimated_subspaces = -1.0;
+  int lrr_iterations = 0;
+  bool lrr_converged = true;
+};
+
+SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& members, int depth, int node_id,
+                      const TrainOptions& options) {
+  SplitOutcome out;
+  const int n = static_cast<int>(members.size());
+  if (depth >= options.max_depth) {
+    out.leaf_reason = "max_depth";
+    return out;
+  }
+  if (n < options.min_node_size) {
+    out.leaf_reason = "min_node_size";
+    return out;
+  }
+  Eigen::MatrixXd x(kPoseDim, n);
+  for (int i = 0; i < n; ++i) x.col(i) = all_poses.col(members[i]);
+  const LrrResult lrr = SolveLrr(x, options.lrr);
+  out.lrr_iterations = lrr.iterations;
+  out.lrr_converged = lrr.converged;
+  const Eigen::MatrixXd factor = AffinityFactor(lrr, options.affinity_rank);
+  SpectralOptions spectral;
+  spectral.num_clusters = options.branch_factor;
+  spectral.kmeans_restarts = options.kmeans_restarts;
+  spectral.seed = options.seed * 1000003ULL + static_cast<uint64_t>(node_id);
+  spectral.subspace_tau = options.subspace_tau;
+  const SpectralResult clusters = SpectralCluster(factor, spectral);
+  out.estimated_subspaces = clusters.estimated_subspaces;
+  if (options.use_subspace_count && clusters.estimated_subspaces_rounded < options.branch_factor) {
+    out.leaf_reason = "subspace_count";
+    return out;
+  }
+  std::vector<std::vector<int>> children(options.branch_factor);
+  for (int i = 0; i < n; ++i) children[clusters.labels[i]].push_back(members[i]);
+  for (const auto& c : children)
+    if (static_cast<int>(c.size()) < options.min_child_size) {
+      out.leaf_reason = "min_child_size";
+      return out;
+    }
+  // Larger cluster first, so node numbering does not depend on label order.
+  std::stable_sort(children.begin(), children.end(),
+                   [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
+  out.children = std::move(children);
+  return out;
+}
+
+// Runs fn(i) for i in [0, count) on up to `threads` threads.
+void ParallelFor(int count, int threads, const std::function<void(int)>& fn) {
+  threads = std::max(1, std::min(threads, count));
+  if (threads == 1) {
+    for (int i = 0; i < count; ++i) fn(i);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&] {
+      for (int i = next++; i < count; i = next++) {
+        try {
+          fn(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(failure_mutex);
+          if (!failure) failure = std::current_exception();
+        }
+      }
+    });
+  for (auto& th : pool) th.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+}  // namespace
+
+PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
+                     TrainSummary* summary_out, const ProgressFn& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("train options", why);
+  if (joints_in_world.size() < 2) throw InputError("training data", "needs at least 2 poses");
+  for (size_t i = 0; i < joints_in_world.size(); ++i)
+    if (!joints_in_world[i].allFinite()) throw InputError("training data", fmt::format("pose {} has non-finite coordinates", i));
+  Timer total_timer;
+  TrainSummary summary;
+  PoseModel model;
+  model.training_options = options.ToMap();
+
+  // Skeleton statistics from the canonical poses, then normalized poses.
+  std::vector<JointPositions> canonical(joints_in_world.size());
+  for (size_t i = 0; i < joints_in_world.size(); ++i) canonical[i] = ToCanonicalFrame(joints_in_world[i]);
+  model.skeleton = SkeletonNormalizer::Fit(canonical);
+  const int n = static_cast<int>(joints_in_world.size());
+  Eigen::MatrixXd poses(kPoseDim, n);
+  for (int i = 0; i < n; ++i) poses.col(i) = ToPoseVector(ToCanonicalFrame(model.skeleton.Normalize(canonical[i])));
+  model.global_mean = poses.rowwise().mean();
+  summary.num_poses = n;
+
+  const int threads = options.threads > 0 ? options.threads
+                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Breadth-first: nodes are numbered level by level, parents first.
+  std::vector<std::vector<int>> members_of;
+  model.nodes.push_back(PoseTreeNode{});
+  model.nodes[0].num_poses = n;
+  members_of.emplace_back(n);
+  for (int i = 0; i < n; ++i) members_of[0][i] = i;
+  Timer cluster_timer;
+  std::vector<int> level = {0};
+  for (int depth = 0; !level.empty(); ++depth) {
+    Timer level_timer;
+    std::vector<SplitOutcome> outcomes(level.size());
+    ParallelFor(static_cast<int>(level.size()), threads, [&](int k) {
+      const int id = level[k];
+      outcomes[k] = TrySplit(poses, members_of[id], depth, id, options);
+    });
+    std::vector<int> next_level;
+    int level_poses = 0, splits = 0;
+    for (size_t k = 0; k < level.size(); ++k) {
+      const int id = level[k];
+      SplitOutcome& out = outcomes[k];
+      level_poses += model.nodes[id].num_poses;
+      model.nodes[id].estimated_subspaces = out.estimated_subspaces;
+      summary.lrr_iterations_max = std::max(summary.lrr_iterations_max, out.lrr_iterations);
+      if (!out.lrr_converged) ++summary.lrr_not_converged;
+      if (out.children.empty()) {
+        model.nodes[id].leaf_reason = out.leaf_reason;
+        continue;
+      }
+      ++splits;
+      for (auto& child_members : out.children) {
+        const int child = static_cast<int>(model.nodes.size());
+        PoseTreeNode node;
+        node.parent = id;
+        node.depth = depth + 1;
+        node.num_poses = static_cast<int>(child_members.size());
+        model.nodes.push_back(node);
+        model.nodes[id].children.push_back(child);
+        members_of.push_back(std::move(child_members));
+        next_level.push_back(child);
+      }
+    }
+    if (progress)
+      progress(fmt::format("depth {}: {} nodes, {} poses, {} split, {:.1f} s", depth, level.size(), level_poses,
+                           splits, level_timer.Seconds()));
+    level = std::move(next_level);
+  }
+  summary.cluster_seconds = cluster_timer.Seconds();
+
+  Timer blocks_timer;
+  model.blocks.resize(model.nodes.size());
+  ParallelFor(static_cast<int>(model.nodes.size()), threads, [&](int id) {
+    const std::vector<int>& members = members_of[id];
+    Eigen::MatrixXd x(kPoseDim, members.size());
+    for (size_t i = 0; i < members.size(); ++i) x.col(i) = poses.col(members[i]);
+    model.blocks[id] = MakeBlock(x, model.global_mean, options.node_mean_column, options.explained_variance,
+                                 options.max_bases_per_node);
+  });
+  summary.blocks_seconds = blocks_timer.Seconds();
+
+  const std::string invalid = model.Validate();
+  PLCR_CHECK_MSG(invalid.empty(), invalid);
+  summary.num_nodes = model.NumNodes();
+  summary.num_leaves = model.NumLeaves();
+  summary.depth = model.Depth();
+  summary.num_bases = model.NumBases();
+  summary.nodes_per_depth.assign(summary.depth + 1, 0);
+  summary.leaves_per_depth.assign(summary.depth + 1, 0);
+  for (const PoseTreeNode& node : model.nodes) {
+    ++summary.nodes_per_depth[node.depth];
+    if (node.children.empty()) {
+      ++summary.leaves_per_depth[node.depth];
+      ++summary.leaf_reasons[node.leaf_reason];
+    }
+  }
+  summary.leaf_of_pose.assign(n, -1);
+  for (int id = 0; id < model.NumNodes(); ++id)
+    if (model.nodes[id].children.empty())
+      for (int i : members_of[id]) summary.leaf_of_pose[i] = id;
+  summary.total_seconds = total_timer.Seconds();
+  if (summary_out) *summary_out = summary;
+  return model;
+}
+
+}  // namespace plcr

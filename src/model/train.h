@@ -1,0 +1,97 @@
+// Training (paper Sec. 3.2-3.3): poses in, a pose tree with a PCA block per
+// node out. `plcr train` is a thin wrapper around LoadDataset + TrainModel.
+#pragma once
+
+#include "io/bvh.h"
+#include "io/manifest.h"
+#include "model/lrr.h"
+#include "model/pose_model.h"
+#include "model/spectral.h"
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace plcr {
+
+struct TrainOptions {
+  // Data selection.
+  std::string role = "main";  // manifest role to train on ("" = all)
+  int stride = 4;             // keep every stride-th frame (120 fps mocap; 4 = 30 fps)
+  // Tree shape (paper: K = 2; the rest as plcr-spec.md).
+  int branch_factor = 2;      // K, children per inner node
+  int max_depth = 7;          // the root has depth 0
+  int min_node_size = 40;     // nodes with fewer poses are not split
+  int min_child_size = 10;    // a split making a smaller child is refused
+  bool use_subspace_count = true;  // stop when LRR's subspace estimate is < K
+  double subspace_tau = 0.1;  // tau of that estimate
+  // Subspace clustering.
+  LrrOptions lrr;
+  int affinity_rank = 16;     // leading singular directions of Z used in the affinity
+  int kmeans_restarts = 8;
+  // Blocks.
+  double explained_variance = 0.9;  // PCs per node: enough to explain this share...
+  int max_bases_per_node = 10;      // ...but at most this many
+  bool node_mean_column = true;     // first column: node mean minus global mean
+  // Misc.
+  uint64_t seed = 1;
+  int threads = 0;  // 0 = all hardware threads
+
+  bool Check(std::string* error) const;
+  // name -> value text, stored in the model.
+  std::map<std::string, std::string> ToMap() const;
+};
+
+// One trial's poses, already subsampled by the stride.
+struct DatasetTrial {
+  ManifestEntry entry;
+  MotionClip clip;
+};
+
+struct Dataset {
+  std::vector<DatasetTrial> trials;
+  int NumPoses() const;
+};
+
+// Reads the manifest's trials of `role` ("" = all) from data_dir/<trial>.bvh
+// (or data_dir/bvh/<trial>.bvh), keeping every stride-th frame after the T-pose drop.
+Dataset LoadDataset(const std::string& data_dir, const std::vector<ManifestEntry>& manifest,
+                    const std::string& role, int stride,
+                    const std::function<void(const std::string&)>& progress = nullptr);
+
+struct TrainSummary {
+  int num_poses = 0;
+  int num_nodes = 0;
+  int num_leaves = 0;
+  int depth = 0;
+  int num_bases = 0;
+  std::vector<int> nodes_per_depth;
+  std::vector<int> leaves_per_depth;
+  std::map<std::string, int> leaf_reasons;
+  double load_seconds = 0.0;
+  double cluster_seconds = 0.0;
+  double blocks_seconds = 0.0;
+  double total_seconds = 0.0;
+  int lrr_iterations_max = 0;
+  int lrr_not_converged = 0;
+  std::vector<int> leaf_of_pose;  // the leaf node each training pose ends in
+};
+
+using ProgressFn = std::function<void(const std::string&)>;
+
+// Poses are joints in the world frame of their mocap file (y up); they are
+// canonicalized, normalized (statistics learned from them) and clustered.
+PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
+                     TrainSummary* summary = nullptr, const ProgressFn& progress = nullptr);
+
+// Canonical frame + normalization + canonical frame again (the hips move a
+// little when the rigid parts get their mean shape).
+PoseVector PrepareTrainingPose(const SkeletonNormalizer& skeleton, const JointPositions& joints_in_world);
+
+// The PCA block of a set of model-frame poses (columns), as TrainModel makes it.
+NodeBlock MakeBlock(const Eigen::MatrixXd& poses, const PoseVector& global_mean, bool mean_column,
+                    double explained_variance, int max_bases);
+
+}  // namespace plcr

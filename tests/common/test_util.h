@@ -1,0 +1,66 @@
+// Helpers shared by the tests: temporary folders, paths to fixtures and to
+// ../shared, running the plcr executable.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <cstdio>
+#include <cstdlib>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace plcr::test {
+
+inline std::string TestData(const std::string& name) { return std::string(PLCR_TEST_DATA_DIR) + "/" + name; }
+
+// ../shared beside the checkout, or $PLCR_SHARED; "" when absent.
+inline std::string SharedDir() {
+  if (const char* env = std::getenv("PLCR_SHARED"); env && *env) return env;
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::weakly_canonical(PLCR_SHARED_DIR, ec);
+  return std::filesystem::is_directory(p, ec) ? p.string() : std::string();
+}
+
+// A fresh folder under the system temp dir, removed at destruction.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = std::string("plcr-") + (info ? std::string(info->test_suite_name()) + "-" + info->name() : "t");
+    path_ = std::filesystem::temp_directory_path() / (name + "-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs the plcr executable with arguments (a shell string).
+inline CommandResult RunPlcr(const std::string& args) {
+  const std::string command = std::string(PLCR_BINARY) + " " + args + " 2>&1";
+  CommandResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return result;
+  char buffer[4096];
+  size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace plcr::test

@@ -1,0 +1,113 @@
+#include "io/model_file.h"
+#include "model/train.h"
+#include "skeleton/synthetic.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "../common/test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace plcr {
+namespace {
+
+const PoseModel& SmallModel() {
+  static const PoseModel model = [] {
+    std::mt19937_64 rng(5);
+    std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 120, rng);
+    const auto more = SyntheticMotion(SyntheticFamily::kJump, 120, rng);
+    poses.insert(poses.end(), more.begin(), more.end());
+    TrainOptions options;
+    options.max_depth = 3;
+    PoseModel m = TrainModel(poses, options);
+    m.data.num_poses = 240;
+    m.data.num_trials = 2;
+    m.data.stride = 1;
+    m.data.poses_per_category = {{"walking", 120}, {"jumping", 120}};
+    m.data.trials = {"w_01", "j_01"};
+    return m;
+  }();
+  return model;
+}
+
+std::string ErrorOf(const std::string& bytes) {
+  try {
+    DeserializeModel(bytes, "m.plcr");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ModelFile, RoundTripIsIdentical) {
+  test::TempDir dir;
+  const PoseModel& model = SmallModel();
+  WriteModel(model, dir / "m.plcr");
+  const PoseModel back = ReadModel(dir / "m.plcr");
+  EXPECT_EQ(SerializeModel(back), SerializeModel(model));
+  EXPECT_EQ(ModelId(back), ModelId(model));
+  ASSERT_EQ(back.NumNodes(), model.NumNodes());
+  for (int i = 0; i < model.NumNodes(); ++i) {
+    EXPECT_EQ(back.blocks[i].bases, model.blocks[i].bases);
+    EXPECT_EQ(back.nodes[i].children, model.nodes[i].children);
+    EXPECT_EQ(back.nodes[i].leaf_reason, model.nodes[i].leaf_reason);
+  }
+  EXPECT_EQ(back.global_mean, model.global_mean);
+  EXPECT_EQ(back.training_options, model.training_options);
+  EXPECT_EQ(back.data.trials, model.data.trials);
+  EXPECT_EQ(back.data.poses_per_category, model.data.poses_per_category);
+  EXPECT_EQ(back.skeleton.mean_bone_length(), model.skeleton.mean_bone_length());
+}
+
+TEST(ModelFile, CorruptionIsRefusedWithAClearMessage) {
+  const std::string good = SerializeModel(SmallModel());
+  ASSERT_EQ(ErrorOf(good), "");
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;
+  EXPECT_NE(ErrorOf(flipped).find("checksum mismatch"), std::string::npos) << ErrorOf(flipped);
+  EXPECT_NE(ErrorOf(good.substr(0, good.size() - 100)).find("truncated"), std::string::npos);
+  EXPECT_NE(ErrorOf(good.substr(0, 10)).find("shorter than the 32-byte header"), std::string::npos);
+  std::string magic = good;
+  magic[0] = 'X';
+  EXPECT_NE(ErrorOf(magic).find("not a plcr model"), std::string::npos);
+  std::string version = good;
+  version[8] = 9;
+  EXPECT_NE(ErrorOf(version).find("version 9 is not supported"), std::string::npos) << ErrorOf(version);
+  EXPECT_NE(ErrorOf("").find("m.plcr"), std::string::npos);
+}
+
+TEST(ModelFile, BadFieldsBehindAValidChecksumNameTheByte) {
+  std::string bytes = SerializeModel(SmallModel());
+  // Node count sits after 17 + 51 + 54 doubles of skeleton and mean.
+  const size_t node_count_at = 32 + 8 * (17 + 51 + 54);
+  bytes[node_count_at + 3] = 0x7f;  // a huge count
+  const uint32_t crc = Crc32(bytes.data() + 32, bytes.size() - 32);
+  for (int i = 0; i < 4; ++i) bytes[24 + i] = static_cast<char>(crc >> (8 * i));
+  const std::string error = ErrorOf(bytes);
+  EXPECT_NE(error.find("byte " + std::to_string(node_count_at)), std::string::npos) << error;
+  EXPECT_NE(error.find("node count"), std::string::npos) << error;
+}
+
+TEST(ModelFile, MissingFileAndDirectory) {
+  test::TempDir dir;
+  try {
+    ReadModel(dir / "nope.plcr");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos);
+  }
+  try {
+    ReadModel(dir.path().string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos);
+  }
+}
+
+TEST(ModelFile, Crc32KnownValue) {
+  EXPECT_EQ(Crc32("123456789", 9), 0xCBF43926u);  // the standard check value
+}
+
+}  // namespace
+}  // namespace plcr

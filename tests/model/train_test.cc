@@ -1,0 +1,133 @@
+#include "model/train.h"
+#include "skeleton/synthetic.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+
+namespace plcr {
+namespace {
+
+std::vector<JointPositions> ThreeFamilies(int n_each, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<JointPositions> poses;
+  for (SyntheticFamily f : {SyntheticFamily::kWalk, SyntheticFamily::kJump, SyntheticFamily::kPunch}) {
+    const auto some = SyntheticMotion(f, n_each, rng);
+    poses.insert(poses.end(), some.begin(), some.end());
+  }
+  return poses;
+}
+
+TrainOptions SmallTreeOptions() {
+  TrainOptions o;
+  o.max_depth = 4;
+  o.min_node_size = 40;
+  o.min_child_size = 10;
+  o.threads = 2;
+  return o;
+}
+
+TEST(Train, TreeInvariants) {
+  const std::vector<JointPositions> poses = ThreeFamilies(150, 1);
+  const TrainOptions options = SmallTreeOptions();
+  TrainSummary summary;
+  const PoseModel model = TrainModel(poses, options, &summary);
+  EXPECT_EQ(model.Validate(), "");
+  ASSERT_GT(model.NumNodes(), 1) << "the root was never split";
+  EXPECT_LE(model.Depth(), options.max_depth);
+  EXPECT_EQ(model.nodes[0].num_poses, 450);
+  for (int i = 0; i < model.NumNodes(); ++i) {
+    const PoseTreeNode& node = model.nodes[i];
+    // K children or none.
+    EXPECT_TRUE(node.children.empty() || static_cast<int>(node.children.size()) == options.branch_factor) << i;
+    if (node.children.empty()) {
+      EXPECT_FALSE(node.leaf_reason.empty()) << i;
+    }
+    for (int c : node.children) EXPECT_GE(model.nodes[c].num_poses, options.min_child_size);
+    if (node.depth == options.max_depth) EXPECT_TRUE(node.children.empty());
+    // Block shapes: 54 rows, at most max_bases PCs plus the mean column (not at the root).
+    const NodeBlock& block = model.blocks[i];
+    EXPECT_EQ(block.bases.rows(), kPoseDim);
+    EXPECT_EQ(block.has_mean_column, i != 0);
+    const int pcs = static_cast<int>(block.bases.cols()) - (block.has_mean_column ? 1 : 0);
+    EXPECT_GE(pcs, 1);
+    EXPECT_LE(pcs, options.max_bases_per_node);
+    EXPECT_TRUE(pcs == options.max_bases_per_node || block.explained_variance >= options.explained_variance - 1e-12)
+        << "node " << i << " explains " << block.explained_variance;
+    // PCs orthonormal.
+    const Eigen::MatrixXd pc = block.bases.rightCols(pcs);
+    EXPECT_LT((pc.transpose() * pc - Eigen::MatrixXd::Identity(pcs, pcs)).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  // Every pose in exactly one leaf, and leaf counts add up.
+  ASSERT_EQ(summary.leaf_of_pose.size(), poses.size());
+  std::vector<int> count(model.NumNodes(), 0);
+  for (int leaf : summary.leaf_of_pose) {
+    ASSERT_GE(leaf, 0);
+    EXPECT_TRUE(model.nodes[leaf].children.empty());
+    ++count[leaf];
+  }
+  for (int i = 0; i < model.NumNodes(); ++i)
+    if (model.nodes[i].children.empty()) EXPECT_EQ(count[i], model.nodes[i].num_poses);
+}
+
+TEST(Train, DeterministicForASeed) {
+  const std::vector<JointPositions> poses = ThreeFamilies(80, 2);
+  TrainOptions options = SmallTreeOptions();
+  const PoseModel a = TrainModel(poses, options);
+  options.threads = 1;
+  const PoseModel b = TrainModel(poses, options);
+  ASSERT_EQ(a.NumNodes(), b.NumNodes());
+  for (int i = 0; i < a.NumNodes(); ++i) {
+    EXPECT_EQ(a.nodes[i].num_poses, b.nodes[i].num_poses);
+    EXPECT_EQ(a.blocks[i].bases, b.blocks[i].bases);
+  }
+}
+
+TEST(Train, FirstSplitSeparatesMotionFamilies) {
+  // Walk-like poses and jump-like poses lie near different subspaces: the two
+  // children of the root should be nearly pure.
+  std::mt19937_64 rng(4);
+  std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 150, rng);
+  const auto jumps = SyntheticMotion(SyntheticFamily::kPunch, 150, rng);
+  poses.insert(poses.end(), jumps.begin(), jumps.end());
+  TrainOptions options = SmallTreeOptions();
+  options.max_depth = 1;
+  TrainSummary summary;
+  const PoseModel model = TrainModel(poses, options, &summary);
+  ASSERT_EQ(model.NumNodes(), 3);
+  int agree = 0;
+  for (int i = 0; i < 300; ++i) agree += (summary.leaf_of_pose[i] == 1) == (i < 150);
+  const double purity = std::max(agree, 300 - agree) / 300.0;
+  EXPECT_GE(purity, 0.9);
+}
+
+TEST(Train, NodeDistanceAndPath) {
+  const PoseModel model = TrainModel(ThreeFamilies(100, 3), SmallTreeOptions());
+  ASSERT_GE(model.NumNodes(), 3);
+  EXPECT_EQ(model.NodeDistance(0, 0), 0);
+  EXPECT_EQ(model.NodeDistance(1, 2), 2);  // siblings
+  for (int i = 0; i < model.NumNodes(); ++i) {
+    const std::vector<int> path = model.PathFromRoot(i);
+    EXPECT_EQ(path.front(), 0);
+    EXPECT_EQ(path.back(), i);
+    EXPECT_EQ(static_cast<int>(path.size()), model.nodes[i].depth + 1);
+    EXPECT_EQ(model.NodeDistance(0, i), model.nodes[i].depth);
+  }
+}
+
+TEST(Train, OptionsCheck) {
+  TrainOptions o;
+  std::string why;
+  EXPECT_TRUE(o.Check(&why)) << why;
+  o.stride = 0;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("stride"), std::string::npos);
+  o = TrainOptions{};
+  o.explained_variance = 1.5;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("explained_variance"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace plcr
