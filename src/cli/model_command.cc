@@ -52,6 +52,10 @@ std::string DescribeModel(const PoseModel& model, const std::string& path) {
                    model.data.stride);
   for (const auto& [category, count] : model.data.poses_per_category)
     s += fmt::format("  {:<10} {}\n", category, count);
+  s += "categories ";
+  for (const CategoryBlock& c : model.category_blocks)
+    s += fmt::format(" {} ({} poses, {} bases)", c.category, c.num_poses, c.block.bases.cols());
+  s += " (per-class blocks of the Ramakrishna baseline)\n";
   s += "bones (cm)";
   for (const Bone& b : Bones())
     s += fmt::format(" {}-{} {:.1f}", JointName(b.parent), JointName(b.child), model.skeleton.mean_bone_length()[b.child - 1]);

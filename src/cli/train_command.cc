@@ -39,6 +39,9 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")->capture_default_str();
   app.add_option("--max-bases", o.max_bases_per_node, "PCs per node: at most this many")->capture_default_str();
   app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")->capture_default_str();
+  app.add_option("--category-explained-variance", o.category_explained_variance,
+                 "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")->capture_default_str();
+  app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")->capture_default_str();
   app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
@@ -77,11 +80,13 @@ int RunTrain(const TrainCommandArgs& args) {
   const double load_seconds = timer.Seconds();
   if (tty) std::fputc('\n', stderr);
   std::vector<JointPositions> poses;
+  std::vector<std::string> categories;
   poses.reserve(dataset.NumPoses());
   TrainingDataSummary data;
   data.stride = args.options.stride;
   for (const DatasetTrial& t : dataset.trials) {
     poses.insert(poses.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
+    categories.insert(categories.end(), t.clip.joints_in_world.size(), t.entry.category);
     data.poses_per_category[t.entry.category] += static_cast<int>(t.clip.joints_in_world.size());
     data.trials.push_back(t.entry.trial);
   }
@@ -96,7 +101,7 @@ int RunTrain(const TrainCommandArgs& args) {
     std::fprintf(stderr, "train: %s\n", line.c_str());
   })
                                 : ProgressFn();
-  PoseModel model = TrainModel(poses, args.options, &summary, line_progress);
+  PoseModel model = TrainModel(poses, args.options, &summary, line_progress, categories);
   model.data = data;
   WriteModel(model, args.out);
   const double total = timer.Seconds();

@@ -105,6 +105,31 @@ class Reader {
   const std::string& path_;
 };
 
+void WriteBlock(Writer& w, const NodeBlock& block) {
+  w.U32(static_cast<uint32_t>(block.bases.cols()));
+  w.U8(block.has_mean_column ? 1 : 0);
+  w.F64(block.explained_variance);
+  for (int k = 0; k < kPoseDim; ++k) w.F64(block.node_mean[k]);
+  for (Eigen::Index c = 0; c < block.bases.cols(); ++c)
+    for (int k = 0; k < kPoseDim; ++k) w.F64(block.bases(k, c));
+  for (Eigen::Index c = 0; c < block.variances.size(); ++c) w.F64(block.variances[c]);
+}
+
+NodeBlock ReadBlock(Reader& r, const std::string& field) {
+  NodeBlock block;
+  const uint32_t cols = r.Count(field + " block size", kPoseDim + 1);
+  if (cols == 0) r.Fail(field + " block size", "is 0");
+  block.has_mean_column = r.U8(field + " mean-column flag") != 0;
+  block.explained_variance = r.F64(field + " explained variance");
+  for (int k = 0; k < kPoseDim; ++k) block.node_mean[k] = r.F64(field + " mean");
+  block.bases.resize(kPoseDim, cols);
+  for (uint32_t c = 0; c < cols; ++c)
+    for (int k = 0; k < kPoseDim; ++k) block.bases(k, c) = r.F64(field + " bases");
+  block.variances.resize(cols);
+  for (uint32_t c = 0; c < cols; ++c) block.variances[c] = r.F64(field + " variances");
+  return block;
+}
+
 std::string Payload(const PoseModel& model) {
   Writer w;
   for (double l : model.skeleton.mean_bone_length()) w.F64(l);
@@ -121,14 +146,13 @@ std::string Payload(const PoseModel& model) {
     w.Str(node.leaf_reason);
     w.U32(static_cast<uint32_t>(node.children.size()));
     for (int c : node.children) w.I32(c);
-    const NodeBlock& block = model.blocks[i];
-    w.U32(static_cast<uint32_t>(block.bases.cols()));
-    w.U8(block.has_mean_column ? 1 : 0);
-    w.F64(block.explained_variance);
-    for (int k = 0; k < kPoseDim; ++k) w.F64(block.node_mean[k]);
-    for (Eigen::Index c = 0; c < block.bases.cols(); ++c)
-      for (int k = 0; k < kPoseDim; ++k) w.F64(block.bases(k, c));
-    for (Eigen::Index c = 0; c < block.variances.size(); ++c) w.F64(block.variances[c]);
+    WriteBlock(w, model.blocks[i]);
+  }
+  w.U32(static_cast<uint32_t>(model.category_blocks.size()));
+  for (const CategoryBlock& c : model.category_blocks) {
+    w.Str(c.category);
+    w.I32(c.num_poses);
+    WriteBlock(w, c.block);
   }
   w.U32(static_cast<uint32_t>(model.training_options.size()));
   for (const auto& [key, value] : model.training_options) {
@@ -239,17 +263,15 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     node.leaf_reason = r.Str(field + " leaf reason");
     const uint32_t children = r.Count(field + " child count", num_nodes);
     for (uint32_t c = 0; c < children; ++c) node.children.push_back(r.I32(field + " child"));
-    NodeBlock& block = model.blocks[i];
-    const uint32_t cols = r.Count(field + " block size", kPoseDim + 1);
-    if (cols == 0) r.Fail(field + " block size", "is 0");
-    block.has_mean_column = r.U8(field + " mean-column flag") != 0;
-    block.explained_variance = r.F64(field + " explained variance");
-    for (int k = 0; k < kPoseDim; ++k) block.node_mean[k] = r.F64(field + " mean");
-    block.bases.resize(kPoseDim, cols);
-    for (uint32_t c = 0; c < cols; ++c)
-      for (int k = 0; k < kPoseDim; ++k) block.bases(k, c) = r.F64(field + " bases");
-    block.variances.resize(cols);
-    for (uint32_t c = 0; c < cols; ++c) block.variances[c] = r.F64(field + " variances");
+    model.blocks[i] = ReadBlock(r, field);
+  }
+  const uint32_t num_categories = r.Count("category block count", 4096);
+  for (uint32_t i = 0; i < num_categories; ++i) {
+    CategoryBlock c;
+    c.category = r.Str("category block name");
+    c.num_poses = r.I32("category " + c.category + " pose count");
+    c.block = ReadBlock(r, "category " + c.category);
+    model.category_blocks.push_back(std::move(c));
   }
   const uint32_t num_options = r.Count("option count", 4096);
   for (uint32_t i = 0; i < num_options; ++i) {

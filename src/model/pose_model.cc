@@ -77,6 +77,10 @@ std::string PoseModel::Validate() const {
     if (!b.bases.allFinite() || !b.variances.allFinite() || !b.node_mean.allFinite())
       return where + "block has non-finite numbers";
   }
+  for (const CategoryBlock& c : category_blocks)
+    if (c.block.bases.rows() != kPoseDim || c.block.bases.cols() < 1 ||
+        c.block.variances.size() != c.block.bases.cols() || !c.block.bases.allFinite())
+      return "category block '" + c.category + "' has a wrong shape or non-finite numbers";
   if (!global_mean.allFinite()) return "global mean has non-finite numbers";
   return "";
 }

@@ -41,6 +41,14 @@ struct NodeBlock {
   double explained_variance = 0.0;
 };
 
+// PCA block of one action class (walking, ...): the dictionary of the
+// Ramakrishna et al. 2012 baseline is these blocks concatenated.
+struct CategoryBlock {
+  std::string category;
+  int num_poses = 0;
+  NodeBlock block;
+};
+
 // Where the training data came from.
 struct TrainingDataSummary {
   int num_trials = 0;
@@ -56,6 +64,7 @@ class PoseModel {
   PoseVector global_mean = PoseVector::Zero();
   std::vector<PoseTreeNode> nodes;  // node 0 is the root; parents before children
   std::vector<NodeBlock> blocks;    // one per node
+  std::vector<CategoryBlock> category_blocks;  // sorted by category name
   // Training options as "name" -> value text (what `plcr train` was given).
   std::map<std::string, std::string> training_options;
   TrainingDataSummary data;

@@ -34,6 +34,10 @@ bool TrainOptions::Check(std::string* error) const {
   if (kmeans_restarts < 1) return fail("kmeans_restarts must be >= 1");
   if (!(explained_variance > 0 && explained_variance <= 1))
     return fail(fmt::format("explained_variance must be in (0, 1], got {}", explained_variance));
+  if (!(category_explained_variance > 0 && category_explained_variance <= 1))
+    return fail(fmt::format("category_explained_variance must be in (0, 1], got {}", category_explained_variance));
+  if (max_bases_per_category < 1 || max_bases_per_category > kPoseDim)
+    return fail(fmt::format("max_bases_per_category must be in [1, {}], got {}", kPoseDim, max_bases_per_category));
   if (max_bases_per_node < 1 || max_bases_per_node > kPoseDim)
     return fail(fmt::format("max_bases_per_node must be in [1, {}], got {}", kPoseDim, max_bases_per_node));
   if (threads < 0) return fail("threads must be >= 0");
@@ -60,6 +64,8 @@ std::map<std::string, std::string> TrainOptions::ToMap() const {
       {"explained_variance", fmt::format("{}", explained_variance)},
       {"max_bases_per_node", std::to_string(max_bases_per_node)},
       {"node_mean_column", node_mean_column ? "true" : "false"},
+      {"category_explained_variance", fmt::format("{}", category_explained_variance)},
+      {"max_bases_per_category", std::to_string(max_bases_per_category)},
       {"seed", std::to_string(seed)},
   };
 }
@@ -244,7 +250,10 @@ void ParallelFor(int count, int threads, const std::function<void(int)>& fn) {
 }  // namespace
 
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
-                     TrainSummary* summary_out, const ProgressFn& progress) {
+                     TrainSummary* summary_out, const ProgressFn& progress,
+                     const std::vector<std::string>& categories) {
+  if (!categories.empty() && categories.size() != joints_in_world.size())
+    throw InputError("training data", fmt::format("{} categories for {} poses", categories.size(), joints_in_world.size()));
   std::string why;
   if (!options.Check(&why)) throw OptionError("train options", why);
   if (joints_in_world.size() < 2) throw InputError("training data", "needs at least 2 poses");
@@ -284,11 +293,16 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
     });
     std::vector<int> next_level;
     int level_poses = 0, splits = 0;
+    double estimate_min = 1e300, estimate_max = -1e300;
     for (size_t k = 0; k < level.size(); ++k) {
       const int id = level[k];
       SplitOutcome& out = outcomes[k];
       level_poses += model.nodes[id].num_poses;
       model.nodes[id].estimated_subspaces = out.estimated_subspaces;
+      if (out.estimated_subspaces >= 0) {
+        estimate_min = std::min(estimate_min, out.estimated_subspaces);
+        estimate_max = std::max(estimate_max, out.estimated_subspaces);
+      }
       summary.lrr_iterations_max = std::max(summary.lrr_iterations_max, out.lrr_iterations);
       if (!out.lrr_converged) ++summary.lrr_not_converged;
       if (out.children.empty()) {
@@ -309,8 +323,11 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
       }
     }
     if (progress)
-      progress(fmt::format("depth {}: {} nodes, {} poses, {} split, {:.1f} s", depth, level.size(), level_poses,
-                           splits, level_timer.Seconds()));
+      progress(fmt::format("depth {}: {} nodes, {} poses, {} split, subspace estimate {}, {:.1f} s", depth,
+                           level.size(), level_poses, splits,
+                           estimate_max < 0 ? std::string("-")
+                                            : fmt::format("{:.2f}..{:.2f}", estimate_min, estimate_max),
+                           level_timer.Seconds()));
     level = std::move(next_level);
   }
   summary.cluster_seconds = cluster_timer.Seconds();
@@ -324,6 +341,15 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
     model.blocks[id] = MakeBlock(x, model.global_mean, options.node_mean_column, options.explained_variance,
                                  options.max_bases_per_node);
   });
+  std::map<std::string, std::vector<int>> by_category;
+  for (size_t i = 0; i < categories.size(); ++i) by_category[categories[i]].push_back(static_cast<int>(i));
+  for (const auto& [category, members] : by_category) {
+    Eigen::MatrixXd x(kPoseDim, members.size());
+    for (size_t i = 0; i < members.size(); ++i) x.col(i) = poses.col(members[i]);
+    model.category_blocks.push_back({category, static_cast<int>(members.size()),
+                                     MakeBlock(x, model.global_mean, options.node_mean_column,
+                                               options.category_explained_variance, options.max_bases_per_category)});
+  }
   summary.blocks_seconds = blocks_timer.Seconds();
 
   const std::string invalid = model.Validate();

@@ -25,7 +25,9 @@ struct TrainOptions {
   int max_depth = 7;          // the root has depth 0
   int min_node_size = 40;     // nodes with fewer poses are not split
   int min_child_size = 10;    // a split making a smaller child is refused
-  bool use_subspace_count = true;  // stop when LRR's subspace estimate is < K
+  // Stop when LRR's subspace estimate is < K. Off by default: on the CMU main set the
+  // estimate is ~1 at every node (README "Training"), so the rule would keep only the root.
+  bool use_subspace_count = false;
   double subspace_tau = 0.1;  // tau of that estimate
   // Subspace clustering.
   LrrOptions lrr;
@@ -35,6 +37,9 @@ struct TrainOptions {
   double explained_variance = 0.9;  // PCs per node: enough to explain this share...
   int max_bases_per_node = 10;      // ...but at most this many
   bool node_mean_column = true;     // first column: node mean minus global mean
+  // Per-action-class blocks (the Ramakrishna baseline's dictionary).
+  double category_explained_variance = 0.95;
+  int max_bases_per_category = 15;
   // Misc.
   uint64_t seed = 1;
   int threads = 0;  // 0 = all hardware threads
@@ -83,8 +88,10 @@ using ProgressFn = std::function<void(const std::string&)>;
 
 // Poses are joints in the world frame of their mocap file (y up); they are
 // canonicalized, normalized (statistics learned from them) and clustered.
+// categories (optional, one per pose) give the per-class blocks.
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
-                     TrainSummary* summary = nullptr, const ProgressFn& progress = nullptr);
+                     TrainSummary* summary = nullptr, const ProgressFn& progress = nullptr,
+                     const std::vector<std::string>& categories = {});
 
 // Canonical frame + normalization + canonical frame again (the hips move a
 // little when the rigid parts get their mean shape).

@@ -20,7 +20,9 @@ const PoseModel& SmallModel() {
     poses.insert(poses.end(), more.begin(), more.end());
     TrainOptions options;
     options.max_depth = 3;
-    PoseModel m = TrainModel(poses, options);
+    std::vector<std::string> categories(120, "walking");
+    categories.resize(240, "jumping");
+    PoseModel m = TrainModel(poses, options, nullptr, nullptr, categories);
     m.data.num_poses = 240;
     m.data.num_trials = 2;
     m.data.stride = 1;
@@ -53,6 +55,10 @@ TEST(ModelFile, RoundTripIsIdentical) {
     EXPECT_EQ(back.nodes[i].children, model.nodes[i].children);
     EXPECT_EQ(back.nodes[i].leaf_reason, model.nodes[i].leaf_reason);
   }
+  ASSERT_EQ(back.category_blocks.size(), 2u);
+  EXPECT_EQ(back.category_blocks[0].category, "jumping");
+  EXPECT_EQ(back.category_blocks[1].num_poses, 120);
+  EXPECT_EQ(back.category_blocks[1].block.bases, model.category_blocks[1].block.bases);
   EXPECT_EQ(back.global_mean, model.global_mean);
   EXPECT_EQ(back.training_options, model.training_options);
   EXPECT_EQ(back.data.trials, model.data.trials);
