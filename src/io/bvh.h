@@ -70,7 +70,9 @@ struct MotionClip {
 };
 
 // True when the pose looks like a T-pose: both upper arms and forearms within
-// 20 degrees of horizontal and both elbows nearly straight.
+// 20 degrees of horizontal, both elbows nearly straight (within 25 degrees),
+// and each upper arm pointing outwards (within 45 degrees of the shoulder line
+// seen from above).
 bool IsTPose(const JointPositions& joints);
 
 // Maps every frame through the rig; kAuto drops frame 0 when IsTPose says so.
