@@ -1,0 +1,520 @@
+#include "reconstruct/reconstruct.h"
+
+#include "reconstruct/constrained_lsq.h"
+#include "util/error.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+
+namespace plcr {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Dictionary MakeDictionary(const std::vector<const NodeBlock*>& blocks) {
+  Dictionary d;
+  int total = 0;
+  for (const NodeBlock* b : blocks) total += static_cast<int>(b->bases.cols());
+  d.bases.resize(kPoseDim, total);
+  d.variances.resize(total);
+  d.group_begin.push_back(0);
+  int at = 0;
+  for (size_t g = 0; g < blocks.size(); ++g) {
+    const NodeBlock& b = *blocks[g];
+    d.bases.middleCols(at, b.bases.cols()) = b.bases;
+    d.variances.segment(at, b.bases.cols()) = b.variances;
+    for (Eigen::Index c = 0; c < b.bases.cols(); ++c) d.group_of_basis.push_back(static_cast<int>(g));
+    at += static_cast<int>(b.bases.cols());
+    d.group_begin.push_back(at);
+  }
+  return d;
+}
+
+// The fixed data of one call: observed joints, weights, the centred target.
+struct Frame {
+  std::vector<int> joints;      // observed joints
+  Eigen::VectorXd sqrt_weight;  // per observed joint
+  double total_weight = 0;
+  Eigen::VectorXd target;       // c(p): sqrt-weighted, weighted-centred 2D points (2L)
+  double target_norm = 0;
+};
+
+// c(M x): the projection of a 54-vector, weighted-centred and sqrt-weighted,
+// over the observed joints. This is what the residual is made of once T is
+// solved for (T = weighted mean), so T never appears explicitly.
+void ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const double* pose, double* out) {
+  const int n = static_cast<int>(f.joints.size());
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  Eigen::Matrix<double, 2, kNumJoints> q;
+  for (int i = 0; i < n; ++i) {
+    const int l = f.joints[i];
+    q.col(i) = m * Eigen::Map<const Eigen::Vector3d>(pose + 3 * l);
+    mean += f.sqrt_weight[i] * f.sqrt_weight[i] * q.col(i);
+  }
+  mean /= f.total_weight;
+  for (int i = 0; i < n; ++i) {
+    out[2 * i] = f.sqrt_weight[i] * (q(0, i) - mean[0]);
+    out[2 * i + 1] = f.sqrt_weight[i] * (q(1, i) - mean[1]);
+  }
+}
+
+Eigen::VectorXd ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const PoseVector& pose) {
+  Eigen::VectorXd out(2 * f.joints.size());
+  ProjectCentred(f, m, pose.data(), out.data());
+  return out;
+}
+
+// Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2.
+Eigen::VectorXd SolveRidge(const Eigen::MatrixXd& a, const Eigen::VectorXd& y, const Eigen::VectorXd& prior,
+                           double* objective = nullptr) {
+  Eigen::MatrixXd normal = a.transpose() * a;
+  normal.diagonal() += prior;
+  // A tiny ridge keeps a rank-deficient system solvable (a basis that projects to ~0).
+  normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+  const Eigen::VectorXd w = normal.ldlt().solve(a.transpose() * y);
+  if (objective) *objective = (a * w - y).squaredNorm() + (prior.array() * w.array().square()).sum();
+  return w;
+}
+
+struct Solver {
+  const ReconstructOptions& options;
+  const ReconstructionModel& model;
+  const Observation& observation;
+  const Frame& frame;
+  const Dictionary& dictionary;
+  double prior_scale2 = 0;  // beta * s0^2
+
+  Eigen::VectorXd PriorOf(const std::vector<int>& bases) const {
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bases.size()));
+    if (options.prior_weight > 0)
+      for (size_t k = 0; k < bases.size(); ++k)
+        p[k] = prior_scale2 / std::max(dictionary.variances[bases[k]], 1e-12);
+    return p;
+  }
+
+  // Score of one node's block at a camera (Eq. 3), lower is better.
+  double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y) const {
+    const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
+    Eigen::MatrixXd a(y.size(), end - begin);
+    std::vector<int> bases;
+    for (int j = begin; j < end; ++j) {
+      ProjectCentred(frame, m, dictionary.bases.col(j).data(), a.col(j - begin).data());
+      bases.push_back(j);
+    }
+    const Eigen::VectorXd prior = PriorOf(bases);
+    double objective = 0;
+    SolveRidge(a, y, prior, &objective);
+    if (options.anchor_score == AnchorScore::kReprojection) return objective;
+    // Gaussian marginal likelihood (negative log, up to constants).
+    const double s2 = prior_scale2;
+    Eigen::MatrixXd k = Eigen::MatrixXd::Identity(a.cols(), a.cols());
+    const Eigen::VectorXd root_var = prior.cwiseInverse().cwiseSqrt() * std::sqrt(s2);  // sqrt(var_j)
+    k += root_var.asDiagonal() * (a.transpose() * a) * root_var.asDiagonal() / s2;
+    const Eigen::LLT<Eigen::MatrixXd> llt(k);
+    double logdet = 0;
+    for (Eigen::Index i = 0; i < k.rows(); ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
+    return objective / s2 + logdet;
+  }
+
+  int FindAnchor(const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y, const WarmStart* warm,
+                 std::vector<int>* path) const {
+    const PoseModel& pm = model.model();
+    int best = 0;
+    double best_score = kInf;
+    auto consider = [&](int node) {
+      const double s = NodeScore(node, m, y);
+      if (s < best_score) {
+        best_score = s;
+        best = node;
+      }
+      return s;
+    };
+    path->clear();
+    if (warm && warm->anchor_node >= 0 && warm->anchor_node < pm.NumNodes()) {
+      for (int node = 0; node < pm.NumNodes(); ++node)
+        if (model.NodeDistance(node, warm->anchor_node) <= options.locality_max_distance) consider(node);
+      *path = pm.PathFromRoot(best);
+      return best;
+    }
+    if (options.anchor_search == AnchorSearch::kAllNodes) {
+      for (int node = 0; node < pm.NumNodes(); ++node) consider(node);
+      *path = pm.PathFromRoot(best);
+      return best;
+    }
+    int node = 0;
+    consider(0);
+    path->push_back(0);
+    while (!pm.nodes[node].children.empty()) {
+      int next = -1;
+      double next_score = kInf;
+      for (int child : pm.nodes[node].children) {
+        const double s = consider(child);
+        if (s < next_score) {
+          next_score = s;
+          next = child;
+        }
+      }
+      node = next;
+      path->push_back(node);
+    }
+    return best;
+  }
+
+  // Coefficients for the selected bases at camera m.
+  Eigen::VectorXd SolveCoefficients(const Eigen::MatrixXd& a, const Eigen::VectorXd& y,
+                                    const std::vector<int>& bases) const {
+    const Eigen::VectorXd prior = PriorOf(bases);
+    if (!options.limb_constraint) return SolveRidge(a, y, prior);
+    // sum over bones |(B_c - B_p) w + m_c - m_p|^2 = alpha^2.
+    const Eigen::Index k = static_cast<Eigen::Index>(bases.size());
+    Eigen::MatrixXd c = Eigen::MatrixXd::Zero(k, k);
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(k);
+    double e = 0;
+    const PoseVector& mean = model.model().global_mean;
+    for (const Bone& bone : Bones()) {
+      Eigen::MatrixXd delta(3, k);
+      for (Eigen::Index j = 0; j < k; ++j)
+        delta.col(j) = dictionary.bases.col(bases[j]).segment<3>(3 * bone.child) -
+                       dictionary.bases.col(bases[j]).segment<3>(3 * bone.parent);
+      const Eigen::Vector3d mean_delta = mean.segment<3>(3 * bone.child) - mean.segment<3>(3 * bone.parent);
+      c += delta.transpose() * delta;
+      d += delta.transpose() * mean_delta;
+      e += mean_delta.squaredNorm();
+    }
+    Eigen::MatrixXd a_aug = a;
+    Eigen::VectorXd y_aug = y;
+    if (options.prior_weight > 0) {
+      a_aug.conservativeResize(a.rows() + k, k);
+      y_aug.conservativeResize(y.size() + k);
+      a_aug.bottomRows(k) = prior.cwiseSqrt().asDiagonal();
+      y_aug.tail(k).setZero();
+    }
+    Eigen::VectorXd w;
+    if (LeastSquaresOnEllipsoid(a_aug, y_aug, c, d, e, model.sum_squared_bone_length(), &w)) return w;
+    return SolveRidge(a, y, prior);
+  }
+
+  struct Run {
+    ReconstructResult result;
+    double relative_error = kInf;
+  };
+
+  Run Solve(const WeakPerspectiveCamera& initial, const WarmStart* warm) const {
+    Run run;
+    ReconstructResult& r = run.result;
+    WeakPerspectiveCamera camera = initial;
+    const double frozen_scale = initial.scale;
+    const PoseModel& pm = model.model();
+    const PoseVector& mean = pm.global_mean;
+    Eigen::Matrix<double, 2, 3> m = camera.Projection();
+    Eigen::VectorXd y = frame.target - ProjectCentred(frame, m, mean);
+
+    // Candidate bases and their locality penalty.
+    std::vector<double> penalty(dictionary.bases.cols(), 0.0);
+    if (options.method == ReconstructMethod::kPlcr) {
+      r.anchor_node = FindAnchor(m, y, warm, &r.anchor_path);
+      r.anchor_depth = pm.nodes[r.anchor_node].depth;
+      for (int j = 0; j < dictionary.bases.cols(); ++j) {
+        const int dist = model.NodeDistance(dictionary.group_of_basis[j], r.anchor_node);
+        penalty[j] = dist <= options.locality_max_distance
+                         ? options.locality_weight * std::exp(dist / options.locality_sigma)
+                         : kInf;
+      }
+    }
+    std::vector<int> selected;
+    std::vector<char> used(dictionary.bases.cols(), 0);
+    // Orthonormal basis of the selected bases (in 3D): a basis in their span
+    // adds nothing and makes the solves singular (e.g. the mean columns of a
+    // node and of its children are linearly dependent).
+    Eigen::MatrixXd span(kPoseDim, 0);
+    Eigen::VectorXd w;
+    PoseVector pose = mean;
+    Eigen::VectorXd residual = y;  // c(p) - c(M pose)
+    r.termination = "max_bases";
+    Eigen::VectorXd v(y.size());
+    for (int step = 0; step < options.max_bases; ++step) {
+      // Pick the next basis (Eq. 5, or the largest projection for Ramakrishna).
+      int pick = -1;
+      double pick_score = kInf;
+      const double residual_norm = residual.norm();
+      for (int j = 0; j < dictionary.bases.cols(); ++j) {
+        if (used[j] || penalty[j] == kInf) continue;
+        ProjectCentred(frame, m, dictionary.bases.col(j).data(), v.data());
+        const double vn = v.norm();
+        if (vn <= 1e-12) continue;
+        double score;
+        if (options.method == ReconstructMethod::kRamakrishna) {
+          score = -std::abs(v.dot(residual));
+        } else {
+          const double cosine = std::min(1.0, std::abs(v.dot(residual)) / (vn * std::max(residual_norm, 1e-300)));
+          score = std::acos(cosine) + penalty[j];
+        }
+        if (score < pick_score) {
+          pick_score = score;
+          pick = j;
+        }
+      }
+      if (pick < 0) {
+        r.termination = "no_more_bases";
+        break;
+      }
+      used[pick] = 1;
+      Eigen::VectorXd fresh = dictionary.bases.col(pick);
+      if (span.cols() > 0) fresh -= span * (span.transpose() * fresh);
+      if (fresh.norm() < 1e-6) {
+        --step;  // dependent: skip it and pick again
+        continue;
+      }
+      span.conservativeResize(Eigen::NoChange, span.cols() + 1);
+      span.col(span.cols() - 1) = fresh.normalized();
+      selected.push_back(pick);
+      // Alternate coefficients and camera.
+      Eigen::VectorXd previous = frame.target - residual;
+      for (int it = 0; it < options.inner_iterations; ++it) {
+        ++r.iterations;
+        Eigen::MatrixXd a(y.size(), selected.size());
+        for (size_t k = 0; k < selected.size(); ++k)
+          ProjectCentred(frame, m, dictionary.bases.col(selected[k]).data(), a.col(k).data());
+        y = frame.target - ProjectCentred(frame, m, mean);
+        w = SolveCoefficients(a, y, selected);
+        pose = mean;
+        for (size_t k = 0; k < selected.size(); ++k) pose += w[k] * dictionary.bases.col(selected[k]);
+        WeakPerspectiveCamera refit;
+        const JointPositions joints = ToJointPositions(pose);
+        const bool ok = !options.refine_camera ? false
+                        : options.freeze_scale ? FitCameraFixedScale(joints, observation, frozen_scale, &refit)
+                                               : FitCamera(joints, observation, &refit);
+        if (ok) {
+          camera = refit;
+          m = camera.Projection();
+        }
+        const Eigen::VectorXd projected = ProjectCentred(frame, m, pose);
+        residual = frame.target - projected;
+        const double change = (projected - previous).norm() / frame.target_norm;
+        previous = projected;
+        if (change < options.inner_tolerance) break;
+      }
+      if (residual.norm() / frame.target_norm < options.tolerance) {
+        r.termination = "tolerance";
+        break;
+      }
+    }
+    // Final T for the final pose and camera.
+    const JointPositions joints = ToJointPositions(pose);
+    Eigen::Vector2d mean2 = Eigen::Vector2d::Zero(), mean_proj = Eigen::Vector2d::Zero();
+    for (size_t i = 0; i < frame.joints.size(); ++i) {
+      const double wi = frame.sqrt_weight[i] * frame.sqrt_weight[i];
+      mean2 += wi * observation.keypoints_in_image.col(frame.joints[i]);
+      mean_proj += wi * (m * joints.col(frame.joints[i]));
+    }
+    camera.translation = (mean2 - mean_proj) / frame.total_weight;
+    r.success = true;
+    r.joints_in_model = joints;
+    r.camera = camera;
+    r.selected_bases = selected;
+    for (int j : selected) r.selected_nodes.push_back(dictionary.group_of_basis[j]);
+    r.coefficients = w;
+    run.relative_error = residual.norm() / frame.target_norm;
+    r.relative_error = run.relative_error;
+    r.reprojection_rmse = residual.norm() / std::sqrt(frame.total_weight);
+    return run;
+  }
+};
+
+void Fail(ReconstructResult* result, const std::string& why) {
+  *result = ReconstructResult{};
+  result->success = false;
+  result->termination = why;
+  result->joints_in_model.setConstant(std::numeric_limits<double>::quiet_NaN());
+}
+
+}  // namespace
+
+bool ReconstructOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (max_bases < 1) return fail(fmt::format("max_bases (E) must be >= 1, got {}", max_bases));
+  if (!(locality_weight >= 0)) return fail(fmt::format("locality_weight (lambda) must be >= 0, got {}", locality_weight));
+  if (!(locality_sigma > 0)) return fail(fmt::format("locality_sigma must be > 0, got {}", locality_sigma));
+  if (locality_max_distance < 0) return fail(fmt::format("locality_max_distance (d_M) must be >= 0, got {}", locality_max_distance));
+  if (!(tolerance >= 0)) return fail(fmt::format("tolerance (tau) must be >= 0, got {}", tolerance));
+  if (inner_iterations < 1) return fail(fmt::format("inner_iterations must be >= 1, got {}", inner_iterations));
+  if (!(inner_tolerance >= 0)) return fail("inner_tolerance must be >= 0");
+  if (!(prior_weight >= 0)) return fail(fmt::format("prior_weight must be >= 0, got {}", prior_weight));
+  if (anchor_score == AnchorScore::kMarginalLikelihood && !(prior_weight > 0))
+    return fail("the marginal-likelihood anchor score needs prior_weight > 0");
+  if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
+    return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
+  return true;
+}
+
+std::vector<std::string> KnownMethodNames() {
+  return {"plcr", "plcr_lambda_<v>", "sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "plcr_prior",
+          "default"};
+}
+
+std::string DefaultMethodName() { return "plcr_prior"; }
+
+bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* o) {
+  *o = ReconstructOptions{};
+  if (name == "default") return ReconstructOptionsForMethod(DefaultMethodName(), o);
+  if (name == "plcr") return true;  // the paper as plcr-spec.md reads it
+  if (name.rfind("plcr_lambda_", 0) == 0) {
+    const std::string value = name.substr(12);
+    char* end = nullptr;
+    const double lambda = std::strtod(value.c_str(), &end);
+    if (value.empty() || *end != '\0' || !(lambda >= 0)) return false;
+    o->locality_weight = lambda;
+    return true;
+  }
+  if (name == "sparse") {
+    o->method = ReconstructMethod::kSparse;
+    o->locality_weight = 0;
+    return true;
+  }
+  if (name == "ramakrishna" || name == "ramakrishna_2cam") {
+    o->method = ReconstructMethod::kRamakrishna;
+    o->max_bases = 15;
+    o->limb_constraint = true;
+    o->freeze_scale = false;
+    o->two_candidate_camera = name == "ramakrishna_2cam";
+    return true;
+  }
+  // The second round of plcr-spec.md: coefficient prior, two-candidate camera.
+  if (name == "sparse_prior") {
+    o->method = ReconstructMethod::kSparse;
+    o->locality_weight = 0;
+    o->prior_weight = 30;
+    o->two_candidate_camera = true;
+    o->freeze_scale = false;
+    return true;
+  }
+  if (name == "plcr_prior") {
+    o->prior_weight = 30;
+    o->two_candidate_camera = true;
+    o->freeze_scale = false;
+    o->anchor_search = AnchorSearch::kAllNodes;
+    o->anchor_score = AnchorScore::kMarginalLikelihood;
+    o->locality_sigma = 3;
+    o->locality_max_distance = 3;
+    return true;
+  }
+  return false;
+}
+
+ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(model)) {
+  std::vector<const NodeBlock*> blocks;
+  for (const NodeBlock& b : model_.blocks) blocks.push_back(&b);
+  tree_ = MakeDictionary(blocks);
+  blocks.clear();
+  for (const CategoryBlock& c : model_.category_blocks) blocks.push_back(&c.block);
+  if (!blocks.empty()) categories_ = MakeDictionary(blocks);
+  const int m = model_.NumNodes();
+  distance_.resize(static_cast<size_t>(m) * m);
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b) distance_[a * m + b] = model_.NodeDistance(a, b);
+  sum_squared_bone_length_ = model_.skeleton.SumSquaredBoneLength();
+}
+
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
+                 ReconstructResult* result, const WarmStart* warm_start) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("reconstruct options", why);
+  Frame frame;
+  for (int l = 0; l < kNumJoints; ++l) {
+    const double w = observation.weights[l];
+    if (!(w > 0)) continue;
+    if (!std::isfinite(w) || !observation.keypoints_in_image.col(l).allFinite()) {
+      Fail(result, "non_finite_input");
+      return false;
+    }
+    frame.joints.push_back(l);
+  }
+  if (static_cast<int>(frame.joints.size()) < options.min_observed_joints) {
+    Fail(result, "too_few_joints");
+    return false;
+  }
+  const int n = static_cast<int>(frame.joints.size());
+  frame.sqrt_weight.resize(n);
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (int i = 0; i < n; ++i) {
+    const double w = observation.weights[frame.joints[i]];
+    frame.sqrt_weight[i] = std::sqrt(w);
+    frame.total_weight += w;
+    mean += w * observation.keypoints_in_image.col(frame.joints[i]);
+  }
+  mean /= frame.total_weight;
+  frame.target.resize(2 * n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d p = observation.keypoints_in_image.col(frame.joints[i]) - mean;
+    frame.target[2 * i] = frame.sqrt_weight[i] * p.x();
+    frame.target[2 * i + 1] = frame.sqrt_weight[i] * p.y();
+  }
+  frame.target_norm = frame.target.norm();
+  // Points that do not span a plane cannot fix a camera.
+  {
+    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d t(frame.target[2 * i], frame.target[2 * i + 1]);
+      scatter += t * t.transpose();
+    }
+    const double trace = scatter.trace();
+    if (!(trace > 0) || scatter.determinant() <= 1e-10 * trace * trace) {
+      Fail(result, "degenerate_points");
+      return false;
+    }
+  }
+
+  const bool tree = options.method != ReconstructMethod::kRamakrishna;
+  const Dictionary& dictionary = tree ? model.tree_dictionary() : model.category_dictionary();
+  if (dictionary.bases.cols() == 0) throw InputError("model", "has no per-category blocks for the ramakrishna method");
+
+  // Initial camera(s): fitted to the mean pose on the torso (Algorithm 1, step 2).
+  const JointPositions mean_joints = ToJointPositions(model.model().global_mean);
+  std::vector<WeakPerspectiveCamera> cameras;
+  if (warm_start) {
+    cameras.push_back(warm_start->camera);
+  } else {
+    std::array<WeakPerspectiveCamera, 2> candidates;
+    const int count = options.two_candidate_camera
+                          ? PlanarCameraCandidates(mean_joints, observation, TorsoJoints(), &candidates)
+                          : 0;
+    for (int k = 0; k < count; ++k) cameras.push_back(candidates[k]);
+    if (cameras.empty()) {
+      Observation torso = observation;
+      torso.weights.setZero();
+      for (int j : TorsoJoints()) torso.weights[j] = observation.weights[j];
+      WeakPerspectiveCamera camera;
+      if (FitCamera(mean_joints, torso, &camera) || FitCamera(mean_joints, observation, &camera))
+        cameras.push_back(camera);
+    }
+  }
+  if (cameras.empty()) {
+    Fail(result, "no_camera");
+    return false;
+  }
+  Solver solver{options, model, observation, frame, dictionary};
+  Solver::Run best;
+  for (size_t k = 0; k < cameras.size(); ++k) {
+    solver.prior_scale2 = options.prior_weight * cameras[k].scale * cameras[k].scale;
+    Solver::Run run = solver.Solve(cameras[k], warm_start);
+    run.result.camera_candidate = static_cast<int>(k);
+    if (k == 0 || run.relative_error < best.relative_error) best = std::move(run);
+  }
+  *result = std::move(best.result);
+  if (!result->joints_in_model.allFinite() || !std::isfinite(result->camera.scale)) {
+    Fail(result, "degenerate_points");
+    return false;
+  }
+  return true;
+}
+
+}  // namespace plcr

@@ -1,0 +1,113 @@
+// 3D pose and camera from the 2D joints of one frame (paper Sec. 3.3-3.4):
+// anchor search in the pose tree, then projected matching pursuit (PMP) with
+// the locality adaptor (Eq. 5). Also the baselines: `sparse` (the same
+// dictionary without locality) and `ramakrishna` (per-action-class PCA
+// dictionary, largest-projection selection, limb-length constraint).
+// Thread safe: a ReconstructionModel is read-only; every call has its own scratch.
+#pragma once
+
+#include "model/pose_model.h"
+#include "reconstruct/camera.h"
+
+#include <Eigen/Core>
+
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace plcr {
+
+enum class ReconstructMethod { kPlcr, kSparse, kRamakrishna };
+enum class AnchorSearch { kTopDown, kAllNodes };
+enum class AnchorScore { kReprojection, kMarginalLikelihood };
+
+struct ReconstructOptions {
+  ReconstructMethod method = ReconstructMethod::kPlcr;
+  int max_bases = 10;               // E: sparsity
+  double locality_weight = 0.2;     // lambda of Eq. 5
+  double locality_sigma = 1.0;      // sigma of the locality adaptor
+  int locality_max_distance = 2;    // d_M (tree edges); bases farther from the anchor are never picked
+  // Stop adding bases when the RMS reprojection error, relative to the 2D
+  // pose's RMS radius, falls below this (tau).
+  double tolerance = 1e-3;
+  int inner_iterations = 30;        // camera / coefficient alternations per added basis
+  double inner_tolerance = 1e-5;    // ...until the 2D change (relative RMS) is below this
+  AnchorSearch anchor_search = AnchorSearch::kTopDown;
+  AnchorScore anchor_score = AnchorScore::kReprojection;
+  // Gaussian prior on the coefficients, beta: beta s0^2 sum_j w_j^2 / var_j
+  // (s0 = the initial camera's scale); 0 = none (the paper).
+  double prior_weight = 0.0;
+  bool two_candidate_camera = false;  // run from both torso-plane cameras, keep the better fit
+  bool freeze_scale = true;           // keep the initial camera's scale (else refit it)
+  bool refine_camera = true;          // false: keep the initial (e.g. a known) camera throughout
+  bool limb_constraint = false;       // sum of squared bone lengths = the skeleton's
+  int min_observed_joints = 5;
+
+  bool Check(std::string* error) const;
+};
+
+// Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...).
+// Returns false for an unknown name.
+bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
+std::vector<std::string> KnownMethodNames();
+// The product's default method name.
+std::string DefaultMethodName();
+
+// Warm start from the previous frame of a track.
+struct WarmStart {
+  int anchor_node = -1;
+  WeakPerspectiveCamera camera;
+};
+
+struct ReconstructResult {
+  bool success = false;
+  // "tolerance", "max_bases", "no_more_bases" on success; "too_few_joints",
+  // "non_finite_input", "degenerate_points", "no_camera" on failure.
+  std::string termination;
+  JointPositions joints_in_model = JointPositions::Zero();  // NaN when !success
+  WeakPerspectiveCamera camera;
+  std::vector<int> selected_bases;  // indices into the dictionary used
+  std::vector<int> selected_nodes;  // tree node (or category index) of each
+  Eigen::VectorXd coefficients;
+  int anchor_node = -1;
+  int anchor_depth = -1;
+  std::vector<int> anchor_path;     // nodes examined top-down (the path), root first
+  double reprojection_rmse = std::numeric_limits<double>::quiet_NaN();  // pixels, over observed joints
+  double relative_error = std::numeric_limits<double>::quiet_NaN();     // rmse / 2D RMS radius
+  int iterations = 0;               // inner iterations in all
+  int camera_candidate = 0;         // which initial camera won
+};
+
+// A dictionary: bases as columns, with the node (or category) of each.
+struct Dictionary {
+  Eigen::MatrixXd bases;              // 54 x D
+  Eigen::VectorXd variances;          // D
+  std::vector<int> group_of_basis;    // node or category of each basis
+  std::vector<int> group_begin;       // per group: first basis; group_begin[g+1] the end
+  int NumGroups() const { return static_cast<int>(group_begin.size()) - 1; }
+};
+
+// A model prepared for reconstruction (read-only, share it between threads).
+class ReconstructionModel {
+ public:
+  explicit ReconstructionModel(PoseModel model);
+  const PoseModel& model() const { return model_; }
+  const Dictionary& tree_dictionary() const { return tree_; }
+  const Dictionary& category_dictionary() const { return categories_; }
+  int NodeDistance(int a, int b) const { return distance_[a * model_.NumNodes() + b]; }
+  double sum_squared_bone_length() const { return sum_squared_bone_length_; }
+
+ private:
+  PoseModel model_;
+  Dictionary tree_;
+  Dictionary categories_;
+  std::vector<int> distance_;
+  double sum_squared_bone_length_ = 0;
+};
+
+// Returns result->success. A frame that cannot be reconstructed is not an
+// exception: result->termination says why and the pose is NaN.
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
+                 ReconstructResult* result, const WarmStart* warm_start = nullptr);
+
+}  // namespace plcr
