@@ -17,6 +17,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
 
 # Every .cc under src/ except the executable's main goes into the one library.
 file(GLOB_RECURSE PLCR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cc)
@@ -25,7 +26,7 @@ add_library(plcr_core STATIC ${PLCR_CORE_SOURCES})
 add_library(plcr::core ALIAS plcr_core)
 target_include_directories(plcr_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(plcr_core PUBLIC Eigen3::Eigen CLI11::CLI11 nlohmann_json::nlohmann_json
-                                       fmt::fmt Threads::Threads)
+                                       fmt::fmt Threads::Threads TBB::tbb)
 target_compile_options(plcr_core PRIVATE -Wall -Wextra)
 target_compile_definitions(plcr_core PUBLIC PLCR_VERSION="${PROJECT_VERSION}"
                            PLCR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

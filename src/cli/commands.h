@@ -15,6 +15,7 @@ namespace plcr {
 using CommandRunner = std::function<int()>;
 CommandRunner AddTrainCommand(CLI::App& app);
 CommandRunner AddModelCommand(CLI::App& app);
+CommandRunner AddEvalCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::string data_dir;

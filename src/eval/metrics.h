@@ -1,0 +1,24 @@
+// The paper's error measures (Sec. 4): similarity Procrustes alignment,
+// per-joint errors normalized by the chest-waist distance, the max-joint pose
+// error and the reconstruction rate. Eigen only.
+#pragma once
+
+#include "skeleton/skeleton.h"
+
+#include <Eigen/Core>
+
+namespace plcr {
+
+// Aligns `source` to `target` by the similarity (proper rotation, uniform
+// scale, translation) minimizing the sum of squared joint distances (Umeyama).
+JointPositions AlignSimilarity(const JointPositions& source, const JointPositions& target);
+
+struct PoseError {
+  Eigen::Matrix<double, kNumJoints, 1> per_joint;  // |aligned - truth| / chest-waist(truth)
+  double max_joint = 0;   // the paper's (normalized) reconstruction error
+  double mean_joint = 0;  // mean per-joint error, same normalization
+};
+
+PoseError EvaluatePose(const JointPositions& reconstruction, const JointPositions& truth);
+
+}  // namespace plcr

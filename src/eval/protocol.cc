@@ -1,0 +1,523 @@
+#include "eval/protocol.h"
+
+#include "eval/metrics.h"
+#include "util/error.h"
+#include "util/timer.h"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <random>
+#include <set>
+#include <thread>
+
+namespace plcr {
+namespace {
+
+uint64_t SplitMix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+std::string NoiseKey(double k) { return fmt::format("{}", k); }
+
+double StandingHeight(const SkeletonNormalizer& s) {
+  const auto& l = s.mean_bone_length();
+  // ankle -> knee -> hip, waist -> spine -> chest -> neck -> head -> head_top.
+  return l[kRAnkle - 1] + l[kRKnee - 1] + l[kSpine - 1] + l[kChest - 1] + l[kNeck - 1] + l[kHead - 1] +
+         l[kHeadTop - 1];
+}
+
+double Median(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t at = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + at, v.end());
+  return v[at];
+}
+
+}  // namespace
+
+bool EvalOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (stride < 1) return fail(fmt::format("--stride must be >= 1, got {}", stride));
+  if (max_poses_per_round < 0) return fail("--max-poses-per-round must be >= 0");
+  if (threads < 0) return fail("--threads must be >= 0");
+  for (double k : noise)
+    if (!(k >= 0 && k <= 1)) return fail(fmt::format("--noise levels must be in [0, 1], got {}", k));
+  for (double l : lambdas)
+    if (!(l >= 0)) return fail(fmt::format("--lambdas must be >= 0, got {}", l));
+  if (!(subject_height_px > 0)) return fail("subject_height_px must be > 0");
+  for (const std::string& m : EffectiveMethods()) {
+    ReconstructOptions o;
+    if (!ReconstructOptionsForMethod(m, &o))
+      return fail(fmt::format("--methods: unknown method '{}' (known: {})", m, fmt::join(KnownMethodNames(), ", ")));
+  }
+  for (const std::string& m : EffectiveNoiseMethods()) {
+    ReconstructOptions o;
+    if (!ReconstructOptionsForMethod(m, &o)) return fail(fmt::format("--noise-methods: unknown method '{}'", m));
+  }
+  std::string train_error;
+  if (!train.Check(&train_error)) return fail("training options: " + train_error);
+  return true;
+}
+
+std::vector<std::string> EvalOptions::EffectiveMethods() const {
+  if (!methods.empty()) return methods;
+  std::vector<std::string> m;
+  for (double l : lambdas) m.push_back(fmt::format("plcr_lambda_{}", l));
+  for (const char* name : {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "plcr_prior"}) m.push_back(name);
+  m.push_back("default");
+  return m;
+}
+
+std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
+  if (!noise_methods.empty()) return noise_methods;
+  return {"default", "sparse_prior", "ramakrishna"};
+}
+
+WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale) {
+  std::mt19937_64 rng(SplitMix(seed * 0x100000001B3ULL ^ SplitMix(static_cast<uint64_t>(round) << 32 | index)));
+  std::uniform_real_distribution<double> azimuth_dist(0.0, 2 * M_PI);
+  std::normal_distribution<double> elevation_dist(10.0, 10.0), roll_dist(0.0, 5.0), centre_dist(0.0, 20.0);
+  const double az = azimuth_dist(rng), el = elevation_dist(rng) * M_PI / 180, roll = roll_dist(rng) * M_PI / 180;
+  // From the subject towards the camera, y up; the camera looks back along -u.
+  const Eigen::Vector3d u(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
+  const Eigen::Vector3d forward = -u;
+  Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();
+  Eigen::Vector3d down = forward.cross(right);
+  const Eigen::Vector3d r2 = std::cos(roll) * right + std::sin(roll) * down;
+  const Eigen::Vector3d d2 = -std::sin(roll) * right + std::cos(roll) * down;
+  WeakPerspectiveCamera camera;
+  camera.rotation.row(0) = r2;
+  camera.rotation.row(1) = d2;
+  camera.rotation.row(2) = forward;
+  camera.scale = scale;
+  camera.translation = Eigen::Vector2d(320 + centre_dist(rng), 240 + centre_dist(rng));
+  return camera;
+}
+
+std::vector<int> NearestSubspacePath(const PoseModel& model, const PoseVector& pose) {
+  std::vector<int> path = {0};
+  int node = 0;
+  while (!model.nodes[node].children.empty()) {
+    int best = -1;
+    double best_distance = std::numeric_limits<double>::infinity();
+    for (int child : model.nodes[node].children) {
+      const NodeBlock& b = model.blocks[child];
+      const int skip = b.has_mean_column ? 1 : 0;
+      const Eigen::MatrixXd pcs = b.bases.rightCols(b.bases.cols() - skip);
+      const Eigen::VectorXd offset = pose - b.node_mean;
+      const double distance = (offset - pcs * (pcs.transpose() * offset)).squaredNorm();
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = child;
+      }
+    }
+    node = best;
+    path.push_back(node);
+  }
+  return path;
+}
+
+CategoryFigures EvalReport::Figures(const std::string& method, const std::string& category) const {
+  return NoiseFigures(method, "", category);
+}
+
+CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::string& k,
+                                         const std::string& category) const {
+  CategoryFigures f;
+  const std::vector<ErrorSums>* sums = nullptr;
+  if (k.empty()) {
+    auto it = by_round.find(method);
+    if (it == by_round.end()) return f;
+    sums = &it->second;
+  } else {
+    auto it = noise_by_round.find(method);
+    if (it == noise_by_round.end() || !it->second.count(k)) return f;
+    sums = &it->second.at(k);
+  }
+  if (category == "pooled") {
+    ErrorSums total;
+    for (const ErrorSums& s : *sums) {
+      total.error_sum += s.error_sum;
+      total.mean_joint_sum += s.mean_joint_sum;
+      total.hits += s.hits;
+      total.poses += s.poses;
+      total.failures += s.failures;
+    }
+    if (total.poses == 0) return f;
+    return {total.error_sum / total.poses, static_cast<double>(total.hits) / total.poses,
+            total.mean_joint_sum / total.poses, total.poses, total.failures};
+  }
+  if (category == "all") {
+    int n = 0;
+    for (const std::string& c : EvalCategories()) {
+      const CategoryFigures cf = NoiseFigures(method, k, c);
+      if (cf.poses == 0) continue;
+      f.rec_error += cf.rec_error;
+      f.rec_rate += cf.rec_rate;
+      f.mpjpe += cf.mpjpe;
+      f.poses += cf.poses;
+      f.failures += cf.failures;
+      ++n;
+    }
+    if (n > 0) {
+      f.rec_error /= n;
+      f.rec_rate /= n;
+      f.mpjpe /= n;
+    }
+    return f;
+  }
+  int n = 0;
+  for (size_t r = 0; r < rounds.size(); ++r) {
+    const ErrorSums& s = (*sums)[r];
+    if (rounds[r].category != category || s.poses == 0) continue;
+    f.rec_error += s.error_sum / s.poses;
+    f.rec_rate += static_cast<double>(s.hits) / s.poses;
+    f.mpjpe += s.mean_joint_sum / s.poses;
+    f.poses += s.poses;
+    f.failures += s.failures;
+    ++n;
+  }
+  if (n > 0) {
+    f.rec_error /= n;
+    f.rec_rate /= n;
+    f.mpjpe /= n;
+  }
+  return f;
+}
+
+EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, const EvalProgress& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("eval", why);
+  Timer total_timer;
+  EvalReport report;
+  report.options = options;
+  report.methods = options.EffectiveMethods();
+  report.noise_methods = options.EffectiveNoiseMethods();
+  std::vector<ReconstructOptions> method_options(report.methods.size()), noise_options(report.noise_methods.size());
+  for (size_t m = 0; m < report.methods.size(); ++m) ReconstructOptionsForMethod(report.methods[m], &method_options[m]);
+  for (size_t m = 0; m < report.noise_methods.size(); ++m)
+    ReconstructOptionsForMethod(report.noise_methods[m], &noise_options[m]);
+  // Anchor statistics come from the default method when it uses the tree's anchor.
+  ReconstructOptions default_options;
+  ReconstructOptionsForMethod("default", &default_options);
+  report.anchor_method = default_options.method == ReconstructMethod::kPlcr ? DefaultMethodName() : "plcr_lambda_0.2";
+  int anchor_slot = -1;
+  for (size_t m = 0; m < report.methods.size(); ++m) {
+    ReconstructOptions o;
+    ReconstructOptionsForMethod(report.methods[m], &o);
+    if (report.methods[m] == report.anchor_method ||
+        (report.methods[m] == "default" && report.anchor_method == DefaultMethodName()))
+      anchor_slot = static_cast<int>(m);
+  }
+
+  // Rounds: (category, subject) for the four, one more for climbing.
+  std::vector<std::pair<std::string, std::string>> round_keys;
+  std::set<std::pair<std::string, std::string>> seen;
+  for (const DatasetTrial& t : dataset.trials) {
+    const std::string& c = t.entry.category;
+    if (std::find(EvalCategories().begin(), EvalCategories().end(), c) == EvalCategories().end()) continue;
+    const std::pair<std::string, std::string> key = {c, c == "climbing" ? "" : t.entry.subject};
+    if (seen.insert(key).second) round_keys.push_back(key);
+  }
+  std::stable_sort(round_keys.begin(), round_keys.end(), [](const auto& a, const auto& b) {
+    const auto ia = std::find(EvalCategories().begin(), EvalCategories().end(), a.first);
+    const auto ib = std::find(EvalCategories().begin(), EvalCategories().end(), b.first);
+    return ia != ib ? ia < ib : a.second < b.second;
+  });
+  if (round_keys.empty()) throw InputError("eval", "the data has no trials of the five categories");
+
+  const int threads = options.threads > 0 ? options.threads
+                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  for (const std::string& m : report.methods) {
+    report.by_round[m].assign(round_keys.size(), ErrorSums{});
+    report.per_joint_sum[m].fill(0.0);
+  }
+  for (const std::string& m : report.noise_methods)
+    for (double k : options.noise)
+      if (k > 0) report.noise_by_round[m][NoiseKey(k)].assign(round_keys.size(), ErrorSums{});
+  std::mutex merge_mutex;
+
+  for (size_t r = 0; r < round_keys.size(); ++r) {
+    const auto& [category, subject] = round_keys[r];
+    EvalRound round{category, subject};
+    std::vector<JointPositions> train, test;
+    std::vector<std::string> train_categories;
+    for (const DatasetTrial& t : dataset.trials) {
+      const std::string& c = t.entry.category;
+      const bool is_test = c == category && (category == "climbing" || t.entry.subject == subject);
+      const bool trainable = c != "climbing" &&
+                             std::find(EvalCategories().begin(), EvalCategories().end(), c) != EvalCategories().end();
+      if (is_test)
+        test.insert(test.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
+      else if (trainable) {
+        train.insert(train.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
+        train_categories.insert(train_categories.end(), t.clip.joints_in_world.size(), c);
+      }
+    }
+    if (options.max_poses_per_round > 0 && static_cast<int>(test.size()) > options.max_poses_per_round) {
+      std::vector<JointPositions> subset;
+      for (int i = 0; i < options.max_poses_per_round; ++i)
+        subset.push_back(test[static_cast<size_t>(i) * test.size() / options.max_poses_per_round]);
+      test = std::move(subset);
+    }
+    round.train_poses = static_cast<int>(train.size());
+    round.test_poses = static_cast<int>(test.size());
+    Timer train_timer;
+    TrainOptions train_options = options.train;
+    train_options.threads = threads;
+    const ReconstructionModel model(TrainModel(train, train_options, nullptr, nullptr, train_categories));
+    round.train_seconds = train_timer.Seconds();
+    const double scale = options.subject_height_px / StandingHeight(model.model().skeleton);
+    const JointPositions fallback = ToJointPositions(model.model().global_mean);
+
+    Timer test_timer;
+    tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(test.size()), 4), [&](const tbb::blocked_range<int>& range) {
+      std::map<std::string, ErrorSums> local;
+      std::map<std::string, std::map<std::string, ErrorSums>> local_noise;
+      std::map<std::string, std::array<double, kNumJoints>> local_joint;
+      std::map<std::string, std::vector<double>> local_time;
+      std::map<int, int> local_depth, local_distance;
+      for (int i = range.begin(); i < range.end(); ++i) {
+        const JointPositions& truth = test[i];
+        WeakPerspectiveCamera camera = ProtocolCamera(options.seed, static_cast<int>(r), i, scale);
+        const Eigen::Vector3d centroid = truth.rowwise().mean();
+        camera.translation -= camera.Projection() * centroid;
+        Observation clean;
+        clean.keypoints_in_image = camera.Project(truth);
+        auto run = [&](const ReconstructOptions& o, const Observation& obs, double* seconds, ReconstructResult* res) {
+          const auto start = std::chrono::steady_clock::now();
+          const bool ok = Reconstruct(o, model, obs, res);
+          *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          const PoseError e = EvaluatePose(ok ? res->joints_in_model : fallback, truth);
+          return std::make_pair(e, !ok);
+        };
+        std::map<std::string, PoseError> clean_errors;
+        for (size_t m = 0; m < report.methods.size(); ++m) {
+          const std::string& name = report.methods[m];
+          ReconstructResult res;
+          double seconds = 0;
+          const auto [e, failed] = run(method_options[m], clean, &seconds, &res);
+          local[name].Add(e.max_joint, e.mean_joint, e.max_joint < options.threshold, failed);
+          auto& joint_sum = local_joint.try_emplace(name, std::array<double, kNumJoints>{}).first->second;
+          for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
+          local_time[name].push_back(seconds * 1e6);
+          clean_errors[name] = e;
+          if (static_cast<int>(m) == anchor_slot && res.success && res.anchor_node >= 0) {
+            ++local_depth[res.anchor_depth];
+            const std::vector<int> path =
+                NearestSubspacePath(model.model(), PrepareTrainingPose(model.model().skeleton, truth));
+            int distance = 1 << 20;
+            for (int node : path) distance = std::min(distance, model.NodeDistance(res.anchor_node, node));
+            ++local_distance[distance];
+          }
+        }
+        // Noise levels: k = 0 is the clean run above.
+        double min_x = clean.keypoints_in_image.row(0).minCoeff(), max_x = clean.keypoints_in_image.row(0).maxCoeff();
+        for (size_t kn = 0; kn < options.noise.size(); ++kn) {
+          const double k = options.noise[kn];
+          if (k <= 0) continue;
+          std::mt19937_64 rng(SplitMix(options.seed ^ SplitMix((r << 40) ^ (static_cast<uint64_t>(i) << 8) ^ kn)));
+          std::normal_distribution<double> normal(0.0, k * (max_x - min_x));
+          Observation noisy = clean;
+          for (int l = 0; l < kNumJoints; ++l) noisy.keypoints_in_image.col(l) += Eigen::Vector2d(normal(rng), normal(rng));
+          for (size_t m = 0; m < report.noise_methods.size(); ++m) {
+            ReconstructResult res;
+            double seconds = 0;
+            const auto [e, failed] = run(noise_options[m], noisy, &seconds, &res);
+            local_noise[report.noise_methods[m]][NoiseKey(k)].Add(e.max_joint, e.mean_joint,
+                                                                   e.max_joint < options.threshold, failed);
+          }
+        }
+      }
+      std::lock_guard<std::mutex> lock(merge_mutex);
+      auto merge = [](ErrorSums& into, const ErrorSums& from) {
+        into.error_sum += from.error_sum;
+        into.mean_joint_sum += from.mean_joint_sum;
+        into.hits += from.hits;
+        into.poses += from.poses;
+        into.failures += from.failures;
+      };
+      for (const auto& [m, s] : local) merge(report.by_round[m][r], s);
+      for (const auto& [m, levels] : local_noise)
+        for (const auto& [k, s] : levels) merge(report.noise_by_round[m][k][r], s);
+      for (const auto& [m, joints] : local_joint)
+        for (int l = 0; l < kNumJoints; ++l) report.per_joint_sum[m][l] += joints[l];
+      for (auto& [m, t] : local_time) report.timing_us[m].insert(report.timing_us[m].end(), t.begin(), t.end());
+      for (const auto& [d, c] : local_depth) report.anchor_depth_count[d] += c;
+      for (const auto& [d, c] : local_distance) report.node_path_distance_count[d] += c;
+    });
+    report.rounds.push_back(round);
+    report.test_poses += round.test_poses;
+    if (progress) {
+      const std::string head = report.methods.back();
+      const ErrorSums& s = report.by_round[head][r];
+      progress(fmt::format("round {}/{} {} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
+                           r + 1, round_keys.size(), category, subject.empty() ? "(all)" : "subject " + subject,
+                           round.train_poses, round.train_seconds, round.test_poses, test_timer.Seconds(), head,
+                           s.poses ? 100.0 * s.hits / s.poses : 0.0));
+    }
+  }
+  report.total_seconds = total_timer.Seconds();
+  return report;
+}
+
+std::string FormatMarkdown(const EvalReport& report) {
+  std::string s;
+  const EvalOptions& o = report.options;
+  s += fmt::format("Protocol: leave-one-subject-out, {} rounds, {} test poses, stride {} ({} fps), seed {}, "
+                   "threshold {}{}.\n\n",
+                   report.rounds.size(), report.test_poses, o.stride, 120 / o.stride, o.seed, o.threshold,
+                   o.max_poses_per_round > 0 ? fmt::format(", at most {} test poses per round", o.max_poses_per_round)
+                                             : std::string());
+  s += "Table 2: reconstruction error and rate per category (mean over the category's rounds)\n\n";
+  s += "| category | metric |";
+  for (const std::string& m : report.methods) s += " " + m + " |";
+  s += "\n|---|---|";
+  for (size_t i = 0; i < report.methods.size(); ++i) s += "---|";
+  s += "\n";
+  std::vector<std::string> rows = EvalCategories();
+  rows.push_back("all");
+  rows.push_back("pooled");
+  for (const std::string& c : rows) {
+    const std::string label = c == "all" ? "mean of categories" : c == "pooled" ? "pooled (all poses)" : c;
+    for (const char* metric : {"rec_error", "rec_rate", "mpjpe"}) {
+      s += fmt::format("| {} | {} |", label, metric);
+      for (const std::string& m : report.methods) {
+        const CategoryFigures f = report.Figures(m, c);
+        if (std::string(metric) == "rec_error") s += fmt::format(" {:.3f} |", f.rec_error);
+        else if (std::string(metric) == "rec_rate") s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
+        else s += fmt::format(" {:.3f} |", f.mpjpe);
+      }
+      s += "\n";
+    }
+  }
+  if (!report.noise_by_round.empty()) {
+    s += "\nTable 3: mean over categories under 2D noise (std = k x bounding-box width)\n\n| method | metric |";
+    for (double k : o.noise) s += fmt::format(" k={} |", k);
+    s += "\n|---|---|";
+    for (size_t i = 0; i < o.noise.size(); ++i) s += "---|";
+    s += "\n";
+    for (const std::string& m : report.noise_methods)
+      for (const char* metric : {"rec_error", "rec_rate"}) {
+        s += fmt::format("| {} | {} |", m, metric);
+        for (double k : o.noise) {
+          const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
+          const bool have = f.poses > 0;
+          if (!have) s += " - |";
+          else if (std::string(metric) == "rec_error") s += fmt::format(" {:.3f} |", f.rec_error);
+          else s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
+        }
+        s += "\n";
+      }
+  }
+  s += "\nFig. 3a: mean normalized error per joint (all test poses)\n\n| joint |";
+  for (const std::string& m : report.methods) s += " " + m + " |";
+  s += "\n|---|";
+  for (size_t i = 0; i < report.methods.size(); ++i) s += "---|";
+  s += "\n";
+  for (int l = 0; l < kNumJoints; ++l) {
+    s += fmt::format("| {} |", JointName(l));
+    for (const std::string& m : report.methods)
+      s += fmt::format(" {:.3f} |", report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses));
+    s += "\n";
+  }
+  auto distribution = [&](const char* title, const std::map<int, int>& counts) {
+    int total = 0, top = 0;
+    for (const auto& [d, c] : counts) {
+      total += c;
+      top = std::max(top, d);
+    }
+    s += fmt::format("\n{} ({}, {} poses)\n\n|", title, report.anchor_method, total);
+    for (int d = 0; d <= top; ++d) s += fmt::format(" {} |", d);
+    s += "\n|";
+    for (int d = 0; d <= top; ++d) s += "---|";
+    s += "\n|";
+    for (int d = 0; d <= top; ++d) {
+      auto it = counts.find(d);
+      s += fmt::format(" {:.1f}% |", total ? 100.0 * (it == counts.end() ? 0 : it->second) / total : 0.0);
+    }
+    s += "\n";
+  };
+  distribution("Table 4: node-path distance between the anchor and the pose's own path", report.node_path_distance_count);
+  distribution("Table 5: anchor depth", report.anchor_depth_count);
+  s += "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
+       "| method | median us | p95 us |\n|---|---|---|\n";
+  for (const std::string& m : report.methods) {
+    const auto& t = report.timing_us.at(m);
+    s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Median(t, 0.5), Median(t, 0.95));
+  }
+  s += fmt::format("\nEval wall time {:.1f} s.\n", report.total_seconds);
+  return s;
+}
+
+nlohmann::json ToJson(const EvalReport& report) {
+  using nlohmann::json;
+  const EvalOptions& o = report.options;
+  json j;
+  json rounds = json::array();
+  for (const EvalRound& r : report.rounds)
+    rounds.push_back({{"category", r.category}, {"subject", r.subject}, {"train_poses", r.train_poses},
+                      {"test_poses", r.test_poses}, {"train_seconds", r.train_seconds}});
+  j["protocol"] = {{"stride", o.stride},
+                   {"fps", 120.0 / o.stride},
+                   {"seed", o.seed},
+                   {"threshold", o.threshold},
+                   {"max_poses_per_round", o.max_poses_per_round},
+                   {"test_poses", report.test_poses},
+                   {"subject_height_px", o.subject_height_px},
+                   {"noise", o.noise},
+                   {"default_method", DefaultMethodName()},
+                   {"train_options", o.train.ToMap()},
+                   {"rounds", rounds},
+                   {"wall_seconds", report.total_seconds}};
+  std::vector<std::string> rows = EvalCategories();
+  rows.push_back("all");
+  rows.push_back("pooled");
+  auto figures = [](const CategoryFigures& f) {
+    return json{{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe}, {"poses", f.poses},
+                {"failures", f.failures}};
+  };
+  for (const std::string& m : report.methods)
+    for (const std::string& c : rows) j["methods"][m][c] = figures(report.Figures(m, c));
+  for (const std::string& m : report.noise_methods)
+    for (double k : o.noise) {
+      const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
+      if (f.poses > 0) j["noise"][m][NoiseKey(k)] = {{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}};
+    }
+  auto shares = [](const std::map<int, int>& counts) {
+    int total = 0;
+    for (const auto& [d, c] : counts) total += c;
+    json out = json::object();
+    for (const auto& [d, c] : counts) out[std::to_string(d)] = total ? static_cast<double>(c) / total : 0.0;
+    return out;
+  };
+  j["anchor_method"] = report.anchor_method;
+  j["anchor_depth"] = shares(report.anchor_depth_count);
+  j["node_path_distance"] = shares(report.node_path_distance_count);
+  for (const std::string& m : report.methods) {
+    for (int l = 0; l < kNumJoints; ++l)
+      j["per_joint"][m][std::string(JointName(l))] = report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses);
+    const auto& t = report.timing_us.at(m);
+    j["timing"][m] = {{"median_us", Median(t, 0.5)}, {"p95_us", Median(t, 0.95)}};
+  }
+  return j;
+}
+
+}  // namespace plcr
