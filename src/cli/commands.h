@@ -16,6 +16,7 @@ using CommandRunner = std::function<int()>;
 CommandRunner AddTrainCommand(CLI::App& app);
 CommandRunner AddModelCommand(CLI::App& app);
 CommandRunner AddEvalCommand(CLI::App& app);
+CommandRunner AddBenchCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::string data_dir;

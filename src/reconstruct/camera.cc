@@ -1,6 +1,7 @@
 #include "reconstruct/camera.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 
 #include <cmath>
@@ -20,6 +21,26 @@ double ReprojectionError(const WeakPerspectiveCamera& camera, const JointPositio
 }
 
 void ProjectToWeakPerspective(const Eigen::Matrix<double, 2, 3>& affine, double* scale, Eigen::Matrix3d* rotation) {
+  // Closed form: with S = M M^T = V diag(l) V^T, the nearest rows are
+  // S^-1/2 M and s the mean of sqrt(l). The SVD below is the fallback for a
+  // (nearly) rank-one M.
+  const Eigen::Matrix2d gram = affine * affine.transpose();
+  const double a = gram(0, 0), b = gram(0, 1), c = gram(1, 1);
+  const double mid = 0.5 * (a + c), radius = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+  const double l1 = mid + radius, l2 = mid - radius;
+  if (l2 > 1e-10 * l1 && l1 > 0) {
+    Eigen::Vector2d v1 = std::abs(b) > 1e-300 ? Eigen::Vector2d(b, l1 - a) : (a >= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+    v1.normalize();
+    const Eigen::Vector2d v2(-v1.y(), v1.x());
+    const double r1 = std::sqrt(l1), r2 = std::sqrt(l2);
+    const Eigen::Matrix2d inverse_root = v1 * v1.transpose() / r1 + v2 * v2.transpose() / r2;
+    const Eigen::Matrix<double, 2, 3> rows = inverse_root * affine;
+    *scale = 0.5 * (r1 + r2);
+    rotation->row(0) = rows.row(0);
+    rotation->row(1) = rows.row(1);
+    rotation->row(2) = rows.row(0).cross(rows.row(1));
+    return;
+  }
   Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd(affine, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix<double, 2, 3> rows = svd.matrixU() * svd.matrixV().leftCols<2>().transpose();
   *scale = 0.5 * (svd.singularValues()[0] + svd.singularValues()[1]);
@@ -68,6 +89,16 @@ bool FitCamera(const JointPositions& joints, const Observation& o, WeakPerspecti
     pj += w * p * x.transpose();
   }
   // M = PJ^T (JJ^T)^-1, with the pseudo-inverse for (nearly) planar points.
+  const double trace = jj.trace();
+  if (!(trace > 0)) return false;
+  if (jj.determinant() > 1e-9 * trace * trace * trace) {
+    const Eigen::Matrix<double, 2, 3> affine = pj * jj.inverse();
+    if (!affine.allFinite()) return false;
+    ProjectToWeakPerspective(affine, &camera->scale, &camera->rotation);
+    if (!(camera->scale > 0) || !std::isfinite(camera->scale)) return false;
+    camera->translation = c.mean2 - camera->Projection() * c.mean3;
+    return true;
+  }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(jj);
   const Eigen::Vector3d values = eig.eigenvalues();
   if (!(values[2] > 0) || values[1] <= 1e-12 * values[2]) return false;  // collinear or one point

@@ -70,6 +70,36 @@ Eigen::VectorXd ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>
   return out;
 }
 
+// c(M b_j) for the bases listed (2L x count): each basis's joints projected,
+// weighted-centred and sqrt-weighted, as ProjectCentred.
+void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Dictionary& d, const int* indices,
+                  int count, Eigen::MatrixXd* out) {
+  const int n = static_cast<int>(f.joints.size());
+  out->resize(2 * n, count);
+  const double m00 = m(0, 0), m01 = m(0, 1), m02 = m(0, 2), m10 = m(1, 0), m11 = m(1, 1), m12 = m(1, 2);
+  for (int k = 0; k < count; ++k) {
+    const double* b = d.bases.data() + static_cast<Eigen::Index>(kPoseDim) * indices[k];
+    double* o = out->data() + static_cast<Eigen::Index>(2 * n) * k;
+    double mx = 0, my = 0;
+    for (int i = 0; i < n; ++i) {
+      const double* p = b + 3 * f.joints[i];
+      const double x = m00 * p[0] + m01 * p[1] + m02 * p[2];
+      const double y = m10 * p[0] + m11 * p[1] + m12 * p[2];
+      o[2 * i] = x;
+      o[2 * i + 1] = y;
+      const double w = f.sqrt_weight[i] * f.sqrt_weight[i];
+      mx += w * x;
+      my += w * y;
+    }
+    mx /= f.total_weight;
+    my /= f.total_weight;
+    for (int i = 0; i < n; ++i) {
+      o[2 * i] = f.sqrt_weight[i] * (o[2 * i] - mx);
+      o[2 * i + 1] = f.sqrt_weight[i] * (o[2 * i + 1] - my);
+    }
+  }
+}
+
 // Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2.
 Eigen::VectorXd SolveRidge(const Eigen::MatrixXd& a, const Eigen::VectorXd& y, const Eigen::VectorXd& prior,
                            double* objective = nullptr) {
@@ -101,12 +131,10 @@ struct Solver {
   // Score of one node's block at a camera (Eq. 3), lower is better.
   double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y) const {
     const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
-    Eigen::MatrixXd a(y.size(), end - begin);
     std::vector<int> bases;
-    for (int j = begin; j < end; ++j) {
-      ProjectCentred(frame, m, dictionary.bases.col(j).data(), a.col(j - begin).data());
-      bases.push_back(j);
-    }
+    for (int j = begin; j < end; ++j) bases.push_back(j);
+    Eigen::MatrixXd a;
+    ProjectBases(frame, m, dictionary, bases.data(), static_cast<int>(bases.size()), &a);
     const Eigen::VectorXd prior = PriorOf(bases);
     double objective = 0;
     SolveRidge(a, y, prior, &objective);
@@ -227,6 +255,9 @@ struct Solver {
                          : kInf;
       }
     }
+    std::vector<int> candidates;  // bases the locality allows
+    for (int j = 0; j < dictionary.bases.cols(); ++j)
+      if (penalty[j] != kInf) candidates.push_back(j);
     std::vector<int> selected;
     std::vector<char> used(dictionary.bases.cols(), 0);
     // Orthonormal basis of the selected bases (in 3D): a basis in their span
@@ -237,22 +268,26 @@ struct Solver {
     PoseVector pose = mean;
     Eigen::VectorXd residual = y;  // c(p) - c(M pose)
     r.termination = "max_bases";
-    Eigen::VectorXd v(y.size());
     for (int step = 0; step < options.max_bases; ++step) {
       // Pick the next basis (Eq. 5, or the largest projection for Ramakrishna).
       int pick = -1;
       double pick_score = kInf;
       const double residual_norm = residual.norm();
-      for (int j = 0; j < dictionary.bases.cols(); ++j) {
-        if (used[j] || penalty[j] == kInf) continue;
-        ProjectCentred(frame, m, dictionary.bases.col(j).data(), v.data());
-        const double vn = v.norm();
+      Eigen::MatrixXd projected;
+      ProjectBases(frame, m, dictionary, candidates.data(), static_cast<int>(candidates.size()), &projected);
+      const Eigen::VectorXd dots = projected.transpose() * residual;
+      const Eigen::VectorXd norms = projected.colwise().norm().transpose();
+      for (size_t c = 0; c < candidates.size(); ++c) {
+        const int j = candidates[c];
+        if (used[j]) continue;
+        const double vn = norms[c];
+        const double dot = dots[c];
         if (vn <= 1e-12) continue;
         double score;
         if (options.method == ReconstructMethod::kRamakrishna) {
-          score = -std::abs(v.dot(residual));
+          score = -std::abs(dot);
         } else {
-          const double cosine = std::min(1.0, std::abs(v.dot(residual)) / (vn * std::max(residual_norm, 1e-300)));
+          const double cosine = std::min(1.0, std::abs(dot) / (vn * std::max(residual_norm, 1e-300)));
           score = std::acos(cosine) + penalty[j];
         }
         if (score < pick_score) {
@@ -278,9 +313,8 @@ struct Solver {
       Eigen::VectorXd previous = frame.target - residual;
       for (int it = 0; it < options.inner_iterations; ++it) {
         ++r.iterations;
-        Eigen::MatrixXd a(y.size(), selected.size());
-        for (size_t k = 0; k < selected.size(); ++k)
-          ProjectCentred(frame, m, dictionary.bases.col(selected[k]).data(), a.col(k).data());
+        Eigen::MatrixXd a;
+        ProjectBases(frame, m, dictionary, selected.data(), static_cast<int>(selected.size()), &a);
         y = frame.target - ProjectCentred(frame, m, mean);
         w = SolveCoefficients(a, y, selected);
         pose = mean;
@@ -363,7 +397,57 @@ std::vector<std::string> KnownMethodNames() {
 
 std::string DefaultMethodName() { return "plcr_prior"; }
 
-bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* o) {
+namespace {
+
+// "key=value" overrides after the preset name: "plcr_prior:E=12:sigma=2".
+bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
+  const size_t eq = item.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+  char* end = nullptr;
+  const double number = std::strtod(value.c_str(), &end);
+  const bool numeric = !value.empty() && *end == '\0';
+  if (key == "E" && numeric) o->max_bases = static_cast<int>(number);
+  else if (key == "lambda" && numeric) o->locality_weight = number;
+  else if (key == "sigma" && numeric) o->locality_sigma = number;
+  else if (key == "dM" && numeric) o->locality_max_distance = static_cast<int>(number);
+  else if (key == "tau" && numeric) o->tolerance = number;
+  else if (key == "inner" && numeric) o->inner_iterations = static_cast<int>(number);
+  else if (key == "inner_tol" && numeric) o->inner_tolerance = number;
+  else if (key == "beta" && numeric) o->prior_weight = number;
+  else if (key == "cams" && numeric) o->two_candidate_camera = number >= 2;
+  else if (key == "freeze_scale" && numeric) o->freeze_scale = number != 0;
+  else if (key == "limb" && numeric) o->limb_constraint = number != 0;
+  else if (key == "min_joints" && numeric) o->min_observed_joints = static_cast<int>(number);
+  else if (key == "anchor" && (value == "topdown" || value == "all"))
+    o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
+  else if (key == "score" && (value == "reprojection" || value == "ml"))
+    o->anchor_score = value == "ml" ? AnchorScore::kMarginalLikelihood : AnchorScore::kReprojection;
+  else
+    return false;
+  return true;
+}
+
+bool PresetOptions(const std::string& name, ReconstructOptions* o);
+
+}  // namespace
+
+bool ReconstructOptionsForMethod(const std::string& spec, ReconstructOptions* o) {
+  const size_t colon = spec.find(':');
+  if (!PresetOptions(spec.substr(0, colon), o)) return false;
+  size_t at = colon;
+  while (at != std::string::npos) {
+    const size_t next = spec.find(':', at + 1);
+    if (!ApplyOverride(spec.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1), o))
+      return false;
+    at = next;
+  }
+  return o->Check(nullptr);
+}
+
+namespace {
+
+bool PresetOptions(const std::string& name, ReconstructOptions* o) {
   *o = ReconstructOptions{};
   if (name == "default") return ReconstructOptionsForMethod(DefaultMethodName(), o);
   if (name == "plcr") return true;  // the paper as plcr-spec.md reads it
@@ -385,6 +469,9 @@ bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* o)
     o->max_bases = 15;
     o->limb_constraint = true;
     o->freeze_scale = false;
+    // Inner stop of the paper: 2D change <= ~1 px^2 (relative to a 300 px figure) or 30 iterations.
+    o->inner_iterations = 30;
+    o->inner_tolerance = 2e-3;
     o->two_candidate_camera = name == "ramakrishna_2cam";
     return true;
   }
@@ -409,6 +496,8 @@ bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* o)
   }
   return false;
 }
+
+}  // namespace
 
 ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(model)) {
   std::vector<const NodeBlock*> blocks;

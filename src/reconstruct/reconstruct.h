@@ -30,8 +30,8 @@ struct ReconstructOptions {
   // Stop adding bases when the RMS reprojection error, relative to the 2D
   // pose's RMS radius, falls below this (tau).
   double tolerance = 1e-3;
-  int inner_iterations = 30;        // camera / coefficient alternations per added basis
-  double inner_tolerance = 1e-5;    // ...until the 2D change (relative RMS) is below this
+  int inner_iterations = 10;        // camera / coefficient alternations per added basis
+  double inner_tolerance = 1e-4;    // ...until the 2D change (relative RMS) is below this
   AnchorSearch anchor_search = AnchorSearch::kTopDown;
   AnchorScore anchor_score = AnchorScore::kReprojection;
   // Gaussian prior on the coefficients, beta: beta s0^2 sum_j w_j^2 / var_j
@@ -46,8 +46,11 @@ struct ReconstructOptions {
   bool Check(std::string* error) const;
 };
 
-// Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...).
-// Returns false for an unknown name.
+// Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
+// optionally followed by overrides "name:key=value:key=value" (keys: E,
+// lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
+// min_joints, anchor=topdown|all, score=reprojection|ml). Returns false for an
+// unknown name or key, or options that fail Check().
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
 std::vector<std::string> KnownMethodNames();
 // The product's default method name.
