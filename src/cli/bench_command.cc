@@ -26,7 +26,7 @@ struct BenchArgs {
   std::string data_dir;
   std::string manifest;
   std::string role = "opt";
-  std::vector<std::string> methods = {"plcr", "sparse", "ramakrishna", "sparse_prior", "plcr_prior", "default"};
+  std::vector<std::string> methods = {"plcr", "sparse", "ramakrishna", "sparse_prior", "sparse_multi", "plcr_prior", "plcr_multi"};
   int poses = 300;
   int repeats = 3;
   uint64_t seed = 1;

@@ -79,14 +79,15 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
   if (!methods.empty()) return methods;
   std::vector<std::string> m;
   for (double l : lambdas) m.push_back(fmt::format("plcr_lambda_{}", l));
-  for (const char* name : {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "plcr_prior"}) m.push_back(name);
+  for (const char* name : {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi", "plcr_prior"})
+    m.push_back(name);
   m.push_back("default");
   return m;
 }
 
 std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
   if (!noise_methods.empty()) return noise_methods;
-  return {"default", "sparse_prior", "ramakrishna"};
+  return {"default", "sparse_multi", "ramakrishna"};
 }
 
 WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale) {

@@ -25,7 +25,7 @@ struct EvalOptions {
   std::vector<double> lambdas = {0, 0.1, 0.2, 0.3};
   // Noise std as a share of the 2D bounding-box width (Table 3).
   std::vector<double> noise = {0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4};
-  // Methods run at every noise level; empty = default, sparse_prior, ramakrishna.
+  // Methods run at every noise level; empty = default, sparse_multi, ramakrishna.
   std::vector<std::string> noise_methods;
   int max_poses_per_round = 0;  // 0 = every test pose; else evenly spaced subset
   int threads = 0;              // 0 = all cores

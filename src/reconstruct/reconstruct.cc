@@ -150,48 +150,48 @@ struct Solver {
     return objective / s2 + logdet;
   }
 
-  int FindAnchor(const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y, const WarmStart* warm,
-                 std::vector<int>* path) const {
+  // Anchor search (Sec. 3.3): every node examined with its score, best
+  // first; `path` gets the top-down path (or the best node's path).
+  std::vector<std::pair<double, int>> ScoreAnchors(const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y,
+                                                   const WarmStart* warm, std::vector<int>* path) const {
     const PoseModel& pm = model.model();
-    int best = 0;
-    double best_score = kInf;
+    std::vector<std::pair<double, int>> scored;
     auto consider = [&](int node) {
       const double s = NodeScore(node, m, y);
-      if (s < best_score) {
-        best_score = s;
-        best = node;
-      }
+      scored.emplace_back(s, node);
       return s;
     };
     path->clear();
-    if (warm && warm->anchor_node >= 0 && warm->anchor_node < pm.NumNodes()) {
+    const bool warm_anchor = warm && warm->anchor_node >= 0 && warm->anchor_node < pm.NumNodes();
+    if (warm_anchor || options.anchor_search == AnchorSearch::kAllNodes) {
       for (int node = 0; node < pm.NumNodes(); ++node)
-        if (model.NodeDistance(node, warm->anchor_node) <= options.locality_max_distance) consider(node);
-      *path = pm.PathFromRoot(best);
-      return best;
-    }
-    if (options.anchor_search == AnchorSearch::kAllNodes) {
-      for (int node = 0; node < pm.NumNodes(); ++node) consider(node);
-      *path = pm.PathFromRoot(best);
-      return best;
-    }
-    int node = 0;
-    consider(0);
-    path->push_back(0);
-    while (!pm.nodes[node].children.empty()) {
-      int next = -1;
-      double next_score = kInf;
-      for (int child : pm.nodes[node].children) {
-        const double s = consider(child);
-        if (s < next_score) {
-          next_score = s;
-          next = child;
+        if (!warm_anchor || model.NodeDistance(node, warm->anchor_node) <= options.locality_max_distance) consider(node);
+    } else {
+      int node = 0;
+      consider(0);
+      path->push_back(0);
+      while (!pm.nodes[node].children.empty()) {
+        int next = -1;
+        double next_score = kInf;
+        for (int child : pm.nodes[node].children) {
+          const double s = consider(child);
+          if (s < next_score) {
+            next_score = s;
+            next = child;
+          }
         }
+        node = next;
+        path->push_back(node);
       }
-      node = next;
-      path->push_back(node);
+      // The anchor is picked on the path only (step 4).
+      std::vector<std::pair<double, int>> on_path;
+      for (const auto& sn : scored)
+        if (std::find(path->begin(), path->end(), sn.second) != path->end()) on_path.push_back(sn);
+      scored = std::move(on_path);
     }
-    return best;
+    std::stable_sort(scored.begin(), scored.end());
+    if (path->empty() && !scored.empty()) *path = pm.PathFromRoot(scored.front().second);
+    return scored;
   }
 
   // Coefficients for the selected bases at camera m.
@@ -230,10 +230,11 @@ struct Solver {
 
   struct Run {
     ReconstructResult result;
-    double relative_error = kInf;
+    double objective = kInf;  // final ridge objective (the reprojection error without a prior)
   };
 
-  Run Solve(const WeakPerspectiveCamera& initial, const WarmStart* warm) const {
+  // One PMP run from a camera, around `anchor` (-1 for the anchor-free methods).
+  Run Solve(const WeakPerspectiveCamera& initial, int anchor, const std::vector<int>& path, int first_rank = 0) const {
     Run run;
     ReconstructResult& r = run.result;
     WeakPerspectiveCamera camera = initial;
@@ -246,7 +247,8 @@ struct Solver {
     // Candidate bases and their locality penalty.
     std::vector<double> penalty(dictionary.bases.cols(), 0.0);
     if (options.method == ReconstructMethod::kPlcr) {
-      r.anchor_node = FindAnchor(m, y, warm, &r.anchor_path);
+      r.anchor_node = anchor;
+      r.anchor_path = path;
       r.anchor_depth = pm.nodes[r.anchor_node].depth;
       for (int j = 0; j < dictionary.bases.cols(); ++j) {
         const int dist = model.NodeDistance(dictionary.group_of_basis[j], r.anchor_node);
@@ -277,6 +279,7 @@ struct Solver {
       ProjectBases(frame, m, dictionary, candidates.data(), static_cast<int>(candidates.size()), &projected);
       const Eigen::VectorXd dots = projected.transpose() * residual;
       const Eigen::VectorXd norms = projected.colwise().norm().transpose();
+      std::vector<std::pair<double, int>> ranked;  // only filled for a forced first pick
       for (size_t c = 0; c < candidates.size(); ++c) {
         const int j = candidates[c];
         if (used[j]) continue;
@@ -290,10 +293,20 @@ struct Solver {
           const double cosine = std::min(1.0, std::abs(dot) / (vn * std::max(residual_norm, 1e-300)));
           score = std::acos(cosine) + penalty[j];
         }
+        if (step == 0 && first_rank > 0) ranked.emplace_back(score, j);
         if (score < pick_score) {
           pick_score = score;
           pick = j;
         }
+      }
+      if (step == 0 && first_rank > 0) {
+        // A multi-start of the anchor-free methods: begin with the first_rank-th best basis.
+        if (static_cast<int>(ranked.size()) <= first_rank) {
+          r.termination = "no_more_bases";
+          break;
+        }
+        std::nth_element(ranked.begin(), ranked.begin() + first_rank, ranked.end());
+        pick = ranked[first_rank].second;
       }
       if (pick < 0) {
         r.termination = "no_more_bases";
@@ -354,8 +367,8 @@ struct Solver {
     r.selected_bases = selected;
     for (int j : selected) r.selected_nodes.push_back(dictionary.group_of_basis[j]);
     r.coefficients = w;
-    run.relative_error = residual.norm() / frame.target_norm;
-    r.relative_error = run.relative_error;
+    r.relative_error = residual.norm() / frame.target_norm;
+    run.objective = residual.squaredNorm() + (PriorOf(selected).array() * w.array().square()).sum();
     r.reprojection_rmse = residual.norm() / std::sqrt(frame.total_weight);
     return run;
   }
@@ -385,17 +398,19 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (!(prior_weight >= 0)) return fail(fmt::format("prior_weight must be >= 0, got {}", prior_weight));
   if (anchor_score == AnchorScore::kMarginalLikelihood && !(prior_weight > 0))
     return fail("the marginal-likelihood anchor score needs prior_weight > 0");
+  if (sparse_starts < 1) return fail(fmt::format("sparse_starts must be >= 1, got {}", sparse_starts));
+  if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
   return true;
 }
 
 std::vector<std::string> KnownMethodNames() {
-  return {"plcr", "plcr_lambda_<v>", "sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "plcr_prior",
-          "default"};
+  return {"plcr",        "plcr_lambda_<v>", "sparse",     "ramakrishna", "ramakrishna_2cam", "sparse_prior",
+          "sparse_multi", "plcr_prior",      "plcr_multi", "default"};
 }
 
-std::string DefaultMethodName() { return "plcr_prior"; }
+std::string DefaultMethodName() { return "plcr_multi"; }
 
 namespace {
 
@@ -419,6 +434,8 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   else if (key == "freeze_scale" && numeric) o->freeze_scale = number != 0;
   else if (key == "limb" && numeric) o->limb_constraint = number != 0;
   else if (key == "min_joints" && numeric) o->min_observed_joints = static_cast<int>(number);
+  else if (key == "anchors" && numeric) o->anchor_candidates = static_cast<int>(number);
+  else if (key == "starts" && numeric) o->sparse_starts = static_cast<int>(number);
   else if (key == "anchor" && (value == "topdown" || value == "all"))
     o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
   else if (key == "score" && (value == "reprojection" || value == "ml"))
@@ -482,6 +499,18 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
     o->prior_weight = 30;
     o->two_candidate_camera = true;
     o->freeze_scale = false;
+    return true;
+  }
+  if (name == "sparse_multi") {  // sparse_prior with as many PMP runs as plcr_multi
+    PresetOptions("sparse_prior", o);
+    o->sparse_starts = 5;
+    return true;
+  }
+  if (name == "plcr_multi") {  // the product default (README "Reconstruction")
+    PresetOptions("plcr_prior", o);
+    o->locality_sigma = 6;
+    o->locality_max_distance = 6;
+    o->anchor_candidates = 5;
     return true;
   }
   if (name == "plcr_prior") {
@@ -592,11 +621,31 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
   }
   Solver solver{options, model, observation, frame, dictionary};
   Solver::Run best;
+  bool have = false;
   for (size_t k = 0; k < cameras.size(); ++k) {
     solver.prior_scale2 = options.prior_weight * cameras[k].scale * cameras[k].scale;
-    Solver::Run run = solver.Solve(cameras[k], warm_start);
-    run.result.camera_candidate = static_cast<int>(k);
-    if (k == 0 || run.relative_error < best.relative_error) best = std::move(run);
+    std::vector<int> anchors, path;
+    for (int start = 0; start < options.sparse_starts; ++start) anchors.push_back(-1 - start);
+    if (options.method == ReconstructMethod::kPlcr) {
+      const Eigen::Matrix<double, 2, 3> m = cameras[k].Projection();
+      const Eigen::VectorXd y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
+      const auto scored = solver.ScoreAnchors(m, y, warm_start, &path);
+      anchors.clear();
+      for (size_t a = 0; a < scored.size() && static_cast<int>(a) < options.anchor_candidates; ++a)
+        anchors.push_back(scored[a].second);
+    }
+    for (int anchor : anchors) {
+      Solver::Run run =
+          anchor >= 0 ? solver.Solve(cameras[k], anchor,
+                                     anchor != anchors.front() ? model.model().PathFromRoot(anchor) : path)
+                      : solver.Solve(cameras[k], -1, path, -1 - anchor);
+      if (anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
+      run.result.camera_candidate = static_cast<int>(k);
+      if (!have || run.objective < best.objective) {
+        best = std::move(run);
+        have = true;
+      }
+    }
   }
   *result = std::move(best.result);
   if (!result->joints_in_model.allFinite() || !std::isfinite(result->camera.scale)) {

@@ -34,6 +34,12 @@ struct ReconstructOptions {
   double inner_tolerance = 1e-4;    // ...until the 2D change (relative RMS) is below this
   AnchorSearch anchor_search = AnchorSearch::kTopDown;
   AnchorScore anchor_score = AnchorScore::kReprojection;
+  // Run PMP around the best `anchor_candidates` anchors and keep the lowest
+  // final objective (1 = the paper: the single best anchor).
+  int anchor_candidates = 1;
+  // The anchor-free methods' equal-compute control: run PMP sparse_starts
+  // times, run s beginning with the s-th best first basis; keep the lowest objective.
+  int sparse_starts = 1;
   // Gaussian prior on the coefficients, beta: beta s0^2 sum_j w_j^2 / var_j
   // (s0 = the initial camera's scale); 0 = none (the paper).
   double prior_weight = 0.0;
@@ -49,7 +55,7 @@ struct ReconstructOptions {
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
 // lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
-// min_joints, anchor=topdown|all, score=reprojection|ml). Returns false for an
+// min_joints, anchors, starts, anchor=topdown|all, score=reprojection|ml). Returns false for an
 // unknown name or key, or options that fail Check().
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
 std::vector<std::string> KnownMethodNames();
