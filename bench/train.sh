@@ -4,11 +4,12 @@
 set -eu
 cd "$(dirname "$0")/.."
 data="${1:-../shared/data/cmu-bvh/bvh}"
+plcr="${PLCR_BUILD:-build}/plcr"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
 for stride in 4 1; do
   echo "== plcr train --data $data --stride $stride"
-  build/plcr train --data "$data" --stride "$stride" --out "$out/s$stride.plcr" --quiet |
+  "$plcr" train --data "$data" --stride "$stride" --out "$out/s$stride.plcr" --quiet |
     grep -E 'data|tree|per depth|time|memory'
 done

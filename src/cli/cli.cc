@@ -28,6 +28,7 @@ int RunCli(int argc, char** argv) {
   };
   add(AddTrainCommand, "train", "train a model (pose tree + block dictionary) from BVH motion capture");
   add(AddModelCommand, "model", "inspect a model file");
+  add(AddLiftCommand, "lift", "2D keypoints (long CSV) to 3D poses, one per frame and track");
   add(AddBenchCommand, "bench", "single-thread reconstruction time per method on held-out poses");
   add(AddEvalCommand, "eval", "the paper's evaluation protocol on CMU mocap: Tables 2-5 and Fig. 3a");
   try {

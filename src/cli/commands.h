@@ -17,6 +17,7 @@ CommandRunner AddTrainCommand(CLI::App& app);
 CommandRunner AddModelCommand(CLI::App& app);
 CommandRunner AddEvalCommand(CLI::App& app);
 CommandRunner AddBenchCommand(CLI::App& app);
+CommandRunner AddLiftCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::string data_dir;

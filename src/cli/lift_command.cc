@@ -1,0 +1,111 @@
+// plcr lift: the long 2D keypoint CSV in, one 3D pose per (frame, track) out.
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "io/keypoints_csv.h"
+#include "io/model_file.h"
+#include "reconstruct/reconstruct.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/timer.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <thread>
+
+namespace plcr {
+namespace {
+
+struct LiftArgs {
+  std::string model_path;
+  std::string input;
+  std::string output;
+  std::string method = "default";
+  double min_confidence = 0.0;
+  bool warm_start = false;
+  int threads = 0;
+  bool quiet = false;
+};
+
+int RunLift(const LiftArgs& args) {
+  ReconstructOptions options;
+  if (!ReconstructOptionsForMethod(args.method, &options))
+    throw OptionError("--method", fmt::format("unknown method '{}' (known: {})", args.method, fmt::join(KnownMethodNames(), ", ")));
+  if (!(args.min_confidence >= 0)) throw OptionError("--min-confidence", "must be >= 0");
+  const std::string model_path = args.model_path.empty() ? DefaultModelPath() : args.model_path;
+  const ReconstructionModel model(ReadModel(model_path));
+  std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input);
+  for (TrackFrame& f : frames)
+    for (int l = 0; l < kNumJoints; ++l)
+      if (f.observation.weights[l] < args.min_confidence || f.observation.weights[l] <= 0) f.observation.weights[l] = 0;
+  // Tracks are contiguous (sorted by track, then frame): serial within a track, parallel across.
+  std::vector<std::pair<size_t, size_t>> tracks;
+  for (size_t i = 0; i < frames.size();) {
+    size_t j = i;
+    while (j < frames.size() && frames[j].track == frames[i].track) ++j;
+    tracks.emplace_back(i, j);
+    i = j;
+  }
+  std::vector<ReconstructResult> results(frames.size());
+  Timer timer;
+  const int threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  tbb::parallel_for(size_t(0), tracks.size(), [&](size_t t) {
+    const WarmStart* warm = nullptr;
+    WarmStart previous;
+    for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
+      const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
+      if (ok && args.warm_start) {
+        previous.anchor_node = results[i].anchor_node;
+        previous.camera = results[i].camera;
+        warm = &previous;
+      } else if (!ok) {
+        warm = nullptr;  // start cold after a failed frame
+      }
+    }
+  });
+  std::string out = "frame,track,joint,x,y,z,reprojection_error,anchor,status\n";
+  int failed = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const ReconstructResult& r = results[i];
+    failed += r.success ? 0 : 1;
+    for (int l = 0; l < kNumJoints; ++l) {
+      const Eigen::Vector3d p = r.joints_in_model.col(l);
+      out += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{}\n", frames[i].frame, frames[i].track, JointName(l),
+                         p.x(), p.y(), p.z(), r.reprojection_rmse, r.anchor_node, r.success ? "ok" : r.termination);
+    }
+  }
+  WriteFileAtomically(args.output, out);
+  if (!args.quiet)
+    std::fprintf(stderr, "lift: %zu frames in %zu tracks, %d failed, method %s, %.2f s (%.0f frames/s); wrote %s\n",
+                 frames.size(), tracks.size(), failed, args.method.c_str(), timer.Seconds(),
+                 frames.size() / std::max(timer.Seconds(), 1e-9), args.output.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner AddLiftCommand(CLI::App& app) {
+  auto args = std::make_shared<LiftArgs>();
+  app.add_option("--model", args->model_path, "model file (default: the bundled model)");
+  app.add_option("--input,-i", args->input, "2D keypoints: CSV frame,track,joint,x,y,confidence")->required();
+  app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status")
+      ->required();
+  app.add_option("--method", args->method, "reconstruction method (plcr, sparse, ramakrishna, ..., default); "
+                                           "overrides as name:key=value")
+      ->capture_default_str();
+  app.add_option("--min-confidence", args->min_confidence, "joints below this confidence count as missing")
+      ->capture_default_str();
+  app.add_flag("--warm-start", args->warm_start, "start each frame from the previous frame's anchor and camera");
+  app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_flag("--quiet,-q", args->quiet, "no summary on stderr");
+  return [args] { return RunLift(*args); };
+}
+
+}  // namespace plcr

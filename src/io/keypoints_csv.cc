@@ -1,0 +1,117 @@
+#include "io/keypoints_csv.h"
+
+#include "util/error.h"
+#include "util/file.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <bitset>
+#include <charconv>
+#include <cmath>
+
+namespace plcr {
+namespace {
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+std::vector<std::string_view> SplitFields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    fields.push_back(Trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+}  // namespace
+
+std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path) {
+  static constexpr std::array<const char*, 6> kColumns = {"frame", "track", "joint", "x", "y", "confidence"};
+  std::array<int, 6> column{};
+  column.fill(-1);
+  std::map<std::pair<int, int>, TrackFrame> frames;  // (track, frame)
+  std::map<std::pair<int, int>, std::bitset<kNumJoints>> seen;
+  size_t pos = 0;
+  int line_number = 0;
+  bool header = false;
+  size_t num_fields = 0;
+  if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;  // UTF-8 BOM
+  while (pos < text.size()) {
+    const size_t end = text.find('\n', pos);
+    const std::string_view line = Trim(std::string_view(text).substr(pos, end == std::string::npos ? std::string::npos : end - pos));
+    pos = end == std::string::npos ? text.size() : end + 1;
+    ++line_number;
+    if (line.empty()) continue;
+    const std::vector<std::string_view> fields = SplitFields(line);
+    const std::string where = FileLine(path, line_number);
+    if (!header) {
+      for (size_t f = 0; f < fields.size(); ++f)
+        for (size_t c = 0; c < kColumns.size(); ++c)
+          if (fields[f] == kColumns[c]) column[c] = static_cast<int>(f);
+      for (size_t c = 0; c < kColumns.size(); ++c)
+        if (column[c] < 0)
+          throw InputError(where, fmt::format("header has no '{}' column (expected frame,track,joint,x,y,confidence)",
+                                              kColumns[c]));
+      num_fields = fields.size();
+      header = true;
+      continue;
+    }
+    if (fields.size() != num_fields)
+      throw InputError(where, fmt::format("{} fields, expected {} as in the header", fields.size(), num_fields));
+    auto integer = [&](int c) {
+      int v = 0;
+      const std::string_view f = fields[column[c]];
+      const auto [p, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (ec != std::errc() || p != f.data() + f.size() || f.empty())
+        throw InputError(where, fmt::format("column '{}': expected an integer, got '{}'", kColumns[c], f));
+      return v;
+    };
+    auto number = [&](int c) {
+      double v = 0;
+      const std::string_view f = fields[column[c]];
+      const auto [p, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (ec != std::errc() || p != f.data() + f.size() || f.empty())
+        throw InputError(where, fmt::format("column '{}': expected a number, got '{}'", kColumns[c], f));
+      if (!std::isfinite(v)) throw InputError(where, fmt::format("column '{}': {} is not finite", kColumns[c], f));
+      return v;
+    };
+    const int frame = integer(0), track = integer(1);
+    const std::string_view joint_name = fields[column[2]];
+    const std::optional<int> joint = JointFromName(joint_name);
+    if (!joint) throw InputError(where, fmt::format("column 'joint': unknown joint '{}' (expected one of waist, spine, "
+                                                    "chest, neck, head, head_top, r_shoulder, ... l_ankle)",
+                                                    joint_name));
+    const double x = number(3), y = number(4), confidence = number(5);
+    if (confidence < 0) throw InputError(where, fmt::format("column 'confidence': {} is negative", confidence));
+    auto [it, inserted] = frames.try_emplace({track, frame});
+    TrackFrame& tf = it->second;
+    if (inserted) {
+      tf.frame = frame;
+      tf.track = track;
+      tf.observation.weights.setZero();
+    }
+    std::bitset<kNumJoints>& have = seen[{track, frame}];
+    if (have[*joint]) throw InputError(where, fmt::format("joint {} of frame {} track {} appears twice", joint_name, frame, track));
+    have[*joint] = true;
+    tf.observation.keypoints_in_image.col(*joint) << x, y;
+    tf.observation.weights[*joint] = confidence;
+  }
+  if (!header) throw InputError(path, "empty file: expected the header frame,track,joint,x,y,confidence");
+  std::vector<TrackFrame> out;
+  out.reserve(frames.size());
+  for (auto& [key, tf] : frames) out.push_back(std::move(tf));
+  return out;
+}
+
+std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path) { return ParseKeypointsCsv(ReadFileToString(path), path); }
+
+}  // namespace plcr

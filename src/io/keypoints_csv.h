@@ -1,0 +1,27 @@
+// The long keypoint CSV of `plcr lift` (and `plcr video --format csv`):
+//   frame,track,joint,x,y,confidence
+// one row per observed joint; joint = a plcr joint name (README "Skeleton");
+// a missing row = a missing joint. Columns are found by name in the header.
+#pragma once
+
+#include "reconstruct/camera.h"
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace plcr {
+
+struct TrackFrame {
+  int frame = 0;
+  int track = 0;
+  Observation observation;  // weight = confidence (0 where no row)
+};
+
+// Frames sorted by (track, frame). Throws InputError with file:line and the
+// column on malformed rows, unknown joints, non-numbers, NaN/inf, duplicates.
+std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path);
+std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path);
+
+}  // namespace plcr

@@ -1,0 +1,115 @@
+// plcr lift end to end: synthetic poses projected with known cameras, written
+// as the long CSV, lifted with the bundled-format model trained here.
+#include "io/keypoints_csv.h"
+#include "io/model_file.h"
+#include "model/train.h"
+#include "skeleton/synthetic.h"
+#include "util/error.h"
+#include "../common/test_util.h"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace plcr {
+namespace {
+
+TEST(KeypointsCsv, ParsesAndGroupsByTrackAndFrame) {
+  const std::string text =
+      "frame,track,joint,x,y,confidence\r\n"
+      "0,1,waist,10,20,0.9\n"
+      "0,1,l_ankle,11,21,0.5\n"
+      "1,0,head,1.5e2,-3,1\n"
+      "\n";
+  const std::vector<TrackFrame> frames = ParseKeypointsCsv(text, "k.csv");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].track, 0);
+  EXPECT_EQ(frames[0].frame, 1);
+  EXPECT_DOUBLE_EQ(frames[0].observation.keypoints_in_image(0, kHead), 150.0);
+  EXPECT_EQ(frames[0].observation.NumObserved(), 1);
+  EXPECT_DOUBLE_EQ(frames[1].observation.weights[kLAnkle], 0.5);
+  EXPECT_EQ(frames[1].observation.weights[kHead], 0.0);
+}
+
+void ExpectError(const std::string& text, const std::string& part) {
+  try {
+    ParseKeypointsCsv(text, "k.csv");
+    ADD_FAILURE() << "no error for " << text;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+TEST(KeypointsCsv, ErrorsNameLineAndColumn) {
+  ExpectError("", "empty file");
+  ExpectError("frame,track,joint,x,y\n", "no 'confidence' column");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,elbow,1,2,1\n", "k.csv:2: column 'joint': unknown joint 'elbow'");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,abc,2,1\n", "k.csv:2: column 'x': expected a number");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,nan,2,1\n", "not finite");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2\n", "k.csv:2: 5 fields, expected 6");
+  ExpectError("frame,track,joint,x,y,confidence\n0.5,0,head,1,2,1\n", "column 'frame': expected an integer");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,1\n0,0,head,1,2,1\n", "k.csv:3: joint head of frame 0 track 0 appears twice");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,-1\n", "negative");
+}
+
+TEST(LiftCommand, LiftsSyntheticTracksAndMarksFailedFrames) {
+  test::TempDir dir;
+  std::mt19937_64 rng(12);
+  std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 200, rng);
+  const auto jumps = SyntheticMotion(SyntheticFamily::kJump, 200, rng);
+  poses.insert(poses.end(), jumps.begin(), jumps.end());
+  TrainOptions options;
+  options.max_depth = 3;
+  std::vector<std::string> categories(200, "walking");
+  categories.resize(400, "jumping");
+  WriteModel(TrainModel(poses, options, nullptr, nullptr, categories), dir / "m.plcr");
+  // Two tracks of 5 frames; track 1 frame 3 has only 3 joints.
+  std::ostringstream csv;
+  csv << "frame,track,joint,x,y,confidence\n";
+  for (int track = 0; track < 2; ++track)
+    for (int frame = 0; frame < 5; ++frame) {
+      const JointPositions& pose = poses[track * 200 + frame * 7];
+      const Eigen::Matrix<double, 2, 3> m =
+          1.8 * Eigen::AngleAxisd(0.4 * frame, Eigen::Vector3d::UnitY()).toRotationMatrix().topRows<2>();
+      for (int l = 0; l < kNumJoints; ++l) {
+        if (track == 1 && frame == 3 && l > 2) continue;
+        const Eigen::Vector2d p = m * pose.col(l) + Eigen::Vector2d(300, 200);
+        csv << fmt::format("{},{},{},{},{},0.9\n", frame, track, JointName(l), p.x(), -p.y() + 400);
+      }
+    }
+  std::ofstream(dir / "in.csv") << csv.str();
+  const test::CommandResult run = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "in.csv") +
+                                                " --output " + (dir / "out.csv"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("10 frames in 2 tracks, 1 failed"), std::string::npos) << run.output;
+  std::ifstream in(dir / "out.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "frame,track,joint,x,y,z,reprojection_error,anchor,status");
+  int rows = 0, failed_rows = 0;
+  while (std::getline(in, line)) {
+    ++rows;
+    if (line.find("too_few_joints") != std::string::npos) {
+      ++failed_rows;
+      EXPECT_NE(line.find("nan"), std::string::npos) << line;
+      EXPECT_EQ(line.rfind("3,1,", 0), 0u) << line;
+    }
+  }
+  EXPECT_EQ(rows, 10 * kNumJoints);
+  EXPECT_EQ(failed_rows, kNumJoints);
+
+  const auto missing = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "nope.csv") + " --output " +
+                                     (dir / "o.csv"));
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.output.find("nope.csv: no such file"), std::string::npos) << missing.output;
+  const auto bad_method = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "in.csv") +
+                                        " --output " + (dir / "o.csv") + " --method plcr:E=0");
+  EXPECT_EQ(bad_method.exit_code, 3) << bad_method.output;
+}
+
+}  // namespace
+}  // namespace plcr
