@@ -18,15 +18,24 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+# FFmpeg has no CMake config: pkg-config (style.md).
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+# OpenCV for drawing only: core + imgproc (the -dev packages of the two modules; no OpenCVConfig needed).
+find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
+find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
+find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 
 # Every .cc under src/ except the executable's main goes into the one library.
-file(GLOB_RECURSE PLCR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cc)
+file(GLOB_RECURSE PLCR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cc ${CMAKE_SOURCE_DIR}/pipeline/*.cc)
 list(FILTER PLCR_CORE_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cc$")
 add_library(plcr_core STATIC ${PLCR_CORE_SOURCES})
 add_library(plcr::core ALIAS plcr_core)
-target_include_directories(plcr_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_include_directories(plcr_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+target_include_directories(plcr_core SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
 target_link_libraries(plcr_core PUBLIC Eigen3::Eigen CLI11::CLI11 nlohmann_json::nlohmann_json
                                        fmt::fmt Threads::Threads TBB::tbb)
+target_link_libraries(plcr_core PRIVATE PkgConfig::LIBAV ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY})
 target_compile_options(plcr_core PRIVATE -Wall -Wextra)
 target_compile_definitions(plcr_core PUBLIC PLCR_VERSION="${PROJECT_VERSION}"
                            PLCR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

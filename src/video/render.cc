@@ -1,0 +1,166 @@
+#include "video/render.h"
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace plcr {
+namespace {
+
+const cv::Scalar kLeft(255, 140, 30);    // BGR: blue-ish, the subject's left
+const cv::Scalar kRight(40, 40, 235);    // red, the subject's right
+const cv::Scalar kCentre(90, 230, 90);   // green, spine and head
+const cv::Scalar kText(255, 255, 255);
+
+cv::Scalar BoneColour(const Bone& b) {
+  if (IsLeftJoint(b.child)) return kLeft;
+  if (IsRightJoint(b.child)) return kRight;
+  return kCentre;
+}
+
+cv::Point ToPoint(double x, double y) {
+  const double limit = 1e6;  // keep absurd coordinates out of OpenCV's integer maths
+  return cv::Point(static_cast<int>(std::lround(std::clamp(x, -limit, limit) * 16)),
+                   static_cast<int>(std::lround(std::clamp(y, -limit, limit) * 16)));
+}
+
+void Line(cv::Mat& img, double x0, double y0, double x1, double y1, const cv::Scalar& c, int thickness) {
+  cv::line(img, ToPoint(x0, y0), ToPoint(x1, y1), c, thickness, cv::LINE_AA, 4);
+}
+
+int Even(int v) { return v + (v & 1); }
+
+}  // namespace
+
+bool OverlayOptions::Check(std::string* error) const {
+  if (panel_width < 0) {
+    if (error) *error = "panel_width must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+OverlayRenderer::OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options)
+    : frame_width_(frame_width), frame_height_(frame_height), options_(options) {
+  panel_width_ = options.panel_width > 0 ? options.panel_width : static_cast<int>(0.6 * frame_height);
+  output_width_ = Even(frame_width_ + panel_width_);
+  output_height_ = Even(frame_height_);
+}
+
+void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>& tracks, int frame_index,
+                             double time_s, Image* out) const {
+  *out = Image(output_width_, output_height_, 0);
+  cv::Mat canvas(output_height_, output_width_, CV_8UC3, out->bgr.data());
+  cv::Mat left = canvas(cv::Rect(0, 0, frame_width_, frame_height_));
+  if (!frame.empty() && frame.width == frame_width_ && frame.height == frame_height_) {
+    const cv::Mat src(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.bgr.data()));
+    src.copyTo(left);
+  } else {
+    left.setTo(cv::Scalar(40, 40, 40));
+  }
+  const int thickness = std::max(2, frame_height_ / 270);
+  const double font = std::max(0.5, frame_height_ / 900.0);
+  for (const TrackDrawing& t : tracks) {
+    if (options_.draw_detections)
+      for (int l = 0; l < kNumJoints; ++l)
+        if (t.observed.weights[l] > 0)
+          cv::circle(left, ToPoint(t.observed.keypoints_in_image(0, l), t.observed.keypoints_in_image(1, l)),
+                     thickness * 16, cv::Scalar(200, 200, 200), -1, cv::LINE_AA, 4);
+    if (!t.reconstructed) continue;
+    for (const Bone& b : Bones())
+      Line(left, t.reprojected(0, b.parent), t.reprojected(1, b.parent), t.reprojected(0, b.child),
+           t.reprojected(1, b.child), BoneColour(b), thickness);
+    const Eigen::Vector2d label = t.reprojected.col(kHeadTop) + Eigen::Vector2d(6, -12);
+    cv::putText(left, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
+                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  }
+  cv::putText(left, fmt::format("frame {}  {:.2f} s", frame_index, time_s), cv::Point(10, static_cast<int>(30 * font + 6)),
+              cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+
+  // The 3D panel: a virtual orthographic camera 35 degrees round and 20 degrees above.
+  cv::Mat panel = canvas(cv::Rect(frame_width_, 0, output_width_ - frame_width_, output_height_));
+  panel.setTo(cv::Scalar(28, 24, 22));
+  const double az = 35.0 * M_PI / 180, el = 20.0 * M_PI / 180;
+  const double pw = panel.cols, ph = panel.rows;
+  // Fit: 260 cm of height in the panel, the ground a fifth from the bottom.
+  const double scale = ph / 260.0;
+  double centre_x = 0;
+  int centred = 0;
+  for (const TrackDrawing& t : tracks)
+    if (t.reconstructed) {
+      centre_x += t.joints_in_view(0, kWaist);
+      ++centred;
+    }
+  if (centred) centre_x /= centred;
+  auto project = [&](const Eigen::Vector3d& p, double ground) {
+    const double x = p.x() - centre_x, y = p.y() - ground, z = p.z();
+    const double xr = std::cos(az) * x + std::sin(az) * z, zr = -std::sin(az) * x + std::cos(az) * z;
+    const double yr = std::cos(el) * y - std::sin(el) * zr;
+    return Eigen::Vector2d(pw / 2 + scale * xr, ph * 0.8 - scale * yr);
+  };
+  double ground = 0;
+  bool have_ground = false;
+  for (const TrackDrawing& t : tracks)
+    if (t.reconstructed) {
+      const double lowest = t.joints_in_view.row(1).minCoeff();
+      ground = have_ground ? std::min(ground, lowest) : lowest;
+      have_ground = true;
+    }
+  for (int k = -4; k <= 4; ++k) {
+    const double v = 50.0 * k;
+    Eigen::Vector2d a = project(Eigen::Vector3d(centre_x + v, ground, -200), ground),
+                    b = project(Eigen::Vector3d(centre_x + v, ground, 200), ground);
+    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
+    a = project(Eigen::Vector3d(centre_x - 200, ground, v), ground);
+    b = project(Eigen::Vector3d(centre_x + 200, ground, v), ground);
+    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
+  }
+  for (const TrackDrawing& t : tracks) {
+    if (!t.reconstructed) continue;
+    for (const Bone& b : Bones()) {
+      const Eigen::Vector2d p = project(t.joints_in_view.col(b.parent), ground);
+      const Eigen::Vector2d c = project(t.joints_in_view.col(b.child), ground);
+      Line(panel, p.x(), p.y(), c.x(), c.y(), BoneColour(b), std::max(2, thickness));
+    }
+    const Eigen::Vector2d label = project(t.joints_in_view.col(kHeadTop), ground) + Eigen::Vector2d(6, -8);
+    cv::putText(panel, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
+                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  }
+  cv::putText(panel, "3D (plcr)", cv::Point(10, static_cast<int>(30 * font + 6)), cv::FONT_HERSHEY_SIMPLEX, font,
+              cv::Scalar(180, 180, 180), std::max(1, thickness / 2), cv::LINE_AA);
+}
+
+void RenderFigure(const Eigen::Matrix<double, 3, kNumJoints>& j, double pixels_per_cm, Image* out) {
+  cv::Mat canvas(out->height, out->width, CV_8UC3, out->bgr.data());
+  // Backdrop: a vertical gradient wall and a darker floor below the lowest ankle.
+  const double floor_y = std::max(j(1, kRAnkle), j(1, kLAnkle)) + 4 * pixels_per_cm;
+  for (int y = 0; y < out->height; ++y) {
+    const bool floor = y > floor_y;
+    const int shade = floor ? 70 + static_cast<int>(30.0 * (y - floor_y) / std::max(1.0, out->height - floor_y))
+                            : 150 + static_cast<int>(60.0 * y / out->height);
+    canvas.row(y).setTo(floor ? cv::Scalar(shade - 10, shade, shade + 10) : cv::Scalar(shade + 20, shade + 10, shade));
+  }
+  std::vector<std::pair<double, int>> order;  // bones far to near
+  for (int b = 0; b < kNumBones; ++b) {
+    const Bone& bone = Bones()[b];
+    order.emplace_back(-(j(2, bone.parent) + j(2, bone.child)), b);
+  }
+  std::sort(order.begin(), order.end());
+  const int limb = std::max(3, static_cast<int>(std::lround(7 * pixels_per_cm)));
+  for (const auto& [depth, b] : order) {
+    const Bone& bone = Bones()[b];
+    const bool torso = !IsLeftJoint(bone.child) && !IsRightJoint(bone.child);
+    const cv::Scalar colour = IsLeftJoint(bone.child) ? cv::Scalar(60, 90, 150) : IsRightJoint(bone.child) ? cv::Scalar(50, 75, 130)
+                                                                                                          : cv::Scalar(70, 110, 170);
+    Line(canvas, j(0, bone.parent), j(1, bone.parent), j(0, bone.child), j(1, bone.child), colour,
+         torso ? static_cast<int>(limb * 1.6) : limb);
+  }
+  cv::circle(canvas, ToPoint(0.5 * (j(0, kHead) + j(0, kHeadTop)), 0.5 * (j(1, kHead) + j(1, kHeadTop))),
+             static_cast<int>(16 * 10 * pixels_per_cm), cv::Scalar(120, 160, 210), -1, cv::LINE_AA, 4);
+}
+
+}  // namespace plcr

@@ -1,0 +1,50 @@
+// Drawing the overlay video: each track's reprojected 3D skeleton on the
+// frame (left side blue, right side red, the track id), and a side panel with
+// the skeletons in 3D from a virtual camera over a ground grid. OpenCV stays
+// in render.cc.
+#pragma once
+
+#include "reconstruct/camera.h"
+#include "video/image.h"
+
+#include <string>
+#include <vector>
+
+namespace plcr {
+
+// One track's pose in one frame, as the renderer needs it.
+struct TrackDrawing {
+  int track = 0;
+  bool reconstructed = false;
+  JointPositions joints_in_view = JointPositions::Zero();  // view frame (README "Video outputs"), cm
+  Keypoints2D reprojected = Keypoints2D::Zero();           // camera.Project(pose), image pixels
+  Observation observed;                                    // the detector's 2D joints
+};
+
+struct OverlayOptions {
+  int panel_width = 0;          // 3D panel width in pixels; 0 = as wide as 60% of the frame height
+  bool draw_detections = true;  // the detector's joints as small grey dots
+  bool Check(std::string* error) const;
+};
+
+class OverlayRenderer {
+ public:
+  OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options);
+  // Output size: the frame plus the panel on the right, both even.
+  int output_width() const { return output_width_; }
+  int output_height() const { return output_height_; }
+  // frame may be empty (no video): a dark canvas of the frame size is used.
+  void Render(const Image& frame, const std::vector<TrackDrawing>& tracks, int frame_index, double time_s,
+              Image* out) const;
+
+ private:
+  int frame_width_, frame_height_, panel_width_, output_width_, output_height_;
+  OverlayOptions options_;
+};
+
+// A synthetic "video frame" of a figure for `plcr synth`: a backdrop with a
+// floor, the skeleton drawn as solid limbs (far limbs first). joints_in_image:
+// x, y in pixels and depth (larger = farther) per joint.
+void RenderFigure(const Eigen::Matrix<double, 3, kNumJoints>& joints_in_image, double pixels_per_cm, Image* out);
+
+}  // namespace plcr
