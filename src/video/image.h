@@ -2,6 +2,7 @@
 // decoder, the renderer and the encoder. No OpenCV or libav types here.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
