@@ -7,6 +7,7 @@
 #include "eval/protocol.h"
 #include "io/manifest.h"
 #include "io/model_file.h"
+#include "pipeline/one_euro.h"
 #include "util/error.h"
 #include "util/timer.h"
 
@@ -17,6 +18,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <random>
 
 namespace plcr {
 namespace {
@@ -30,6 +32,10 @@ struct BenchArgs {
   int poses = 300;
   int repeats = 3;
   uint64_t seed = 1;
+  std::string mode = "reconstruct";
+  std::string method = "default";
+  double noise_px = 2.0;
+  int max_frames = 300;  // per trial, sequence mode
 };
 
 double Quantile(std::vector<double> v, double q) {
@@ -37,6 +43,101 @@ double Quantile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
+
+// Root-relative joints, for jitter: the depth of the root is unobservable.
+JointPositions RootRelative(const JointPositions& j) { return j.colwise() - j.col(kWaist); }
+
+double MeanAcceleration(const std::vector<JointPositions>& seq, const std::vector<char>& valid) {
+  double sum = 0;
+  int count = 0;
+  for (size_t t = 1; t + 1 < seq.size(); ++t) {
+    if (!valid[t - 1] || !valid[t] || !valid[t + 1]) continue;
+    const JointPositions a = RootRelative(seq[t + 1]) - 2 * RootRelative(seq[t]) + RootRelative(seq[t - 1]);
+    sum += a.colwise().norm().mean();
+    ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+
+// Sequence mode: held-out trials as 30 fps sequences under one fixed camera
+// each, with 2D noise; cold vs warm start vs warm + One Euro smoothing.
+int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
+  ReconstructOptions options;
+  if (!ReconstructOptionsForMethod(args.method, &options)) throw OptionError("--method", "unknown method '" + args.method + "'");
+  struct Variant {
+    const char* name;
+    bool warm;
+    bool smooth;
+    OneEuroParameters p;
+  };
+  const std::vector<Variant> variants = {{"cold", false, false, {}},
+                                         {"warm", true, false, {}},
+                                         {"warm + One Euro (1.0 Hz, beta 0.01)", true, true, {1.0, 0.01, 1.0}},
+                                         {"warm + One Euro (3.0 Hz, beta 0.05)", true, true, {3.0, 0.05, 1.0}}};
+  std::printf("plcr bench --mode sequence: %zu held-out trials (role %s), stride 4 (30 fps), at most %d frames each, "
+              "one camera per trial, 2D noise %.1f px, method %s, 1 thread\n\n",
+              dataset.trials.size(), args.role.c_str(), args.max_frames, args.noise_px, args.method.c_str());
+  std::printf("| variant | rec_rate | rec_error | median us/frame | jitter (cm/frame^2) | truth jitter |\n|---|---|---|---|---|---|\n");
+  const Eigen::Vector2d centre(320, 240);
+  for (const Variant& v : variants) {
+    int hits = 0, frames = 0;
+    double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
+    std::vector<double> times;
+    for (size_t t = 0; t < dataset.trials.size(); ++t) {
+      const auto& all = dataset.trials[t].clip.joints_in_world;
+      const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(args.max_frames));
+      if (n < 3) continue;
+      WeakPerspectiveCamera camera = ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / 155.0);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
+      camera.translation = centre - camera.Projection() * (mean / n);
+      std::mt19937_64 rng(args.seed * 7919 + t);
+      std::normal_distribution<double> noise(0.0, args.noise_px);
+      std::vector<JointPositions> estimate(n), truth(n);
+      std::vector<char> valid(n, 0);
+      std::array<OneEuroFilter, kPoseDim> filters;
+      for (auto& f : filters) f = OneEuroFilter(v.p);
+      WarmStart warm;
+      bool have_warm = false;
+      for (size_t f = 0; f < n; ++f) {
+        Observation o;
+        o.keypoints_in_image = camera.Project(all[f]);
+        for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
+        ReconstructResult r;
+        const auto start = std::chrono::steady_clock::now();
+        const bool ok = Reconstruct(options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
+        times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count());
+        truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
+        if (!ok) {
+          have_warm = false;
+          for (auto& fl : filters) fl.Reset();
+          error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
+          ++frames;
+          continue;
+        }
+        have_warm = true;
+        warm.anchor_node = r.anchor_node;
+        warm.camera = r.camera;
+        JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
+        if (v.smooth)
+          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], 4.0 / 120.0);
+        estimate[f] = view;
+        valid[f] = 1;
+        const PoseError e = EvaluatePose(view, truth[f]);
+        error_sum += e.max_joint;
+        hits += e.max_joint < 0.3 ? 1 : 0;
+        ++frames;
+      }
+      jitter_sum += MeanAcceleration(estimate, valid) * n;
+      truth_jitter_sum += MeanAcceleration(truth, std::vector<char>(n, 1)) * n;
+    }
+    std::printf("| %s | %.1f%% | %.3f | %.0f | %.2f | %.2f |\n", v.name, 100.0 * hits / std::max(frames, 1),
+                error_sum / std::max(frames, 1), Quantile(times, 0.5), jitter_sum / std::max(frames, 1),
+                truth_jitter_sum / std::max(frames, 1));
+  }
+  return kExitOk;
+}
+
 
 int RunBench(const BenchArgs& args) {
   namespace fs = std::filesystem;
@@ -51,6 +152,8 @@ int RunBench(const BenchArgs& args) {
   std::string manifest = args.manifest;
   if (manifest.empty()) manifest = (fs::path(args.data_dir) / ".." / "manifest.csv").string();
   const Dataset dataset = LoadDataset(args.data_dir, ReadManifest(manifest), args.role, 4);
+  if (args.mode == "sequence") return RunSequenceBench(args, model, dataset);
+  if (args.mode != "reconstruct") throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
   std::vector<JointPositions> all;
   for (const DatasetTrial& t : dataset.trials) all.insert(all.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
   std::vector<JointPositions> poses;
@@ -102,6 +205,11 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--poses", args->poses, "poses to time (evenly spaced)")->capture_default_str();
   app.add_option("--repeats", args->repeats, "runs per pose; the fastest counts")->capture_default_str();
   app.add_option("--seed", args->seed, "seed of the cameras")->capture_default_str();
+  app.add_option("--mode", args->mode, "reconstruct: time per pose and method; sequence: cold vs warm start vs "
+                                       "smoothing on held-out sequences")->capture_default_str();
+  app.add_option("--method", args->method, "sequence mode: the method")->capture_default_str();
+  app.add_option("--noise", args->noise_px, "sequence mode: 2D noise std in pixels")->capture_default_str();
+  app.add_option("--max-frames", args->max_frames, "sequence mode: frames per trial at most")->capture_default_str();
   return [args] { return RunBench(*args); };
 }
 

@@ -10,11 +10,6 @@
 
 namespace plcr {
 
-std::string DefaultModelPath() {
-  if (const char* env = std::getenv("PLCR_MODEL"); env && *env) return env;
-  return std::string(PLCR_SOURCE_DIR) + "/models/default.plcr";
-}
-
 int RunCli(int argc, char** argv) {
   CLI::App app{"plcr: 3D human pose from 2D keypoints (Pose Locality Constrained Representation, Fan et al. 2014)",
                "plcr"};

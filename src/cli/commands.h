@@ -18,6 +18,8 @@ CommandRunner AddModelCommand(CLI::App& app);
 CommandRunner AddEvalCommand(CLI::App& app);
 CommandRunner AddBenchCommand(CLI::App& app);
 CommandRunner AddLiftCommand(CLI::App& app);
+CommandRunner AddVideoCommand(CLI::App& app);
+CommandRunner AddSynthCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::string data_dir;
@@ -31,9 +33,6 @@ int RunTrain(const TrainCommandArgs& args);
 // Prints `plcr model info` to stdout.
 int RunModelInfo(const std::string& path);
 std::string DescribeModel(const PoseModel& model, const std::string& path);
-
-// The bundled model: $PLCR_MODEL, else models/default.plcr of the source tree.
-std::string DefaultModelPath();
 
 // Runs the whole CLI on argv; returns the exit code (exceptions mapped).
 int RunCli(int argc, char** argv);

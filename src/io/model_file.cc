@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -300,6 +301,11 @@ void WriteModel(const PoseModel& model, const std::string& path) {
 }
 
 PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileToString(path), path); }
+
+std::string DefaultModelPath() {
+  if (const char* env = std::getenv("PLCR_MODEL"); env && *env) return env;
+  return std::string(PLCR_SOURCE_DIR) + "/models/default.plcr";
+}
 
 std::string ModelId(const PoseModel& model) { return fmt::format("{:016x}", Fnv1a(Payload(model))); }
 

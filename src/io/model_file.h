@@ -25,4 +25,7 @@ std::string ModelId(const PoseModel& model);
 
 uint32_t Crc32(const void* data, size_t size);
 
+// The bundled model: $PLCR_MODEL, else models/default.plcr of the source tree.
+std::string DefaultModelPath();
+
 }  // namespace plcr

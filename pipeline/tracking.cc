@@ -1,0 +1,174 @@
+#include "pipeline/tracking.h"
+
+#include "util/error.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <set>
+
+namespace plcr {
+
+bool TrackingOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!(max_cost > 0 && std::isfinite(max_cost))) return fail(fmt::format("max_cost must be > 0 and finite, got {}", max_cost));
+  if (max_gap < 0) return fail(fmt::format("max_gap must be >= 0, got {}", max_gap));
+  if (min_common_joints < 1 || min_common_joints > kNumJoints)
+    return fail(fmt::format("min_common_joints must be in [1, {}], got {}", kNumJoints, min_common_joints));
+  return true;
+}
+
+std::vector<int> HungarianAssign(const Eigen::MatrixXd& cost) {
+  const int rows = static_cast<int>(cost.rows()), cols = static_cast<int>(cost.cols());
+  std::vector<int> result(rows, -1);
+  if (rows == 0 || cols == 0) return result;
+  PLCR_CHECK_MSG(cost.allFinite(), "HungarianAssign needs finite costs");
+  // Work on a with n <= m rows: every row of a gets a column.
+  const bool transposed = rows > cols;
+  const Eigen::MatrixXd a = transposed ? Eigen::MatrixXd(cost.transpose()) : cost;
+  const int n = static_cast<int>(a.rows()), m = static_cast<int>(a.cols());
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  // Potentials u (rows), v (columns); p[j] = row (1-based) matched to column
+  // j, p[0] the row being inserted; way[j] = previous column on the path.
+  std::vector<double> u(n + 1, 0.0), v(m + 1, 0.0), minv(m + 1);
+  std::vector<int> p(m + 1, 0), way(m + 1, 0);
+  std::vector<char> used(m + 1);
+  for (int i = 1; i <= n; ++i) {
+    p[0] = i;
+    int j0 = 0;
+    std::fill(minv.begin(), minv.end(), kInf);
+    std::fill(used.begin(), used.end(), 0);
+    do {
+      used[j0] = 1;
+      const int i0 = p[j0];
+      double delta = kInf;
+      int j1 = 0;
+      for (int j = 1; j <= m; ++j) {
+        if (used[j]) continue;
+        const double reduced = a(i0 - 1, j - 1) - u[i0] - v[j];
+        if (reduced < minv[j]) {
+          minv[j] = reduced;
+          way[j] = j0;
+        }
+        if (minv[j] < delta) {
+          delta = minv[j];
+          j1 = j;
+        }
+      }
+      PLCR_CHECK(j1 != 0);
+      for (int j = 0; j <= m; ++j) {
+        if (used[j]) {
+          u[p[j]] += delta;
+          v[j] -= delta;
+        } else {
+          minv[j] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p[j0] != 0);
+    do {  // augment along the path
+      const int j1 = way[j0];
+      p[j0] = p[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  for (int j = 1; j <= m; ++j) {
+    if (p[j] == 0) continue;
+    if (transposed) {
+      result[j - 1] = p[j] - 1;
+    } else {
+      result[p[j] - 1] = j - 1;
+    }
+  }
+  return result;
+}
+
+double TrackMatchCost(const Detection& a, const Detection& b, int min_common_joints) {
+  int common = 0;
+  double sum = 0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (!(a.observation.weights[j] > 0 && b.observation.weights[j] > 0)) continue;
+    sum += (a.observation.keypoints_in_image.col(j) - b.observation.keypoints_in_image.col(j)).norm();
+    ++common;
+  }
+  if (common < min_common_joints || common == 0) return std::numeric_limits<double>::infinity();
+  const Eigen::AlignedBox2d box = ObservedBox(a.observation).merged(ObservedBox(b.observation));
+  constexpr double kMinSize = 1e-9;  // all joints of both on one point: distance 0 gives cost 0
+  const double size = std::max(box.diagonal().norm(), kMinSize);
+  return sum / common / size;
+}
+
+TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& options) {
+  PLCR_CHECK(sequence != nullptr);
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("tracking options", why);
+  TrackingSummary summary;
+  if (sequence->tracked) {
+    std::set<int> ids;
+    for (const KeypointFrame& f : sequence->frames)
+      for (const Detection& d : f.people) ids.insert(d.track);
+    summary.tracks = static_cast<int>(ids.size());
+    return summary;
+  }
+  struct LiveTrack {
+    int id;
+    int last_frame;
+    const Detection* last;  // points into sequence->frames, which does not move during the loop
+  };
+  std::vector<LiveTrack> live;
+  int next_id = 0;
+  for (KeypointFrame& frame : sequence->frames) {
+    // Tracks unseen for more than max_gap frame indices die.
+    const auto dead = std::remove_if(live.begin(), live.end(), [&](const LiveTrack& t) {
+      return static_cast<int64_t>(frame.frame) - t.last_frame - 1 > options.max_gap;
+    });
+    summary.deaths += static_cast<int>(live.end() - dead);
+    live.erase(dead, live.end());
+
+    const int num_tracks = static_cast<int>(live.size());
+    const int num_people = static_cast<int>(frame.people.size());
+    std::vector<char> matched(num_people, 0);
+    if (num_tracks > 0 && num_people > 0) {
+      // Pairs that may not match cost max_cost, which is never accepted: the
+      // assignment then minimizes (matched costs) + max_cost * (unmatched).
+      Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(num_tracks, num_people, options.max_cost);
+      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed =
+          Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(num_tracks, num_people, false);
+      for (int t = 0; t < num_tracks; ++t) {
+        for (int d = 0; d < num_people; ++d) {
+          const double c = TrackMatchCost(*live[t].last, frame.people[d], options.min_common_joints);
+          if (c < options.max_cost) {
+            cost(t, d) = c;
+            allowed(t, d) = true;
+          }
+        }
+      }
+      const std::vector<int> assignment = HungarianAssign(cost);
+      for (int t = 0; t < num_tracks; ++t) {
+        const int d = assignment[t];
+        if (d < 0 || !allowed(t, d)) continue;
+        frame.people[d].track = live[t].id;
+        live[t].last = &frame.people[d];
+        live[t].last_frame = frame.frame;
+        matched[d] = 1;
+      }
+    }
+    for (int d = 0; d < num_people; ++d) {
+      if (matched[d]) continue;
+      frame.people[d].track = next_id;
+      live.push_back({next_id, frame.frame, &frame.people[d]});
+      ++next_id;
+      ++summary.births;
+    }
+  }
+  summary.tracks = next_id;
+  return summary;
+}
+
+}  // namespace plcr

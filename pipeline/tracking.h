@@ -1,0 +1,50 @@
+// Track association for untracked keypoint input (OpenPose, AlphaPose without
+// PoseFlow): frame by frame, the live tracks (each by its last seen
+// detection) are matched to the frame's detections by min-cost assignment
+// (Kuhn-Munkres) on a normalized 2D distance; unmatched detections start new
+// tracks and tracks unseen for too long die.
+#pragma once
+
+#include "io/keypoints.h"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace plcr {
+
+struct TrackingOptions {
+  double max_cost = 0.5;      // a match's cost (mean joint distance / body size) must be below this
+  int max_gap = 10;           // frame indices a track survives unseen; unseen for more, it dies
+  int min_common_joints = 3;  // a match needs at least this many joints observed in both detections
+  bool Check(std::string* error) const;
+};
+
+struct TrackingSummary {
+  int tracks = 0;  // distinct track ids in the sequence
+  int births = 0;  // tracks started by AssignTracks (0 for an already tracked sequence)
+  int deaths = 0;  // tracks that died (unseen for more than max_gap frame indices) before the end
+};
+
+// Assigns Detection::track for every detection of every frame, in frame
+// order. Cost of a (track, detection) pair = the mean over the joints
+// observed in both of their 2D distance, divided by the diagonal of the union
+// of their boxes; pairs with fewer than min_common_joints common joints or a
+// cost >= max_cost are never matched. Unmatched detections start new tracks,
+// ids 0, 1, 2, ... in order of birth (within a frame, in people[] order). A
+// sequence with sequence->tracked (ids from the file) is left as it is; the
+// summary then only counts its ids. sequence->tracked is not changed.
+// Throws OptionError when options.Check fails.
+TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& options);
+
+// The matching cost AssignTracks uses, or +infinity when the two share fewer
+// than min_common_joints observed joints.
+double TrackMatchCost(const Detection& a, const Detection& b, int min_common_joints);
+
+// Min-cost assignment (Kuhn-Munkres, O(n^2 m) for n = min(rows, cols)) of a
+// rectangular matrix of finite costs: result[row] = its column, -1 when the
+// row is unassigned (only when rows > cols). Exposed for tests.
+std::vector<int> HungarianAssign(const Eigen::MatrixXd& cost);
+
+}  // namespace plcr

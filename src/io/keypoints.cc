@@ -1,0 +1,567 @@
+#include "io/keypoints.h"
+
+#include "io/keypoints_csv.h"
+#include "util/error.h"
+#include "util/file.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+
+namespace plcr {
+namespace {
+
+using Json = nlohmann::json;
+
+// Values beyond this are not pixel coordinates or confidences: a broken file.
+constexpr double kMaxAbsValue = 1e7;
+constexpr int kMaxLayoutSize = 25;
+
+// Where a plcr joint comes from: one keypoint (a), the midpoint of two (a, b),
+// or nothing (a = -1).
+struct Source {
+  int a = -1;
+  int b = -1;
+};
+// The primary source, and the one used when the primary is missing.
+struct JointRule {
+  Source primary;
+  Source fallback;
+};
+using LayoutTable = std::array<JointRule, kNumJoints>;
+
+constexpr JointRule Direct(int a) { return {{a, -1}, {}}; }
+constexpr JointRule Mid(int a, int b) { return {{a, b}, {}}; }
+constexpr JointRule None() { return {}; }
+
+// Rows in plcr joint order: waist, spine, chest, neck, head, head_top,
+// r_shoulder, r_elbow, r_wrist, l_shoulder, l_elbow, l_wrist, r_hip, r_knee,
+// r_ankle, l_hip, l_knee, l_ankle.
+
+// BODY_25: 0 Nose, 1 Neck, 2 RShoulder, 3 RElbow, 4 RWrist, 5 LShoulder,
+// 6 LElbow, 7 LWrist, 8 MidHip, 9 RHip, 10 RKnee, 11 RAnkle, 12 LHip,
+// 13 LKnee, 14 LAnkle, 15 REye, 16 LEye, 17 REar, 18 LEar, 19-24 feet.
+constexpr LayoutTable kBody25Table = {{
+    {{8, -1}, {9, 12}},  // waist = MidHip, else the midpoint of RHip, LHip
+    None(), None(),      // spine, chest
+    Direct(1),           // neck = Neck
+    Mid(17, 18),         // head = midpoint of the ears
+    Mid(15, 16),         // head_top = midpoint of the eyes
+    Direct(2), Direct(3), Direct(4),
+    Direct(5), Direct(6), Direct(7),
+    Direct(9), Direct(10), Direct(11),
+    Direct(12), Direct(13), Direct(14),
+}};
+
+// OpenPose COCO-18: 0 Nose, 1 Neck, 2 RShoulder, 3 RElbow, 4 RWrist,
+// 5 LShoulder, 6 LElbow, 7 LWrist, 8 RHip, 9 RKnee, 10 RAnkle, 11 LHip,
+// 12 LKnee, 13 LAnkle, 14 REye, 15 LEye, 16 REar, 17 LEar.
+constexpr LayoutTable kCoco18Table = {{
+    Mid(8, 11),  // waist = midpoint of the hips
+    None(), None(),
+    Direct(1),     // neck
+    Mid(16, 17),   // head = ears
+    Mid(14, 15),   // head_top = eyes
+    Direct(2), Direct(3), Direct(4),
+    Direct(5), Direct(6), Direct(7),
+    Direct(8), Direct(9), Direct(10),
+    Direct(11), Direct(12), Direct(13),
+}};
+
+// COCO-17: 0 nose, 1 left_eye, 2 right_eye, 3 left_ear, 4 right_ear,
+// 5 left_shoulder, 6 right_shoulder, 7 left_elbow, 8 right_elbow,
+// 9 left_wrist, 10 right_wrist, 11 left_hip, 12 right_hip, 13 left_knee,
+// 14 right_knee, 15 left_ankle, 16 right_ankle.
+constexpr LayoutTable kCoco17Table = {{
+    Mid(11, 12),  // waist = midpoint of the hips
+    None(), None(),
+    Mid(5, 6),    // neck = midpoint of the shoulders
+    Mid(3, 4),    // head = ears
+    Mid(1, 2),    // head_top = eyes
+    Direct(6), Direct(8), Direct(10),   // right arm
+    Direct(5), Direct(7), Direct(9),    // left arm
+    Direct(12), Direct(14), Direct(16), // right leg
+    Direct(11), Direct(13), Direct(15), // left leg
+}};
+
+constexpr LayoutTable kPlcr18Table = {{
+    Direct(0), Direct(1), Direct(2), Direct(3), Direct(4), Direct(5),
+    Direct(6), Direct(7), Direct(8), Direct(9), Direct(10), Direct(11),
+    Direct(12), Direct(13), Direct(14), Direct(15), Direct(16), Direct(17),
+}};
+
+const LayoutTable& TableOf(KeypointLayout layout) {
+  switch (layout) {
+    case KeypointLayout::kBody25: return kBody25Table;
+    case KeypointLayout::kCoco18: return kCoco18Table;
+    case KeypointLayout::kCoco17: return kCoco17Table;
+    case KeypointLayout::kPlcr18: return kPlcr18Table;
+  }
+  PLCR_CHECK_MSG(false, "unknown keypoint layout");
+  return kPlcr18Table;
+}
+
+// Keypoint k of a detector array, or nullopt when it is missing.
+struct Point {
+  Eigen::Vector2d xy;
+  double confidence;
+};
+std::optional<Point> KeypointAt(const double* xyc, int k, double min_confidence) {
+  const double x = xyc[3 * k], y = xyc[3 * k + 1], c = xyc[3 * k + 2];
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(c)) return std::nullopt;
+  if (x == 0 && y == 0 && c == 0) return std::nullopt;  // OpenPose: not found
+  if (c < min_confidence || c <= 0) return std::nullopt;
+  return Point{{x, y}, c};
+}
+
+std::optional<Point> Evaluate(const Source& s, const double* xyc, double min_confidence) {
+  if (s.a < 0) return std::nullopt;
+  const std::optional<Point> a = KeypointAt(xyc, s.a, min_confidence);
+  if (s.b < 0 || !a) return a;
+  const std::optional<Point> b = KeypointAt(xyc, s.b, min_confidence);
+  if (!b) return std::nullopt;
+  return Point{0.5 * (a->xy + b->xy), std::min(a->confidence, b->confidence)};
+}
+
+// "[json.exception.parse_error.101] parse error at ..." -> "parse error at ...".
+std::string StripJsonPrefix(const char* what) {
+  std::string s = what;
+  if (!s.empty() && s[0] == '[') {
+    const size_t close = s.find("] ");
+    if (close != std::string::npos) s.erase(0, close + 2);
+  }
+  return s;
+}
+
+// nlohmann's DOM builder, but a parse error (including a number that
+// overflows a double, which json::parse reports without a position) is kept
+// with its byte offset instead of thrown.
+class PositionedDomParser : public nlohmann::detail::json_sax_dom_parser<Json> {
+ public:
+  explicit PositionedDomParser(Json& root) : nlohmann::detail::json_sax_dom_parser<Json>(root, false) {}
+  template <class Exception>
+  bool parse_error(std::size_t byte, const std::string& /*last_token*/, const Exception& ex) {
+    failed = true;
+    error_byte = byte;
+    error_message = StripJsonPrefix(ex.what());
+    return false;
+  }
+  bool failed = false;
+  std::size_t error_byte = 0;
+  std::string error_message;
+};
+
+Json ParseJson(const std::string& text, const std::string& path) {
+  Json root;
+  PositionedDomParser sax(root);
+  const bool ok = Json::sax_parse(text, &sax);
+  if (!ok || sax.failed) {
+    throw InputError(fmt::format("{}: byte {}", path, sax.error_byte),
+                     "invalid JSON (" + (sax.error_message.empty() ? std::string("parse error") : sax.error_message) +
+                         ")");
+  }
+  return root;
+}
+
+// A short description of a JSON value for error messages: its type and text.
+std::string Describe(const Json& v) {
+  std::string text = v.dump();
+  if (text.size() > 40) text = text.substr(0, 37) + "...";
+  return fmt::format("{} {}", v.type_name(), text);
+}
+
+// The number at v, checked: a JSON number, finite, |v| <= 1e7. field() names
+// it (built only when there is an error).
+template <typename FieldFn>
+double CheckedNumber(const Json& v, const std::string& path, const FieldFn& field) {
+  if (!v.is_number()) throw InputError(path, fmt::format("{}: expected a number, got {}", field(), Describe(v)));
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw InputError(path, fmt::format("{}: {} is not a finite number", field(), v.dump()));
+  if (std::abs(d) > kMaxAbsValue)
+    throw InputError(path, fmt::format("{}: {} is out of range (|value| > 1e7)", field(), v.dump()));
+  return d;
+}
+
+// Reads an array of x, y, c triples into xyc (size 3 * count); checks every
+// number and that confidences are not negative.
+template <typename FieldFn>
+void ReadTriples(const Json& array, int count, const std::string& path, const FieldFn& field, double* xyc) {
+  for (int i = 0; i < 3 * count; ++i) {
+    xyc[i] = CheckedNumber(array[i], path, [&] { return fmt::format("{}[{}]", field(), i); });
+    if (i % 3 == 2 && xyc[i] < 0)
+      throw InputError(path, fmt::format("{}[{}]: confidence {} is negative", field(), i, xyc[i]));
+  }
+}
+
+Detection MakeDetection(KeypointLayout layout, const double* xyc, int count, double min_confidence) {
+  Detection d;
+  d.observation = MapKeypoints(layout, xyc, count, min_confidence);
+  d.box = ObservedBox(d.observation);
+  return d;
+}
+
+void Finish(KeypointSequence* sequence) {
+  sequence->extent.setEmpty();
+  for (const KeypointFrame& frame : sequence->frames)
+    for (const Detection& d : frame.people)
+      if (!d.box.isEmpty()) sequence->extent.extend(d.box);
+}
+
+void CheckOptions(const KeypointReadOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("keypoint options", why);
+}
+
+// The frame number in "clip_000000000042_keypoints.json", or nullopt when the
+// name does not have the form *_<12 digits>_keypoints.json.
+std::optional<int64_t> OpenPoseFrameNumber(std::string_view name) {
+  static constexpr std::string_view kSuffix = "_keypoints.json";
+  if (name.size() < kSuffix.size() + 13 || name.substr(name.size() - kSuffix.size()) != kSuffix) return std::nullopt;
+  const std::string_view digits = name.substr(name.size() - kSuffix.size() - 12, 12);
+  if (name[name.size() - kSuffix.size() - 13] != '_') return std::nullopt;
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
+  int64_t v = 0;
+  std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  return v;
+}
+
+// Reads one OpenPose frame file into frame->people; *layout is set by the
+// first person seen in the folder and must be the same for every person.
+void ReadOpenPoseFile(const std::string& path, double min_confidence, std::optional<KeypointLayout>* layout,
+                      std::string* layout_file, KeypointFrame* frame) {
+  const Json root = ParseJson(ReadFileToString(path), path);
+  if (!root.is_object())
+    throw InputError(path, fmt::format("expected an OpenPose JSON object with \"people\", got {}", Describe(root)));
+  const auto people = root.find("people");
+  if (people == root.end()) throw InputError(path, "no \"people\" array (not an OpenPose keypoints file?)");
+  if (!people->is_array()) throw InputError(path, fmt::format("people: expected an array, got {}", Describe(*people)));
+  std::array<double, 3 * kMaxLayoutSize> xyc{};
+  frame->people.reserve(people->size());
+  for (size_t p = 0; p < people->size(); ++p) {
+    const Json& person = (*people)[p];
+    if (!person.is_object())
+      throw InputError(path, fmt::format("people[{}]: expected an object, got {}", p, Describe(person)));
+    const auto pose = person.find("pose_keypoints_2d");
+    if (pose == person.end()) throw InputError(path, fmt::format("people[{}]: no pose_keypoints_2d", p));
+    if (!pose->is_array())
+      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d: expected an array, got {}", p, Describe(*pose)));
+    KeypointLayout this_layout;
+    if (pose->size() == 75) {
+      this_layout = KeypointLayout::kBody25;
+    } else if (pose->size() == 54) {
+      this_layout = KeypointLayout::kCoco18;
+    } else {
+      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d has {} numbers, expected 75 (BODY_25) or 54 "
+                                         "(COCO-18)",
+                                         p, pose->size()));
+    }
+    if (!*layout) {
+      *layout = this_layout;
+      *layout_file = path;
+    } else if (**layout != this_layout) {
+      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d is {} ({} numbers) but {} is {}: one layout per "
+                                         "folder",
+                                         p, KeypointLayoutName(this_layout), pose->size(), *layout_file,
+                                         KeypointLayoutName(**layout)));
+    }
+    const int count = KeypointLayoutSize(this_layout);
+    ReadTriples(*pose, count, path, [&] { return fmt::format("people[{}].pose_keypoints_2d", p); }, xyc.data());
+    frame->people.push_back(MakeDetection(this_layout, xyc.data(), count, min_confidence));
+  }
+}
+
+// The frame of a COCO result's image_id: the last run of digits of a name, or
+// a non-negative integer.
+int FrameOfImageId(const Json& id, const std::string& path, size_t index) {
+  int64_t v = -1;
+  if (id.is_string()) {
+    const std::string& s = id.get_ref<const std::string&>();
+    size_t end = s.size();
+    while (end > 0 && !std::isdigit(static_cast<unsigned char>(s[end - 1]))) --end;
+    size_t begin = end;
+    while (begin > 0 && std::isdigit(static_cast<unsigned char>(s[begin - 1]))) --begin;
+    if (begin == end)
+      throw InputError(path, fmt::format("[{}].image_id: \"{}\" has no frame number (expected a name like "
+                                         "\"35.jpg\" or \"frame_000035.png\", or a number)",
+                                         index, s));
+    while (begin + 1 < end && s[begin] == '0') ++begin;  // leading zeros
+    if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() || v > INT_MAX)
+      throw InputError(path, fmt::format("[{}].image_id: frame number of \"{}\" is too large", index, s));
+    return static_cast<int>(v);
+  }
+  if (id.is_number_integer()) {
+    v = id.get<int64_t>();
+  } else if (id.is_number_float()) {
+    const double d = id.get<double>();
+    if (!std::isfinite(d) || d != std::floor(d) || std::abs(d) > INT_MAX)
+      throw InputError(path, fmt::format("[{}].image_id: {} is not a frame number", index, id.dump()));
+    v = static_cast<int64_t>(d);
+  } else {
+    throw InputError(path, fmt::format("[{}].image_id: expected a frame file name or number, got {}", index,
+                                       Describe(id)));
+  }
+  if (v < 0 || v > INT_MAX) throw InputError(path, fmt::format("[{}].image_id: {} is not a frame number", index, v));
+  return static_cast<int>(v);
+}
+
+// The track id of a COCO result's idx: an integer, or a list of floats (the
+// first, rounded). nullopt when absent, null or an empty list.
+std::optional<int> TrackOfIdx(const Json& result, const std::string& path, size_t index) {
+  const auto it = result.find("idx");
+  if (it == result.end() || it->is_null()) return std::nullopt;
+  const Json* value = &*it;
+  if (it->is_array()) {
+    if (it->empty()) return std::nullopt;
+    value = &(*it)[0];
+  }
+  const double d = CheckedNumber(*value, path, [&] { return fmt::format("[{}].idx{}", index, it->is_array() ? "[0]" : ""); });
+  const double rounded = std::round(d);
+  if (rounded < 0)
+    throw InputError(path, fmt::format("[{}].idx: track id {} is negative", index, value->dump()));
+  return static_cast<int>(rounded);
+}
+
+KeypointSequence ParseCocoResults(const std::string& text, const std::string& path, const KeypointReadOptions& options) {
+  const Json root = ParseJson(text, path);
+  if (!root.is_array())
+    throw InputError(path, fmt::format("expected a JSON array of COCO results [{{\"image_id\", \"keypoints\", ...}}], "
+                                       "got {}",
+                                       Describe(root)));
+  constexpr int kCount = 17;
+  std::map<int, std::vector<Detection>> frames;
+  bool tracked = !root.empty();
+  std::array<double, 3 * kCount> xyc{};
+  for (size_t i = 0; i < root.size(); ++i) {
+    const Json& result = root[i];
+    if (!result.is_object()) throw InputError(path, fmt::format("[{}]: expected an object, got {}", i, Describe(result)));
+    const auto id = result.find("image_id");
+    if (id == result.end()) throw InputError(path, fmt::format("[{}]: no image_id", i));
+    const int frame = FrameOfImageId(*id, path, i);
+    const auto keypoints = result.find("keypoints");
+    if (keypoints == result.end()) throw InputError(path, fmt::format("[{}]: no keypoints", i));
+    if (!keypoints->is_array())
+      throw InputError(path, fmt::format("[{}].keypoints: expected an array, got {}", i, Describe(*keypoints)));
+    if (keypoints->size() != 3 * kCount)
+      throw InputError(path, fmt::format("[{}].keypoints has {} numbers, expected 51 (17 COCO keypoints as x, y, "
+                                         "score)",
+                                         i, keypoints->size()));
+    ReadTriples(*keypoints, kCount, path, [&] { return fmt::format("[{}].keypoints", i); }, xyc.data());
+    Detection d = MakeDetection(KeypointLayout::kCoco17, xyc.data(), kCount, options.min_confidence);
+    const std::optional<int> track = TrackOfIdx(result, path, i);
+    if (track) {
+      d.track = *track;
+    } else {
+      tracked = false;
+    }
+    frames[frame].push_back(std::move(d));
+  }
+  KeypointSequence sequence;
+  sequence.source = path;
+  sequence.format = KeypointFormat::kCoco;
+  sequence.layout = KeypointLayout::kCoco17;
+  sequence.tracked = tracked;
+  sequence.frames.reserve(frames.size());
+  for (auto& [frame, people] : frames) sequence.frames.push_back({frame, std::move(people)});
+  Finish(&sequence);
+  return sequence;
+}
+
+std::string LowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+}  // namespace
+
+bool KeypointReadOptions::Check(std::string* error) const {
+  if (!(min_confidence >= 0 && min_confidence <= 1)) {
+    if (error) *error = fmt::format("min_confidence must be in [0, 1], got {}", min_confidence);
+    return false;
+  }
+  return true;
+}
+
+int KeypointSequence::NumDetections() const {
+  int n = 0;
+  for (const KeypointFrame& f : frames) n += static_cast<int>(f.people.size());
+  return n;
+}
+
+std::string_view KeypointFormatName(KeypointFormat format) {
+  switch (format) {
+    case KeypointFormat::kAuto: return "auto";
+    case KeypointFormat::kOpenPose: return "openpose";
+    case KeypointFormat::kCoco: return "coco";
+    case KeypointFormat::kCsv: return "csv";
+  }
+  return "unknown";
+}
+
+std::string_view KeypointLayoutName(KeypointLayout layout) {
+  switch (layout) {
+    case KeypointLayout::kBody25: return "body25";
+    case KeypointLayout::kCoco18: return "coco18";
+    case KeypointLayout::kCoco17: return "coco17";
+    case KeypointLayout::kPlcr18: return "plcr18";
+  }
+  return "unknown";
+}
+
+std::optional<KeypointFormat> KeypointFormatFromName(std::string_view name) {
+  for (KeypointFormat f : {KeypointFormat::kAuto, KeypointFormat::kOpenPose, KeypointFormat::kCoco, KeypointFormat::kCsv})
+    if (KeypointFormatName(f) == name) return f;
+  return std::nullopt;
+}
+
+int KeypointLayoutSize(KeypointLayout layout) {
+  switch (layout) {
+    case KeypointLayout::kBody25: return 25;
+    case KeypointLayout::kCoco18: return 18;
+    case KeypointLayout::kCoco17: return 17;
+    case KeypointLayout::kPlcr18: return kNumJoints;
+  }
+  return 0;
+}
+
+Observation MapKeypoints(KeypointLayout layout, const double* xyc, int count, double min_confidence) {
+  PLCR_CHECK_MSG(count == KeypointLayoutSize(layout),
+                 fmt::format("{} keypoints for layout {}", count, KeypointLayoutName(layout)));
+  const LayoutTable& table = TableOf(layout);
+  Observation obs;
+  obs.keypoints_in_image.setZero();
+  obs.weights.setZero();
+  for (int j = 0; j < kNumJoints; ++j) {
+    std::optional<Point> p = Evaluate(table[j].primary, xyc, min_confidence);
+    if (!p) p = Evaluate(table[j].fallback, xyc, min_confidence);
+    if (!p) continue;
+    obs.keypoints_in_image.col(j) = p->xy;
+    obs.weights[j] = p->confidence;
+  }
+  return obs;
+}
+
+Eigen::AlignedBox2d ObservedBox(const Observation& observation) {
+  Eigen::AlignedBox2d box;  // empty
+  for (int j = 0; j < kNumJoints; ++j)
+    if (observation.weights[j] > 0) box.extend(Eigen::Vector2d(observation.keypoints_in_image.col(j)));
+  return box;
+}
+
+KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options) {
+  namespace fs = std::filesystem;
+  CheckOptions(options);
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) throw InputError(dir, "no such folder");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(dir, "is a file, expected a folder of OpenPose *_<12 digits>_keypoints.json files");
+  std::map<int, std::string> files;  // frame -> path
+  fs::directory_iterator it(dir, ec), end;
+  if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+  for (; it != end; it.increment(ec)) {
+    if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+    const std::string name = it->path().filename().string();
+    const std::optional<int64_t> number = OpenPoseFrameNumber(name);
+    if (!number) continue;
+    std::error_code type_ec;
+    if (!it->is_regular_file(type_ec)) continue;
+    const std::string path = it->path().string();
+    if (*number > INT_MAX) throw InputError(path, fmt::format("frame number {} is too large", *number));
+    const auto [slot, inserted] = files.emplace(static_cast<int>(*number), path);
+    if (!inserted)
+      throw InputError(path, fmt::format("frame {} appears twice, also in {}", *number, slot->second));
+  }
+  if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+  if (files.empty()) throw InputError(dir, fmt::format("no *_<12 digits>_keypoints.json files in {}", dir));
+
+  KeypointSequence sequence;
+  sequence.source = dir;
+  sequence.format = KeypointFormat::kOpenPose;
+  sequence.tracked = false;
+  sequence.frames.reserve(files.size());
+  std::optional<KeypointLayout> layout;
+  std::string layout_file;
+  for (const auto& [frame, path] : files) {
+    KeypointFrame& f = sequence.frames.emplace_back();
+    f.frame = frame;
+    ReadOpenPoseFile(path, options.min_confidence, &layout, &layout_file, &f);
+  }
+  sequence.layout = layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
+  Finish(&sequence);
+  return sequence;
+}
+
+KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options) {
+  CheckOptions(options);
+  return ParseCocoResults(ReadFileToString(path), path, options);
+}
+
+KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options) {
+  CheckOptions(options);
+  const std::vector<TrackFrame> rows = ReadKeypointsCsv(path);  // sorted by (track, frame)
+  std::map<int, std::vector<Detection>> frames;
+  for (const TrackFrame& tf : rows) {
+    Detection d;
+    d.observation = tf.observation;
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (!(d.observation.weights[j] > 0) || d.observation.weights[j] < options.min_confidence) {
+        d.observation.weights[j] = 0;
+        d.observation.keypoints_in_image.col(j).setZero();
+      }
+    }
+    d.track = tf.track;
+    d.box = ObservedBox(d.observation);
+    frames[tf.frame].push_back(std::move(d));
+  }
+  KeypointSequence sequence;
+  sequence.source = path;
+  sequence.format = KeypointFormat::kCsv;
+  sequence.layout = KeypointLayout::kPlcr18;
+  sequence.tracked = true;
+  sequence.frames.reserve(frames.size());
+  for (auto& [frame, people] : frames) sequence.frames.push_back({frame, std::move(people)});
+  Finish(&sequence);
+  return sequence;
+}
+
+KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, const KeypointReadOptions& options) {
+  namespace fs = std::filesystem;
+  switch (format) {
+    case KeypointFormat::kOpenPose: return ReadOpenPoseFolder(path, options);
+    case KeypointFormat::kCoco: return ReadCocoResults(path, options);
+    case KeypointFormat::kCsv: return ReadKeypointCsvSequence(path, options);
+    case KeypointFormat::kAuto: break;
+  }
+  CheckOptions(options);
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return ReadOpenPoseFolder(path, options);
+  if (!fs::exists(path, ec)) throw InputError(path, "no such file or folder");
+  const std::string ext = LowerExtension(path);
+  if (ext == ".csv") return ReadKeypointCsvSequence(path, options);
+  if (ext != ".json")
+    throw InputError(path, "cannot tell the keypoint format from the name: expected a folder of OpenPose "
+                           "*_keypoints.json files, a COCO results .json or a .csv (or give the format)");
+  const std::string text = ReadFileToString(path);
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '[') return ParseCocoResults(text, path, options);
+  const Json root = ParseJson(text, path);
+  if (root.is_object() && root.contains("people")) {
+    const std::string folder = fs::path(path).parent_path().string();
+    throw InputError(path, fmt::format("a single OpenPose frame file: pass the folder that holds the "
+                                       "*_<12 digits>_keypoints.json files ({}) to read the sequence",
+                                       folder.empty() ? "." : folder));
+  }
+  throw InputError(path, fmt::format("expected a JSON array of COCO results or an OpenPose folder, got {}",
+                                     Describe(root)));
+}
+
+}  // namespace plcr

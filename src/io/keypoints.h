@@ -1,0 +1,92 @@
+// Readers of 2D detector output into one sequence type: an OpenPose folder of
+// per-frame JSON files (BODY_25 or COCO-18), a COCO results file
+// (AlphaPose, MMPose; COCO-17) and the long keypoint CSV of `plcr lift`.
+// Every detector's keypoints are mapped to the 18 plcr joints (README
+// "Skeleton") through one table per layout (keypoints.cc); joints a detector
+// lacks (spine, chest) stay unobserved. Throws InputError naming the file,
+// the byte offset or the field, and what is wrong.
+#pragma once
+
+#include "reconstruct/camera.h"
+
+#include <Eigen/Geometry>
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace plcr {
+
+enum class KeypointFormat { kAuto, kOpenPose, kCoco, kCsv };
+enum class KeypointLayout { kBody25, kCoco18, kCoco17, kPlcr18 };
+
+struct KeypointReadOptions {
+  double min_confidence = 0.05;  // a keypoint with a lower confidence is missing (weight 0)
+  bool Check(std::string* error) const;
+};
+
+struct Detection {
+  Observation observation;  // the 18 plcr joints, weight = confidence (0 = missing, position 0, 0)
+  int track = -1;           // -1 = untracked
+  Eigen::AlignedBox2d box;  // of the observed joints (empty if none)
+};
+
+struct KeypointFrame {
+  int frame = 0;
+  std::vector<Detection> people;  // in the file's order
+};
+
+struct KeypointSequence {
+  std::string source;  // path read
+  KeypointFormat format = KeypointFormat::kAuto;
+  KeypointLayout layout = KeypointLayout::kPlcr18;
+  bool tracked = false;  // true when every detection has a track id from the file
+  // Sorted by frame index, one entry per frame index present in the input
+  // (OpenPose: one per file, also for "people": []).
+  std::vector<KeypointFrame> frames;
+  Eigen::AlignedBox2d extent;  // of every observed joint of every frame (empty if none)
+
+  int NumDetections() const;
+};
+
+std::string_view KeypointFormatName(KeypointFormat format);  // "auto", "openpose", "coco", "csv"
+std::string_view KeypointLayoutName(KeypointLayout layout);  // "body25", "coco18", "coco17", "plcr18"
+std::optional<KeypointFormat> KeypointFormatFromName(std::string_view name);
+// Number of keypoints of a detector's layout (25, 18, 17, 18).
+int KeypointLayoutSize(KeypointLayout layout);
+
+// Maps a detector's keypoint array (x, y, c triples, `count` of them; count
+// must be KeypointLayoutSize(layout)) to the 18 plcr joints through the
+// layout's table. A keypoint is missing when c < min_confidence, when it is
+// exactly 0, 0, 0 (OpenPose's "not found") or not finite. A joint made from
+// two keypoints gets their midpoint and the lower confidence, and is missing
+// when either is. Missing joints have weight 0 and position (0, 0).
+Observation MapKeypoints(KeypointLayout layout, const double* xyc, int count, double min_confidence);
+
+// The box of the observed joints (weight > 0) of an observation.
+Eigen::AlignedBox2d ObservedBox(const Observation& observation);
+
+// A folder of OpenPose files `*_<12 digits>_keypoints.json` (other files are
+// ignored); frame index = the number; pose_keypoints_2d of 75 numbers =
+// BODY_25, 54 = COCO-18 (one layout per folder). person_id is ignored:
+// the sequence is untracked.
+KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options);
+
+// A COCO results file: a JSON array of {image_id, category_id,
+// keypoints: [x, y, score] * 17, score, box?, idx?}. image_id is a frame file
+// name (frame = its last run of digits, "frame_000035.png" -> 35) or a
+// number. idx (an integer, or a list of floats: the first, rounded) is the
+// track id; tracked only when every detection has one.
+KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options);
+
+// The long CSV of `plcr lift` (ReadKeypointsCsv); tracked = true, people of a
+// frame sorted by track.
+KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options);
+
+// kAuto: a folder = OpenPose, *.csv = CSV, *.json with an array at the top =
+// COCO results; a single OpenPose frame file (an object with "people") is an
+// error that says to pass its folder.
+KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, const KeypointReadOptions& options);
+
+}  // namespace plcr
