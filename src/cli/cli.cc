@@ -21,9 +21,11 @@ int RunCli(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(name, description);
     commands.emplace_back(sub, make(*sub));
   };
+  add(AddVideoCommand, "video", "keypoint tracks (+ video) to an overlay video, 3D trajectories (CSV) and BVH");
   add(AddTrainCommand, "train", "train a model (pose tree + block dictionary) from BVH motion capture");
   add(AddModelCommand, "model", "inspect a model file");
   add(AddLiftCommand, "lift", "2D keypoints (long CSV) to 3D poses, one per frame and track");
+  add(AddSynthCommand, "synth", "make a sample clip with ground truth from a BVH trial");
   add(AddBenchCommand, "bench", "single-thread reconstruction time per method on held-out poses");
   add(AddEvalCommand, "eval", "the paper's evaluation protocol on CMU mocap: Tables 2-5 and Fig. 3a");
   try {

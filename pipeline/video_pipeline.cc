@@ -1,0 +1,371 @@
+#include "pipeline/video_pipeline.h"
+
+#include "io/bvh_writer.h"
+#include "io/model_file.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/timer.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <tbb/flow_graph.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <unistd.h>
+
+namespace plcr {
+
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct TrackResult {
+  int track = 0;
+  bool ok = false;
+  std::string status;
+  JointPositions joints_in_view = JointPositions::Constant(kNaN);
+  double scale = 0;
+  double reprojection_error = kNaN;
+  int anchor = -1;
+  Observation observed;
+  double seconds = 0;
+};
+
+struct FrameJob {
+  int ordinal = 0;  // 0, 1, 2, ... in processing order (the sequencer's key)
+  int frame = 0;    // frame index of the video / keypoints
+  Image image;
+  std::vector<Detection> people;
+  std::vector<TrackResult> results;
+  Image rendered;
+};
+using JobPtr = std::shared_ptr<FrameJob>;
+
+struct TrackState {
+  bool have_warm = false;
+  WarmStart warm;
+  int last_frame = -1000;
+  std::array<OneEuroFilter, kPoseDim> filters;
+};
+
+std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
+
+}  // namespace
+
+JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
+                           const Eigen::Vector2d& image_centre) {
+  JointPositions view;
+  const Eigen::Matrix3d& r = camera.rotation;
+  const Eigen::Vector2d offset = (camera.translation - image_centre) / camera.scale;
+  for (int l = 0; l < kNumJoints; ++l) {
+    const Eigen::Vector3d c = r * joints_in_model.col(l);
+    view.col(l) = Eigen::Vector3d(c.x() + offset.x(), -c.y() - offset.y(), -c.z());
+  }
+  return view;
+}
+
+bool VideoOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (keypoints.empty()) return fail("--keypoints is required");
+  if (out_dir.empty()) return fail("--out is required");
+  if (!(fps >= 0) || fps > 1000) return fail(fmt::format("--fps must be in [0, 1000], got {}", fps));
+  if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
+  if (threads < 0) return fail("--threads must be >= 0");
+  ReconstructOptions r;
+  if (!ReconstructOptionsForMethod(method, &r)) return fail("--method: unknown method '" + method + "'");
+  std::string why;
+  if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why)) return fail(why);
+  if (!(one_euro.min_cutoff > 0) || !(one_euro.beta >= 0)) return fail("One Euro parameters must be positive");
+  return true;
+}
+
+VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("video", why);
+  Timer total_timer;
+  VideoSummary summary;
+
+  // Inputs first: every problem with them is reported before anything is written.
+  const std::string model_path = options.model.empty() ? DefaultModelPath() : options.model;
+  const ReconstructionModel model(ReadModel(model_path));
+  summary.model_id = ModelId(model.model());
+  ReconstructOptions reconstruct_options;
+  ReconstructOptionsForMethod(options.method, &reconstruct_options);
+  Timer read_timer;
+  KeypointSequence sequence = ReadKeypoints(options.keypoints, options.format, options.read);
+  summary.tracking = AssignTracks(&sequence, options.tracking);
+  summary.keypoint_frames = static_cast<int>(sequence.frames.size());
+  std::map<int, const KeypointFrame*> by_frame;
+  for (const KeypointFrame& f : sequence.frames) {
+    by_frame[f.frame] = &f;
+    summary.detections += static_cast<int>(f.people.size());
+  }
+  std::unique_ptr<VideoReader> reader;
+  if (!options.video.empty()) reader = VideoReader::Open(options.video);
+  summary.read_seconds = read_timer.Seconds();
+
+  int width = 0, height = 0;
+  double fps = options.fps > 0 ? options.fps : 25.0;
+  if (reader) {
+    width = reader->info().width;
+    height = reader->info().height;
+    if (options.fps <= 0 && reader->info().fps > 0) fps = reader->info().fps;
+  } else {
+    const Eigen::AlignedBox2d& e = sequence.extent;
+    width = e.isEmpty() ? 640 : static_cast<int>(std::ceil(std::max(64.0, e.max().x() + 40)));
+    height = e.isEmpty() ? 480 : static_cast<int>(std::ceil(std::max(64.0, e.max().y() + 40)));
+    width = std::min(width, 7680);
+    height = std::min(height, 4320);
+  }
+  summary.width = width;
+  summary.height = height;
+  summary.fps = fps;
+  const Eigen::Vector2d centre(width / 2.0, height / 2.0);
+
+  // Outputs: the folder, temporary names, renamed at the end.
+  std::error_code ec;
+  fs::create_directories(options.out_dir, ec);
+  if (!fs::is_directory(options.out_dir)) throw OutputError(options.out_dir, "cannot create the output folder");
+  if (::access(options.out_dir.c_str(), W_OK) != 0) throw OutputError(options.out_dir, "the output folder is not writable");
+  const fs::path out(options.out_dir);
+  const std::string csv_path = (out / "trajectories.csv").string();
+  std::ofstream csv(csv_path + ".part", std::ios::binary);
+  if (!csv) throw OutputError(csv_path, "cannot write");
+  csv << (options.csv_wide ? [] {
+    std::string h = "frame,time_s,track,status,reprojection_error";
+    for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_confidence", JointName(l));
+    return h + "\n";
+  }()
+                           : std::string("frame,time_s,track,joint,x,y,z,confidence,reprojection_error\n"));
+  std::unique_ptr<VideoWriter> writer;
+  OverlayRenderer renderer(width, height, options.overlay);
+  if (options.write_video)
+    writer = VideoWriter::Open((out / "overlay.mp4").string(), renderer.output_width(), renderer.output_height(), fps,
+                               options.encoder);
+
+  // Frame order: the video's frames, or the keypoints' frame indices from the first to the last.
+  int first_frame = 0, last_frame = -1;
+  if (!sequence.frames.empty()) {
+    first_frame = reader ? 0 : sequence.frames.front().frame;
+    last_frame = sequence.frames.back().frame;
+  }
+  const int total = reader && reader->info().frame_count > 0 ? static_cast<int>(reader->info().frame_count)
+                                                             : last_frame - first_frame + 1;
+
+  std::map<int, TrackState> states;
+  std::map<int, std::vector<JointPositions>> bvh_frames;  // per track, from its first frame
+  std::map<int, int> bvh_first;
+  std::map<int, double> reprojection_sum;
+  std::atomic<bool> stop{false};
+  int next_frame = first_frame;
+  int ordinal = 0;
+  const int threads = options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  Timer run_timer;
+
+  tbb::flow::graph g;
+  tbb::flow::input_node<JobPtr> source(g, [&](tbb::flow_control& control) -> JobPtr {
+    if (stop) {
+      control.stop();
+      return {};
+    }
+    auto job = std::make_shared<FrameJob>();
+    if (reader) {
+      if (!reader->Read(&job->image)) {
+        control.stop();
+        return {};
+      }
+      job->frame = static_cast<int>(reader->frames_read()) - 1;
+    } else {
+      if (next_frame > last_frame) {
+        control.stop();
+        return {};
+      }
+      job->frame = next_frame++;
+    }
+    job->ordinal = ordinal++;
+    auto it = by_frame.find(job->frame);
+    if (it != by_frame.end()) job->people = it->second->people;
+    return job;
+  });
+  tbb::flow::limiter_node<JobPtr> limiter(g, static_cast<size_t>(options.max_frames_in_flight));
+  tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, tbb::flow::serial, [&](JobPtr job) {
+    // In frame order: each track continues from its own previous frame.
+    job->results.resize(job->people.size());
+    tbb::parallel_for(size_t(0), job->people.size(), [&](size_t k) {
+      const Detection& d = job->people[k];
+      TrackResult& r = job->results[k];
+      r.track = d.track;
+      r.observed = d.observation;
+      TrackState& state = states.at(d.track);
+      const bool warm = options.warm_start && state.have_warm && job->frame - state.last_frame <= 2;
+      ReconstructResult result;
+      const auto start = std::chrono::steady_clock::now();
+      r.ok = Reconstruct(reconstruct_options, model, d.observation, &result, warm ? &state.warm : nullptr);
+      r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      r.status = r.ok ? "ok" : result.termination;
+      if (r.ok) {
+        r.joints_in_view = ToViewFrame(result.joints_in_model, result.camera, centre);
+        r.scale = result.camera.scale;
+        r.reprojection_error = result.reprojection_rmse;
+        r.anchor = result.anchor_node;
+        state.have_warm = true;
+        state.warm.anchor_node = result.anchor_node;
+        state.warm.camera = result.camera;
+        if (options.smoothing) {
+          const double dt = (job->frame - state.last_frame) / fps;
+          for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
+        }
+      } else {
+        state.have_warm = false;
+        for (auto& f : state.filters) f.Reset();
+      }
+      state.last_frame = job->frame;
+    });
+    return job;
+  });
+  tbb::flow::function_node<JobPtr, JobPtr> render(g, tbb::flow::unlimited, [&](JobPtr job) {
+    if (!writer) return job;
+    std::vector<TrackDrawing> drawings;
+    for (const TrackResult& r : job->results) {
+      TrackDrawing d;
+      d.track = r.track;
+      d.reconstructed = r.ok;
+      d.observed = r.observed;
+      d.joints_in_view = r.joints_in_view;
+      if (r.ok)
+        for (int l = 0; l < kNumJoints; ++l)
+          d.reprojected.col(l) = Eigen::Vector2d(centre.x() + r.scale * r.joints_in_view(0, l),
+                                                 centre.y() - r.scale * r.joints_in_view(1, l));
+      drawings.push_back(d);
+    }
+    renderer.Render(job->image, drawings, job->frame, job->frame / fps, &job->rendered);
+    job->image = Image();  // free the decoded frame early
+    return job;
+  });
+  tbb::flow::sequencer_node<JobPtr> sequencer(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
+  std::string rows;
+  tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](JobPtr job) {
+    if (writer) writer->Write(job->rendered);
+    ++summary.frames;
+    if (reader) ++summary.video_frames;
+    if (job->people.empty()) ++summary.frames_without_keypoints;
+    const double t = job->frame / fps;
+    rows.clear();
+    for (const TrackResult& r : job->results) {
+      TrackSummary& ts = summary.tracks[r.track];
+      if (ts.frames == 0) ts.first_frame = job->frame;
+      ts.last_frame = job->frame;
+      ++ts.frames;
+      if (!r.ok) ++ts.failed_frames;
+      else reprojection_sum[r.track] += r.reprojection_error;
+      summary.reconstruct_seconds += r.seconds;
+      if (options.csv_wide) {
+        rows += fmt::format("{},{:.4f},{},{},{}", job->frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
+        for (int l = 0; l < kNumJoints; ++l)
+          rows += fmt::format(",{},{},{},{:.3f}", CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
+                              CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l]);
+        rows += "\n";
+      } else {
+        for (int l = 0; l < kNumJoints; ++l)
+          rows += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", job->frame, t, r.track, JointName(l),
+                              CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
+                              CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l], CsvNumber(r.reprojection_error));
+      }
+      auto [first, inserted] = bvh_first.try_emplace(r.track, job->frame);
+      std::vector<JointPositions>& frames = bvh_frames[r.track];
+      frames.resize(job->frame - first->second + 1, JointPositions::Constant(kNaN));
+      frames.back() = r.joints_in_view;
+    }
+    csv << rows;
+    if (progress) progress(summary.frames, total, run_timer.Seconds());
+    return tbb::flow::continue_msg();
+  });
+  tbb::flow::make_edge(source, limiter);
+  tbb::flow::make_edge(limiter, reconstruct);
+  tbb::flow::make_edge(reconstruct, render);
+  tbb::flow::make_edge(render, sequencer);
+  tbb::flow::make_edge(sequencer, write);
+  tbb::flow::make_edge(write, limiter.decrementer());
+  for (const KeypointFrame& f : sequence.frames)
+    for (const Detection& d : f.people) states.try_emplace(d.track);
+  source.activate();
+  g.wait_for_all();
+
+  // Close everything; rename into place.
+  if (writer) {
+    writer->Close();
+    summary.outputs.push_back("overlay.mp4");
+  }
+  csv.close();
+  if (!csv) throw OutputError(csv_path, "write failed (disk full?)");
+  fs::rename(csv_path + ".part", csv_path, ec);
+  if (ec) throw OutputError(csv_path, "cannot rename into place: " + ec.message());
+  summary.outputs.push_back("trajectories.csv");
+  BvhWriteOptions bvh_options;
+  bvh_options.frame_time = 1.0 / fps;
+  for (const auto& [track, frames] : bvh_frames) {
+    const std::string name = fmt::format("track_{}.bvh", track);
+    WriteBvh((out / name).string(), frames, model.model().skeleton.mean_bone_length(), bvh_options);
+    summary.outputs.push_back(name);
+  }
+  for (auto& [track, ts] : summary.tracks) {
+    const int good = ts.frames - ts.failed_frames;
+    ts.mean_reprojection_error = good > 0 ? reprojection_sum[track] / good : kNaN;
+  }
+  summary.total_seconds = total_timer.Seconds();
+
+  nlohmann::json j;
+  j["status"] = "complete";
+  j["model"] = {{"path", model_path}, {"id", summary.model_id}};
+  j["options"] = {{"keypoints", options.keypoints},
+                  {"format", std::string(KeypointFormatName(sequence.format))},
+                  {"layout", std::string(KeypointLayoutName(sequence.layout))},
+                  {"video", options.video},
+                  {"method", options.method},
+                  {"min_confidence", options.read.min_confidence},
+                  {"warm_start", options.warm_start},
+                  {"smoothing", options.smoothing},
+                  {"one_euro_min_cutoff", options.one_euro.min_cutoff},
+                  {"one_euro_beta", options.one_euro.beta},
+                  {"crf", options.encoder.crf},
+                  {"preset", options.encoder.preset},
+                  {"csv_layout", options.csv_wide ? "wide" : "long"},
+                  {"max_frames_in_flight", options.max_frames_in_flight}};
+  j["input"] = {{"keypoint_frames", summary.keypoint_frames}, {"detections", summary.detections},
+                {"tracked_in_file", sequence.tracked}, {"video_frames", summary.video_frames},
+                {"frames_without_keypoints", summary.frames_without_keypoints}, {"width", width}, {"height", height},
+                {"fps", fps}};
+  j["tracking"] = {{"tracks", summary.tracking.tracks}, {"births", summary.tracking.births}, {"deaths", summary.tracking.deaths}};
+  nlohmann::json tracks = nlohmann::json::object();
+  for (const auto& [track, ts] : summary.tracks)
+    tracks[std::to_string(track)] = {{"frames", ts.frames}, {"failed_frames", ts.failed_frames},
+                                     {"first_frame", ts.first_frame}, {"last_frame", ts.last_frame},
+                                     {"mean_reprojection_error_px", std::isfinite(ts.mean_reprojection_error)
+                                                                        ? nlohmann::json(ts.mean_reprojection_error)
+                                                                        : nlohmann::json(nullptr)}};
+  j["tracks"] = tracks;
+  j["timing"] = {{"total_seconds", summary.total_seconds}, {"read_seconds", summary.read_seconds},
+                 {"reconstruct_cpu_seconds", summary.reconstruct_seconds}, {"frames", summary.frames},
+                 {"frames_per_second", summary.frames / std::max(summary.total_seconds, 1e-9)}};
+  j["outputs"] = summary.outputs;
+  WriteFileAtomically((out / "summary.json").string(), j.dump(2) + "\n");
+  summary.outputs.push_back("summary.json");
+  return summary;
+}
+
+}  // namespace plcr

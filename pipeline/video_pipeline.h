@@ -1,0 +1,79 @@
+// `plcr video`: keypoint tracks (+ the video) in; overlay.mp4,
+// trajectories.csv, track_<id>.bvh and summary.json out. A oneTBB flow graph:
+//   source (decode + keypoints) -> limiter -> reconstruct (in frame order,
+//   parallel across tracks, each track warm-started from its previous frame)
+//   -> render (parallel) -> sequencer -> write (video, CSV, BVH frames).
+// Frames in flight are bounded by the limiter, so memory does not grow with
+// the video's length.
+#pragma once
+
+#include "io/keypoints.h"
+#include "pipeline/one_euro.h"
+#include "pipeline/tracking.h"
+#include "reconstruct/reconstruct.h"
+#include "video/render.h"
+#include "video/video_io.h"
+
+#include <functional>
+#include <map>
+#include <string>
+
+namespace plcr {
+
+struct VideoOptions {
+  std::string keypoints;           // OpenPose folder, COCO results JSON or long CSV
+  KeypointFormat format = KeypointFormat::kAuto;
+  std::string video;               // "" = draw on a blank canvas sized to the keypoints
+  std::string out_dir;
+  std::string model;               // "" = the bundled model
+  std::string method = "default";
+  KeypointReadOptions read;
+  TrackingOptions tracking;
+  bool warm_start = true;          // each frame starts from its track's previous anchor and camera
+  bool smoothing = false;          // One Euro filter on the 3D joints
+  OneEuroParameters one_euro;
+  bool write_video = true;         // false: --no-video
+  double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
+  EncoderOptions encoder;
+  OverlayOptions overlay;
+  bool csv_wide = false;           // one row per frame and track instead of per joint
+  int max_frames_in_flight = 8;
+  int threads = 0;
+  bool Check(std::string* error) const;
+};
+
+struct TrackSummary {
+  int frames = 0;
+  int failed_frames = 0;
+  double mean_reprojection_error = 0;  // pixels, over the reconstructed frames
+  int first_frame = 0, last_frame = 0;
+};
+
+struct VideoSummary {
+  int frames = 0;             // frames processed (video frames, or keypoint frame indices)
+  int keypoint_frames = 0;
+  int detections = 0;
+  int video_frames = 0;
+  int frames_without_keypoints = 0;  // video frames beyond the keypoints or with no entry
+  std::map<int, TrackSummary> tracks;
+  TrackingSummary tracking;
+  double fps = 0;
+  int width = 0, height = 0;
+  double read_seconds = 0, total_seconds = 0;
+  double reconstruct_seconds = 0;  // summed over frames (all tracks)
+  std::string model_id;
+  std::vector<std::string> outputs;
+};
+
+using VideoProgress = std::function<void(int done, int total, double elapsed)>;
+
+// Runs the whole job; throws InputError/OutputError for bad inputs and
+// outputs (nothing complete-looking is left behind), records failed frames.
+VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress = nullptr);
+
+// The view frame of the outputs: x right, y up, z towards the camera, cm, the
+// origin at the image centre at the subject's depth (weak perspective: no depth).
+JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
+                           const Eigen::Vector2d& image_centre);
+
+}  // namespace plcr

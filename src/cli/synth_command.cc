@@ -1,0 +1,177 @@
+// plcr synth: a sample clip with known ground truth, made from a CMU trial:
+// a rendered video of the moving figure (video.mp4), its 2D keypoints as
+// OpenPose BODY_25 JSON with noise and dropped joints (openpose/), and the
+// ground-truth 3D joints and camera (truth_3d.csv, camera.json).
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "io/bvh.h"
+#include "reconstruct/camera.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "video/render.h"
+#include "video/video_io.h"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <random>
+
+namespace plcr {
+namespace {
+
+struct SynthArgs {
+  std::string bvh;
+  std::string out;
+  int start = 0;
+  int frames = 150;
+  int stride = 4;
+  int width = 640, height = 480;
+  double azimuth = 30, elevation = 8;
+  double noise_px = 1.5;
+  double drop = 0.03;
+  uint64_t seed = 1;
+  int crf = 23;
+};
+
+// BODY_25 keypoints of a pose (world, cm): the 18 joints plus eyes, ears and
+// nose placed on the head; feet are left missing.
+std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, std::array<bool, 25>* present) {
+  std::array<Eigen::Vector3d, 25> k;
+  present->fill(true);
+  const Eigen::Vector3d left = (j.col(kLShoulder) - j.col(kRShoulder)).normalized();
+  const Eigen::Vector3d up = (j.col(kHeadTop) - j.col(kHead)).normalized();
+  k[0] = j.col(kHeadTop) + 6.0 * up.cross(left).normalized() * -1.0 + -3.0 * up;  // nose: in front, a little below the eyes
+  k[1] = j.col(kNeck);
+  k[2] = j.col(kRShoulder);
+  k[3] = j.col(kRElbow);
+  k[4] = j.col(kRWrist);
+  k[5] = j.col(kLShoulder);
+  k[6] = j.col(kLElbow);
+  k[7] = j.col(kLWrist);
+  k[8] = j.col(kWaist);
+  k[9] = j.col(kRHip);
+  k[10] = j.col(kRKnee);
+  k[11] = j.col(kRAnkle);
+  k[12] = j.col(kLHip);
+  k[13] = j.col(kLKnee);
+  k[14] = j.col(kLAnkle);
+  k[15] = j.col(kHeadTop) - 3.2 * left;
+  k[16] = j.col(kHeadTop) + 3.2 * left;
+  k[17] = j.col(kHead) - 7.5 * left;
+  k[18] = j.col(kHead) + 7.5 * left;
+  for (int i = 19; i < 25; ++i) {
+    k[i].setZero();
+    (*present)[i] = false;
+  }
+  return k;
+}
+
+int RunSynth(const SynthArgs& a) {
+  namespace fs = std::filesystem;
+  if (a.frames < 1 || a.stride < 1 || a.start < 0) throw OptionError("--frames/--stride/--start", "must be positive");
+  if (a.width < 16 || a.height < 16 || (a.width & 1) || (a.height & 1)) throw OptionError("--width/--height", "must be even and >= 16");
+  const MotionClip clip = LoadMotionClip(a.bvh);
+  std::vector<JointPositions> poses;
+  for (int f = a.start; f < static_cast<int>(clip.joints_in_world.size()) && static_cast<int>(poses.size()) < a.frames; f += a.stride)
+    poses.push_back(clip.joints_in_world[f]);
+  if (poses.empty()) throw OptionError("--start", fmt::format("is beyond the clip's {} frames", clip.joints_in_world.size()));
+  const double fps = 1.0 / (clip.frame_time * a.stride);
+
+  // A fixed camera looking at the figure; scale and centre fit its motion to 70% of the height.
+  const double az = a.azimuth * M_PI / 180, el = a.elevation * M_PI / 180;
+  const Eigen::Vector3d towards(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
+  const Eigen::Vector3d forward = -towards;
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();
+  const Eigen::Vector3d down = forward.cross(right);
+  WeakPerspectiveCamera camera;
+  camera.rotation.row(0) = right;
+  camera.rotation.row(1) = down;
+  camera.rotation.row(2) = forward;
+  camera.scale = 1;
+  camera.translation.setZero();
+  Eigen::AlignedBox2d box;
+  for (const JointPositions& p : poses)
+    for (int l = 0; l < kNumJoints; ++l) box.extend(camera.Project(p).col(l));
+  camera.scale = 0.7 * a.height / std::max(box.sizes().y(), 1e-9);
+  camera.scale = std::min(camera.scale, 0.8 * a.width / std::max(box.sizes().x(), 1e-9));
+  camera.translation = Eigen::Vector2d(a.width / 2.0, a.height / 2.0) - camera.scale * box.center();
+
+  fs::create_directories(fs::path(a.out) / "openpose");
+  auto writer = VideoWriter::Open((fs::path(a.out) / "video.mp4").string(), a.width, a.height, fps, EncoderOptions{a.crf, "medium"});
+  std::mt19937_64 rng(a.seed);
+  std::normal_distribution<double> noise(0.0, a.noise_px);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::string truth = "frame,time_s,joint,x,y,z,u,v\n";
+  Image image(a.width, a.height);
+  for (size_t f = 0; f < poses.size(); ++f) {
+    const JointPositions& p = poses[f];
+    const Keypoints2D uv = camera.Project(p);
+    Eigen::Matrix<double, 3, kNumJoints> in_image;
+    in_image.topRows<2>() = uv;
+    in_image.row(2) = (camera.rotation.row(2) * p) * camera.scale;
+    RenderFigure(in_image, camera.scale, &image);
+    writer->Write(image);
+    for (int l = 0; l < kNumJoints; ++l)
+      truth += fmt::format("{},{:.4f},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", f, f / fps, JointName(l), p(0, l), p(1, l),
+                           p(2, l), uv(0, l), uv(1, l));
+    std::array<bool, 25> present;
+    const auto keypoints = Body25(p, &present);
+    nlohmann::json flat = nlohmann::json::array();
+    for (int k = 0; k < 25; ++k) {
+      if (!present[k] || unit(rng) < a.drop) {
+        flat.insert(flat.end(), {0, 0, 0});
+        continue;
+      }
+      const Eigen::Vector2d q = camera.Projection() * keypoints[k] + camera.translation;
+      flat.insert(flat.end(), {std::round((q.x() + noise(rng)) * 1000) / 1000, std::round((q.y() + noise(rng)) * 1000) / 1000,
+                               std::round((0.6 + 0.35 * unit(rng)) * 1000) / 1000});
+    }
+    nlohmann::json person = {{"person_id", {-1}}, {"pose_keypoints_2d", flat}, {"face_keypoints_2d", nlohmann::json::array()},
+                             {"hand_left_keypoints_2d", nlohmann::json::array()}, {"hand_right_keypoints_2d", nlohmann::json::array()}};
+    nlohmann::json frame = {{"version", 1.3}, {"people", {person}}};
+    WriteFileAtomically((fs::path(a.out) / "openpose" / fmt::format("synth_{:012d}_keypoints.json", f)).string(), frame.dump() + "\n");
+  }
+  writer->Close();
+  WriteFileAtomically((fs::path(a.out) / "truth_3d.csv").string(), truth);
+  nlohmann::json cam = {{"scale_px_per_cm", camera.scale},
+                        {"rotation_camera_from_world", {{right.x(), right.y(), right.z()}, {down.x(), down.y(), down.z()}, {forward.x(), forward.y(), forward.z()}}},
+                        {"translation_px", {camera.translation.x(), camera.translation.y()}},
+                        {"fps", fps}, {"frames", poses.size()}, {"width", a.width}, {"height", a.height},
+                        {"source", {{"bvh", fs::path(a.bvh).filename().string()}, {"rig", clip.rig}, {"start_frame", a.start}, {"stride", a.stride}}},
+                        {"noise_px", a.noise_px}, {"drop_probability", a.drop}, {"seed", a.seed},
+                        {"command", fmt::format("plcr synth --bvh {} --start {} --frames {} --stride {} --width {} --height {} "
+                                                "--azimuth {} --elevation {} --noise {} --drop {} --seed {} --out {}",
+                                                fs::path(a.bvh).filename().string(), a.start, a.frames, a.stride, a.width, a.height,
+                                                a.azimuth, a.elevation, a.noise_px, a.drop, a.seed, a.out)}};
+  WriteFileAtomically((fs::path(a.out) / "camera.json").string(), cam.dump(2) + "\n");
+  std::printf("synth: %zu frames at %.1f fps from %s -> %s (video.mp4, openpose/, truth_3d.csv, camera.json)\n", poses.size(), fps,
+              a.bvh.c_str(), a.out.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner AddSynthCommand(CLI::App& app) {
+  auto a = std::make_shared<SynthArgs>();
+  app.add_option("--bvh", a->bvh, "motion capture trial (BVH) to animate")->required();
+  app.add_option("--out,-o", a->out, "output folder")->required();
+  app.add_option("--start", a->start, "first frame (of the file's frames, after the T-pose)")->capture_default_str();
+  app.add_option("--frames", a->frames, "frames to make")->capture_default_str();
+  app.add_option("--stride", a->stride, "keep every N-th frame (120 fps data: 4 = 30 fps)")->capture_default_str();
+  app.add_option("--width", a->width, "video width (even)")->capture_default_str();
+  app.add_option("--height", a->height, "video height (even)")->capture_default_str();
+  app.add_option("--azimuth", a->azimuth, "camera azimuth, degrees")->capture_default_str();
+  app.add_option("--elevation", a->elevation, "camera elevation, degrees")->capture_default_str();
+  app.add_option("--noise", a->noise_px, "2D keypoint noise std, pixels")->capture_default_str();
+  app.add_option("--drop", a->drop, "probability that a keypoint is missing (0,0,0)")->capture_default_str();
+  app.add_option("--seed", a->seed, "seed of the noise")->capture_default_str();
+  app.add_option("--crf", a->crf, "x264 CRF of video.mp4")->capture_default_str();
+  return [a] { return RunSynth(*a); };
+}
+
+}  // namespace plcr

@@ -1,0 +1,96 @@
+// plcr video: the main job (README "Video").
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "pipeline/video_pipeline.h"
+#include "util/error.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+#include <unistd.h>
+
+namespace plcr {
+namespace {
+
+struct VideoArgs {
+  VideoOptions options;
+  std::string format = "auto";
+  std::string csv_layout = "long";
+  bool no_video = false;
+  bool cold = false;
+  bool quiet = false;
+};
+
+int RunVideo(VideoArgs args) {
+  VideoOptions& o = args.options;
+  if (args.format == "auto") o.format = KeypointFormat::kAuto;
+  else if (args.format == "openpose") o.format = KeypointFormat::kOpenPose;
+  else if (args.format == "coco") o.format = KeypointFormat::kCoco;
+  else if (args.format == "csv") o.format = KeypointFormat::kCsv;
+  else throw OptionError("--format", "expected auto, openpose, coco or csv, got '" + args.format + "'");
+  if (args.csv_layout != "long" && args.csv_layout != "wide")
+    throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
+  o.csv_wide = args.csv_layout == "wide";
+  o.write_video = !args.no_video;
+  o.warm_start = !args.cold;
+  std::string why;
+  if (!o.Check(&why)) throw OptionError("video", why);
+  const bool tty = !args.quiet && ::isatty(fileno(stderr));
+  VideoProgress progress;
+  if (tty)
+    progress = [](int done, int total, double elapsed) {
+      if (done % 5 != 0 && done != total) return;
+      const double rate = done / std::max(elapsed, 1e-9);
+      const std::string eta = total > 0 && rate > 0 ? fmt::format(", ETA {:.0f} s", (total - done) / rate) : "";
+      std::fprintf(stderr, "\r\33[2Kvideo: frame %d/%d, %.1f frames/s%s", done, total, rate, eta.c_str());
+      std::fflush(stderr);
+    };
+  const VideoSummary s = RunVideoPipeline(o, progress);
+  if (tty) std::fputc('\n', stderr);
+  if (!args.quiet) {
+    int failed = 0;
+    for (const auto& [track, ts] : s.tracks) failed += ts.failed_frames;
+    std::fprintf(stderr, "video: %d frames (%dx%d, %.2f fps), %zu tracks, %d failed frames, %.1f s (%.1f frames/s)\n",
+                 s.frames, s.width, s.height, s.fps, s.tracks.size(), failed, s.total_seconds,
+                 s.frames / std::max(s.total_seconds, 1e-9));
+  }
+  std::printf("wrote %s:", o.out_dir.c_str());
+  for (const std::string& f : s.outputs) std::printf(" %s", f.c_str());
+  std::printf("\n");
+  return kExitOk;
+}
+
+}  // namespace
+
+CommandRunner AddVideoCommand(CLI::App& app) {
+  auto args = std::make_shared<VideoArgs>();
+  VideoOptions& o = args->options;
+  app.add_option("--keypoints,-k", o.keypoints, "2D keypoints: an OpenPose JSON folder, a COCO results JSON "
+                                                "(AlphaPose, MMPose) or the long CSV of plcr lift")
+      ->required();
+  app.add_option("--video", o.video, "the video the keypoints belong to (else a blank canvas)");
+  app.add_option("--out,-o", o.out_dir, "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json)")
+      ->required();
+  app.add_option("--model", o.model, "model file (default: the bundled model)");
+  app.add_option("--format", args->format, "keypoint format: auto, openpose, coco, csv")->capture_default_str();
+  app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
+  app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
+  app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
+  app.add_flag("--cold", args->cold, "no warm start: every frame from scratch");
+  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
+  app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
+  app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
+  app.add_option("--fps", o.fps, "frame rate without a video (0 = 25)")->capture_default_str();
+  app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
+  app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
+  app.add_option("--csv-layout", args->csv_layout, "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
+      ->capture_default_str();
+  app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();
+  app.add_option("--track-max-gap", o.tracking.max_gap, "frames a track survives unseen")->capture_default_str();
+  app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr");
+  return [args] { return RunVideo(*args); };
+}
+
+}  // namespace plcr

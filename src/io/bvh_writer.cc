@@ -1,0 +1,278 @@
+// BVH writer: hierarchy with link joints, swing-only rotations, Euler ZXY.
+// See bvh_writer.h for the skeleton and the rotation convention.
+#include "io/bvh_writer.h"
+
+#include "util/error.h"
+#include "util/file.h"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iterator>
+#include <stdexcept>
+
+namespace plcr {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+// End Site offset, as a fraction of the leaf bone's length.
+constexpr double kEndSiteFraction = 0.1;
+// Bones shorter than this (cm) have no direction: the joint keeps its parent's rotation.
+constexpr double kMinBoneLength = 1e-9;
+
+// One joint of the BVH hierarchy: a plcr joint, or a link joint (zero offset)
+// that aims one extra child of a joint with several children.
+struct Node {
+  std::string name;
+  int parent = -1;                    // node index
+  int depth = 0;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  int aim_from = -1, aim_to = -1;     // plcr joints of the bone its rotation aims (-1: leaf)
+  bool leaf = false;                  // gets an End Site
+  Eigen::Vector3d end_site = Eigen::Vector3d::Zero();
+  int num_children = 0;               // BVH children (nodes)
+};
+
+std::vector<int> ChildrenOf(int joint) {
+  std::vector<int> children;
+  for (int j = 0; j < kNumJoints; ++j)
+    if (JointParent(j) == joint) children.push_back(j);
+  return children;
+}
+
+void AddJoint(int joint, int parent_node, int depth, const std::array<double, kNumBones>& bone_lengths,
+              std::vector<Node>* nodes) {
+  const std::vector<int> children = ChildrenOf(joint);
+  Node node;
+  node.name = std::string(JointName(joint));
+  node.parent = parent_node;
+  node.depth = depth;
+  if (joint != kWaist) node.offset = BvhRestDirection(joint) * bone_lengths[joint - 1];
+  if (children.empty()) {
+    node.leaf = true;
+    node.end_site = BvhRestDirection(joint) * (kEndSiteFraction * bone_lengths[joint - 1]);
+  } else {
+    node.aim_from = joint;
+    node.aim_to = children[0];
+  }
+  const int index = static_cast<int>(nodes->size());
+  nodes->push_back(node);
+  if (children.empty()) return;
+  AddJoint(children[0], index, depth + 1, bone_lengths, nodes);
+  for (size_t i = 1; i < children.size(); ++i) {
+    Node link;
+    link.name = node.name + "_to_" + std::string(JointName(children[i]));
+    link.parent = index;
+    link.depth = depth + 1;
+    link.aim_from = joint;
+    link.aim_to = children[i];
+    const int link_index = static_cast<int>(nodes->size());
+    nodes->push_back(link);
+    AddJoint(children[i], link_index, depth + 2, bone_lengths, nodes);
+  }
+}
+
+std::vector<Node> BuildHierarchy(const std::array<double, kNumBones>& bone_lengths) {
+  std::vector<Node> nodes;
+  AddJoint(kWaist, -1, 0, bone_lengths, &nodes);
+  for (const Node& n : nodes)
+    if (n.parent >= 0) ++nodes[n.parent].num_children;
+  return nodes;
+}
+
+// Angles (degrees) of r = Rz(z) * Rx(x) * Ry(y): the order the channels are
+// listed in and applied by BVH readers (ours: r = r * R(channel) in order).
+Eigen::Vector3d EulerZXY(const Eigen::Matrix3d& r) {
+  // Rz(a) Rx(b) Ry(c): third row = (-cos b sin c, sin b, cos b cos c),
+  // middle column = (-sin a cos b, cos a cos b, sin b).
+  const double b = std::atan2(r(2, 1), std::hypot(r(2, 0), r(2, 2)));
+  const double a = std::hypot(r(0, 1), r(1, 1)) > 1e-12 ? std::atan2(-r(0, 1), r(1, 1)) : 0.0;
+  // c from the residual Ry(c) = (Rz(a) Rx(b))^T r, which stays consistent
+  // near gimbal lock (cos b ~ 0) where a and c are not separable.
+  const Eigen::Matrix3d zx =
+      (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(b, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  const Eigen::Matrix3d m = zx.transpose() * r;
+  const double c = std::atan2(m(0, 2), m(0, 0));
+  return Eigen::Vector3d(a, b, c) * kRadToDeg;
+}
+
+void Indent(std::string* out, int depth) { out->append(static_cast<size_t>(2 * depth), ' '); }
+
+// Rounds what would print as "-0.000000" to a plain zero.
+double Clean(double v) { return std::abs(v) < 5e-7 ? 0.0 : v; }
+
+void AppendVector(std::string* out, const Eigen::Vector3d& v) {
+  fmt::format_to(std::back_inserter(*out), "{:.6f} {:.6f} {:.6f}", Clean(v.x()), Clean(v.y()), Clean(v.z()));
+}
+
+void WriteHierarchy(const std::vector<Node>& nodes, std::string* out) {
+  out->append("HIERARCHY\n");
+  std::vector<int> open;  // stack of nodes whose '}' is pending
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const Node& n = nodes[i];
+    // Close the joints that are not ancestors of this one.
+    while (!open.empty() && open.back() != n.parent) {
+      Indent(out, nodes[open.back()].depth);
+      out->append("}\n");
+      open.pop_back();
+    }
+    Indent(out, n.depth);
+    out->append(n.parent < 0 ? "ROOT " : "JOINT ");
+    out->append(n.name);
+    out->append("\n");
+    Indent(out, n.depth);
+    out->append("{\n");
+    Indent(out, n.depth + 1);
+    out->append("OFFSET ");
+    AppendVector(out, n.offset);
+    out->append("\n");
+    Indent(out, n.depth + 1);
+    out->append(n.parent < 0 ? "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+                             : "CHANNELS 3 Zrotation Xrotation Yrotation\n");
+    if (n.leaf) {
+      Indent(out, n.depth + 1);
+      out->append("End Site\n");
+      Indent(out, n.depth + 1);
+      out->append("{\n");
+      Indent(out, n.depth + 2);
+      out->append("OFFSET ");
+      AppendVector(out, n.end_site);
+      out->append("\n");
+      Indent(out, n.depth + 1);
+      out->append("}\n");
+    }
+    open.push_back(static_cast<int>(i));
+  }
+  while (!open.empty()) {
+    Indent(out, nodes[open.back()].depth);
+    out->append("}\n");
+    open.pop_back();
+  }
+}
+
+// One frame's channel values (root position, then per node Z X Y degrees).
+void PoseChannels(const std::vector<Node>& nodes, const JointPositions& joints, std::vector<double>* row) {
+  row->clear();
+  std::vector<Eigen::Matrix3d> global(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const Node& n = nodes[i];
+    const Eigen::Matrix3d parent = n.parent < 0 ? Eigen::Matrix3d::Identity() : global[n.parent];
+    Eigen::Matrix3d local = Eigen::Matrix3d::Identity();
+    if (n.aim_to >= 0) {
+      const Eigen::Vector3d bone = joints.col(n.aim_to) - joints.col(n.aim_from);
+      if (bone.norm() > kMinBoneLength) {
+        // The bone in the parent's frame; the least rotation from the rest direction onto it.
+        const Eigen::Vector3d target = (parent.transpose() * bone).normalized();
+        local = Eigen::Quaterniond::FromTwoVectors(BvhRestDirection(n.aim_to), target).toRotationMatrix();
+      }
+    }
+    global[i] = parent * local;
+    if (n.parent < 0) {
+      row->push_back(joints(0, kWaist));
+      row->push_back(joints(1, kWaist));
+      row->push_back(joints(2, kWaist));
+    }
+    const Eigen::Vector3d zxy = EulerZXY(local);
+    row->push_back(zxy[0]);
+    row->push_back(zxy[1]);
+    row->push_back(zxy[2]);
+  }
+}
+
+}  // namespace
+
+Eigen::Vector3d BvhRestDirection(int child_joint) {
+  switch (child_joint) {
+    case kSpine:
+    case kChest:
+    case kNeck:
+    case kHead:
+    case kHeadTop:
+      return Eigen::Vector3d::UnitY();
+    case kRShoulder:
+      return -Eigen::Vector3d::UnitX();  // the subject's right is -x in the model frame
+    case kLShoulder:
+      return Eigen::Vector3d::UnitX();
+    case kRHip:
+      return Eigen::Vector3d(-1.0, -0.5, 0.0).normalized();
+    case kLHip:
+      return Eigen::Vector3d(1.0, -0.5, 0.0).normalized();
+    case kRElbow:
+    case kRWrist:
+    case kLElbow:
+    case kLWrist:
+    case kRKnee:
+    case kRAnkle:
+    case kLKnee:
+    case kLAnkle:
+      return -Eigen::Vector3d::UnitY();
+    default:
+      PLCR_CHECK_MSG(false, "no bone ends at joint " + std::to_string(child_joint));
+  }
+}
+
+bool BvhWriteOptions::Check(std::string* error) const {
+  if (!(std::isfinite(frame_time) && frame_time > 0 && frame_time <= 3600)) {
+    if (error) *error = fmt::format("frame_time must be in (0, 3600] seconds, got {}", frame_time);
+    return false;
+  }
+  return true;
+}
+
+std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
+                      const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+                      BvhWriteSummary* summary) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("BVH options", why);
+  for (int b = 0; b < kNumBones; ++b) {
+    if (!(std::isfinite(bone_lengths[b]) && bone_lengths[b] > 0))
+      throw std::invalid_argument(fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b,
+                                              JointName(b + 1), bone_lengths[b]));
+  }
+  const std::vector<Node> nodes = BuildHierarchy(bone_lengths);
+  const size_t num_channels = 6 + 3 * (nodes.size() - 1);
+
+  std::string out;
+  out.reserve(4096 + joints_per_frame.size() * num_channels * 12);
+  WriteHierarchy(nodes, &out);
+  fmt::format_to(std::back_inserter(out), "MOTION\nFrames: {}\nFrame Time: {:.10g}\n", joints_per_frame.size(),
+                 options.frame_time);
+
+  BvhWriteSummary counts;
+  const std::vector<double> rest(num_channels, 0.0);  // waist at the origin, every rotation zero
+  std::vector<double> last_good;
+  std::vector<double> row;
+  for (const JointPositions& joints : joints_per_frame) {
+    const std::vector<double>* values = &row;
+    if (joints.allFinite()) {
+      PoseChannels(nodes, joints, &row);
+      last_good = row;
+    } else {
+      ++counts.filled_frames;
+      if (last_good.empty()) {
+        ++counts.rest_frames;
+        values = &rest;
+      } else {
+        values = &last_good;
+      }
+    }
+    PLCR_CHECK(values->size() == num_channels);
+    for (size_t k = 0; k < values->size(); ++k) {
+      if (k > 0) out.push_back(' ');
+      fmt::format_to(std::back_inserter(out), "{:.6f}", Clean((*values)[k]));
+    }
+    out.push_back('\n');
+    ++counts.frames;
+  }
+  if (summary) *summary = counts;
+  return out;
+}
+
+void WriteBvh(const std::string& path, const std::vector<JointPositions>& joints_per_frame,
+              const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+              BvhWriteSummary* summary) {
+  WriteFileAtomically(path, FormatBvh(joints_per_frame, bone_lengths, options, summary));
+}
+
+}  // namespace plcr

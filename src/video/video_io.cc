@@ -1,0 +1,548 @@
+// VideoReader / VideoWriter on libavformat, libavcodec (send/receive API),
+// libswscale and libavutil, as packaged in Debian 12 (FFmpeg 5.1).
+#include "video/video_io.h"
+
+#include "util/error.h"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/dict.h>
+#include <libavutil/error.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/log.h>
+#include <libavutil/mathematics.h>
+#include <libavutil/pixdesc.h>
+#include <libavutil/rational.h>
+#include <libswscale/swscale.h>
+}
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <stdexcept>
+#include <system_error>
+
+namespace plcr {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string AvError(int code) {
+  char buffer[AV_ERROR_MAX_STRING_SIZE] = {0};
+  if (av_strerror(code, buffer, sizeof buffer) < 0) return fmt::format("libav error {}", code);
+  return buffer;
+}
+
+// libav logs to stderr at AV_LOG_INFO by default (x264's banner and
+// statistics, probing warnings); our problems are reported as exceptions.
+void QuietLibavOnce() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
+  });
+}
+
+// yuvj* formats are full range even when the frame does not say so.
+bool IsFullRange(const AVFrame* frame) {
+  if (frame->color_range == AVCOL_RANGE_JPEG) return true;
+  switch (frame->format) {
+    case AV_PIX_FMT_YUVJ420P:
+    case AV_PIX_FMT_YUVJ422P:
+    case AV_PIX_FMT_YUVJ444P:
+    case AV_PIX_FMT_YUVJ440P:
+    case AV_PIX_FMT_YUVJ411P:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// 25 -> 25/1, 29.97 -> 30000/1001, 12.5 -> 25/2.
+AVRational FpsToRational(double fps) {
+  const double whole = std::round(fps);
+  if (whole >= 1 && std::abs(fps - whole) < 1e-6 * fps) return AVRational{static_cast<int>(whole), 1};
+  const double ntsc = std::round(fps * 1.001);
+  if (ntsc >= 1 && std::abs(fps - ntsc * 1000.0 / 1001.0) < 5e-5 * fps)
+    return AVRational{static_cast<int>(ntsc) * 1000, 1001};
+  return av_d2q(fps, 100000);
+}
+
+constexpr std::array<const char*, 10> kX264Presets = {"ultrafast", "superfast", "veryfast", "faster", "fast",
+                                                      "medium",    "slow",      "slower",   "veryslow", "placebo"};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// VideoReader
+
+struct VideoReader::Impl {
+  std::string path;
+  AVFormatContext* format = nullptr;
+  AVCodecContext* decoder = nullptr;
+  SwsContext* sws = nullptr;
+  AVPacket* packet = nullptr;
+  AVFrame* frame = nullptr;
+  int stream_index = -1;
+  VideoInfo info;
+  int64_t frames_read = 0;
+  bool flushing = false;   // the null packet was sent
+  bool finished = false;   // the decoder said AVERROR_EOF
+  bool truncated = false;
+  // What sws was set up for.
+  int sws_width = 0, sws_height = 0, sws_format = -1, sws_full_range = -1;
+  std::vector<uint8_t> staging;  // BGR rows with an aligned stride, for widths not a multiple of 16
+
+  ~Impl() {
+    sws_freeContext(sws);
+    av_frame_free(&frame);
+    av_packet_free(&packet);
+    avcodec_free_context(&decoder);
+    avformat_close_input(&format);
+  }
+
+  [[noreturn]] void Fail(const std::string& what) const { throw InputError(path, what); }
+
+  void StartFlush() {
+    flushing = true;
+    const int r = avcodec_send_packet(decoder, nullptr);
+    if (r < 0 && r != AVERROR_EOF) Fail(fmt::format("flushing the decoder after frame {}: {}", frames_read, AvError(r)));
+  }
+
+  void Convert(Image* out) {
+    const int w = frame->width, h = frame->height;
+    const int full_range = IsFullRange(frame) ? 1 : 0;
+    if (sws == nullptr || w != sws_width || h != sws_height || frame->format != sws_format ||
+        full_range != sws_full_range) {
+      sws = sws_getCachedContext(sws, w, h, static_cast<AVPixelFormat>(frame->format), w, h, AV_PIX_FMT_BGR24,
+                                 SWS_BILINEAR, nullptr, nullptr, nullptr);
+      if (sws == nullptr) {
+        const char* name = av_get_pix_fmt_name(static_cast<AVPixelFormat>(frame->format));
+        Fail(fmt::format("frame {}: cannot convert pixel format {} ({}x{}) to BGR24", frames_read,
+                         name ? name : "?", w, h));
+      }
+      // BT.601 matrix whatever the stream says (as OpenCV does); the range as
+      // the frame says. Fails harmlessly (returns -1) for RGB sources.
+      const int* coefficients = sws_getCoefficients(SWS_CS_ITU601);
+      sws_setColorspaceDetails(sws, coefficients, full_range, coefficients, 1, 0, 1 << 16, 1 << 16);
+      sws_width = w;
+      sws_height = h;
+      sws_format = frame->format;
+      sws_full_range = full_range;
+    }
+    out->width = w;
+    out->height = h;
+    out->bgr.resize(static_cast<size_t>(w) * h * 3);
+    // swscale's x86 YUV -> RGB code converts a multiple of 8 pixels per row
+    // and, when the stride leaves no room to round up, skips the last
+    // (w % 8) pixels. A packed Image has no room, so such widths go through a
+    // staging buffer with an aligned stride and are copied row by row.
+    const bool staged = w % 16 != 0;
+    const int stride = staged ? FFALIGN(3 * FFALIGN(w, 16), 64) : 3 * w;
+    if (staged) staging.resize(static_cast<size_t>(stride) * h);
+    uint8_t* dst[4] = {staged ? staging.data() : out->bgr.data(), nullptr, nullptr, nullptr};
+    int dst_stride[4] = {stride, 0, 0, 0};
+    const int rows = sws_scale(sws, frame->data, frame->linesize, 0, h, dst, dst_stride);
+    if (rows != h) Fail(fmt::format("frame {}: pixel conversion produced {} of {} rows", frames_read, rows, h));
+    if (staged) {
+      for (int y = 0; y < h; ++y)
+        std::memcpy(out->row(y), staging.data() + static_cast<size_t>(y) * stride, static_cast<size_t>(3) * w);
+    }
+  }
+};
+
+VideoReader::VideoReader() : impl_(std::make_unique<Impl>()) {}
+VideoReader::~VideoReader() = default;
+
+std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
+  QuietLibavOnce();
+  std::unique_ptr<VideoReader> reader(new VideoReader());
+  Impl& m = *reader->impl_;
+  m.path = path;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
+  if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
+
+  int r = avformat_open_input(&m.format, path.c_str(), nullptr, nullptr);
+  if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
+  if (r < 0) m.Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
+  r = avformat_find_stream_info(m.format, nullptr);
+  if (r < 0) m.Fail("cannot read the stream parameters (" + AvError(r) + ")");
+
+  const AVCodec* codec = nullptr;
+  r = av_find_best_stream(m.format, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+  if (r == AVERROR_STREAM_NOT_FOUND) m.Fail("has no video stream");
+  if (r == AVERROR_DECODER_NOT_FOUND || (r >= 0 && codec == nullptr)) {
+    std::string name = "unknown";
+    for (unsigned i = 0; i < m.format->nb_streams; ++i) {
+      if (m.format->streams[i]->codecpar->codec_type == AVMEDIA_TYPE_VIDEO) {
+        name = avcodec_get_name(m.format->streams[i]->codecpar->codec_id);
+        break;
+      }
+    }
+    m.Fail("unsupported video codec '" + name + "' (no decoder in this FFmpeg build)");
+  }
+  if (r < 0) m.Fail("cannot find a video stream (" + AvError(r) + ")");
+  m.stream_index = r;
+  AVStream* stream = m.format->streams[r];
+
+  m.decoder = avcodec_alloc_context3(codec);
+  if (m.decoder == nullptr) throw std::bad_alloc();
+  r = avcodec_parameters_to_context(m.decoder, stream->codecpar);
+  if (r < 0) m.Fail("cannot set up the decoder (" + AvError(r) + ")");
+  m.decoder->thread_count = 0;  // automatic; frame threads hold at most a few frames
+  m.decoder->pkt_timebase = stream->time_base;
+  r = avcodec_open2(m.decoder, codec, nullptr);
+  if (r < 0) m.Fail(fmt::format("unsupported video codec '{}' ({})", codec->name, AvError(r)));
+  if (stream->codecpar->width <= 0 || stream->codecpar->height <= 0)
+    m.Fail(fmt::format("the video stream has no valid size ({}x{})", stream->codecpar->width,
+                       stream->codecpar->height));
+
+  m.packet = av_packet_alloc();
+  m.frame = av_frame_alloc();
+  if (m.packet == nullptr || m.frame == nullptr) throw std::bad_alloc();
+
+  VideoInfo& info = m.info;
+  info.width = stream->codecpar->width;
+  info.height = stream->codecpar->height;
+  AVRational rate = stream->avg_frame_rate;
+  if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
+  info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
+  info.frame_count = stream->nb_frames > 0 ? stream->nb_frames : -1;
+  if (stream->duration != AV_NOPTS_VALUE && stream->duration > 0) {
+    info.duration_seconds = static_cast<double>(stream->duration) * av_q2d(stream->time_base);
+  } else if (m.format->duration != AV_NOPTS_VALUE && m.format->duration > 0) {
+    info.duration_seconds = static_cast<double>(m.format->duration) / AV_TIME_BASE;
+  }
+  info.codec = avcodec_get_name(stream->codecpar->codec_id);
+  return reader;
+}
+
+const VideoInfo& VideoReader::info() const { return impl_->info; }
+int64_t VideoReader::frames_read() const { return impl_->frames_read; }
+bool VideoReader::truncated() const { return impl_->truncated; }
+
+bool VideoReader::Read(Image* out) {
+  Impl& m = *impl_;
+  if (m.finished) return false;
+  while (true) {
+    int r = avcodec_receive_frame(m.decoder, m.frame);
+    if (r == 0) {
+      m.Convert(out);
+      av_frame_unref(m.frame);
+      ++m.frames_read;
+      return true;
+    }
+    if (r == AVERROR_EOF) {
+      m.finished = true;
+      return false;
+    }
+    if (r != AVERROR(EAGAIN)) m.Fail(fmt::format("decode error at frame {}: {}", m.frames_read, AvError(r)));
+    if (m.flushing) {  // cannot happen with a conforming decoder; end rather than spin
+      m.finished = true;
+      return false;
+    }
+    // The decoder wants input: the next packet of our stream.
+    r = av_read_frame(m.format, m.packet);
+    if (r < 0) {
+      // AVERROR_EOF is the normal end; anything else (I/O error, a cut file) ends early.
+      if (r != AVERROR_EOF) m.truncated = true;
+      m.StartFlush();
+      continue;
+    }
+    if (m.packet->stream_index != m.stream_index) {
+      av_packet_unref(m.packet);
+      continue;
+    }
+    if (m.packet->flags & AV_PKT_FLAG_CORRUPT) {
+      // The demuxer could read only part of the packet: the file was cut short.
+      av_packet_unref(m.packet);
+      m.truncated = true;
+      m.StartFlush();
+      continue;
+    }
+    r = avcodec_send_packet(m.decoder, m.packet);
+    av_packet_unref(m.packet);
+    if (r < 0 && r != AVERROR(EAGAIN) && r != AVERROR_EOF)
+      m.Fail(fmt::format("decode error at frame {}: {}", m.frames_read, AvError(r)));
+  }
+}
+
+// ---------------------------------------------------------------------------
+// EncoderOptions
+
+bool EncoderOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (crf < 0 || crf > 51) return fail(fmt::format("crf must be in [0, 51], got {}", crf));
+  if (std::find_if(kX264Presets.begin(), kX264Presets.end(), [&](const char* p) { return preset == p; }) ==
+      kX264Presets.end())
+    return fail("preset must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
+                "veryslow, placebo; got '" + preset + "'");
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+// VideoWriter
+
+struct VideoWriter::Impl {
+  std::string path;
+  std::string part_path;
+  int input_width = 0, input_height = 0;
+  int width = 0, height = 0;  // encoded (even)
+  AVRational fps{0, 1};
+  AVFormatContext* format = nullptr;
+  AVCodecContext* encoder = nullptr;
+  AVStream* stream = nullptr;
+  AVFrame* yuv = nullptr;
+  AVPacket* packet = nullptr;
+  SwsContext* sws = nullptr;
+  // BGR rows at the encoded size with an aligned stride (and a spare row):
+  // used when padding, and for widths that are not a multiple of 16, where
+  // swscale's SIMD code may read a few bytes past a packed row.
+  bool staged = false;
+  int staging_stride = 0;
+  std::vector<uint8_t> staging;
+  int64_t frames_written = 0;
+  bool file_open = false;   // oc->pb is open
+  bool closed = false;
+  bool failed = false;      // a write failed: the file cannot be finished
+
+  ~Impl() { FreeAll(); }
+
+  void FreeAll() {
+    sws_freeContext(sws);
+    sws = nullptr;
+    av_frame_free(&yuv);
+    av_packet_free(&packet);
+    avcodec_free_context(&encoder);
+    if (format != nullptr) {
+      if (file_open) avio_closep(&format->pb);
+      file_open = false;
+      avformat_free_context(format);
+      format = nullptr;
+    }
+  }
+
+  void RemovePart() {
+    std::error_code ec;
+    fs::remove(part_path, ec);
+  }
+
+  [[noreturn]] void Fail(const std::string& what) {
+    failed = true;
+    throw OutputError(path, what);
+  }
+
+  // Moves every packet the encoder has ready into the file.
+  void DrainPackets() {
+    while (true) {
+      int r = avcodec_receive_packet(encoder, packet);
+      if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return;
+      if (r < 0) Fail("encoding failed: " + AvError(r));
+      // One frame per tick of the codec time base (1/fps): without a duration
+      // the last frame has none and the frame rate reads back wrong.
+      if (packet->duration <= 0) packet->duration = 1;
+      av_packet_rescale_ts(packet, encoder->time_base, stream->time_base);
+      packet->stream_index = stream->index;
+      r = av_interleaved_write_frame(format, packet);  // takes the packet's reference
+      if (r < 0) Fail("writing " + part_path + " failed: " + AvError(r));
+    }
+  }
+
+  void Finish() {
+    if (closed) return;
+    closed = true;
+    if (failed) {
+      FreeAll();
+      RemovePart();
+      return;
+    }
+    try {
+      int r = avcodec_send_frame(encoder, nullptr);
+      if (r < 0 && r != AVERROR_EOF) Fail("flushing the encoder failed: " + AvError(r));
+      DrainPackets();
+      // With +faststart this rewrites the file with the moov box in front.
+      r = av_write_trailer(format);
+      if (r < 0) Fail("writing the trailer of " + part_path + " failed: " + AvError(r));
+      r = avio_closep(&format->pb);
+      file_open = false;
+      if (r < 0) Fail("closing " + part_path + " failed: " + AvError(r));
+    } catch (...) {
+      FreeAll();
+      RemovePart();
+      throw;
+    }
+    FreeAll();
+    std::error_code ec;
+    fs::rename(part_path, path, ec);
+    if (ec) {
+      RemovePart();
+      failed = true;
+      throw OutputError(path, "cannot rename " + part_path + " to it: " + ec.message());
+    }
+  }
+};
+
+VideoWriter::VideoWriter() : impl_(std::make_unique<Impl>()) {}
+
+VideoWriter::~VideoWriter() {
+  if (!impl_ || impl_->closed) return;
+  try {
+    impl_->Finish();
+  } catch (...) {
+    // A destructor must not throw; Finish already removed the .part file.
+  }
+}
+
+std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int width, int height, double fps,
+                                               const EncoderOptions& options) {
+  QuietLibavOnce();
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("encoder options", why);
+  if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
+    throw OutputError(path, fmt::format("invalid frame size {}x{} (expected 1 to 16384 pixels a side)", width, height));
+  if (!std::isfinite(fps) || fps <= 0 || fps > 1000)
+    throw OutputError(path, fmt::format("invalid frame rate {} (expected a number in (0, 1000])", fps));
+  {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw OutputError(path, "is a directory, expected a video file name");
+  }
+
+  std::unique_ptr<VideoWriter> writer(new VideoWriter());
+  Impl& m = *writer->impl_;
+  m.path = path;
+  m.part_path = path + ".part";
+  m.input_width = width;
+  m.input_height = height;
+  m.width = width + (width % 2);
+  m.height = height + (height % 2);
+  m.fps = FpsToRational(fps);
+  // Until the header is written nothing needs finishing.
+  m.closed = true;
+
+  int r = avformat_alloc_output_context2(&m.format, nullptr, "mp4", m.part_path.c_str());
+  if (r < 0 || m.format == nullptr) throw OutputError(path, "cannot set up the MP4 muxer: " + AvError(r));
+
+  const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
+  if (codec == nullptr) throw OutputError(path, "the libx264 encoder is not available in this FFmpeg build");
+  m.encoder = avcodec_alloc_context3(codec);
+  if (m.encoder == nullptr) throw std::bad_alloc();
+  AVCodecContext* enc = m.encoder;
+  enc->width = m.width;
+  enc->height = m.height;
+  enc->pix_fmt = AV_PIX_FMT_YUV420P;
+  enc->time_base = av_inv_q(m.fps);
+  enc->framerate = m.fps;
+  enc->sample_aspect_ratio = AVRational{1, 1};
+  // The BGR -> YUV conversion below is BT.601, limited range: say so.
+  enc->colorspace = AVCOL_SPC_SMPTE170M;
+  enc->color_range = AVCOL_RANGE_MPEG;
+  if (m.format->oformat->flags & AVFMT_GLOBALHEADER) enc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+
+  AVDictionary* codec_options = nullptr;
+  av_dict_set(&codec_options, "preset", options.preset.c_str(), 0);
+  av_dict_set(&codec_options, "crf", std::to_string(options.crf).c_str(), 0);
+  r = avcodec_open2(enc, codec, &codec_options);
+  av_dict_free(&codec_options);
+  if (r < 0) throw OutputError(path, "cannot open the libx264 encoder: " + AvError(r));
+
+  m.stream = avformat_new_stream(m.format, nullptr);
+  if (m.stream == nullptr) throw std::bad_alloc();
+  m.stream->time_base = enc->time_base;
+  m.stream->avg_frame_rate = m.fps;
+  m.stream->r_frame_rate = m.fps;
+  r = avcodec_parameters_from_context(m.stream->codecpar, enc);
+  if (r < 0) throw OutputError(path, "cannot set the stream parameters: " + AvError(r));
+
+  r = avio_open(&m.format->pb, m.part_path.c_str(), AVIO_FLAG_WRITE);
+  if (r < 0) throw OutputError(path, "cannot create " + m.part_path + ": " + AvError(r));
+  m.file_open = true;
+
+  AVDictionary* mux_options = nullptr;
+  av_dict_set(&mux_options, "movflags", "+faststart", 0);
+  r = avformat_write_header(m.format, &mux_options);
+  av_dict_free(&mux_options);
+  if (r < 0) {
+    m.FreeAll();
+    m.RemovePart();
+    throw OutputError(path, "cannot write the MP4 header: " + AvError(r));
+  }
+  m.closed = false;
+
+  m.packet = av_packet_alloc();
+  m.yuv = av_frame_alloc();
+  if (m.packet == nullptr || m.yuv == nullptr) throw std::bad_alloc();
+  m.yuv->format = AV_PIX_FMT_YUV420P;
+  m.yuv->width = m.width;
+  m.yuv->height = m.height;
+  r = av_frame_get_buffer(m.yuv, 0);
+  if (r < 0) throw std::bad_alloc();
+  m.sws = sws_getContext(m.width, m.height, AV_PIX_FMT_BGR24, m.width, m.height, AV_PIX_FMT_YUV420P,
+                         SWS_BILINEAR, nullptr, nullptr, nullptr);
+  if (m.sws == nullptr) throw OutputError(path, "cannot set up the BGR24 to yuv420p conversion");
+  const int* coefficients = sws_getCoefficients(SWS_CS_ITU601);
+  sws_setColorspaceDetails(m.sws, coefficients, 1, coefficients, 0, 0, 1 << 16, 1 << 16);
+  m.staged = m.width != m.input_width || m.height != m.input_height || m.width % 16 != 0;
+  if (m.staged) {
+    m.staging_stride = FFALIGN(3 * FFALIGN(m.width, 16), 64);
+    m.staging.assign(static_cast<size_t>(m.staging_stride) * (m.height + 1), 0);
+  }
+  return writer;
+}
+
+void VideoWriter::Write(const Image& frame) {
+  Impl& m = *impl_;
+  if (m.closed) throw std::logic_error("VideoWriter::Write after Close (" + m.path + ")");
+  if (frame.width != m.input_width || frame.height != m.input_height ||
+      frame.bgr.size() != static_cast<size_t>(m.input_width) * m.input_height * 3)
+    throw std::invalid_argument(fmt::format("VideoWriter::Write: frame is {}x{} ({} bytes), the writer of {} takes {}x{}",
+                                            frame.width, frame.height, frame.bgr.size(), m.path,
+                                            m.input_width, m.input_height));
+  if (m.failed) m.Fail("an earlier write failed");
+
+  const uint8_t* source = frame.bgr.data();
+  int source_stride = 3 * m.width;
+  if (m.staged) {
+    // Copy into the aligned staging rows, repeating the last column and the
+    // last row into the padding (if any).
+    const size_t in_row = static_cast<size_t>(m.input_width) * 3;
+    for (int y = 0; y < m.height; ++y) {
+      const uint8_t* src = frame.bgr.data() + static_cast<size_t>(std::min(y, m.input_height - 1)) * in_row;
+      uint8_t* dst = m.staging.data() + static_cast<size_t>(y) * m.staging_stride;
+      std::memcpy(dst, src, in_row);
+      if (m.width != m.input_width) std::memcpy(dst + in_row, src + in_row - 3, 3);
+    }
+    source = m.staging.data();
+    source_stride = m.staging_stride;
+  }
+  int r = av_frame_make_writable(m.yuv);
+  if (r < 0) m.Fail("cannot get a frame buffer: " + AvError(r));
+  const uint8_t* src_planes[4] = {source, nullptr, nullptr, nullptr};
+  const int src_stride[4] = {source_stride, 0, 0, 0};
+  sws_scale(m.sws, src_planes, src_stride, 0, m.height, m.yuv->data, m.yuv->linesize);
+  m.yuv->pts = m.frames_written;
+  r = avcodec_send_frame(m.encoder, m.yuv);
+  if (r < 0) m.Fail(fmt::format("encoding frame {} failed: {}", m.frames_written, AvError(r)));
+  m.DrainPackets();
+  ++m.frames_written;
+}
+
+void VideoWriter::Close() { impl_->Finish(); }
+int64_t VideoWriter::frames_written() const { return impl_->frames_written; }
+int VideoWriter::width() const { return impl_->width; }
+int VideoWriter::height() const { return impl_->height; }
+int VideoWriter::input_width() const { return impl_->input_width; }
+int VideoWriter::input_height() const { return impl_->input_height; }
+int VideoWriter::fps_numerator() const { return impl_->fps.num; }
+int VideoWriter::fps_denominator() const { return impl_->fps.den; }
+
+}  // namespace plcr

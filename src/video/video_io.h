@@ -1,0 +1,113 @@
+// Video decoding and encoding on libavformat/libavcodec/libswscale, behind
+// PIMPL: no libav type appears here. Frames are plcr::Image (packed BGR24).
+//
+// VideoReader decodes the best video stream of any container FFmpeg knows and
+// converts every frame to BGR24 (swscale, BT.601 matrix; full range when the
+// stream says so). VideoWriter encodes H.264 (libx264) in MP4, yuv420p,
+// "+faststart" (the moov box before the media data), time base 1/fps.
+//
+// Neither keeps a queue of frames: memory is bounded by the codec's own
+// buffers (x264's lookahead, the decoder's reference frames).
+//
+// Side effect: the first Open of either class lowers libav's global log level
+// to AV_LOG_ERROR (x264's banner and statistics, and the demuxers' warnings,
+// would otherwise go to stderr); problems reach the caller as exceptions.
+#pragma once
+
+#include "video/image.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace plcr {
+
+struct VideoInfo {
+  int width = 0;                  // coded picture size of the stream
+  int height = 0;
+  double fps = 0;                 // average frame rate (0 when the container does not say)
+  int64_t frame_count = -1;       // from the container, -1 unknown
+  double duration_seconds = 0;    // from the container, 0 unknown
+  std::string codec;              // FFmpeg's codec name ("h264", "mpeg4", ...)
+};
+
+class VideoReader {
+ public:
+  // Throws InputError naming the file: missing, a directory, not a video, no
+  // video stream, unsupported codec.
+  static std::unique_ptr<VideoReader> Open(const std::string& path);
+  ~VideoReader();
+  VideoReader(const VideoReader&) = delete;
+  VideoReader& operator=(const VideoReader&) = delete;
+
+  const VideoInfo& info() const;
+  // Next frame as BGR24 in *frame (resized as needed; the buffer is reused);
+  // false at the end of the stream. A decode error in the middle of the stream
+  // throws InputError naming the file and the frame index. A truncated file
+  // ends early: Read returns false, frames_read() says how many frames came.
+  bool Read(Image* frame);
+  // Frames returned by Read so far.
+  int64_t frames_read() const;
+  // True when the stream ended because the file was cut short (the demuxer
+  // failed to read, or a packet was marked corrupt) rather than at its end.
+  bool truncated() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  VideoReader();
+};
+
+struct EncoderOptions {
+  int crf = 23;                       // x264 constant rate factor, 0 (lossless) to 51
+  std::string preset = "veryfast";    // an x264 preset: ultrafast ... placebo
+  bool Check(std::string* error) const;
+};
+
+class VideoWriter {
+ public:
+  // H.264 (libx264) in MP4, yuv420p, movflags +faststart, time base 1/fps as a
+  // rational (an integer rate stays integer, 25 -> 25/1; a rate near
+  // n * 1000/1001 becomes that NTSC rate, 29.97 -> 30000/1001; otherwise the
+  // closest rational with a denominator up to 100000). Every packet gets its
+  // pts, dts and duration. yuv420p needs an even size: an odd width or height
+  // is padded by one column/row that repeats the last one; Write still takes
+  // frames of the size given here (input_width() x input_height()), and the
+  // file has width() x height(). Writes to path + ".part" and renames it to
+  // path in Close(). Throws OutputError naming the path (unwritable folder,
+  // invalid fps or size, encoder unavailable), OptionError for bad options.
+  static std::unique_ptr<VideoWriter> Open(const std::string& path, int width, int height, double fps,
+                                           const EncoderOptions& options = EncoderOptions());
+  // If Close() was not called, finishes the file anyway so that it is
+  // playable (flush, trailer, rename); errors are swallowed here.
+  ~VideoWriter();
+  VideoWriter(const VideoWriter&) = delete;
+  VideoWriter& operator=(const VideoWriter&) = delete;
+
+  // frame must be input_width() x input_height(), else std::invalid_argument
+  // (a bug in the caller). Throws OutputError when encoding or writing fails.
+  // Calling Write after Close is a bug too (std::logic_error).
+  void Write(const Image& frame);
+  // Flush the encoder, write the trailer (moves moov to the front), rename
+  // .part to the final path. Idempotent. Throws OutputError naming the path.
+  void Close();
+  int64_t frames_written() const;
+
+  // Size of the encoded video (even; the input size rounded up).
+  int width() const;
+  int height() const;
+  // Size Write expects (what Open was given).
+  int input_width() const;
+  int input_height() const;
+  bool padded() const { return width() != input_width() || height() != input_height(); }
+  // The frame rate as the rational the file uses (e.g. 30000 / 1001).
+  int fps_numerator() const;
+  int fps_denominator() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  VideoWriter();
+};
+
+}  // namespace plcr

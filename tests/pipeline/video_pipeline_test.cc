@@ -1,0 +1,139 @@
+// plcr video end to end on a sample made by plcr synth (from the CMU excerpt
+// in tests/data, so the core suite needs nothing outside the repository).
+#include "io/bvh.h"
+#include "pipeline/video_pipeline.h"
+#include "video/video_io.h"
+#include "../common/test_util.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace plcr {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+class VideoPipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const auto synth = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 " +
+                                     "--width 320 --height 240 --out " + (*dir_ / "sample"));
+    ASSERT_EQ(synth.exit_code, 0) << synth.output;
+    const auto video = test::RunPlcr("video --keypoints " + (*dir_ / "sample/openpose") + " --video " +
+                                     (*dir_ / "sample/video.mp4") + " --out " + (*dir_ / "out") + " --quiet");
+    ASSERT_EQ(video.exit_code, 0) << video.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static test::TempDir* dir_;
+};
+test::TempDir* VideoPipelineTest::dir_ = nullptr;
+
+TEST_F(VideoPipelineTest, OverlayDecodesWithTheRightFramesSizeAndRate) {
+  auto reader = VideoReader::Open(*dir_ / "out/overlay.mp4");
+  const auto input = VideoReader::Open(*dir_ / "sample/video.mp4");
+  EXPECT_NEAR(reader->info().fps, input->info().fps, 1e-3);
+  EXPECT_EQ(reader->info().height, 240);
+  EXPECT_GT(reader->info().width, 320);  // frame + 3D panel
+  Image frame;
+  int frames = 0;
+  while (reader->Read(&frame)) ++frames;
+  EXPECT_EQ(frames, 40);
+  EXPECT_FALSE(fs::exists(*dir_ / "out/overlay.mp4.part"));
+}
+
+TEST_F(VideoPipelineTest, CsvHasARowPerFrameTrackAndJoint) {
+  const auto rows = ReadCsv(*dir_ / "out/trajectories.csv");
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"frame", "time_s", "track", "joint", "x", "y", "z", "confidence",
+                                               "reprojection_error"}));
+  EXPECT_EQ(rows.size(), 1u + 40u * kNumJoints);
+  int finite = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i][2], "0");
+    EXPECT_EQ(rows[i][3], std::string(JointName(static_cast<int>((i - 1) % kNumJoints))));
+    finite += std::isfinite(std::stod(rows[i][4])) ? 1 : 0;
+  }
+  EXPECT_EQ(finite, 40 * kNumJoints);
+}
+
+TEST_F(VideoPipelineTest, BvhReadsBackWithTheRootPositionsAndBoneDirections) {
+  const auto rows = ReadCsv(*dir_ / "out/trajectories.csv");
+  const BvhMotion bvh = ReadBvh(*dir_ / "out/track_0.bvh");
+  ASSERT_EQ(bvh.frames.size(), 40u);
+  std::array<int, kNumJoints> index{};
+  for (int l = 0; l < kNumJoints; ++l) {
+    index[l] = bvh.FindJoint(std::string(JointName(l)));
+    ASSERT_GE(index[l], 0) << JointName(l);
+  }
+  double worst_root = 0, worst_angle = 0;
+  for (int f = 0; f < 40; ++f) {
+    const std::vector<Eigen::Vector3d> world = bvh.ForwardKinematics(f);
+    JointPositions csv;
+    for (int l = 0; l < kNumJoints; ++l) {
+      const auto& r = rows[1 + f * kNumJoints + l];
+      csv.col(l) << std::stod(r[4]), std::stod(r[5]), std::stod(r[6]);
+    }
+    worst_root = std::max(worst_root, (world[index[kWaist]] - csv.col(kWaist)).norm());
+    for (const Bone& b : Bones()) {
+      const Eigen::Vector3d a = (world[index[b.child]] - world[index[b.parent]]).normalized();
+      const Eigen::Vector3d e = (csv.col(b.child) - csv.col(b.parent)).normalized();
+      worst_angle = std::max(worst_angle, std::acos(std::clamp(a.dot(e), -1.0, 1.0)) * 180 / M_PI);
+    }
+  }
+  EXPECT_LT(worst_root, 1e-3);
+  EXPECT_LT(worst_angle, 1.0);
+}
+
+TEST_F(VideoPipelineTest, SummaryDescribesTheRun) {
+  std::ifstream in(*dir_ / "out/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["status"], "complete");
+  EXPECT_EQ(j["tracks"]["0"]["frames"], 40);
+  EXPECT_EQ(j["tracks"]["0"]["failed_frames"], 0);
+  EXPECT_LT(j["tracks"]["0"]["mean_reprojection_error_px"].get<double>(), 10.0);
+  EXPECT_EQ(j["options"]["format"], "openpose");
+  EXPECT_FALSE(j["model"]["id"].get<std::string>().empty());
+}
+
+TEST(VideoPipeline, WithoutVideoAndWithoutOverlay) {
+  test::TempDir dir;
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 12 --width 320 "
+                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  const auto blank = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / "a") + " --quiet");
+  ASSERT_EQ(blank.exit_code, 0) << blank.output;
+  EXPECT_TRUE(fs::exists(dir / "a/overlay.mp4"));
+  const auto none = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / "b") +
+                                  " --no-video --csv-layout wide --quiet");
+  ASSERT_EQ(none.exit_code, 0) << none.output;
+  EXPECT_FALSE(fs::exists(dir / "b/overlay.mp4"));
+  const auto rows = ReadCsv(dir / "b/trajectories.csv");
+  EXPECT_EQ(rows.size(), 1u + 12u);
+  EXPECT_EQ(rows[0].size(), 5u + 4u * kNumJoints);
+  const auto missing = test::RunPlcr("video --keypoints " + (dir / "nothing") + " --out " + (dir / "c"));
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("nothing"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "c/summary.json"));
+}
+
+}  // namespace
+}  // namespace plcr
