@@ -177,13 +177,27 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   Timer run_timer;
 
+  // Finished jobs go back to a pool, so the frame buffers are reused instead
+  // of allocated (and zeroed) for every frame.
+  std::vector<JobPtr> pool;
+  std::mutex pool_mutex;
   tbb::flow::graph g;
   tbb::flow::input_node<JobPtr> source(g, [&](tbb::flow_control& control) -> JobPtr {
     if (stop) {
       control.stop();
       return {};
     }
-    auto job = std::make_shared<FrameJob>();
+    JobPtr job;
+    {
+      std::lock_guard<std::mutex> lock(pool_mutex);
+      if (!pool.empty()) {
+        job = std::move(pool.back());
+        pool.pop_back();
+      }
+    }
+    if (!job) job = std::make_shared<FrameJob>();
+    job->people.clear();
+    job->results.clear();
     if (reader) {
       if (!reader->Read(&job->image)) {
         control.stop();
@@ -254,7 +268,6 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
       drawings.push_back(d);
     }
     renderer.Render(job->image, drawings, job->frame, job->frame / fps, &job->rendered);
-    job->image = Image();  // free the decoded frame early
     return job;
   });
   tbb::flow::sequencer_node<JobPtr> sequencer(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
@@ -293,6 +306,10 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     }
     csv << rows;
     if (progress) progress(summary.frames, total, run_timer.Seconds());
+    {
+      std::lock_guard<std::mutex> lock(pool_mutex);
+      pool.push_back(std::move(job));
+    }
     return tbb::flow::continue_msg();
   });
   tbb::flow::make_edge(source, limiter);
@@ -345,6 +362,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                   {"crf", options.encoder.crf},
                   {"preset", options.encoder.preset},
                   {"csv_layout", options.csv_wide ? "wide" : "long"},
+                  {"panel", options.overlay.panel},
                   {"max_frames_in_flight", options.max_frames_in_flight}};
   j["input"] = {{"keypoint_frames", summary.keypoint_frames}, {"detections", summary.detections},
                 {"tracked_in_file", sequence.tracked}, {"video_frames", summary.video_frames},

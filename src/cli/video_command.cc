@@ -84,6 +84,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--fps", o.fps, "frame rate without a video (0 = 25)")->capture_default_str();
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
+  app.add_option("--panel", o.overlay.panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();
   app.add_option("--csv-layout", args->csv_layout, "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
       ->capture_default_str();
   app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();

@@ -37,6 +37,10 @@ int Even(int v) { return v + (v & 1); }
 }  // namespace
 
 bool OverlayOptions::Check(std::string* error) const {
+  if (panel != "inset" && panel != "side") {
+    if (error) *error = "--panel must be inset or side, got '" + panel + "'";
+    return false;
+  }
   if (panel_width < 0) {
     if (error) *error = "panel_width must be >= 0";
     return false;
@@ -46,20 +50,36 @@ bool OverlayOptions::Check(std::string* error) const {
 
 OverlayRenderer::OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options)
     : frame_width_(frame_width), frame_height_(frame_height), options_(options) {
-  panel_width_ = options.panel_width > 0 ? options.panel_width : static_cast<int>(0.6 * frame_height);
-  output_width_ = Even(frame_width_ + panel_width_);
+  inset_ = options.panel != "side";
   output_height_ = Even(frame_height_);
+  if (inset_) {
+    panel_width_ = options.panel_width > 0 ? std::min(options.panel_width, frame_width_)
+                                           : std::min(frame_width_ / 2, static_cast<int>(0.45 * frame_height));
+    panel_height_ = std::min(frame_height_, static_cast<int>(0.45 * frame_height));
+    output_width_ = Even(frame_width_);
+    panel_x_ = std::max(0, frame_width_ - panel_width_ - 8);
+    panel_y_ = std::max(0, frame_height_ - panel_height_ - 8);
+  } else {
+    panel_width_ = options.panel_width > 0 ? options.panel_width : static_cast<int>(0.6 * frame_height);
+    panel_height_ = output_height_;
+    output_width_ = Even(frame_width_ + panel_width_);
+    panel_x_ = frame_width_;
+    panel_y_ = 0;
+  }
 }
 
 void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>& tracks, int frame_index,
                              double time_s, Image* out) const {
-  *out = Image(output_width_, output_height_, 0);
+  // Reuse the output buffer when it has the right size (frames come from a pool).
+  if (out->width != output_width_ || out->height != output_height_) *out = Image(output_width_, output_height_, 0);
   cv::Mat canvas(output_height_, output_width_, CV_8UC3, out->bgr.data());
   cv::Mat left = canvas(cv::Rect(0, 0, frame_width_, frame_height_));
   if (!frame.empty() && frame.width == frame_width_ && frame.height == frame_height_) {
     const cv::Mat src(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.bgr.data()));
     src.copyTo(left);
+    if (!inset_) canvas(cv::Rect(frame_width_, 0, output_width_ - frame_width_, output_height_)).setTo(cv::Scalar(0, 0, 0));
   } else {
+    canvas.setTo(cv::Scalar(0, 0, 0));
     left.setTo(cv::Scalar(40, 40, 40));
   }
   const int thickness = std::max(2, frame_height_ / 270);
@@ -82,8 +102,11 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
               cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
 
   // The 3D panel: a virtual orthographic camera 35 degrees round and 20 degrees above.
-  cv::Mat panel = canvas(cv::Rect(frame_width_, 0, output_width_ - frame_width_, output_height_));
-  panel.setTo(cv::Scalar(28, 24, 22));
+  cv::Mat panel = canvas(cv::Rect(panel_x_, panel_y_, inset_ ? panel_width_ : output_width_ - frame_width_, panel_height_));
+  if (inset_)
+    panel.convertTo(panel, -1, 0.3, 10);  // darken the frame under the panel
+  else
+    panel.setTo(cv::Scalar(28, 24, 22));
   const double az = 35.0 * M_PI / 180, el = 20.0 * M_PI / 180;
   const double pw = panel.cols, ph = panel.rows;
   // Fit: 260 cm of height in the panel, the ground a fifth from the bottom.

@@ -22,7 +22,10 @@ struct TrackDrawing {
 };
 
 struct OverlayOptions {
-  int panel_width = 0;          // 3D panel width in pixels; 0 = as wide as 60% of the frame height
+  // Where the 3D panel goes: "inset" = over the frame's bottom-right corner (the
+  // output has the input's size), "side" = beside the frame (a wider output).
+  std::string panel = "inset";
+  int panel_width = 0;          // 3D panel width in pixels; 0 = 60% (side) or 45% (inset) of the frame height
   bool draw_detections = true;  // the detector's joints as small grey dots
   bool Check(std::string* error) const;
 };
@@ -30,7 +33,7 @@ struct OverlayOptions {
 class OverlayRenderer {
  public:
   OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options);
-  // Output size: the frame plus the panel on the right, both even.
+  // Output size: the frame (plus the panel on the right for "side"), even.
   int output_width() const { return output_width_; }
   int output_height() const { return output_height_; }
   // frame may be empty (no video): a dark canvas of the frame size is used.
@@ -38,7 +41,9 @@ class OverlayRenderer {
               Image* out) const;
 
  private:
-  int frame_width_, frame_height_, panel_width_, output_width_, output_height_;
+  int frame_width_, frame_height_, panel_width_, panel_height_, output_width_, output_height_;
+  int panel_x_, panel_y_;
+  bool inset_;
   OverlayOptions options_;
 };
 

@@ -443,6 +443,7 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   enc->time_base = av_inv_q(m.fps);
   enc->framerate = m.fps;
   enc->sample_aspect_ratio = AVRational{1, 1};
+  enc->thread_count = 0;  // x264's own threads, as the ffmpeg CLI does (libavcodec's default is 1)
   // The BGR -> YUV conversion below is BT.601, limited range: say so.
   enc->colorspace = AVCOL_SPC_SMPTE170M;
   enc->color_range = AVCOL_RANGE_MPEG;

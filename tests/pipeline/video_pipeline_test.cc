@@ -53,7 +53,7 @@ TEST_F(VideoPipelineTest, OverlayDecodesWithTheRightFramesSizeAndRate) {
   const auto input = VideoReader::Open(*dir_ / "sample/video.mp4");
   EXPECT_NEAR(reader->info().fps, input->info().fps, 1e-3);
   EXPECT_EQ(reader->info().height, 240);
-  EXPECT_GT(reader->info().width, 320);  // frame + 3D panel
+  EXPECT_EQ(reader->info().width, 320);  // the 3D panel is an inset by default
   Image frame;
   int frames = 0;
   while (reader->Read(&frame)) ++frames;
