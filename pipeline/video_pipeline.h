@@ -30,8 +30,9 @@ struct VideoOptions {
   KeypointReadOptions read;
   TrackingOptions tracking;
   bool warm_start = true;          // each frame starts from its track's previous anchor and camera
-  bool smoothing = false;          // One Euro filter on the 3D joints
-  OneEuroParameters one_euro;
+  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (README).
+  bool smoothing = true;
+  OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool write_video = true;         // false: --no-video
   double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;

@@ -598,9 +598,7 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
   // Initial camera(s): fitted to the mean pose on the torso (Algorithm 1, step 2).
   const JointPositions mean_joints = ToJointPositions(model.model().global_mean);
   std::vector<WeakPerspectiveCamera> cameras;
-  if (warm_start) {
-    cameras.push_back(warm_start->camera);
-  } else {
+  {
     std::array<WeakPerspectiveCamera, 2> candidates;
     const int count = options.two_candidate_camera
                           ? PlanarCameraCandidates(mean_joints, observation, TorsoJoints(), &candidates)
@@ -614,6 +612,15 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
       if (FitCamera(mean_joints, torso, &camera) || FitCamera(mean_joints, observation, &camera))
         cameras.push_back(camera);
     }
+  }
+  if (warm_start) {
+    // The previous frame's rotation and translation, but the scale of this
+    // frame's torso fit: a scale carried from frame to frame drifts (the pose
+    // grows as the scale shrinks) and nothing would pull it back. A camera
+    // that is not refined (a known camera) is kept as given.
+    WeakPerspectiveCamera warm = warm_start->camera;
+    if (!cameras.empty() && options.refine_camera) warm.scale = cameras.front().scale;
+    cameras.assign(1, warm);
   }
   if (cameras.empty()) {
     Fail(result, "no_camera");

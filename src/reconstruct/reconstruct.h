@@ -62,7 +62,9 @@ std::vector<std::string> KnownMethodNames();
 // The product's default method name.
 std::string DefaultMethodName();
 
-// Warm start from the previous frame of a track.
+// Warm start from the previous frame of a track: its camera's rotation and
+// translation (the scale is refitted per frame unless refine_camera is false)
+// and the anchor search restricted to nodes within d_M of its anchor.
 struct WarmStart {
   int anchor_node = -1;
   WeakPerspectiveCamera camera;
