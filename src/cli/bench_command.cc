@@ -149,8 +149,7 @@ int RunBench(const BenchArgs& args) {
       throw OptionError("--methods", "unknown method '" + args.methods[m] + "'");
   const std::string model_path = args.model_path.empty() ? DefaultModelPath() : args.model_path;
   const ReconstructionModel model(ReadModel(model_path));
-  std::string manifest = args.manifest;
-  if (manifest.empty()) manifest = (fs::path(args.data_dir) / ".." / "manifest.csv").string();
+  const std::string manifest = FindManifest(args.data_dir, args.manifest);
   const Dataset dataset = LoadDataset(args.data_dir, ReadManifest(manifest), args.role, 4);
   if (args.mode == "sequence") return RunSequenceBench(args, model, dataset);
   if (args.mode != "reconstruct") throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
@@ -199,7 +198,7 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   app.add_option("--model", args->model_path, "model file (default: the bundled model)");
   app.add_option("--data", args->data_dir, "folder with <trial>.bvh files")->required();
-  app.add_option("--manifest", args->manifest, "manifest.csv (default: DATA/../manifest.csv)");
+  app.add_option("--manifest", args->manifest, "manifest.csv; default: DATA/manifest.csv or DATA/../manifest.csv");
   app.add_option("--role", args->role, "manifest role of the held-out trials")->capture_default_str();
   app.add_option("--methods", args->methods, "methods to time")->delimiter(',')->capture_default_str();
   app.add_option("--poses", args->poses, "poses to time (evenly spaced)")->capture_default_str();

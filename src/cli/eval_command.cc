@@ -25,13 +25,6 @@ struct EvalCommandArgs {
 
 namespace {
 
-std::string FindManifest(const std::string& data_dir, const std::string& given) {
-  namespace fs = std::filesystem;
-  if (!given.empty()) return given;
-  for (const fs::path& candidate : {fs::path(data_dir) / "manifest.csv", fs::path(data_dir) / ".." / "manifest.csv"})
-    if (fs::exists(candidate)) return candidate.string();
-  throw OptionError("--manifest", "not given, and there is no manifest.csv in " + data_dir + " or its parent");
-}
 
 int RunEval(const EvalCommandArgs& args) {
   std::string why;

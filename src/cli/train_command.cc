@@ -52,16 +52,7 @@ int RunTrain(const TrainCommandArgs& args) {
   namespace fs = std::filesystem;
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("train", why);
-  std::string manifest = args.manifest;
-  if (manifest.empty()) {
-    for (const fs::path& candidate : {fs::path(args.data_dir) / "manifest.csv", fs::path(args.data_dir) / ".." / "manifest.csv"})
-      if (fs::exists(candidate)) {
-        manifest = candidate.string();
-        break;
-      }
-    if (manifest.empty())
-      throw OptionError("--manifest", "not given, and there is no manifest.csv in " + args.data_dir + " or its parent");
-  }
+  const std::string manifest = FindManifest(args.data_dir, args.manifest);
   // Fail on an unwritable output before the long work, not after.
   const fs::path out_dir = fs::absolute(args.out).parent_path();
   if (!fs::is_directory(out_dir)) throw OutputError(args.out, "its folder does not exist");

@@ -164,35 +164,25 @@ CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::s
     return {total.error_sum / total.poses, static_cast<double>(total.hits) / total.poses,
             total.mean_joint_sum / total.poses, total.poses, total.failures};
   }
-  if (category == "all") {
-    int n = 0;
-    for (const std::string& c : EvalCategories()) {
-      const CategoryFigures cf = NoiseFigures(method, k, c);
-      if (cf.poses == 0) continue;
-      f.rec_error += cf.rec_error;
-      f.rec_rate += cf.rec_rate;
-      f.mpjpe += cf.mpjpe;
-      f.poses += cf.poses;
-      f.failures += cf.failures;
-      ++n;
-    }
-    if (n > 0) {
-      f.rec_error /= n;
-      f.rec_rate /= n;
-      f.mpjpe /= n;
-    }
-    return f;
-  }
+  // Unweighted mean of parts: the categories for "all", the category's rounds otherwise.
   int n = 0;
-  for (size_t r = 0; r < rounds.size(); ++r) {
-    const ErrorSums& s = (*sums)[r];
-    if (rounds[r].category != category || s.poses == 0) continue;
-    f.rec_error += s.error_sum / s.poses;
-    f.rec_rate += static_cast<double>(s.hits) / s.poses;
-    f.mpjpe += s.mean_joint_sum / s.poses;
-    f.poses += s.poses;
-    f.failures += s.failures;
+  auto add = [&](const CategoryFigures& part) {
+    f.rec_error += part.rec_error;
+    f.rec_rate += part.rec_rate;
+    f.mpjpe += part.mpjpe;
+    f.poses += part.poses;
+    f.failures += part.failures;
     ++n;
+  };
+  if (category == "all") {
+    for (const std::string& c : EvalCategories())
+      if (const CategoryFigures cf = NoiseFigures(method, k, c); cf.poses > 0) add(cf);
+  } else {
+    for (size_t r = 0; r < rounds.size(); ++r) {
+      const ErrorSums& s = (*sums)[r];
+      if (rounds[r].category != category || s.poses == 0) continue;
+      add({s.error_sum / s.poses, static_cast<double>(s.hits) / s.poses, s.mean_joint_sum / s.poses, s.poses, s.failures});
+    }
   }
   if (n > 0) {
     f.rec_error /= n;

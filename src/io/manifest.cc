@@ -6,6 +6,8 @@
 #include "util/error.h"
 #include "util/file.h"
 
+#include <filesystem>
+
 #include <array>
 #include <cerrno>
 #include <cstdio>
@@ -185,6 +187,14 @@ std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::str
 
 std::vector<ManifestEntry> ReadManifest(const std::string& path) {
   return ParseManifest(ReadFileToString(path), path);
+}
+
+std::string FindManifest(const std::string& data_dir, const std::string& given) {
+  namespace fs = std::filesystem;
+  if (!given.empty()) return given;
+  for (const fs::path& candidate : {fs::path(data_dir) / "manifest.csv", fs::path(data_dir) / ".." / "manifest.csv"})
+    if (fs::exists(candidate)) return candidate.string();
+  throw OptionError("--manifest", "not given, and there is no manifest.csv in " + data_dir + " or its parent");
 }
 
 }  // namespace plcr

@@ -16,6 +16,10 @@ struct ManifestEntry {
 };
 
 std::vector<ManifestEntry> ReadManifest(const std::string& path);
+
+// `given` if not empty, else data_dir/manifest.csv or data_dir/../manifest.csv;
+// throws OptionError("--manifest") when there is none.
+std::string FindManifest(const std::string& data_dir, const std::string& given);
 std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::string& path);
 
 }  // namespace plcr
