@@ -61,7 +61,12 @@ struct TrackState {
 
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
 
+std::atomic<bool> g_stop_requested{false};
+
 }  // namespace
+
+void RequestVideoStop() { g_stop_requested.store(true); }
+bool VideoStopRequested() { return g_stop_requested.load(); }
 
 JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
                            const Eigen::Vector2d& image_centre) {
@@ -183,7 +188,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   std::mutex pool_mutex;
   tbb::flow::graph g;
   tbb::flow::input_node<JobPtr> source(g, [&](tbb::flow_control& control) -> JobPtr {
-    if (stop) {
+    if (stop || g_stop_requested.load()) {
+      summary.interrupted = g_stop_requested.load();
       control.stop();
       return {};
     }
@@ -347,7 +353,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   summary.total_seconds = total_timer.Seconds();
 
   nlohmann::json j;
-  j["status"] = "complete";
+  j["status"] = summary.interrupted ? "interrupted" : "complete";
   j["model"] = {{"path", model_path}, {"id", summary.model_id}};
   j["options"] = {{"keypoints", options.keypoints},
                   {"format", std::string(KeypointFormatName(sequence.format))},

@@ -51,6 +51,7 @@ struct TrackSummary {
 };
 
 struct VideoSummary {
+  bool interrupted = false;   // stopped by RequestVideoStop() (SIGINT/SIGTERM in the CLI)
   int frames = 0;             // frames processed (video frames, or keypoint frame indices)
   int keypoint_frames = 0;
   int detections = 0;
@@ -67,6 +68,12 @@ struct VideoSummary {
 };
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;
+
+// Asks running pipelines to stop after the frames in flight (async-signal-safe:
+// it only sets an atomic flag). Outputs are then closed as complete up to the
+// last written frame and summary.json says "interrupted".
+void RequestVideoStop();
+bool VideoStopRequested();
 
 // Runs the whole job; throws InputError/OutputError for bad inputs and
 // outputs (nothing complete-looking is left behind), records failed frames.

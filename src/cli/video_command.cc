@@ -6,12 +6,15 @@
 
 #include <fmt/format.h>
 
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <unistd.h>
 
 namespace plcr {
 namespace {
+
+extern "C" void OnStopSignal(int) { RequestVideoStop(); }
 
 struct VideoArgs {
   VideoOptions options;
@@ -46,6 +49,12 @@ int RunVideo(VideoArgs args) {
       std::fprintf(stderr, "\r\33[2Kvideo: frame %d/%d, %.1f frames/s%s", done, total, rate, eta.c_str());
       std::fflush(stderr);
     };
+  // SIGINT / SIGTERM: finish the frames in flight, close the outputs, exit 5.
+  struct sigaction action {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
   const VideoSummary s = RunVideoPipeline(o, progress);
   if (tty) std::fputc('\n', stderr);
   if (!args.quiet) {
@@ -57,8 +66,9 @@ int RunVideo(VideoArgs args) {
   }
   std::printf("wrote %s:", o.out_dir.c_str());
   for (const std::string& f : s.outputs) std::printf(" %s", f.c_str());
-  std::printf("\n");
-  return kExitOk;
+  std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
+  std::fflush(stdout);
+  return s.interrupted ? kExitInterrupted : kExitOk;
 }
 
 }  // namespace

@@ -12,6 +12,10 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <csignal>
+#include <cstdio>
+#include <sys/wait.h>
+#include <unistd.h>
 
 namespace plcr {
 namespace {
@@ -133,6 +137,64 @@ TEST(VideoPipeline, WithoutVideoAndWithoutOverlay) {
   EXPECT_EQ(missing.exit_code, 2) << missing.output;
   EXPECT_NE(missing.output.find("nothing"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "c/summary.json"));
+}
+
+}  // namespace
+}  // namespace plcr
+
+namespace plcr {
+namespace {
+
+TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
+  test::TempDir dir;
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 --width 320 "
+                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  // A long job: the 40 keypoint frames repeated as 4000 (same files under new numbers), no video.
+  fs::create_directories(dir / "long");
+  for (int i = 0; i < 4000; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "long_%012d_keypoints.json", i);
+    char source[64];
+    std::snprintf(source, sizeof source, "synth_%012d_keypoints.json", i % 40);
+    fs::copy_file(dir / ("s/openpose/" + std::string(source)), dir / ("long/" + std::string(name)));
+  }
+  const std::string keypoints = dir / "long", out = dir / "out", log_path = dir / "log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    FILE* log = std::fopen(log_path.c_str(), "w");
+    ::dup2(fileno(log), 1);
+    ::dup2(fileno(log), 2);
+    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", keypoints.c_str(), "--out", out.c_str(), "--fps", "30",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  // Wait until it is writing (the CSV's .part exists), then interrupt.
+  for (int i = 0; i < 500 && !fs::exists(dir / "out/trajectories.csv.part"); ++i) ::usleep(20000);
+  ::usleep(300000);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 5);  // kExitInterrupted
+  ASSERT_TRUE(fs::exists(dir / "out/summary.json"));
+  std::ifstream in(dir / "out/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["status"], "interrupted");
+  const int frames = j["timing"]["frames"];
+  EXPECT_GT(frames, 0);
+  EXPECT_LT(frames, 4000);
+  // The overlay is playable and has exactly the frames written; the CSV has their rows.
+  auto reader = VideoReader::Open(dir / "out/overlay.mp4");
+  Image frame;
+  int decoded = 0;
+  while (reader->Read(&frame)) ++decoded;
+  EXPECT_EQ(decoded, frames);
+  EXPECT_EQ(ReadCsv(dir / "out/trajectories.csv").size(), 1u + static_cast<size_t>(frames) * kNumJoints);
+  EXPECT_TRUE(fs::exists(dir / "out/track_0.bvh"));
+  std::ifstream log(dir / "log");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("interrupted"), std::string::npos) << text;
 }
 
 }  // namespace
