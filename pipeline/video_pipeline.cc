@@ -326,25 +326,58 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   tbb::flow::make_edge(write, limiter.decrementer());
   for (const KeypointFrame& f : sequence.frames)
     for (const Detection& d : f.people) states.try_emplace(d.track);
-  source.activate();
-  g.wait_for_all();
+  // A failure in any stage (a corrupt video frame, a full disk) cancels the
+  // graph; the outputs are still closed up to the last frame written and
+  // summary.json says "failed" with the reason, then the error goes on up.
+  std::exception_ptr failure;
+  std::string failure_message;
+  try {
+    source.activate();
+    g.wait_for_all();
+  } catch (const std::exception& e) {
+    failure = std::current_exception();
+    failure_message = e.what();
+  }
+  auto remember = [&](const std::exception& e) {
+    if (!failure) {
+      failure = std::current_exception();
+      failure_message = e.what();
+    }
+  };
 
   // Close everything; rename into place.
   if (writer) {
-    writer->Close();
-    summary.outputs.push_back("overlay.mp4");
+    try {
+      writer->Close();
+      summary.outputs.push_back("overlay.mp4");
+    } catch (const std::exception& e) {
+      remember(e);
+    }
   }
-  csv.close();
-  if (!csv) throw OutputError(csv_path, "write failed (disk full?)");
-  fs::rename(csv_path + ".part", csv_path, ec);
-  if (ec) throw OutputError(csv_path, "cannot rename into place: " + ec.message());
-  summary.outputs.push_back("trajectories.csv");
+  try {
+    csv.close();
+    if (!csv) throw OutputError(csv_path, "write failed (disk full?)");
+    fs::rename(csv_path + ".part", csv_path, ec);
+    if (ec) throw OutputError(csv_path, "cannot rename into place: " + ec.message());
+    summary.outputs.push_back("trajectories.csv");
+  } catch (const std::exception& e) {
+    remember(e);
+  }
+  if (reader && !failure) {
+    summary.video_truncated = reader->truncated();
+    for (const KeypointFrame& f : sequence.frames)
+      if (f.frame >= summary.video_frames) ++summary.keypoint_frames_beyond_video;
+  }
   BvhWriteOptions bvh_options;
   bvh_options.frame_time = 1.0 / fps;
   for (const auto& [track, frames] : bvh_frames) {
     const std::string name = fmt::format("track_{}.bvh", track);
-    WriteBvh((out / name).string(), frames, model.model().skeleton.mean_bone_length(), bvh_options);
-    summary.outputs.push_back(name);
+    try {
+      WriteBvh((out / name).string(), frames, model.model().skeleton.mean_bone_length(), bvh_options);
+      summary.outputs.push_back(name);
+    } catch (const std::exception& e) {
+      remember(e);
+    }
   }
   for (auto& [track, ts] : summary.tracks) {
     const int good = ts.frames - ts.failed_frames;
@@ -353,7 +386,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   summary.total_seconds = total_timer.Seconds();
 
   nlohmann::json j;
-  j["status"] = summary.interrupted ? "interrupted" : "complete";
+  j["status"] = failure ? "failed" : summary.interrupted ? "interrupted" : "complete";
+  if (failure) j["error"] = failure_message;
   j["model"] = {{"path", model_path}, {"id", summary.model_id}};
   j["options"] = {{"keypoints", options.keypoints},
                   {"format", std::string(KeypointFormatName(sequence.format))},
@@ -372,7 +406,13 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                   {"max_frames_in_flight", options.max_frames_in_flight}};
   j["input"] = {{"keypoint_frames", summary.keypoint_frames}, {"detections", summary.detections},
                 {"tracked_in_file", sequence.tracked}, {"video_frames", summary.video_frames},
-                {"frames_without_keypoints", summary.frames_without_keypoints}, {"width", width}, {"height", height},
+                {"frames_without_keypoints", summary.frames_without_keypoints},
+                {"keypoint_frames_beyond_video", summary.keypoint_frames_beyond_video},
+                {"video_truncated", summary.video_truncated},
+                {"keypoints_outside_frame", !sequence.extent.isEmpty() && reader &&
+                                                (sequence.extent.max().x() > width * 1.05 ||
+                                                 sequence.extent.max().y() > height * 1.05)},
+                {"width", width}, {"height", height},
                 {"fps", fps}};
   j["tracking"] = {{"tracks", summary.tracking.tracks}, {"births", summary.tracking.births}, {"deaths", summary.tracking.deaths}};
   nlohmann::json tracks = nlohmann::json::object();
@@ -387,8 +427,13 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                  {"reconstruct_cpu_seconds", summary.reconstruct_seconds}, {"frames", summary.frames},
                  {"frames_per_second", summary.frames / std::max(summary.total_seconds, 1e-9)}};
   j["outputs"] = summary.outputs;
-  WriteFileAtomically((out / "summary.json").string(), j.dump(2) + "\n");
-  summary.outputs.push_back("summary.json");
+  try {
+    WriteFileAtomically((out / "summary.json").string(), j.dump(2) + "\n");
+    summary.outputs.push_back("summary.json");
+  } catch (const std::exception& e) {
+    remember(e);
+  }
+  if (failure) std::rethrow_exception(failure);
   return summary;
 }
 

@@ -57,6 +57,8 @@ struct VideoSummary {
   int detections = 0;
   int video_frames = 0;
   int frames_without_keypoints = 0;  // video frames beyond the keypoints or with no entry
+  int keypoint_frames_beyond_video = 0;  // keypoint frames past the video's last frame (ignored)
+  bool video_truncated = false;      // the video ended early (a cut file)
   std::map<int, TrackSummary> tracks;
   TrackingSummary tracking;
   double fps = 0;
