@@ -65,7 +65,16 @@ int RunVideo(VideoArgs args) {
                  s.frames / std::max(s.total_seconds, 1e-9));
   }
   std::printf("wrote %s:", o.out_dir.c_str());
-  for (const std::string& f : s.outputs) std::printf(" %s", f.c_str());
+  int bvh = 0;
+  for (const std::string& f : s.outputs) {
+    if (f.rfind("track_", 0) == 0) {
+      ++bvh;
+      continue;
+    }
+    std::printf(" %s", f.c_str());
+  }
+  if (bvh == 1) std::printf(" track_%d.bvh", s.tracks.begin()->first);
+  else if (bvh > 1) std::printf(" and %d track_<id>.bvh", bvh);
   std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
   std::fflush(stdout);
   return s.interrupted ? kExitInterrupted : kExitOk;
