@@ -199,3 +199,28 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
 
 }  // namespace
 }  // namespace plcr
+
+namespace plcr {
+namespace {
+
+TEST(VideoPipeline, TheBundledSample) {
+  const std::string sample = std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30";
+  test::TempDir dir;
+  const auto run = test::RunPlcr("video --keypoints " + sample + "/openpose --video " + sample + "/video.mp4 --out " +
+                                 (dir / "out") + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  auto input = VideoReader::Open(sample + "/video.mp4");
+  auto output = VideoReader::Open(dir / "out/overlay.mp4");
+  EXPECT_EQ(output->info().width, input->info().width);
+  EXPECT_EQ(output->info().height, input->info().height);
+  EXPECT_NEAR(output->info().fps, 30.0, 1e-6);
+  Image frame;
+  int frames = 0;
+  while (output->Read(&frame)) ++frames;
+  EXPECT_EQ(frames, 150);
+  EXPECT_EQ(ReadCsv(dir / "out/trajectories.csv").size(), 1u + 150u * kNumJoints);
+  EXPECT_EQ(ReadBvh(dir / "out/track_0.bvh").frames.size(), 150u);
+}
+
+}  // namespace
+}  // namespace plcr
