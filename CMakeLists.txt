@@ -11,6 +11,11 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(PLCR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PLCR_NATIVE "Compile for this CPU (-march=native)" OFF)
+option(PLCR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+if(PLCR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
