@@ -87,7 +87,7 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
       const auto& all = dataset.trials[t].clip.joints_in_world;
       const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(args.max_frames));
       if (n < 3) continue;
-      WeakPerspectiveCamera camera = ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / 155.0);
+      WeakPerspectiveCamera camera = ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / StandingHeight(model.model().skeleton));
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
       camera.translation = centre - camera.Projection() * (mean / n);
@@ -158,7 +158,7 @@ int RunBench(const BenchArgs& args) {
   std::vector<JointPositions> poses;
   const int count = std::min<int>(args.poses, static_cast<int>(all.size()));
   for (int i = 0; i < count; ++i) poses.push_back(all[static_cast<size_t>(i) * all.size() / count]);
-  const double scale = 300.0 / 155.0;
+  const double scale = 300.0 / StandingHeight(model.model().skeleton);
   std::vector<Observation> observations(poses.size());
   for (size_t i = 0; i < poses.size(); ++i) {
     WeakPerspectiveCamera camera = ProtocolCamera(args.seed, 0, static_cast<int>(i), scale);

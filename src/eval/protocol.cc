@@ -32,12 +32,6 @@ uint64_t SplitMix(uint64_t x) {
 
 std::string NoiseKey(double k) { return fmt::format("{}", k); }
 
-double StandingHeight(const SkeletonNormalizer& s) {
-  const auto& l = s.mean_bone_length();
-  // ankle -> knee -> hip, waist -> spine -> chest -> neck -> head -> head_top.
-  return l[kRAnkle - 1] + l[kRKnee - 1] + l[kSpine - 1] + l[kChest - 1] + l[kNeck - 1] + l[kHead - 1] +
-         l[kHeadTop - 1];
-}
 
 double Median(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -88,6 +82,13 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
 std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
   if (!noise_methods.empty()) return noise_methods;
   return {"default", "sparse_multi", "ramakrishna"};
+}
+
+double StandingHeight(const SkeletonNormalizer& s) {
+  const auto& l = s.mean_bone_length();
+  // ankle -> knee -> hip, waist -> spine -> chest -> neck -> head -> head_top.
+  return l[kRAnkle - 1] + l[kRKnee - 1] + l[kSpine - 1] + l[kChest - 1] + l[kNeck - 1] + l[kHead - 1] +
+         l[kHeadTop - 1];
 }
 
 WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale) {

@@ -100,6 +100,10 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
 std::string FormatMarkdown(const EvalReport& report);
 nlohmann::json ToJson(const EvalReport& report);
 
+// Ankle-to-head_top height of the skeleton's mean bone lengths (cm): the
+// protocol's camera scale is subject_height_px / StandingHeight.
+double StandingHeight(const SkeletonNormalizer& skeleton);
+
 // The camera of the protocol for test pose `index` of round `round`.
 WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale);
 
