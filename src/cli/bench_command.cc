@@ -168,11 +168,11 @@ int RunBench(const BenchArgs& args) {
   std::printf("plcr bench: %zu held-out poses (role %s, stride 4) from %zu trials, model %s (%s), 1 thread, best of %d\n\n",
               poses.size(), args.role.c_str(), dataset.trials.size(), model_path.c_str(), ModelId(model.model()).c_str(),
               args.repeats);
-  std::printf("| method | median us | p95 us | rec_rate | rec_error |\n|---|---|---|---|---|\n");
+  std::printf("| method | median us | p95 us | rec_rate | rec_error | bases | inner iterations |\n|---|---|---|---|---|---|---|\n");
   for (size_t m = 0; m < args.methods.size(); ++m) {
     std::vector<double> best(poses.size(), 1e300);
     int hits = 0;
-    double error_sum = 0;
+    double error_sum = 0, bases_sum = 0, iterations_sum = 0;
     for (int rep = 0; rep < args.repeats; ++rep)
       for (size_t i = 0; i < poses.size(); ++i) {
         ReconstructResult result;
@@ -184,10 +184,13 @@ int RunBench(const BenchArgs& args) {
           const PoseError e = EvaluatePose(ok ? result.joints_in_model : ToJointPositions(model.model().global_mean), poses[i]);
           hits += e.max_joint < 0.3 ? 1 : 0;
           error_sum += e.max_joint;
+          bases_sum += static_cast<double>(result.selected_bases.size());
+          iterations_sum += result.iterations;
         }
       }
-    std::printf("| %s | %.0f | %.0f | %.1f%% | %.3f |\n", args.methods[m].c_str(), Quantile(best, 0.5), Quantile(best, 0.95),
-                100.0 * hits / poses.size(), error_sum / poses.size());
+    std::printf("| %s | %.0f | %.0f | %.1f%% | %.3f | %.1f | %.1f |\n", args.methods[m].c_str(), Quantile(best, 0.5),
+                Quantile(best, 0.95), 100.0 * hits / poses.size(), error_sum / poses.size(), bases_sum / poses.size(),
+                iterations_sum / poses.size());
   }
   return kExitOk;
 }

@@ -75,6 +75,27 @@ Centred WeightedMeans(const JointPositions& joints, const Observation& o) {
 
 }  // namespace
 
+bool CameraFromMoments(const Eigen::Matrix3d& jj, const Eigen::Matrix<double, 2, 3>& pj, double* scale,
+                       Eigen::Matrix3d* rotation) {
+  // M = PJ^T (JJ^T)^-1, with the pseudo-inverse for (nearly) planar points.
+  const double trace = jj.trace();
+  if (!(trace > 0)) return false;
+  Eigen::Matrix<double, 2, 3> affine;
+  if (jj.determinant() > 1e-9 * trace * trace * trace) {
+    affine = pj * jj.inverse();
+  } else {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(jj);
+    const Eigen::Vector3d values = eig.eigenvalues();
+    if (!(values[2] > 0) || values[1] <= 1e-12 * values[2]) return false;  // collinear or one point
+    Eigen::Vector3d inverse;
+    for (int k = 0; k < 3; ++k) inverse[k] = values[k] > 1e-9 * values[2] ? 1.0 / values[k] : 0.0;
+    affine = pj * eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
+  }
+  if (!affine.allFinite()) return false;
+  ProjectToWeakPerspective(affine, scale, rotation);
+  return *scale > 0 && std::isfinite(*scale);
+}
+
 bool FitCamera(const JointPositions& joints, const Observation& o, WeakPerspectiveCamera* camera) {
   if (o.NumObserved() < 3) return false;
   const Centred c = WeightedMeans(joints, o);
@@ -88,28 +109,10 @@ bool FitCamera(const JointPositions& joints, const Observation& o, WeakPerspecti
     jj += w * x * x.transpose();
     pj += w * p * x.transpose();
   }
-  // M = PJ^T (JJ^T)^-1, with the pseudo-inverse for (nearly) planar points.
-  const double trace = jj.trace();
-  if (!(trace > 0)) return false;
-  if (jj.determinant() > 1e-9 * trace * trace * trace) {
-    const Eigen::Matrix<double, 2, 3> affine = pj * jj.inverse();
-    if (!affine.allFinite()) return false;
-    ProjectToWeakPerspective(affine, &camera->scale, &camera->rotation);
-    if (!(camera->scale > 0) || !std::isfinite(camera->scale)) return false;
-    camera->translation = c.mean2 - camera->Projection() * c.mean3;
-    return true;
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(jj);
-  const Eigen::Vector3d values = eig.eigenvalues();
-  if (!(values[2] > 0) || values[1] <= 1e-12 * values[2]) return false;  // collinear or one point
-  Eigen::Vector3d inverse;
-  for (int k = 0; k < 3; ++k) inverse[k] = values[k] > 1e-9 * values[2] ? 1.0 / values[k] : 0.0;
-  const Eigen::Matrix<double, 2, 3> affine =
-      pj * eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
-  if (!affine.allFinite()) return false;
-  ProjectToWeakPerspective(affine, &camera->scale, &camera->rotation);
-  if (!(camera->scale > 0) || !std::isfinite(camera->scale)) return false;
-  camera->translation = c.mean2 - camera->Projection() * c.mean3;
+  WeakPerspectiveCamera fitted;
+  if (!CameraFromMoments(jj, pj, &fitted.scale, &fitted.rotation)) return false;
+  fitted.translation = c.mean2 - fitted.Projection() * c.mean3;
+  *camera = fitted;
   return true;
 }
 

@@ -39,6 +39,13 @@ double ReprojectionError(const WeakPerspectiveCamera& camera, const JointPositio
 // singular values); the third rotation row completes a right-handed frame.
 void ProjectToWeakPerspective(const Eigen::Matrix<double, 2, 3>& affine, double* scale, Eigen::Matrix3d* rotation);
 
+// The scale and rotation of the weighted least-squares affine camera from
+// centred second moments, jj = sum_l w_l x_l x_l^T and pj = sum_l w_l p_l x_l^T
+// (x_l, p_l: 3D and 2D points minus their weighted means), then
+// ProjectToWeakPerspective. False when the points span no more than a line.
+bool CameraFromMoments(const Eigen::Matrix3d& jj, const Eigen::Matrix<double, 2, 3>& pj, double* scale,
+                       Eigen::Matrix3d* rotation);
+
 // Fits the camera to a 3D pose by weighted least squares on centred points,
 // then ProjectToWeakPerspective; T from the weighted means. Needs >= 3
 // observed joints spanning more than a line, else returns false.

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -36,14 +37,47 @@ Dictionary MakeDictionary(const std::vector<const NodeBlock*>& blocks) {
   return d;
 }
 
+// The small matrices of one call live on the stack: at most 2 x 18 rows, a
+// node block of at most 55 columns (its mean column and at most 54
+// components), and at most 54 selected bases (a basis in the span of the
+// selected ones is skipped, so there are never more than the pose dimension).
+constexpr int kMaxRows = 2 * kNumJoints;
+constexpr int kMaxBlock = kPoseDim + 1;
+using TargetVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxRows, 1>;
+using ProjectedBases = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, kMaxBlock>;
+using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxBlock, kMaxBlock>;
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxBlock, 1>;
+
 // The fixed data of one call: observed joints, weights, the centred target.
 struct Frame {
-  std::vector<int> joints;      // observed joints
-  Eigen::VectorXd sqrt_weight;  // per observed joint
+  std::vector<int> joints;  // observed joints
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kNumJoints, 1> sqrt_weight;  // per observed joint
   double total_weight = 0;
-  Eigen::VectorXd target;       // c(p): sqrt-weighted, weighted-centred 2D points (2L)
+  TargetVector target;  // c(p): sqrt-weighted, weighted-centred 2D points (2L)
   double target_norm = 0;
+  // The mean pose's observed joints, weighted-centred and sqrt-weighted: c(M mean) = M centred_mean.
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> centred_mean;
 };
+
+// The observed joints of a pose, weighted-centred and sqrt-weighted (3 x L):
+// c(M pose) = M CentredJoints(pose), column by column.
+Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> CentredJoints(const Frame& f, const PoseVector& pose) {
+  const int n = static_cast<int>(f.joints.size());
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) mean += f.sqrt_weight[i] * f.sqrt_weight[i] * pose.segment<3>(3 * f.joints[i]);
+  mean /= f.total_weight;
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> x(3, n);
+  for (int i = 0; i < n; ++i) x.col(i) = f.sqrt_weight[i] * (pose.segment<3>(3 * f.joints[i]) - mean);
+  return x;
+}
+
+// M x, column by column, as a 2L vector (x from CentredJoints).
+TargetVector ProjectColumns(const Eigen::Matrix<double, 2, 3>& m,
+                            const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints>& x) {
+  TargetVector out(2 * x.cols());
+  Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(out.data(), 2, x.cols()).noalias() = m.lazyProduct(x);
+  return out;
+}
 
 // c(M x): the projection of a 54-vector, weighted-centred and sqrt-weighted,
 // over the observed joints. This is what the residual is made of once T is
@@ -64,16 +98,32 @@ void ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const 
   }
 }
 
-Eigen::VectorXd ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const PoseVector& pose) {
-  Eigen::VectorXd out(2 * f.joints.size());
+TargetVector ProjectCentred(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const PoseVector& pose) {
+  TargetVector out(2 * f.joints.size());
   ProjectCentred(f, m, pose.data(), out.data());
   return out;
 }
 
-// c(M b_j) for the bases listed (2L x count): each basis's joints projected,
-// weighted-centred and sqrt-weighted, as ProjectCentred.
+// The 54-vector g with c(M x) . r = x . g for every pose x, for a residual
+// r that is weighted-centred and sqrt-weighted like c(.) (its joints' sqrt-weighted sum is 0).
+PoseVector PullBack(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const TargetVector& r) {
+  PoseVector g = PoseVector::Zero();
+  for (size_t i = 0; i < f.joints.size(); ++i) {
+    const double rx = f.sqrt_weight[i] * r[2 * i], ry = f.sqrt_weight[i] * r[2 * i + 1];
+    g.segment<3>(3 * f.joints[i]) = m.row(0).transpose() * rx + m.row(1).transpose() * ry;
+  }
+  return g;
+}
+
+// <Q, G> for a symmetric 3 x 3 Q and a symmetric G stored as xx yy zz xy xz yz.
+double SymmetricInner(const Eigen::Matrix3d& q, const std::array<double, 6>& g) {
+  return q(0, 0) * g[0] + q(1, 1) * g[1] + q(2, 2) * g[2] + 2 * (q(0, 1) * g[3] + q(0, 2) * g[4] + q(1, 2) * g[5]);
+}
+
+// c(M b_j) for the bases listed (2L x count, count <= kMaxBlock): each
+// basis's joints projected, weighted-centred and sqrt-weighted, as ProjectCentred.
 void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Dictionary& d, const int* indices,
-                  int count, Eigen::MatrixXd* out) {
+                  int count, ProjectedBases* out) {
   const int n = static_cast<int>(f.joints.size());
   out->resize(2 * n, count);
   const double m00 = m(0, 0), m01 = m(0, 1), m02 = m(0, 2), m10 = m(1, 0), m11 = m(1, 1), m12 = m(1, 2);
@@ -100,14 +150,19 @@ void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Di
   }
 }
 
-// Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2.
-Eigen::VectorXd SolveRidge(const Eigen::MatrixXd& a, const Eigen::VectorXd& y, const Eigen::VectorXd& prior,
-                           double* objective = nullptr) {
-  Eigen::MatrixXd normal = a.transpose() * a;
+// Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2; `gram` gets A^T A.
+SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const SmallVector& prior,
+                       double* objective = nullptr, SmallMatrix* gram = nullptr) {
+  const Eigen::Index k = a.cols();
+  SmallMatrix normal(k, k);
+  for (Eigen::Index i = 0; i < k; ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) normal(i, j) = normal(j, i) = a.col(i).dot(a.col(j));
+  if (gram) *gram = normal;
   normal.diagonal() += prior;
   // A tiny ridge keeps a rank-deficient system solvable (a basis that projects to ~0).
   normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
-  const Eigen::VectorXd w = normal.ldlt().solve(a.transpose() * y);
+  const SmallVector aty = a.transpose() * y;
+  const SmallVector w = normal.ldlt().solve(aty);
   if (objective) *objective = (a * w - y).squaredNorm() + (prior.array() * w.array().square()).sum();
   return w;
 }
@@ -119,32 +174,85 @@ struct Solver {
   const Frame& frame;
   const Dictionary& dictionary;
   double prior_scale2 = 0;  // beta * s0^2
+  // Per basis, filled per group on first use: the centred weighted Gram of
+  // its observed joints, G = sum_l w_l (b_l - c)(b_l - c)^T with c their
+  // weighted mean, as xx yy zz xy xz yz. It depends on the weights only, and
+  // |c(M b)|^2 = <M^T M, G> at any camera M.
+  mutable std::vector<std::array<double, 6>> gram = std::vector<std::array<double, 6>>(dictionary.bases.cols());
+  mutable std::vector<Eigen::Vector3d> centroid = std::vector<Eigen::Vector3d>(dictionary.bases.cols());
+  mutable std::vector<char> gram_ready = std::vector<char>(dictionary.NumGroups(), 0);
 
-  Eigen::VectorXd PriorOf(const std::vector<int>& bases) const {
-    Eigen::VectorXd p = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bases.size()));
+  void EnsureGram(int group) const {
+    if (gram_ready[group]) return;
+    gram_ready[group] = 1;
+    const int n = static_cast<int>(frame.joints.size());
+    for (int j = dictionary.group_begin[group]; j < dictionary.group_begin[group + 1]; ++j) {
+      const double* b = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * j;
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int i = 0; i < n; ++i)
+        c += frame.sqrt_weight[i] * frame.sqrt_weight[i] * Eigen::Map<const Eigen::Vector3d>(b + 3 * frame.joints[i]);
+      c /= frame.total_weight;
+      centroid[j] = c;
+      std::array<double, 6>& g = gram[j];
+      g.fill(0);
+      for (int i = 0; i < n; ++i) {
+        const double w = frame.sqrt_weight[i] * frame.sqrt_weight[i];
+        const double* p = b + 3 * frame.joints[i];
+        const double x = p[0] - c.x(), y = p[1] - c.y(), z = p[2] - c.z();
+        g[0] += w * x * x;
+        g[1] += w * y * y;
+        g[2] += w * z * z;
+        g[3] += w * x * y;
+        g[4] += w * x * z;
+        g[5] += w * y * z;
+      }
+    }
+  }
+
+  // The symmetrized centred weighted cross Gram of two bases whose groups
+  // have their Gram (EnsureGram): (G_ab + G_ab^T) / 2, xx yy zz xy xz yz,
+  // with c(M b_a) . c(M b_b) = <M^T M, G_ab>.
+  std::array<double, 6> CrossGram(int a, int b) const {
+    const double* pa = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * a;
+    const double* pb = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * b;
+    Eigen::Matrix3d g = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < frame.joints.size(); ++i) {
+      const double w = frame.sqrt_weight[i] * frame.sqrt_weight[i];
+      const Eigen::Vector3d x = Eigen::Map<const Eigen::Vector3d>(pa + 3 * frame.joints[i]) - centroid[a];
+      const Eigen::Vector3d y = Eigen::Map<const Eigen::Vector3d>(pb + 3 * frame.joints[i]) - centroid[b];
+      g.noalias() += w * x * y.transpose();
+    }
+    return {g(0, 0), g(1, 1), g(2, 2), 0.5 * (g(0, 1) + g(1, 0)), 0.5 * (g(0, 2) + g(2, 0)), 0.5 * (g(1, 2) + g(2, 1))};
+  }
+
+  SmallVector PriorOf(const int* bases, int count) const {
+    SmallVector p = SmallVector::Zero(count);
     if (options.prior_weight > 0)
-      for (size_t k = 0; k < bases.size(); ++k)
-        p[k] = prior_scale2 / std::max(dictionary.variances[bases[k]], 1e-12);
+      for (int k = 0; k < count; ++k) p[k] = prior_scale2 / std::max(dictionary.variances[bases[k]], 1e-12);
     return p;
+  }
+  SmallVector PriorOf(const std::vector<int>& bases) const {
+    return PriorOf(bases.data(), static_cast<int>(bases.size()));
   }
 
   // Score of one node's block at a camera (Eq. 3), lower is better.
-  double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y) const {
+  double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const TargetVector& y) const {
     const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
-    std::vector<int> bases;
-    for (int j = begin; j < end; ++j) bases.push_back(j);
-    Eigen::MatrixXd a;
-    ProjectBases(frame, m, dictionary, bases.data(), static_cast<int>(bases.size()), &a);
-    const Eigen::VectorXd prior = PriorOf(bases);
+    std::array<int, kMaxBlock> bases;
+    for (int j = begin; j < end; ++j) bases[j - begin] = j;
+    ProjectedBases a;
+    ProjectBases(frame, m, dictionary, bases.data(), end - begin, &a);
+    const SmallVector prior = PriorOf(bases.data(), end - begin);
     double objective = 0;
-    SolveRidge(a, y, prior, &objective);
+    SmallMatrix ata;
+    SolveRidge(a, y, prior, &objective, &ata);
     if (options.anchor_score == AnchorScore::kReprojection) return objective;
     // Gaussian marginal likelihood (negative log, up to constants).
     const double s2 = prior_scale2;
-    Eigen::MatrixXd k = Eigen::MatrixXd::Identity(a.cols(), a.cols());
-    const Eigen::VectorXd root_var = prior.cwiseInverse().cwiseSqrt() * std::sqrt(s2);  // sqrt(var_j)
-    k += root_var.asDiagonal() * (a.transpose() * a) * root_var.asDiagonal() / s2;
-    const Eigen::LLT<Eigen::MatrixXd> llt(k);
+    SmallMatrix k = SmallMatrix::Identity(a.cols(), a.cols());
+    const SmallVector root_var = prior.cwiseInverse().cwiseSqrt() * std::sqrt(s2);  // sqrt(var_j)
+    k += root_var.asDiagonal() * ata * root_var.asDiagonal() / s2;
+    const Eigen::LLT<SmallMatrix> llt(k);
     double logdet = 0;
     for (Eigen::Index i = 0; i < k.rows(); ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
     return objective / s2 + logdet;
@@ -152,7 +260,7 @@ struct Solver {
 
   // Anchor search (Sec. 3.3): every node examined with its score, best
   // first; `path` gets the top-down path (or the best node's path).
-  std::vector<std::pair<double, int>> ScoreAnchors(const Eigen::Matrix<double, 2, 3>& m, const Eigen::VectorXd& y,
+  std::vector<std::pair<double, int>> ScoreAnchors(const Eigen::Matrix<double, 2, 3>& m, const TargetVector& y,
                                                    const WarmStart* warm, std::vector<int>* path) const {
     const PoseModel& pm = model.model();
     std::vector<std::pair<double, int>> scored;
@@ -195,9 +303,8 @@ struct Solver {
   }
 
   // Coefficients for the selected bases at camera m.
-  Eigen::VectorXd SolveCoefficients(const Eigen::MatrixXd& a, const Eigen::VectorXd& y,
-                                    const std::vector<int>& bases) const {
-    const Eigen::VectorXd prior = PriorOf(bases);
+  SmallVector SolveCoefficients(const ProjectedBases& a, const TargetVector& y, const std::vector<int>& bases) const {
+    const SmallVector prior = PriorOf(bases);
     if (!options.limb_constraint) return SolveRidge(a, y, prior);
     // sum over bones |(B_c - B_p) w + m_c - m_p|^2 = alpha^2.
     const Eigen::Index k = static_cast<Eigen::Index>(bases.size());
@@ -241,65 +348,92 @@ struct Solver {
     const double frozen_scale = initial.scale;
     const PoseModel& pm = model.model();
     const PoseVector& mean = pm.global_mean;
+    const bool ramakrishna = options.method == ReconstructMethod::kRamakrishna;
     Eigen::Matrix<double, 2, 3> m = camera.Projection();
-    Eigen::VectorXd y = frame.target - ProjectCentred(frame, m, mean);
+    TargetVector y = frame.target - ProjectCentred(frame, m, mean);
 
-    // Candidate bases and their locality penalty.
-    std::vector<double> penalty(dictionary.bases.cols(), 0.0);
+    // Candidate groups (nodes) with their locality penalty (Eq. 5), and
+    // their columns as contiguous ranges of the dictionary.
     if (options.method == ReconstructMethod::kPlcr) {
       r.anchor_node = anchor;
       r.anchor_path = path;
       r.anchor_depth = pm.nodes[r.anchor_node].depth;
-      for (int j = 0; j < dictionary.bases.cols(); ++j) {
-        const int dist = model.NodeDistance(dictionary.group_of_basis[j], r.anchor_node);
-        penalty[j] = dist <= options.locality_max_distance
-                         ? options.locality_weight * std::exp(dist / options.locality_sigma)
-                         : kInf;
-      }
     }
-    std::vector<int> candidates;  // bases the locality allows
-    for (int j = 0; j < dictionary.bases.cols(); ++j)
-      if (penalty[j] != kInf) candidates.push_back(j);
+    std::vector<int> groups;
+    std::vector<double> group_penalty;
+    std::vector<std::pair<int, int>> ranges;
+    for (int g = 0; g < dictionary.NumGroups(); ++g) {
+      double penalty = 0;
+      if (options.method == ReconstructMethod::kPlcr) {
+        const int dist = model.NodeDistance(g, r.anchor_node);
+        if (dist > options.locality_max_distance) continue;
+        penalty = options.locality_weight * std::exp(dist / options.locality_sigma);
+      }
+      groups.push_back(g);
+      group_penalty.push_back(penalty);
+      EnsureGram(g);
+      const int begin = dictionary.group_begin[g], end = dictionary.group_begin[g + 1];
+      if (!ranges.empty() && ranges.back().second == begin)
+        ranges.back().second = end;
+      else
+        ranges.emplace_back(begin, end);
+    }
+    Eigen::VectorXd dots(dictionary.bases.cols());
+    // The cross Grams of the selected bases, one k x k matrix per entry xx yy zz xy xz yz.
+    const int max_selected = std::min(options.max_bases, kPoseDim);
+    std::array<Eigen::MatrixXd, 6> cross_gram;
+    if (!options.limb_constraint)
+      for (Eigen::MatrixXd& c : cross_gram) c.resize(max_selected, max_selected);
     std::vector<int> selected;
     std::vector<char> used(dictionary.bases.cols(), 0);
     // Orthonormal basis of the selected bases (in 3D): a basis in their span
     // adds nothing and makes the solves singular (e.g. the mean columns of a
     // node and of its children are linearly dependent).
-    Eigen::MatrixXd span(kPoseDim, 0);
-    Eigen::VectorXd w;
+    Eigen::Matrix<double, kPoseDim, Eigen::Dynamic, 0, kPoseDim, kPoseDim> span(kPoseDim, 0);
+    SmallVector w;
     PoseVector pose = mean;
-    Eigen::VectorXd residual = y;  // c(p) - c(M pose)
+    TargetVector residual = y;  // c(p) - c(M pose)
     r.termination = "max_bases";
     for (int step = 0; step < options.max_bases; ++step) {
       // Pick the next basis (Eq. 5, or the largest projection for Ramakrishna).
+      // c(M b_j) . residual = b_j . g with g the residual pulled back through
+      // M (the residual is weighted-centred), and |c(M b_j)|^2 = <M^T M, G_j>:
+      // no basis is projected.
+      const double residual_norm = residual.norm();
+      const PoseVector g = PullBack(frame, m, residual);
+      const Eigen::Matrix3d q = m.transpose() * m;
+      for (const auto& [begin, end] : ranges)
+        dots.segment(begin, end - begin).noalias() = dictionary.bases.middleCols(begin, end - begin).transpose() * g;
       int pick = -1;
       double pick_score = kInf;
-      const double residual_norm = residual.norm();
-      Eigen::MatrixXd projected;
-      ProjectBases(frame, m, dictionary, candidates.data(), static_cast<int>(candidates.size()), &projected);
-      const Eigen::VectorXd dots = projected.transpose() * residual;
-      const Eigen::VectorXd norms = projected.colwise().norm().transpose();
+      const bool rank_all = step == 0 && first_rank > 0;
       std::vector<std::pair<double, int>> ranked;  // only filled for a forced first pick
-      for (size_t c = 0; c < candidates.size(); ++c) {
-        const int j = candidates[c];
-        if (used[j]) continue;
-        const double vn = norms[c];
-        const double dot = dots[c];
-        if (vn <= 1e-12) continue;
-        double score;
-        if (options.method == ReconstructMethod::kRamakrishna) {
-          score = -std::abs(dot);
-        } else {
-          const double cosine = std::min(1.0, std::abs(dot) / (vn * std::max(residual_norm, 1e-300)));
-          score = std::acos(cosine) + penalty[j];
+      for (size_t gi = 0; gi < groups.size(); ++gi) {
+        // Within a group the penalty is one: its best basis has the largest
+        // |cosine| (Ramakrishna: |dot|).
+        int group_pick = -1;
+        double group_best = -kInf;
+        for (int j = dictionary.group_begin[groups[gi]]; j < dictionary.group_begin[groups[gi] + 1]; ++j) {
+          if (used[j]) continue;
+          const double norm2 = SymmetricInner(q, gram[j]);
+          if (!(norm2 > 1e-24)) continue;
+          const double dot = std::abs(dots[j]);
+          const double value =
+              ramakrishna ? dot : std::min(1.0, dot / (std::sqrt(norm2) * std::max(residual_norm, 1e-300)));
+          if (rank_all) ranked.emplace_back(ramakrishna ? -value : std::acos(value) + group_penalty[gi], j);
+          if (value > group_best) {
+            group_best = value;
+            group_pick = j;
+          }
         }
-        if (step == 0 && first_rank > 0) ranked.emplace_back(score, j);
+        if (group_pick < 0) continue;
+        const double score = ramakrishna ? -group_best : std::acos(group_best) + group_penalty[gi];
         if (score < pick_score) {
           pick_score = score;
-          pick = j;
+          pick = group_pick;
         }
       }
-      if (step == 0 && first_rank > 0) {
+      if (rank_all) {
         // A multi-start of the anchor-free methods: begin with the first_rank-th best basis.
         if (static_cast<int>(ranked.size()) <= first_rank) {
           r.termination = "no_more_bases";
@@ -313,7 +447,7 @@ struct Solver {
         break;
       }
       used[pick] = 1;
-      Eigen::VectorXd fresh = dictionary.bases.col(pick);
+      PoseVector fresh = dictionary.Basis(pick);
       if (span.cols() > 0) fresh -= span * (span.transpose() * fresh);
       if (fresh.norm() < 1e-6) {
         --step;  // dependent: skip it and pick again
@@ -322,26 +456,54 @@ struct Solver {
       span.conservativeResize(Eigen::NoChange, span.cols() + 1);
       span.col(span.cols() - 1) = fresh.normalized();
       selected.push_back(pick);
+      const int k = static_cast<int>(selected.size());
+      if (!options.limb_constraint)
+        for (int t = 0; t < k; ++t) {
+          const std::array<double, 6> cross = CrossGram(selected[t], pick);
+          for (int c = 0; c < 6; ++c) cross_gram[c](t, k - 1) = cross_gram[c](k - 1, t) = cross[c];
+        }
       // Alternate coefficients and camera.
-      Eigen::VectorXd previous = frame.target - residual;
+      TargetVector previous = frame.target - residual;
       for (int it = 0; it < options.inner_iterations; ++it) {
         ++r.iterations;
-        Eigen::MatrixXd a;
-        ProjectBases(frame, m, dictionary, selected.data(), static_cast<int>(selected.size()), &a);
-        y = frame.target - ProjectCentred(frame, m, mean);
-        w = SolveCoefficients(a, y, selected);
-        pose = mean;
-        for (size_t k = 0; k < selected.size(); ++k) pose += w[k] * dictionary.bases.col(selected[k]);
-        WeakPerspectiveCamera refit;
-        const JointPositions joints = ToJointPositions(pose);
-        const bool ok = !options.refine_camera ? false
-                        : options.freeze_scale ? FitCameraFixedScale(joints, observation, frozen_scale, &refit)
-                                               : FitCamera(joints, observation, &refit);
-        if (ok) {
-          camera = refit;
-          m = camera.Projection();
+        y = frame.target - ProjectColumns(m, frame.centred_mean);
+        if (options.limb_constraint) {
+          ProjectedBases a;
+          ProjectBases(frame, m, dictionary, selected.data(), k, &a);
+          w = SolveCoefficients(a, y, selected);
+        } else {
+          // The ridge solve of SolveRidge from the Grams: A^T A = <M^T M, G>, A^T y = B^T g(y).
+          const Eigen::Matrix3d q = m.transpose() * m;
+          SmallMatrix normal = q(0, 0) * cross_gram[0].topLeftCorner(k, k) + q(1, 1) * cross_gram[1].topLeftCorner(k, k) +
+                               q(2, 2) * cross_gram[2].topLeftCorner(k, k) +
+                               2 * (q(0, 1) * cross_gram[3].topLeftCorner(k, k) + q(0, 2) * cross_gram[4].topLeftCorner(k, k) +
+                                    q(1, 2) * cross_gram[5].topLeftCorner(k, k));
+          const PoseVector gy = PullBack(frame, m, y);
+          SmallVector aty(k);
+          for (int t = 0; t < k; ++t) aty[t] = dictionary.Basis(selected[t]).dot(gy);
+          normal.diagonal() += PriorOf(selected);
+          normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+          w = normal.ldlt().solve(aty);
         }
-        const Eigen::VectorXd projected = ProjectCentred(frame, m, pose);
+        pose = mean;
+        for (size_t k = 0; k < selected.size(); ++k) pose.noalias() += w[k] * dictionary.Basis(selected[k]);
+        const auto x = CentredJoints(frame, pose);
+        if (options.refine_camera) {
+          // FitCamera (FitCameraFixedScale) on the observed joints, with the
+          // frame's centred target as the 2D side; T is set at the end.
+          const auto target2 = Eigen::Map<const Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(
+              frame.target.data(), 2, x.cols());
+          const Eigen::Matrix3d jj = x.lazyProduct(x.transpose());
+          const Eigen::Matrix<double, 2, 3> pj = target2.lazyProduct(x.transpose());
+          double scale;
+          Eigen::Matrix3d rotation;
+          if (CameraFromMoments(jj, pj, &scale, &rotation)) {
+            camera.scale = options.freeze_scale ? frozen_scale : scale;
+            camera.rotation = rotation;
+            m = camera.Projection();
+          }
+        }
+        const TargetVector projected = ProjectColumns(m, x);
         residual = frame.target - projected;
         const double change = (projected - previous).norm() / frame.target_norm;
         previous = projected;
@@ -531,6 +693,12 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
 ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(model)) {
   std::vector<const NodeBlock*> blocks;
   for (const NodeBlock& b : model_.blocks) blocks.push_back(&b);
+  for (const CategoryBlock& c : model_.category_blocks) blocks.push_back(&c.block);
+  for (const NodeBlock* b : blocks)
+    if (b->bases.rows() != kPoseDim || b->bases.cols() > kMaxBlock)
+      throw InputError("model", fmt::format("a block of {} x {} bases; at most {} x {} are supported",
+                                            b->bases.rows(), b->bases.cols(), kPoseDim, kMaxBlock));
+  blocks.resize(model_.blocks.size());
   tree_ = MakeDictionary(blocks);
   blocks.clear();
   for (const CategoryBlock& c : model_.category_blocks) blocks.push_back(&c.block);
@@ -577,6 +745,7 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     frame.target[2 * i + 1] = frame.sqrt_weight[i] * p.y();
   }
   frame.target_norm = frame.target.norm();
+  frame.centred_mean = CentredJoints(frame, model.model().global_mean);
   // Points that do not span a plane cannot fix a camera.
   {
     Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
@@ -635,7 +804,7 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     for (int start = 0; start < options.sparse_starts; ++start) anchors.push_back(-1 - start);
     if (options.method == ReconstructMethod::kPlcr) {
       const Eigen::Matrix<double, 2, 3> m = cameras[k].Projection();
-      const Eigen::VectorXd y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
+      const TargetVector y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
       const auto scored = solver.ScoreAnchors(m, y, warm_start, &path);
       anchors.clear();
       for (size_t a = 0; a < scored.size() && static_cast<int>(a) < options.anchor_candidates; ++a)

@@ -96,6 +96,9 @@ struct Dictionary {
   std::vector<int> group_of_basis;    // node or category of each basis
   std::vector<int> group_begin;       // per group: first basis; group_begin[g+1] the end
   int NumGroups() const { return static_cast<int>(group_begin.size()) - 1; }
+  Eigen::Map<const PoseVector> Basis(int j) const {
+    return Eigen::Map<const PoseVector>(bases.data() + static_cast<Eigen::Index>(kPoseDim) * j);
+  }
 };
 
 // A model prepared for reconstruction (read-only, share it between threads).
