@@ -167,6 +167,38 @@ SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const Sma
   return w;
 }
 
+// Solves S x = b in place (b becomes x) for a symmetric positive definite S
+// by Cholesky: only S's lower triangle is read, and S is overwritten by the
+// factor. False when a pivot is not positive; then neither is usable.
+bool CholeskySolve(SmallMatrix* s, SmallVector* b) {
+  SmallMatrix& l = *s;
+  SmallVector& x = *b;
+  const Eigen::Index k = l.rows();
+  for (Eigen::Index j = 0; j < k; ++j) {
+    double d = l(j, j);
+    for (Eigen::Index p = 0; p < j; ++p) d -= l(j, p) * l(j, p);
+    if (!(d > 0)) return false;
+    d = std::sqrt(d);
+    l(j, j) = d;
+    for (Eigen::Index i = j + 1; i < k; ++i) {
+      double v = l(i, j);
+      for (Eigen::Index p = 0; p < j; ++p) v -= l(i, p) * l(j, p);
+      l(i, j) = v / d;
+    }
+  }
+  for (Eigen::Index i = 0; i < k; ++i) {
+    double v = x[i];
+    for (Eigen::Index p = 0; p < i; ++p) v -= l(i, p) * x[p];
+    x[i] = v / l(i, i);
+  }
+  for (Eigen::Index i = k - 1; i >= 0; --i) {
+    double v = x[i];
+    for (Eigen::Index p = i + 1; p < k; ++p) v -= l(p, i) * x[p];
+    x[i] = v / l(i, i);
+  }
+  return true;
+}
+
 struct Solver {
   const ReconstructOptions& options;
   const ReconstructionModel& model;
@@ -379,11 +411,10 @@ struct Solver {
         ranges.emplace_back(begin, end);
     }
     Eigen::VectorXd dots(dictionary.bases.cols());
-    // The cross Grams of the selected bases, one k x k matrix per entry xx yy zz xy xz yz.
-    const int max_selected = std::min(options.max_bases, kPoseDim);
-    std::array<Eigen::MatrixXd, 6> cross_gram;
-    if (!options.limb_constraint)
-      for (Eigen::MatrixXd& c : cross_gram) c.resize(max_selected, max_selected);
+    // The cross Grams of the selected bases (lower triangle, row-major
+    // packed: entry (i, j <= i) at i (i + 1) / 2 + j) and their prior.
+    std::vector<std::array<double, 6>> cross_gram;
+    SmallVector selected_prior(0);
     std::vector<int> selected;
     std::vector<char> used(dictionary.bases.cols(), 0);
     // Orthonormal basis of the selected bases (in 3D): a basis in their span
@@ -458,10 +489,9 @@ struct Solver {
       selected.push_back(pick);
       const int k = static_cast<int>(selected.size());
       if (!options.limb_constraint)
-        for (int t = 0; t < k; ++t) {
-          const std::array<double, 6> cross = CrossGram(selected[t], pick);
-          for (int c = 0; c < 6; ++c) cross_gram[c](t, k - 1) = cross_gram[c](k - 1, t) = cross[c];
-        }
+        for (int t = 0; t < k; ++t) cross_gram.push_back(CrossGram(pick, selected[t]));
+      selected_prior.conservativeResize(k);
+      selected_prior[k - 1] = PriorOf(&pick, 1)[0];
       // Alternate coefficients and camera.
       TargetVector previous = frame.target - residual;
       for (int it = 0; it < options.inner_iterations; ++it) {
@@ -474,19 +504,27 @@ struct Solver {
         } else {
           // The ridge solve of SolveRidge from the Grams: A^T A = <M^T M, G>, A^T y = B^T g(y).
           const Eigen::Matrix3d q = m.transpose() * m;
-          SmallMatrix normal = q(0, 0) * cross_gram[0].topLeftCorner(k, k) + q(1, 1) * cross_gram[1].topLeftCorner(k, k) +
-                               q(2, 2) * cross_gram[2].topLeftCorner(k, k) +
-                               2 * (q(0, 1) * cross_gram[3].topLeftCorner(k, k) + q(0, 2) * cross_gram[4].topLeftCorner(k, k) +
-                                    q(1, 2) * cross_gram[5].topLeftCorner(k, k));
+          SmallMatrix normal(k, k);
+          for (int i = 0, at = 0; i < k; ++i)
+            for (int j = 0; j <= i; ++j) normal(i, j) = SymmetricInner(q, cross_gram[at++]);
           const PoseVector gy = PullBack(frame, m, y);
           SmallVector aty(k);
           for (int t = 0; t < k; ++t) aty[t] = dictionary.Basis(selected[t]).dot(gy);
-          normal.diagonal() += PriorOf(selected);
+          normal.diagonal() += selected_prior;
           normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
-          w = normal.ldlt().solve(aty);
+          w = aty;
+          SmallMatrix factor = normal;
+          if (!CholeskySolve(&factor, &w)) {
+            normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
+            w = normal.ldlt().solve(aty);
+          }
         }
         pose = mean;
-        for (size_t k = 0; k < selected.size(); ++k) pose.noalias() += w[k] * dictionary.Basis(selected[k]);
+        for (size_t k = 0; k < selected.size(); ++k) {
+          // A plain loop: Eigen's unrolled fixed-size axpy is not inlined at -O2.
+          const double* b = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[k];
+          for (int e = 0; e < kPoseDim; ++e) pose[e] += w[k] * b[e];
+        }
         const auto x = CentredJoints(frame, pose);
         if (options.refine_camera) {
           // FitCamera (FitCameraFixedScale) on the observed joints, with the
