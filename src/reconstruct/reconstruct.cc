@@ -210,7 +210,7 @@ struct Solver {
   // its observed joints, G = sum_l w_l (b_l - c)(b_l - c)^T with c their
   // weighted mean, as xx yy zz xy xz yz. It depends on the weights only, and
   // |c(M b)|^2 = <M^T M, G> at any camera M.
-  mutable std::vector<std::array<double, 6>> gram = std::vector<std::array<double, 6>>(dictionary.bases.cols());
+  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> gram = Eigen::Matrix<double, 6, Eigen::Dynamic>(6, dictionary.bases.cols());
   mutable std::vector<Eigen::Vector3d> centroid = std::vector<Eigen::Vector3d>(dictionary.bases.cols());
   mutable std::vector<char> gram_ready = std::vector<char>(dictionary.NumGroups(), 0);
 
@@ -225,8 +225,7 @@ struct Solver {
         c += frame.sqrt_weight[i] * frame.sqrt_weight[i] * Eigen::Map<const Eigen::Vector3d>(b + 3 * frame.joints[i]);
       c /= frame.total_weight;
       centroid[j] = c;
-      std::array<double, 6>& g = gram[j];
-      g.fill(0);
+      std::array<double, 6> g{};
       for (int i = 0; i < n; ++i) {
         const double w = frame.sqrt_weight[i] * frame.sqrt_weight[i];
         const double* p = b + 3 * frame.joints[i];
@@ -238,6 +237,7 @@ struct Solver {
         g[4] += w * x * z;
         g[5] += w * y * z;
       }
+      gram.col(j) = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(g.data());
     }
   }
 
@@ -410,7 +410,7 @@ struct Solver {
       else
         ranges.emplace_back(begin, end);
     }
-    Eigen::VectorXd dots(dictionary.bases.cols());
+    Eigen::VectorXd dots(dictionary.bases.cols()), norms2(dictionary.bases.cols());
     // The cross Grams of the selected bases (lower triangle, row-major
     // packed: entry (i, j <= i) at i (i + 1) / 2 + j) and their prior.
     std::vector<std::array<double, 6>> cross_gram;
@@ -433,32 +433,40 @@ struct Solver {
       const double residual_norm = residual.norm();
       const PoseVector g = PullBack(frame, m, residual);
       const Eigen::Matrix3d q = m.transpose() * m;
-      for (const auto& [begin, end] : ranges)
+      const Eigen::Matrix<double, 6, 1> q6(q(0, 0), q(1, 1), q(2, 2), 2 * q(0, 1), 2 * q(0, 2), 2 * q(1, 2));
+      for (const auto& [begin, end] : ranges) {
         dots.segment(begin, end - begin).noalias() = dictionary.bases.middleCols(begin, end - begin).transpose() * g;
+        norms2.segment(begin, end - begin).noalias() = gram.middleCols(begin, end - begin).transpose() * q6;
+      }
       int pick = -1;
       double pick_score = kInf;
       const bool rank_all = step == 0 && first_rank > 0;
       std::vector<std::pair<double, int>> ranked;  // only filled for a forced first pick
       for (size_t gi = 0; gi < groups.size(); ++gi) {
         // Within a group the penalty is one: its best basis has the largest
-        // |cosine| (Ramakrishna: |dot|).
+        // |cosine|, i.e. the largest dot^2 / norm^2 (Ramakrishna: |dot|).
         int group_pick = -1;
-        double group_best = -kInf;
+        double best_dot2 = 0, best_norm2 = 1;  // dot^2 / norm^2 of group_pick
         for (int j = dictionary.group_begin[groups[gi]]; j < dictionary.group_begin[groups[gi] + 1]; ++j) {
           if (used[j]) continue;
-          const double norm2 = SymmetricInner(q, gram[j]);
+          const double norm2 = norms2[j];
           if (!(norm2 > 1e-24)) continue;
-          const double dot = std::abs(dots[j]);
-          const double value =
-              ramakrishna ? dot : std::min(1.0, dot / (std::sqrt(norm2) * std::max(residual_norm, 1e-300)));
-          if (rank_all) ranked.emplace_back(ramakrishna ? -value : std::acos(value) + group_penalty[gi], j);
-          if (value > group_best) {
-            group_best = value;
+          const double dot2 = dots[j] * dots[j];
+          if (rank_all) {
+            const double cosine = std::min(1.0, std::sqrt(dot2 / norm2) / std::max(residual_norm, 1e-300));
+            ranked.emplace_back(ramakrishna ? -dot2 : std::acos(cosine) + group_penalty[gi], j);
+          }
+          if (group_pick < 0 || (ramakrishna ? dot2 > best_dot2 : dot2 * best_norm2 > best_dot2 * norm2)) {
+            best_dot2 = dot2;
+            best_norm2 = norm2;
             group_pick = j;
           }
         }
         if (group_pick < 0) continue;
-        const double score = ramakrishna ? -group_best : std::acos(group_best) + group_penalty[gi];
+        const double score =
+            ramakrishna ? -best_dot2
+                        : std::acos(std::min(1.0, std::sqrt(best_dot2 / best_norm2) / std::max(residual_norm, 1e-300))) +
+                              group_penalty[gi];
         if (score < pick_score) {
           pick_score = score;
           pick = group_pick;
