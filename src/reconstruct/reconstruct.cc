@@ -150,23 +150,6 @@ void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Di
   }
 }
 
-// Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2; `gram` gets A^T A.
-SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const SmallVector& prior,
-                       double* objective = nullptr, SmallMatrix* gram = nullptr) {
-  const Eigen::Index k = a.cols();
-  SmallMatrix normal(k, k);
-  for (Eigen::Index i = 0; i < k; ++i)
-    for (Eigen::Index j = 0; j <= i; ++j) normal(i, j) = normal(j, i) = a.col(i).dot(a.col(j));
-  if (gram) *gram = normal;
-  normal.diagonal() += prior;
-  // A tiny ridge keeps a rank-deficient system solvable (a basis that projects to ~0).
-  normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
-  const SmallVector aty = a.transpose() * y;
-  const SmallVector w = normal.ldlt().solve(aty);
-  if (objective) *objective = (a * w - y).squaredNorm() + (prior.array() * w.array().square()).sum();
-  return w;
-}
-
 // Solves S x = b in place (b becomes x) for a symmetric positive definite S
 // by Cholesky: only S's lower triangle is read, and S is overwritten by the
 // factor. False when a pivot is not positive; then neither is usable.
@@ -197,6 +180,25 @@ bool CholeskySolve(SmallMatrix* s, SmallVector* b) {
     x[i] = v / l(i, i);
   }
   return true;
+}
+
+// Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2; `gram` gets A^T A.
+SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const SmallVector& prior,
+                       double* objective = nullptr, SmallMatrix* gram = nullptr) {
+  const Eigen::Index k = a.cols();
+  SmallMatrix normal(k, k);
+  for (Eigen::Index i = 0; i < k; ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) normal(i, j) = normal(j, i) = a.col(i).dot(a.col(j));
+  if (gram) *gram = normal;
+  normal.diagonal() += prior;
+  // A tiny ridge keeps a rank-deficient system solvable (a basis that projects to ~0).
+  normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+  const SmallVector aty = a.transpose() * y;
+  SmallVector w = aty;
+  SmallMatrix factor = normal;
+  if (!CholeskySolve(&factor, &w)) w = normal.ldlt().solve(aty);
+  if (objective) *objective = (a * w - y).squaredNorm() + (prior.array() * w.array().square()).sum();
+  return w;
 }
 
 struct Solver {
