@@ -322,6 +322,7 @@ struct Solver {
             next = child;
           }
         }
+        if (next < 0) break;  // no child has a finite score
         node = next;
         path->push_back(node);
       }
@@ -758,19 +759,39 @@ ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(mod
   sum_squared_bone_length_ = model_.skeleton.SumSquaredBoneLength();
 }
 
-bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
-                 ReconstructResult* result, const WarmStart* warm_start) {
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& input,
+                 ReconstructResult* result, const WarmStart* warm_start_in) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("reconstruct options", why);
   Frame frame;
+  Eigen::Vector2d low = Eigen::Vector2d::Constant(kInf), high = Eigen::Vector2d::Constant(-kInf);
   for (int l = 0; l < kNumJoints; ++l) {
-    const double w = observation.weights[l];
+    const double w = input.weights[l];
     if (!(w > 0)) continue;
-    if (!std::isfinite(w) || !observation.keypoints_in_image.col(l).allFinite()) {
+    if (!std::isfinite(w) || !input.keypoints_in_image.col(l).allFinite()) {
       Fail(result, "non_finite_input");
       return false;
     }
     frame.joints.push_back(l);
+    low = low.cwiseMin(input.keypoints_in_image.col(l));
+    high = high.cwiseMax(input.keypoints_in_image.col(l));
+  }
+  // Pixels are an arbitrary unit: solve with the observed extent near 256 by
+  // a power of two (which scales exactly), and scale the camera back at the
+  // end. The thresholds inside are then scale-free, and huge coordinates
+  // cannot overflow.
+  double unit = 1;
+  if (!frame.joints.empty() && (high - low).maxCoeff() > 0)
+    unit = std::exp2(std::clamp(std::round(std::log2((high - low).maxCoeff() / 256)), -1000.0, 1000.0));
+  Observation observation = input;
+  observation.keypoints_in_image /= unit;
+  WarmStart warm_copy;
+  const WarmStart* warm_start = nullptr;
+  if (warm_start_in) {
+    warm_copy = *warm_start_in;
+    warm_copy.camera.scale /= unit;
+    warm_copy.camera.translation /= unit;
+    warm_start = &warm_copy;
   }
   if (static_cast<int>(frame.joints.size()) < options.min_observed_joints) {
     Fail(result, "too_few_joints");
@@ -802,7 +823,11 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
       scatter += t * t.transpose();
     }
     const double trace = scatter.trace();
-    if (!(trace > 0) || scatter.determinant() <= 1e-10 * trace * trace) {
+    if (!std::isfinite(trace)) {  // finite coordinates whose squares overflow
+      Fail(result, "non_finite_input");
+      return false;
+    }
+    if (!(trace > 0) || !(scatter.determinant() > 1e-10 * trace * trace)) {
       Fail(result, "degenerate_points");
       return false;
     }
@@ -872,7 +897,12 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     }
   }
   *result = std::move(best.result);
-  if (!result->joints_in_model.allFinite() || !std::isfinite(result->camera.scale)) {
+  result->camera.scale *= unit;
+  result->camera.translation *= unit;
+  result->reprojection_rmse *= unit;
+  if (!result->joints_in_model.allFinite() || !result->coefficients.allFinite() ||
+      !(std::isfinite(result->camera.scale) && result->camera.scale > 0) || !result->camera.rotation.allFinite() ||
+      !result->camera.translation.allFinite() || !std::isfinite(result->reprojection_rmse)) {
     Fail(result, "degenerate_points");
     return false;
   }

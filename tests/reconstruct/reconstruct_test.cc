@@ -1,5 +1,5 @@
 #include "reconstruct/reconstruct.h"
-#include "model/train.h"
+#include "../common/synthetic_model.h"
 #include "skeleton/synthetic.h"
 
 #include <Eigen/Geometry>
@@ -11,23 +11,7 @@
 namespace plcr {
 namespace {
 
-const ReconstructionModel& SyntheticModel() {
-  static const ReconstructionModel model = [] {
-    std::mt19937_64 rng(21);
-    std::vector<JointPositions> poses;
-    std::vector<std::string> categories;
-    for (auto [family, name] : {std::pair{SyntheticFamily::kWalk, "walking"}, std::pair{SyntheticFamily::kJump, "jumping"},
-                                std::pair{SyntheticFamily::kPunch, "boxing"}}) {
-      const auto some = SyntheticMotion(family, 200, rng);
-      poses.insert(poses.end(), some.begin(), some.end());
-      categories.insert(categories.end(), some.size(), name);
-    }
-    TrainOptions options;
-    options.max_depth = 4;
-    return ReconstructionModel(TrainModel(poses, options, nullptr, nullptr, categories));
-  }();
-  return model;
-}
+using test::SyntheticModel;
 
 WeakPerspectiveCamera TestCamera(double azimuth) {
   WeakPerspectiveCamera c;
