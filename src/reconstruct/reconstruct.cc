@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <tuple>
 
 namespace plcr {
 namespace {
@@ -270,7 +271,8 @@ struct Solver {
   }
 
   // Score of one node's block at a camera (Eq. 3), lower is better.
-  double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const TargetVector& y) const {
+  double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const TargetVector& y,
+                   SmallVector* coefficients = nullptr) const {
     const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
     std::array<int, kMaxBlock> bases;
     for (int j = begin; j < end; ++j) bases[j - begin] = j;
@@ -279,7 +281,8 @@ struct Solver {
     const SmallVector prior = PriorOf(bases.data(), end - begin);
     double objective = 0;
     SmallMatrix ata;
-    SolveRidge(a, y, prior, &objective, &ata);
+    const SmallVector w = SolveRidge(a, y, prior, &objective, &ata);
+    if (coefficients) *coefficients = w;
     if (options.anchor_score == AnchorScore::kReprojection) return objective;
     // Gaussian marginal likelihood (negative log, up to constants).
     const double s2 = prior_scale2;
@@ -290,6 +293,30 @@ struct Solver {
     double logdet = 0;
     for (Eigen::Index i = 0; i < k.rows(); ++i) logdet += 2 * std::log(llt.matrixL()(i, i));
     return objective / s2 + logdet;
+  }
+
+  // A node's score after fitting the camera to its block: `iterations`
+  // alternations of the block's ridge fit and the camera fit (scale frozen
+  // as in Solve when freeze_scale), starting from *camera.
+  double RefinedNodeScore(int node, int iterations, WeakPerspectiveCamera* camera) const {
+    const PoseVector& mean = model.model().global_mean;
+    const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
+    const double frozen_scale = camera->scale;
+    for (int it = 0; it < iterations; ++it) {
+      const Eigen::Matrix<double, 2, 3> m = camera->Projection();
+      SmallVector w;
+      NodeScore(node, m, frame.target - ProjectColumns(m, frame.centred_mean), &w);
+      PoseVector pose = mean;
+      for (int j = begin; j < end; ++j) pose += w[j - begin] * dictionary.Basis(j);
+      WeakPerspectiveCamera refit;
+      const JointPositions joints = ToJointPositions(pose);
+      const bool ok = options.freeze_scale ? FitCameraFixedScale(joints, observation, frozen_scale, &refit)
+                                           : FitCamera(joints, observation, &refit);
+      if (!ok) break;
+      *camera = refit;
+    }
+    const Eigen::Matrix<double, 2, 3> m = camera->Projection();
+    return NodeScore(node, m, frame.target - ProjectColumns(m, frame.centred_mean));
   }
 
   // Anchor search (Sec. 3.3): every node examined with its score, best
@@ -389,7 +416,8 @@ struct Solver {
 
     // Candidate groups (nodes) with their locality penalty (Eq. 5), and
     // their columns as contiguous ranges of the dictionary.
-    if (options.method == ReconstructMethod::kPlcr) {
+    const bool local = options.method == ReconstructMethod::kPlcr && anchor >= 0;
+    if (local) {
       r.anchor_node = anchor;
       r.anchor_path = path;
       r.anchor_depth = pm.nodes[r.anchor_node].depth;
@@ -399,7 +427,7 @@ struct Solver {
     std::vector<std::pair<int, int>> ranges;
     for (int g = 0; g < dictionary.NumGroups(); ++g) {
       double penalty = 0;
-      if (options.method == ReconstructMethod::kPlcr) {
+      if (local) {
         const int dist = model.NodeDistance(g, r.anchor_node);
         if (dist > options.locality_max_distance) continue;
         penalty = options.locality_weight * std::exp(dist / options.locality_sigma);
@@ -610,6 +638,9 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (anchor_score == AnchorScore::kMarginalLikelihood && !(prior_weight > 0))
     return fail("the marginal-likelihood anchor score needs prior_weight > 0");
   if (sparse_starts < 1) return fail(fmt::format("sparse_starts must be >= 1, got {}", sparse_starts));
+  if (anchor_refine < 0) return fail(fmt::format("anchor_refine must be >= 0, got {}", anchor_refine));
+  if (anchor_refine_nodes < 1) return fail(fmt::format("anchor_refine_nodes must be >= 1, got {}", anchor_refine_nodes));
+  if (free_starts < 0) return fail(fmt::format("free_starts must be >= 0, got {}", free_starts));
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
@@ -647,6 +678,10 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   else if (key == "min_joints" && numeric) o->min_observed_joints = static_cast<int>(number);
   else if (key == "anchors" && numeric) o->anchor_candidates = static_cast<int>(number);
   else if (key == "starts" && numeric) o->sparse_starts = static_cast<int>(number);
+  else if (key == "free" && numeric) o->free_starts = static_cast<int>(number);
+  else if (key == "joint" && numeric) o->joint_anchors = number != 0;
+  else if (key == "refine" && numeric) o->anchor_refine = static_cast<int>(number);
+  else if (key == "refine_nodes" && numeric) o->anchor_refine_nodes = static_cast<int>(number);
   else if (key == "anchor" && (value == "topdown" || value == "all"))
     o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
   else if (key == "score" && (value == "reprojection" || value == "ml"))
@@ -869,31 +904,69 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     return false;
   }
   Solver solver{options, model, observation, frame, dictionary};
+  // The PMP runs: per camera, around the best anchors (plcr) or from the
+  // s-th best first basis (the anchor-free methods, and plcr's free_starts).
+  struct Task {
+    size_t camera_index;
+    int anchor;  // -1 - s: anchor-free, starting from the s-th best first basis
+    WeakPerspectiveCamera start;
+    std::vector<int> path;
+    double score = 0;  // the anchor's score (joint pooling)
+  };
+  std::vector<Task> tasks;
+  auto prior_scale2_of = [&](size_t k) { return options.prior_weight * cameras[k].scale * cameras[k].scale; };
+  for (size_t k = 0; k < cameras.size(); ++k) {
+    solver.prior_scale2 = prior_scale2_of(k);
+    if (options.method != ReconstructMethod::kPlcr) {
+      for (int start = 0; start < options.sparse_starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}});
+      continue;
+    }
+    const Eigen::Matrix<double, 2, 3> m = cameras[k].Projection();
+    const TargetVector y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
+    std::vector<int> path;
+    const auto scored = solver.ScoreAnchors(m, y, warm_start, &path);
+    std::vector<Task> anchored;
+    if (options.anchor_refine > 0 && options.refine_camera) {
+      // Rescore the best nodes, each at a camera fitted to its own block,
+      // and start each anchor's PMP from its camera.
+      const size_t count = std::min(scored.size(), static_cast<size_t>(options.anchor_refine_nodes));
+      for (size_t a = 0; a < count; ++a) {
+        WeakPerspectiveCamera camera = cameras[k];
+        const double score = solver.RefinedNodeScore(scored[a].second, options.anchor_refine, &camera);
+        anchored.push_back({k, scored[a].second, camera, {}, std::isfinite(score) ? score : kInf});
+      }
+      std::stable_sort(anchored.begin(), anchored.end(), [](const Task& a, const Task& b) { return a.score < b.score; });
+    } else {
+      for (const auto& [score, node] : scored) anchored.push_back({k, node, cameras[k], {}, score});
+    }
+    // Joint pooling keeps every scored anchor for the ranking below.
+    if (!options.joint_anchors && static_cast<int>(anchored.size()) > options.anchor_candidates)
+      anchored.resize(options.anchor_candidates);
+    for (size_t a = 0; a < anchored.size(); ++a)
+      anchored[a].path = a == 0 && options.anchor_refine == 0 ? path : model.model().PathFromRoot(anchored[a].anchor);
+    tasks.insert(tasks.end(), anchored.begin(), anchored.end());
+    // Anchor-free runs competing with the anchored ones on the objective.
+    for (int start = 0; start < options.free_starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}, -kInf});
+  }
+  if (options.method == ReconstructMethod::kPlcr && options.joint_anchors) {
+    // The best anchor_candidates x (number of cameras) (camera, anchor)
+    // pairs over all cameras (the scores of both torso cameras share a scale).
+    std::stable_sort(tasks.begin(), tasks.end(), [](const Task& a, const Task& b) { return a.score < b.score; });
+    const size_t keep = static_cast<size_t>(options.anchor_candidates) * cameras.size() +
+                        static_cast<size_t>(options.free_starts) * cameras.size();
+    if (tasks.size() > keep) tasks.resize(keep);
+  }
   Solver::Run best;
   bool have = false;
-  for (size_t k = 0; k < cameras.size(); ++k) {
-    solver.prior_scale2 = options.prior_weight * cameras[k].scale * cameras[k].scale;
-    std::vector<int> anchors, path;
-    for (int start = 0; start < options.sparse_starts; ++start) anchors.push_back(-1 - start);
-    if (options.method == ReconstructMethod::kPlcr) {
-      const Eigen::Matrix<double, 2, 3> m = cameras[k].Projection();
-      const TargetVector y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
-      const auto scored = solver.ScoreAnchors(m, y, warm_start, &path);
-      anchors.clear();
-      for (size_t a = 0; a < scored.size() && static_cast<int>(a) < options.anchor_candidates; ++a)
-        anchors.push_back(scored[a].second);
-    }
-    for (int anchor : anchors) {
-      Solver::Run run =
-          anchor >= 0 ? solver.Solve(cameras[k], anchor,
-                                     anchor != anchors.front() ? model.model().PathFromRoot(anchor) : path)
-                      : solver.Solve(cameras[k], -1, path, -1 - anchor);
-      if (anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
-      run.result.camera_candidate = static_cast<int>(k);
-      if (!have || run.objective < best.objective) {
-        best = std::move(run);
-        have = true;
-      }
+  for (const Task& task : tasks) {
+    solver.prior_scale2 = prior_scale2_of(task.camera_index);
+    Solver::Run run = task.anchor >= 0 ? solver.Solve(task.start, task.anchor, task.path)
+                                       : solver.Solve(task.start, -1, task.path, -1 - task.anchor);
+    if (task.anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
+    run.result.camera_candidate = static_cast<int>(task.camera_index);
+    if (!have || run.objective < best.objective) {
+      best = std::move(run);
+      have = true;
     }
   }
   *result = std::move(best.result);

@@ -37,9 +37,20 @@ struct ReconstructOptions {
   // Run PMP around the best `anchor_candidates` anchors and keep the lowest
   // final objective (1 = the paper: the single best anchor).
   int anchor_candidates = 1;
+  // Before picking the anchor_candidates: rescore the best anchor_refine_nodes
+  // nodes after anchor_refine alternations of the node's block fit and the
+  // camera fit (0 = score at the initial camera only, the paper).
+  int anchor_refine = 0;
+  // Pick the anchors over all initial cameras together (the best
+  // anchor_candidates x cameras (camera, anchor) pairs) instead of per camera.
+  bool joint_anchors = false;
+  int anchor_refine_nodes = 15;
   // The anchor-free methods' equal-compute control: run PMP sparse_starts
   // times, run s beginning with the s-th best first basis; keep the lowest objective.
   int sparse_starts = 1;
+  // plcr: also run PMP without locality this many times (as sparse_starts)
+  // per camera, competing with the anchored runs on the final objective.
+  int free_starts = 0;
   // Gaussian prior on the coefficients, beta: beta s0^2 sum_j w_j^2 / var_j
   // (s0 = the initial camera's scale); 0 = none (the paper).
   double prior_weight = 0.0;
@@ -55,7 +66,7 @@ struct ReconstructOptions {
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
 // lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
-// min_joints, anchors, starts, anchor=topdown|all, score=reprojection|ml). Returns false for an
+// min_joints, anchors, starts, free, refine, refine_nodes, joint, anchor=topdown|all, score=reprojection|ml). Returns false for an
 // unknown name or key, or options that fail Check().
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
 std::vector<std::string> KnownMethodNames();
