@@ -747,16 +747,18 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
     o->freeze_scale = false;
     return true;
   }
-  if (name == "sparse_multi") {  // sparse_prior with as many PMP runs as plcr_multi
+  if (name == "sparse_multi") {  // plcr_multi without locality: the same prior and as many PMP runs
     PresetOptions("sparse_prior", o);
-    o->sparse_starts = 5;
+    o->prior_weight = 20;
+    o->sparse_starts = 8;
     return true;
   }
   if (name == "plcr_multi") {  // the product default (README "Reconstruction")
     PresetOptions("plcr_prior", o);
+    o->prior_weight = 20;
     o->locality_sigma = 6;
     o->locality_max_distance = 6;
-    o->anchor_candidates = 5;
+    o->anchor_candidates = 8;
     return true;
   }
   if (name == "plcr_prior") {
