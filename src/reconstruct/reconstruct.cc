@@ -183,6 +183,14 @@ bool CholeskySolve(SmallMatrix* s, SmallVector* b) {
   return true;
 }
 
+// max(1, the largest diagonal entry): the scale of the tiny ridge that keeps
+// a rank-deficient system solvable.
+double LargestDiagonal(const SmallMatrix& m) {
+  double largest = 1.0;
+  for (Eigen::Index i = 0; i < m.rows(); ++i) largest = std::max(largest, m(i, i));
+  return largest;
+}
+
 // Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2; `gram` gets A^T A.
 SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const SmallVector& prior,
                        double* objective = nullptr, SmallMatrix* gram = nullptr) {
@@ -193,7 +201,7 @@ SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const Sma
   if (gram) *gram = normal;
   normal.diagonal() += prior;
   // A tiny ridge keeps a rank-deficient system solvable (a basis that projects to ~0).
-  normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+  normal.diagonal().array() += 1e-12 * LargestDiagonal(normal);
   const SmallVector aty = a.transpose() * y;
   SmallVector w = aty;
   SmallMatrix factor = normal;
@@ -274,7 +282,7 @@ struct Solver {
   double NodeScore(int node, const Eigen::Matrix<double, 2, 3>& m, const TargetVector& y,
                    SmallVector* coefficients = nullptr) const {
     const int begin = dictionary.group_begin[node], end = dictionary.group_begin[node + 1];
-    std::array<int, kMaxBlock> bases;
+    std::array<int, kMaxBlock> bases{};
     for (int j = begin; j < end; ++j) bases[j - begin] = j;
     ProjectedBases a;
     ProjectBases(frame, m, dictionary, bases.data(), end - begin, &a);
@@ -550,7 +558,7 @@ struct Solver {
           SmallVector aty(k);
           for (int t = 0; t < k; ++t) aty[t] = dictionary.Basis(selected[t]).dot(gy);
           normal.diagonal() += selected_prior;
-          normal.diagonal().array() += 1e-12 * std::max(1.0, normal.diagonal().maxCoeff());
+          normal.diagonal().array() += 1e-12 * LargestDiagonal(normal);
           w = aty;
           SmallMatrix factor = normal;
           if (!CholeskySolve(&factor, &w)) {
