@@ -65,3 +65,36 @@ if(PLCR_BUILD_TESTS)
   include(GoogleTest)
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# libFuzzer harnesses (fuzz/, run by scripts/fuzz). PLCR_FUZZ needs clang: everything is built
+# with ASan + UBSan and libFuzzer's coverage instrumentation, and one plcr_fuzz_<name> per target.
+# fuzz/fuzz_targets.cc also goes into plcr_tests, which replays fuzz/corpus and fuzz/crashes.
+option(PLCR_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; ASan + UBSan)" OFF)
+set(PLCR_FUZZ_TARGETS bvh manifest keypoints_csv openpose coco model model_payload)
+if(PLCR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PLCR_FUZZ=ON needs clang (libFuzzer), but CMAKE_CXX_COMPILER is "
+                        "${CMAKE_CXX_COMPILER} (${CMAKE_CXX_COMPILER_ID}); configure a fresh build "
+                        "directory with CC=clang CXX=clang++ (scripts/fuzz does)")
+  endif()
+  # PUBLIC: the library, and everything that links it, is instrumented.
+  target_compile_options(plcr_core PUBLIC -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(plcr_core INTERFACE -fsanitize=address,undefined)
+  add_library(plcr_fuzz_targets STATIC fuzz/fuzz_targets.cc)
+  target_link_libraries(plcr_fuzz_targets PUBLIC plcr::core)
+  add_custom_target(plcr_fuzzers)
+  foreach(name ${PLCR_FUZZ_TARGETS})
+    add_executable(plcr_fuzz_${name} fuzz/${name}_fuzzer.cc)
+    target_link_libraries(plcr_fuzz_${name} PRIVATE plcr_fuzz_targets)
+    target_link_options(plcr_fuzz_${name} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(plcr_fuzzers plcr_fuzz_${name})
+  endforeach()
+endif()
+# Writes the small seed models of fuzz/corpus/model (not built by default).
+add_executable(plcr_fuzz_make_model_seeds EXCLUDE_FROM_ALL fuzz/make_model_seeds.cc)
+target_link_libraries(plcr_fuzz_make_model_seeds PRIVATE plcr::core)
+if(PLCR_BUILD_TESTS)
+  target_sources(plcr_tests PRIVATE fuzz/fuzz_targets.cc)
+  target_compile_definitions(plcr_tests PRIVATE PLCR_FUZZ_DIR="${CMAKE_SOURCE_DIR}/fuzz")
+endif()

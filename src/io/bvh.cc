@@ -27,6 +27,10 @@ namespace plcr {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+// Joints nested deeper than this are refused: the parser recurses once per
+// level (a file of 2,000 nested JOINTs overflowed the stack of the fuzz
+// build), and real skeletons are a few dozen levels deep at most.
+constexpr int kMaxJointDepth = 256;
 
 // For messages only (same order as enum Joint; kept here so that this file
 // needs nothing from skeleton.cc).
@@ -136,7 +140,7 @@ class BvhParser {
     tok = Next();
     if (tok.text != "ROOT") Fail(tok, "expected 'ROOT' followed by a joint name, got " + Describe(tok));
     while (true) {
-      ParseJoint(-1, tok);
+      ParseJoint(-1, tok, 0);
       tok = Next();
       if (tok.text == "ROOT") continue;
       if (tok.text == "MOTION") break;
@@ -195,8 +199,13 @@ class BvhParser {
   }
 
   // ---- hierarchy --------------------------------------------------------
-  // keyword: the ROOT or JOINT token (its line is where the joint opens).
-  void ParseJoint(int parent, const Token& keyword) {
+  // keyword: the ROOT or JOINT token (its line is where the joint opens);
+  // depth: 0 for a ROOT.
+  void ParseJoint(int parent, const Token& keyword, int depth) {
+    if (depth > kMaxJointDepth) {
+      Fail(keyword, "expected at most " + std::to_string(kMaxJointDepth) + " levels of nested JOINTs, got more (in '" +
+                        motion_.joints[static_cast<size_t>(parent)].name + "')");
+    }
     Token name = Next();
     if (name.text.empty() || name.text == "{" || name.text == "}") {
       Fail(name, "expected a joint name after '" + std::string(keyword.text) + "', got " + Describe(name));
@@ -228,7 +237,7 @@ class BvhParser {
         ReadChannels(index, tok, label);
         has_channels = true;
       } else if (tok.text == "JOINT") {
-        ParseJoint(index, tok);
+        ParseJoint(index, tok, depth + 1);
       } else if (tok.text == "End") {
         Token site = Next();
         if (site.text != "Site") Fail(site, "expected 'Site' after 'End', got " + Describe(site));
@@ -688,6 +697,10 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int idx : sources[l]) sum += position[static_cast<size_t>(idx)];
       joints.col(l) = sum * (rig.centimetres_per_unit / static_cast<double>(sources[l].size()));
+      if (!joints.col(l).allFinite())
+        throw InputError(motion.path, "frame " + std::to_string(clip.joints_in_world.size()) + ": joint '" +
+                                          kPlcrJointNames[l] +
+                                          "' is not finite (expected channel values whose transforms stay finite)");
     }
     clip.joints_in_world.push_back(joints);
   }

@@ -172,9 +172,32 @@ Json ParseJson(const std::string& text, const std::string& path) {
   return root;
 }
 
+// Appends v's compact JSON text (as v.dump()) to *out, but stops once *out is
+// longer than limit: the text of a huge value is never built, and the
+// recursion is at most limit levels deep (v.dump() recurses once per nesting
+// level: 10,000 nested arrays overflowed the stack of the fuzz build).
+void AppendJsonPrefix(const Json& v, size_t limit, std::string* out) {
+  if (out->size() > limit) return;
+  if (v.is_array() || v.is_object()) {
+    *out += v.is_array() ? '[' : '{';
+    bool first = true;
+    for (auto it = v.begin(); it != v.end(); ++it) {
+      if (out->size() > limit) return;
+      if (!first) *out += ',';
+      first = false;
+      if (v.is_object()) *out += Json(it.key()).dump() + ":";
+      AppendJsonPrefix(it.value(), limit, out);
+    }
+    *out += v.is_array() ? ']' : '}';
+    return;
+  }
+  *out += v.dump();
+}
+
 // A short description of a JSON value for error messages: its type and text.
 std::string Describe(const Json& v) {
-  std::string text = v.dump();
+  std::string text;
+  AppendJsonPrefix(v, 40, &text);
   if (text.size() > 40) text = text.substr(0, 37) + "...";
   return fmt::format("{} {}", v.type_name(), text);
 }
@@ -234,11 +257,12 @@ std::optional<int64_t> OpenPoseFrameNumber(std::string_view name) {
   return v;
 }
 
-// Reads one OpenPose frame file into frame->people; *layout is set by the
-// first person seen in the folder and must be the same for every person.
-void ReadOpenPoseFile(const std::string& path, double min_confidence, std::optional<KeypointLayout>* layout,
-                      std::string* layout_file, KeypointFrame* frame) {
-  const Json root = ParseJson(ReadFileToString(path), path);
+// Parses one OpenPose frame file (text, named path) into frame->people;
+// *layout is set by the first person seen in the folder and must be the same
+// for every person.
+void ParseOpenPoseFile(const std::string& text, const std::string& path, double min_confidence,
+                       std::optional<KeypointLayout>* layout, std::string* layout_file, KeypointFrame* frame) {
+  const Json root = ParseJson(text, path);
   if (!root.is_object())
     throw InputError(path, fmt::format("expected an OpenPose JSON object with \"people\", got {}", Describe(root)));
   const auto people = root.find("people");
@@ -330,7 +354,8 @@ std::optional<int> TrackOfIdx(const Json& result, const std::string& path, size_
   return static_cast<int>(rounded);
 }
 
-KeypointSequence ParseCocoResults(const std::string& text, const std::string& path, const KeypointReadOptions& options) {
+KeypointSequence ParseCocoResultsText(const std::string& text, const std::string& path,
+                                      const KeypointReadOptions& options) {
   const Json root = ParseJson(text, path);
   if (!root.is_array())
     throw InputError(path, fmt::format("expected a JSON array of COCO results [{{\"image_id\", \"keypoints\", ...}}], "
@@ -488,21 +513,34 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
   sequence.format = KeypointFormat::kOpenPose;
   sequence.tracked = false;
   sequence.frames.reserve(files.size());
-  std::optional<KeypointLayout> layout;
-  std::string layout_file;
-  for (const auto& [frame, path] : files) {
-    KeypointFrame& f = sequence.frames.emplace_back();
-    f.frame = frame;
-    ReadOpenPoseFile(path, options.min_confidence, &layout, &layout_file, &f);
-  }
-  sequence.layout = layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
+  OpenPoseFolderLayout folder_layout;
+  for (const auto& [frame, path] : files)
+    sequence.frames.push_back(ParseOpenPoseFrame(ReadFileToString(path), path, frame, options, &folder_layout));
+  sequence.layout = folder_layout.layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
   Finish(&sequence);
   return sequence;
 }
 
+KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& path, int frame,
+                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder) {
+  CheckOptions(options);
+  OpenPoseFolderLayout own;
+  if (folder == nullptr) folder = &own;
+  KeypointFrame f;
+  f.frame = frame;
+  ParseOpenPoseFile(text, path, options.min_confidence, &folder->layout, &folder->file, &f);
+  return f;
+}
+
+KeypointSequence ParseCocoResults(const std::string& text, const std::string& path,
+                                  const KeypointReadOptions& options) {
+  CheckOptions(options);
+  return ParseCocoResultsText(text, path, options);
+}
+
 KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options) {
   CheckOptions(options);
-  return ParseCocoResults(ReadFileToString(path), path, options);
+  return ParseCocoResultsText(ReadFileToString(path), path, options);
 }
 
 KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options) {
@@ -552,7 +590,7 @@ KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, c
                            "*_keypoints.json files, a COCO results .json or a .csv (or give the format)");
   const std::string text = ReadFileToString(path);
   const size_t first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '[') return ParseCocoResults(text, path, options);
+  if (first != std::string::npos && text[first] == '[') return ParseCocoResultsText(text, path, options);
   const Json root = ParseJson(text, path);
   if (root.is_object() && root.contains("people")) {
     const std::string folder = fs::path(path).parent_path().string();

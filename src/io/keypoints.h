@@ -73,12 +73,28 @@ Eigen::AlignedBox2d ObservedBox(const Observation& observation);
 // the sequence is untracked.
 KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options);
 
+// The layout shared by the files of one OpenPose folder: set by the first
+// person seen (in `file`); every later person must have it.
+struct OpenPoseFolderLayout {
+  std::optional<KeypointLayout> layout;
+  std::string file;
+};
+// One OpenPose frame file in memory (path names it in messages), as
+// ReadOpenPoseFolder reads each file: {"people": [{"pose_keypoints_2d": [...]}, ...]}.
+// With `folder`, the layout is checked against (and recorded in) it; without,
+// the people of this file must share one layout.
+KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& path, int frame,
+                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder = nullptr);
+
 // A COCO results file: a JSON array of {image_id, category_id,
 // keypoints: [x, y, score] * 17, score, box?, idx?}. image_id is a frame file
 // name (frame = its last run of digits, "frame_000035.png" -> 35) or a
 // number. idx (an integer, or a list of floats: the first, rounded) is the
 // track id; tracked only when every detection has one.
 KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options);
+// The same, from text in memory (path names it in messages).
+KeypointSequence ParseCocoResults(const std::string& text, const std::string& path,
+                                  const KeypointReadOptions& options);
 
 // The long CSV of `plcr lift` (ReadKeypointsCsv); tracked = true, people of a
 // frame sorted by track.

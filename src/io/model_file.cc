@@ -16,6 +16,13 @@ namespace {
 
 constexpr char kMagic[8] = {'P', 'L', 'C', 'R', 'M', 'O', 'D', 'L'};
 constexpr size_t kHeaderSize = 32;
+// The fewest bytes an item takes in the payload (see Payload()): a block with
+// one basis; a node with an empty leaf reason and no children; a category
+// block with an empty name; a length-prefixed string.
+constexpr size_t kMinStringBytes = 4;
+constexpr size_t kMinBlockBytes = 4 + 1 + 8 + 8 * kPoseDim + 8 * kPoseDim + 8;
+constexpr size_t kMinNodeBytes = 4 + 4 + 4 + 8 + kMinStringBytes + 4 + kMinBlockBytes;
+constexpr size_t kMinCategoryBlockBytes = kMinStringBytes + 4 + kMinBlockBytes;
 
 class Writer {
  public:
@@ -82,11 +89,20 @@ class Reader {
     }
     return v;
   }
-  uint32_t Count(const std::string& field, uint32_t max) {
+  // A count of items that take at least min_bytes_each bytes each in the
+  // rest of the file: refused when above max or when the rest of the file
+  // cannot hold that many (so nothing is allocated for a count the file does
+  // not back).
+  uint32_t Count(const std::string& field, uint32_t max, size_t min_bytes_each = 0) {
     const uint32_t v = U32(field);
     if (v > max) {
       pos_ -= 4;
       Fail(field, fmt::format("count {} is larger than the limit {}", v, max));
+    }
+    if (static_cast<uint64_t>(v) * min_bytes_each > bytes_.size() - pos_) {
+      pos_ -= 4;
+      Fail(field, fmt::format("count {} needs at least {} bytes, {} left (truncated or corrupted file?)", v,
+                              static_cast<uint64_t>(v) * min_bytes_each, bytes_.size() - pos_ - 4));
     }
     return v;
   }
@@ -250,7 +266,7 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     for (int k = 0; k < 3; ++k) directions[b][k] = r.F64(fmt::format("skeleton rigid direction {}", b));
   model.skeleton = SkeletonNormalizer(lengths, directions);
   for (int k = 0; k < kPoseDim; ++k) model.global_mean[k] = r.F64("global mean");
-  const uint32_t num_nodes = r.Count("node count", 1 << 20);
+  const uint32_t num_nodes = r.Count("node count", 1 << 20, kMinNodeBytes);
   if (num_nodes == 0) r.Fail("node count", "is 0, a model needs at least the root");
   model.nodes.resize(num_nodes);
   model.blocks.resize(num_nodes);
@@ -262,11 +278,11 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     node.num_poses = r.I32(field + " pose count");
     node.estimated_subspaces = r.F64(field + " subspace estimate");
     node.leaf_reason = r.Str(field + " leaf reason");
-    const uint32_t children = r.Count(field + " child count", num_nodes);
+    const uint32_t children = r.Count(field + " child count", num_nodes, 4);
     for (uint32_t c = 0; c < children; ++c) node.children.push_back(r.I32(field + " child"));
     model.blocks[i] = ReadBlock(r, field);
   }
-  const uint32_t num_categories = r.Count("category block count", 4096);
+  const uint32_t num_categories = r.Count("category block count", 4096, kMinCategoryBlockBytes);
   for (uint32_t i = 0; i < num_categories; ++i) {
     CategoryBlock c;
     c.category = r.Str("category block name");
@@ -274,7 +290,7 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     c.block = ReadBlock(r, "category " + c.category);
     model.category_blocks.push_back(std::move(c));
   }
-  const uint32_t num_options = r.Count("option count", 4096);
+  const uint32_t num_options = r.Count("option count", 4096, 2 * kMinStringBytes);
   for (uint32_t i = 0; i < num_options; ++i) {
     std::string key = r.Str("option name");
     model.training_options[key] = r.Str("option " + key);
@@ -282,12 +298,12 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
   model.data.num_trials = r.I32("data trial count");
   model.data.num_poses = r.I32("data pose count");
   model.data.stride = r.I32("data stride");
-  const uint32_t categories = r.Count("category count", 4096);
+  const uint32_t categories = r.Count("category count", 4096, kMinStringBytes + 4);
   for (uint32_t i = 0; i < categories; ++i) {
     std::string c = r.Str("category name");
     model.data.poses_per_category[c] = r.I32("category " + c + " poses");
   }
-  const uint32_t trials = r.Count("trial list count", 1 << 20);
+  const uint32_t trials = r.Count("trial list count", 1 << 20, kMinStringBytes);
   for (uint32_t i = 0; i < trials; ++i) model.data.trials.push_back(r.Str("trial id"));
   if (r.pos() != r.size())
     r.Fail("end of model", fmt::format("{} unexpected bytes after the last field", r.size() - r.pos()));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace plcr {
@@ -58,7 +59,7 @@ std::string PoseModel::Validate() const {
       if (std::find(siblings.begin(), siblings.end(), i) == siblings.end())
         return where + "its parent does not list it as a child";
     }
-    int child_poses = 0;
+    int64_t child_poses = 0;  // a file's pose counts can be anything up to INT_MAX: no overflow
     for (int c : n.children) {
       if (c <= i || c >= m) return where + "child " + std::to_string(c) + " out of range";
       if (nodes[c].parent != i) return where + "child " + std::to_string(c) + " names another parent";

@@ -6,6 +6,7 @@
 #include "io/bvh.h"
 
 #include "util/error.h"
+#include "util/file.h"
 
 #include <gtest/gtest.h>
 
@@ -530,6 +531,25 @@ TEST(BvhRig, ExtractMapsSourcesAndScales) {
   EXPECT_NEAR((daz_clip.joints_in_world[7].col(kRWrist) -
                dfk[static_cast<size_t>(daz.FindJoint("rHand"))]).norm(),
               0.0, 1e-9);
+}
+
+TEST(BvhRig, ChannelValuesThatOverflowThePositionsAreRefused) {
+  // A finite but huge root translation in the third frame row: the joints
+  // (in cm) overflow to inf, which must not reach training.
+  std::string text = ReadFileToString(kDataDir + "/cmu_16_01_head.bvh");
+  size_t row = text.find("Frame Time:");
+  ASSERT_NE(row, std::string::npos);
+  for (int r = 0; r < 3; ++r) row = text.find('\n', row) + 1;
+  const size_t end = text.find_first_of(" \t", row);
+  text.replace(row, end - row, "1e308");
+  const BvhMotion motion = ParseBvh(text, "huge.bvh");
+  try {
+    ExtractJoints(motion, DetectRig(motion), TPosePolicy::kKeep);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("huge.bvh"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frame 2: joint 'waist' is not finite"), std::string::npos) << e.what();
+  }
 }
 
 TEST(BvhRig, MotionBuilderNamesAreDetected) {

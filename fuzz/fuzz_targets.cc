@@ -1,0 +1,107 @@
+#include "fuzz/fuzz_targets.h"
+
+#include "io/bvh.h"
+#include "io/keypoints.h"
+#include "io/keypoints_csv.h"
+#include "io/manifest.h"
+#include "io/model_file.h"
+#include "util/error.h"
+
+#include <array>
+#include <cstring>
+#include <string>
+
+namespace plcr::fuzz {
+namespace {
+
+std::string Text(const uint8_t* data, size_t size) {
+  return std::string(reinterpret_cast<const char*>(data), size);
+}
+
+// Runs parse() and swallows InputError only; everything else escapes to the
+// fuzzer (or the test), which reports it.
+template <typename Fn>
+void SwallowInputError(const Fn& parse) {
+  try {
+    parse();
+  } catch (const InputError&) {
+  }
+}
+
+// What `plcr model info` and the reconstruction ask of a model that loaded:
+// a validated tree must answer without trouble.
+void Query(const PoseModel& model) {
+  model.NumLeaves();
+  model.Depth();
+  model.NumBases();
+  for (int i = 0; i < model.NumNodes(); ++i) {
+    model.PathFromRoot(i);
+    model.NodeDistance(i, 0);
+  }
+  ModelId(model);
+}
+
+void PutLe(std::string* bytes, size_t offset, uint64_t value, int width) {
+  for (int i = 0; i < width; ++i) (*bytes)[offset + i] = static_cast<char>((value >> (8 * i)) & 0xFF);
+}
+
+}  // namespace
+
+void FuzzBvh(const uint8_t* data, size_t size) {
+  SwallowInputError([&] {
+    const BvhMotion motion = ParseBvh(Text(data, size), "fuzz.bvh");
+    const RigTable& rig = DetectRig(motion);
+    ExtractJoints(motion, rig, TPosePolicy::kAuto);
+  });
+}
+
+void FuzzManifest(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { ParseManifest(Text(data, size), "manifest.csv"); });
+}
+
+void FuzzKeypointsCsv(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { ParseKeypointsCsv(Text(data, size), "fuzz.csv"); });
+}
+
+void FuzzOpenPose(const uint8_t* data, size_t size) {
+  SwallowInputError([&] {
+    ParseOpenPoseFrame(Text(data, size), "fuzz_000000000000_keypoints.json", 0, KeypointReadOptions{});
+  });
+}
+
+void FuzzCoco(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { ParseCocoResults(Text(data, size), "results.json", KeypointReadOptions{}); });
+}
+
+void FuzzModel(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { Query(DeserializeModel(Text(data, size), "fuzz.plcr")); });
+}
+
+void FuzzModelPayload(const uint8_t* data, size_t size) {
+  // Header layout (model_file.cc): magic[8], u32 version, u32 flags,
+  // u64 payload size, u32 CRC-32 of the payload, u32 reserved; little endian.
+  constexpr size_t kHeader = 32;
+  std::string bytes = Text(data, size);
+  if (bytes.size() < kHeader) bytes.resize(kHeader, '\0');
+  std::memcpy(bytes.data(), "PLCRMODL", 8);
+  PutLe(&bytes, 8, kModelFormatVersion, 4);
+  const size_t payload = bytes.size() - kHeader;
+  PutLe(&bytes, 16, payload, 8);
+  PutLe(&bytes, 24, Crc32(bytes.data() + kHeader, payload), 4);
+  SwallowInputError([&] { Query(DeserializeModel(bytes, "fuzz.plcr")); });
+}
+
+const std::vector<FuzzTarget>& FuzzTargets() {
+  static const std::vector<FuzzTarget> kTargets = {
+      {"bvh", "bvh", FuzzBvh},
+      {"manifest", "manifest", FuzzManifest},
+      {"keypoints_csv", "keypoints_csv", FuzzKeypointsCsv},
+      {"openpose", "openpose", FuzzOpenPose},
+      {"coco", "coco", FuzzCoco},
+      {"model", "model", FuzzModel},
+      {"model_payload", "model", FuzzModelPayload},
+  };
+  return kTargets;
+}
+
+}  // namespace plcr::fuzz
