@@ -268,6 +268,23 @@ struct Solver {
     return {g(0, 0), g(1, 1), g(2, 2), 0.5 * (g(0, 1) + g(1, 0)), 0.5 * (g(0, 2) + g(2, 0)), 0.5 * (g(1, 2) + g(2, 1))};
   }
 
+  // FitCamera (FitCameraFixedScale when freeze_scale) on the observed joints
+  // x = CentredJoints(pose), with the frame's centred target as the 2D side;
+  // the translation is left as it was (Solve sets T at the end).
+  bool RefitCamera(const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints>& x, double frozen_scale,
+                   WeakPerspectiveCamera* camera) const {
+    const auto target2 =
+        Eigen::Map<const Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(frame.target.data(), 2, x.cols());
+    const Eigen::Matrix3d jj = x.lazyProduct(x.transpose());
+    const Eigen::Matrix<double, 2, 3> pj = target2.lazyProduct(x.transpose());
+    double scale;
+    Eigen::Matrix3d rotation;
+    if (!CameraFromMoments(jj, pj, &scale, &rotation)) return false;
+    camera->scale = options.freeze_scale ? frozen_scale : scale;
+    camera->rotation = rotation;
+    return true;
+  }
+
   SmallVector PriorOf(const int* bases, int count) const {
     SmallVector p = SmallVector::Zero(count);
     if (options.prior_weight > 0)
@@ -316,12 +333,7 @@ struct Solver {
       NodeScore(node, m, frame.target - ProjectColumns(m, frame.centred_mean), &w);
       PoseVector pose = mean;
       for (int j = begin; j < end; ++j) pose += w[j - begin] * dictionary.Basis(j);
-      WeakPerspectiveCamera refit;
-      const JointPositions joints = ToJointPositions(pose);
-      const bool ok = options.freeze_scale ? FitCameraFixedScale(joints, observation, frozen_scale, &refit)
-                                           : FitCamera(joints, observation, &refit);
-      if (!ok) break;
-      *camera = refit;
+      if (!RefitCamera(CentredJoints(frame, pose), frozen_scale, camera)) break;
     }
     const Eigen::Matrix<double, 2, 3> m = camera->Projection();
     return NodeScore(node, m, frame.target - ProjectColumns(m, frame.centred_mean));
@@ -573,21 +585,7 @@ struct Solver {
           for (int e = 0; e < kPoseDim; ++e) pose[e] += w[k] * b[e];
         }
         const auto x = CentredJoints(frame, pose);
-        if (options.refine_camera) {
-          // FitCamera (FitCameraFixedScale) on the observed joints, with the
-          // frame's centred target as the 2D side; T is set at the end.
-          const auto target2 = Eigen::Map<const Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(
-              frame.target.data(), 2, x.cols());
-          const Eigen::Matrix3d jj = x.lazyProduct(x.transpose());
-          const Eigen::Matrix<double, 2, 3> pj = target2.lazyProduct(x.transpose());
-          double scale;
-          Eigen::Matrix3d rotation;
-          if (CameraFromMoments(jj, pj, &scale, &rotation)) {
-            camera.scale = options.freeze_scale ? frozen_scale : scale;
-            camera.rotation = rotation;
-            m = camera.Projection();
-          }
-        }
+        if (options.refine_camera && RefitCamera(x, frozen_scale, &camera)) m = camera.Projection();
         const TargetVector projected = ProjectColumns(m, x);
         residual = frame.target - projected;
         const double change = (projected - previous).norm() / frame.target_norm;
