@@ -28,7 +28,8 @@ struct BenchArgs {
   std::string data_dir;
   std::string manifest;
   std::string role = "opt";
-  std::vector<std::string> methods = {"plcr", "sparse", "ramakrishna", "sparse_prior", "sparse_multi", "plcr_prior", "plcr_multi"};
+  std::vector<std::string> methods = {"plcr",       "sparse",     "ramakrishna",   "sparse_prior",
+                                      "sparse_multi", "plcr_prior", "plcr_multi", "sparse_hybrid", "plcr_hybrid"};
   int poses = 300;
   int repeats = 3;
   uint64_t seed = 1;

@@ -60,16 +60,18 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--stride", o.stride, "keep every N-th frame of the 120 fps data")->capture_default_str();
   app.add_option("--seed", o.seed, "seed of the random cameras and the noise")->capture_default_str();
   app.add_option("--methods", o.methods, "methods, comma separated (default: plcr_lambda_<v> per --lambdas, sparse, "
-                                         "ramakrishna, ramakrishna_2cam, sparse_prior, sparse_multi, plcr_prior, default)")
+                                         "ramakrishna, ramakrishna_2cam, sparse_prior, sparse_multi, plcr_prior, plcr_multi, sparse_hybrid, default)")
       ->delimiter(',');
   app.add_option("--lambdas", o.lambdas, "locality weights of the plcr_lambda_<v> rows")->delimiter(',')->capture_default_str();
   app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width)")->delimiter(',')->capture_default_str();
   app.add_option("--noise-methods", o.noise_methods, "methods run at every noise level (default: default, "
-                                                     "sparse_multi, ramakrishna)")
+                                                     "sparse_hybrid, ramakrishna)")
       ->delimiter(',');
   app.add_option("--max-poses-per-round", o.max_poses_per_round, "evenly spaced subset of each round's test poses "
                                                                  "(0 = all), for quick checks")
       ->capture_default_str();
+  app.add_flag("--oracle", o.oracle, "also report <method>/oracle: per pose the best of the method's PMP runs by "
+                                     "the true 3D error (how much the choice among runs loses)");
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");

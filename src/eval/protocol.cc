@@ -73,7 +73,8 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
   if (!methods.empty()) return methods;
   std::vector<std::string> m;
   for (double l : lambdas) m.push_back(fmt::format("plcr_lambda_{}", l));
-  for (const char* name : {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi", "plcr_prior"})
+  for (const char* name :
+       {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi", "plcr_prior", "plcr_multi", "sparse_hybrid"})
     m.push_back(name);
   m.push_back("default");
   return m;
@@ -81,7 +82,7 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
 
 std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
   if (!noise_methods.empty()) return noise_methods;
-  return {"default", "sparse_multi", "ramakrishna"};
+  return {"default", "sparse_hybrid", "ramakrishna"};
 }
 
 double StandingHeight(const SkeletonNormalizer& s) {
@@ -202,7 +203,13 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
   report.methods = options.EffectiveMethods();
   report.noise_methods = options.EffectiveNoiseMethods();
   std::vector<ReconstructOptions> method_options(report.methods.size()), noise_options(report.noise_methods.size());
-  for (size_t m = 0; m < report.methods.size(); ++m) ReconstructOptionsForMethod(report.methods[m], &method_options[m]);
+  for (size_t m = 0; m < report.methods.size(); ++m) {
+    ReconstructOptionsForMethod(report.methods[m], &method_options[m]);
+    if (options.oracle) method_options[m].max_hypotheses = std::numeric_limits<int>::max();
+  }
+  const size_t real_methods = report.methods.size();
+  if (options.oracle)
+    for (size_t m = 0; m < real_methods; ++m) report.methods.push_back(report.methods[m] + "/oracle");
   for (size_t m = 0; m < report.noise_methods.size(); ++m)
     ReconstructOptionsForMethod(report.noise_methods[m], &noise_options[m]);
   // Anchor statistics come from the default method when it uses the tree's anchor.
@@ -301,7 +308,7 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
           return std::make_pair(e, !ok);
         };
         std::map<std::string, PoseError> clean_errors;
-        for (size_t m = 0; m < report.methods.size(); ++m) {
+        for (size_t m = 0; m < real_methods; ++m) {
           const std::string& name = report.methods[m];
           ReconstructResult res;
           double seconds = 0;
@@ -311,6 +318,15 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
           for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
           local_time[name].push_back(seconds * 1e6);
           clean_errors[name] = e;
+          if (options.oracle) {
+            PoseError oracle = e;
+            for (const PoseHypothesis& h : res.hypotheses)
+              if (const PoseError he = EvaluatePose(h.joints_in_model, truth); he.max_joint < oracle.max_joint) oracle = he;
+            const std::string oracle_name = report.methods[real_methods + m];
+            local[oracle_name].Add(oracle.max_joint, oracle.mean_joint, oracle.max_joint < options.threshold, failed);
+            auto& oracle_joint = local_joint.try_emplace(oracle_name, std::array<double, kNumJoints>{}).first->second;
+            for (int l = 0; l < kNumJoints; ++l) oracle_joint[l] += oracle.per_joint[l];
+          }
           if (static_cast<int>(m) == anchor_slot && res.success && res.anchor_node >= 0) {
             ++local_depth[res.anchor_depth];
             const std::vector<int> path =
@@ -358,7 +374,7 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
     report.rounds.push_back(round);
     report.test_poses += round.test_poses;
     if (progress) {
-      const std::string head = report.methods.back();
+      const std::string head = report.methods[real_methods - 1];
       const ErrorSums& s = report.by_round[head][r];
       progress(fmt::format("round {}/{} {} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
                            r + 1, round_keys.size(), category, subject.empty() ? "(all)" : "subject " + subject,
@@ -452,6 +468,7 @@ std::string FormatMarkdown(const EvalReport& report) {
   s += "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
        "| method | median us | p95 us |\n|---|---|---|\n";
   for (const std::string& m : report.methods) {
+    if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
     s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Median(t, 0.5), Median(t, 0.95));
   }
@@ -486,8 +503,18 @@ nlohmann::json ToJson(const EvalReport& report) {
     return json{{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe}, {"poses", f.poses},
                 {"failures", f.failures}};
   };
-  for (const std::string& m : report.methods)
+  for (const std::string& m : report.methods) {
     for (const std::string& c : rows) j["methods"][m][c] = figures(report.Figures(m, c));
+    // Per round, in the order of protocol.rounds (what the category figures average).
+    json per_round = json::array();
+    for (const ErrorSums& s : report.by_round.at(m))
+      per_round.push_back({{"rec_error", s.poses ? s.error_sum / s.poses : 0.0},
+                           {"rec_rate", s.poses ? static_cast<double>(s.hits) / s.poses : 0.0},
+                           {"mpjpe", s.poses ? s.mean_joint_sum / s.poses : 0.0},
+                           {"poses", s.poses},
+                           {"failures", s.failures}});
+    j["rounds"][m] = per_round;
+  }
   for (const std::string& m : report.noise_methods)
     for (double k : o.noise) {
       const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
@@ -506,6 +533,7 @@ nlohmann::json ToJson(const EvalReport& report) {
   for (const std::string& m : report.methods) {
     for (int l = 0; l < kNumJoints; ++l)
       j["per_joint"][m][std::string(JointName(l))] = report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses);
+    if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
     j["timing"][m] = {{"median_us", Median(t, 0.5)}, {"p95_us", Median(t, 0.95)}};
   }

@@ -25,10 +25,13 @@ struct EvalOptions {
   std::vector<double> lambdas = {0, 0.1, 0.2, 0.3};
   // Noise std as a share of the 2D bounding-box width (Table 3).
   std::vector<double> noise = {0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4};
-  // Methods run at every noise level; empty = default, sparse_multi, ramakrishna.
+  // Methods run at every noise level; empty = default, sparse_hybrid, ramakrishna.
   std::vector<std::string> noise_methods;
   int max_poses_per_round = 0;  // 0 = every test pose; else evenly spaced subset
   int threads = 0;              // 0 = all cores
+  // Also report "<method>/oracle": per pose the best of the method's PMP runs
+  // by the true 3D error, i.e. what a perfect choice among its runs would reach.
+  bool oracle = false;
   double subject_height_px = 300;  // camera scale: the skeleton's standing height in pixels
   double threshold = 0.3;          // rec_rate threshold on the normalized max joint error
   TrainOptions train;              // how each round's model is trained

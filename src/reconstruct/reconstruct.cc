@@ -647,6 +647,9 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (anchor_refine < 0) return fail(fmt::format("anchor_refine must be >= 0, got {}", anchor_refine));
   if (anchor_refine_nodes < 1) return fail(fmt::format("anchor_refine_nodes must be >= 1, got {}", anchor_refine_nodes));
   if (free_starts < 0) return fail(fmt::format("free_starts must be >= 0, got {}", free_starts));
+  if (!(bone_weight >= 0)) return fail(fmt::format("bone_weight must be >= 0, got {}", bone_weight));
+  if (!(density_weight >= 0)) return fail(fmt::format("density_weight must be >= 0, got {}", density_weight));
+  if (max_hypotheses < 0) return fail(fmt::format("max_hypotheses must be >= 0, got {}", max_hypotheses));
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
@@ -655,10 +658,10 @@ bool ReconstructOptions::Check(std::string* error) const {
 
 std::vector<std::string> KnownMethodNames() {
   return {"plcr",        "plcr_lambda_<v>", "sparse",     "ramakrishna", "ramakrishna_2cam", "sparse_prior",
-          "sparse_multi", "plcr_prior",      "plcr_multi", "default"};
+          "sparse_multi", "plcr_prior",      "plcr_multi", "sparse_hybrid", "plcr_hybrid", "default"};
 }
 
-std::string DefaultMethodName() { return "plcr_multi"; }
+std::string DefaultMethodName() { return "plcr_hybrid"; }
 
 namespace {
 
@@ -688,6 +691,11 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   else if (key == "joint" && numeric) o->joint_anchors = number != 0;
   else if (key == "refine" && numeric) o->anchor_refine = static_cast<int>(number);
   else if (key == "refine_nodes" && numeric) o->anchor_refine_nodes = static_cast<int>(number);
+  else if (key == "select" && (value == "objective" || value == "plausible"))
+    o->run_selection = value == "plausible" ? RunSelection::kPlausible : RunSelection::kObjective;
+  else if (key == "bone_w" && numeric) o->bone_weight = number;
+  else if (key == "density_w" && numeric) o->density_weight = number;
+  else if (key == "hypotheses" && numeric) o->max_hypotheses = static_cast<int>(number);
   else if (key == "anchor" && (value == "topdown" || value == "all"))
     o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
   else if (key == "score" && (value == "reprojection" || value == "ml"))
@@ -759,7 +767,21 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
     o->sparse_starts = 8;
     return true;
   }
-  if (name == "plcr_multi") {  // the product default (README "Reconstruction")
+  // plcr_multi's anchored runs and as many anchor-free ones, the result
+  // picked by plausibility (README "Reconstruction").
+  if (name == "plcr_hybrid") {
+    PresetOptions("plcr_multi", o);
+    o->free_starts = 8;
+    o->run_selection = RunSelection::kPlausible;
+    return true;
+  }
+  if (name == "sparse_hybrid") {  // plcr_hybrid without locality: as many runs, all anchor-free, the same selection
+    PresetOptions("sparse_multi", o);
+    o->sparse_starts = 16;
+    o->run_selection = RunSelection::kPlausible;
+    return true;
+  }
+  if (name == "plcr_multi") {
     PresetOptions("plcr_prior", o);
     o->prior_weight = 20;
     o->locality_sigma = 6;
@@ -800,6 +822,66 @@ ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(mod
   for (int a = 0; a < m; ++a)
     for (int b = 0; b < m; ++b) distance_[a * m + b] = model_.NodeDistance(a, b);
   sum_squared_bone_length_ = model_.skeleton.SumSquaredBoneLength();
+  int columns = 0;
+  for (const NodeBlock& b : model_.blocks) columns += static_cast<int>(b.bases.cols()) - (b.has_mean_column ? 1 : 0);
+  const int nodes = static_cast<int>(model_.blocks.size());
+  density_components_.resize(kPoseDim, columns);
+  density_inverse_variances_.resize(columns);
+  density_means_.resize(kPoseDim, nodes);
+  density_mean_norm2_.resize(nodes);
+  density_begin_.assign(1, 0);
+  for (int node = 0; node < nodes; ++node) {
+    const NodeBlock& b = model_.blocks[node];
+    const int k = static_cast<int>(b.bases.cols()) - (b.has_mean_column ? 1 : 0);
+    const int at = density_begin_.back();
+    density_components_.middleCols(at, k) = b.bases.rightCols(k);
+    const Eigen::VectorXd variances = b.variances.tail(k).cwiseMax(1e-12);
+    density_inverse_variances_.segment(at, k) = variances.cwiseInverse();
+    density_means_.col(node) = b.node_mean;
+    density_mean_norm2_[node] = b.node_mean.squaredNorm();
+    // The explained share fixes the node's total variance, and so what is left per remaining direction.
+    const double explained = std::clamp(b.explained_variance, 1e-6, 1.0);
+    const double total = variances.sum() / explained;
+    const double residual =
+        std::max(total * (1 - explained) / std::max(1, kPoseDim - k), 1e-6 * std::max(total, 1e-12));
+    density_inverse_residual_.push_back(1 / residual);
+    density_log_normalizer_.push_back(variances.array().log().sum() + (kPoseDim - k) * std::log(residual));
+    density_begin_.push_back(at + k);
+  }
+  density_component_of_mean_.resize(columns);
+  for (int node = 0; node < nodes; ++node)
+    for (int j = density_begin_[node]; j < density_begin_[node + 1]; ++j)
+      density_component_of_mean_[j] = density_components_.col(j).dot(density_means_.col(node));
+}
+
+double ReconstructionModel::TreeNegLogDensity(const PoseVector& pose) const {
+  // Per node: offset = pose - mean, c = P^T offset, and
+  // |offset|^2 - |c|^2 is the part outside the components.
+  const Eigen::VectorXd c = density_components_.transpose() * pose - density_component_of_mean_;
+  const Eigen::VectorXd pose_dot_mean = density_means_.transpose() * pose;
+  const double pose_norm2 = pose.squaredNorm();
+  double best = kInf;
+  for (size_t node = 0; node + 1 < density_begin_.size(); ++node) {
+    double inside = 0, weighted = 0;
+    for (int j = density_begin_[node]; j < density_begin_[node + 1]; ++j) {
+      inside += c[j] * c[j];
+      weighted += c[j] * c[j] * density_inverse_variances_[j];
+    }
+    const double offset2 = pose_norm2 - 2 * pose_dot_mean[node] + density_mean_norm2_[node];
+    best = std::min(best, weighted + std::max(offset2 - inside, 0.0) * density_inverse_residual_[node] +
+                              density_log_normalizer_[node]);
+  }
+  return best;
+}
+
+double ReconstructionModel::BoneLengthDeviation(const JointPositions& joints) const {
+  const auto& lengths = model_.skeleton.mean_bone_length();
+  double deviation = 0;
+  for (const Bone& bone : Bones()) {
+    const double d = (joints.col(bone.child) - joints.col(bone.parent)).norm() - lengths[bone.child - 1];
+    deviation += d * d;
+  }
+  return std::sqrt(deviation / std::max(sum_squared_bone_length_, 1e-300));
 }
 
 bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& input,
@@ -964,20 +1046,57 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
                         static_cast<size_t>(options.free_starts) * cameras.size();
     if (tasks.size() > keep) tasks.resize(keep);
   }
-  Solver::Run best;
-  bool have = false;
+  std::vector<Solver::Run> runs;
+  std::vector<int> run_of;  // per run: its place among its camera's tasks
+  std::vector<int> tasks_per_camera(cameras.size(), 0);
   for (const Task& task : tasks) {
+    const int place = tasks_per_camera[task.camera_index]++;
     solver.prior_scale2 = prior_scale2_of(task.camera_index);
     Solver::Run run = task.anchor >= 0 ? solver.Solve(task.start, task.anchor, task.path)
                                        : solver.Solve(task.start, -1, task.path, -1 - task.anchor);
     if (task.anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
     run.result.camera_candidate = static_cast<int>(task.camera_index);
-    if (!have || run.objective < best.objective) {
-      best = std::move(run);
-      have = true;
-    }
+    runs.push_back(std::move(run));
+    run_of.push_back(place);
   }
+  // The lowest objective wins; ties keep the task order.
+  std::vector<size_t> order(runs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::vector<double> scores(runs.size());
+  const double target_norm2 = frame.target_norm * frame.target_norm;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const Solver::Run& run = runs[i];
+    double score = run.objective;
+    if (options.run_selection == RunSelection::kPlausible) {
+      score = std::log(std::max(run.objective / target_norm2, 1e-12));
+      if (options.bone_weight > 0)
+        score += options.bone_weight * std::log(std::max(model.BoneLengthDeviation(run.result.joints_in_model), 1e-9));
+      if (options.density_weight > 0)
+        score += options.density_weight * model.TreeNegLogDensity(ToPoseVector(run.result.joints_in_model)) / kPoseDim;
+    }
+    scores[i] = std::isnan(score) ? kInf : score;
+  }
+  auto key = [&](size_t i) { return scores[i]; };
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
+  std::vector<PoseHypothesis> hypotheses;
+  for (size_t i = 0; i < order.size() && static_cast<int>(i) < options.max_hypotheses; ++i) {
+    const Solver::Run& run = runs[order[i]];
+    PoseHypothesis h;
+    h.joints_in_model = run.result.joints_in_model;
+    h.camera = run.result.camera;
+    h.camera.scale *= unit;
+    h.camera.translation *= unit;
+    h.objective = run.objective / target_norm2;
+    h.score = scores[order[i]];
+    h.relative_error = run.result.relative_error;
+    h.anchor_node = run.result.anchor_node;
+    h.camera_candidate = run.result.camera_candidate;
+    h.run = run_of[order[i]];
+    hypotheses.push_back(h);
+  }
+  Solver::Run best = runs.empty() ? Solver::Run{} : std::move(runs[order.front()]);
   *result = std::move(best.result);
+  result->hypotheses = std::move(hypotheses);
   result->camera.scale *= unit;
   result->camera.translation *= unit;
   result->reprojection_rmse *= unit;

@@ -20,6 +20,14 @@ namespace plcr {
 enum class ReconstructMethod { kPlcr, kSparse, kRamakrishna };
 enum class AnchorSearch { kTopDown, kAllNodes };
 enum class AnchorScore { kReprojection, kMarginalLikelihood };
+// How the result is chosen among the PMP runs (anchors, starts, cameras).
+enum class RunSelection {
+  kObjective,  // the lowest final objective (reprojection + prior): the paper's single run generalized
+  // The lowest log(objective / |2D|^2) + bone_weight log(BoneLengthDeviation)
+  // + density_weight TreeNegLogDensity / 54: the 2D fit and the 3D pose's
+  // plausibility (its bone lengths, and how near it lies to a node's pose distribution).
+  kPlausible,
+};
 
 struct ReconstructOptions {
   ReconstructMethod method = ReconstructMethod::kPlcr;
@@ -59,6 +67,12 @@ struct ReconstructOptions {
   bool refine_camera = true;          // false: keep the initial (e.g. a known) camera throughout
   bool limb_constraint = false;       // sum of squared bone lengths = the skeleton's
   int min_observed_joints = 5;
+  RunSelection run_selection = RunSelection::kObjective;
+  double bone_weight = 1.0;     // kPlausible: weight of the log bone-length deviation
+  double density_weight = 0.8;  // kPlausible: weight of the tree's negative log density per pose coordinate
+  // Also return the best max_hypotheses PMP runs (the result's own first) in
+  // ReconstructResult::hypotheses: the other readings of an ambiguous frame.
+  int max_hypotheses = 0;
 
   bool Check(std::string* error) const;
 };
@@ -66,8 +80,10 @@ struct ReconstructOptions {
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
 // lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
-// min_joints, anchors, starts, free, refine, refine_nodes, joint, anchor=topdown|all, score=reprojection|ml). Returns false for an
-// unknown name or key, or options that fail Check().
+// min_joints, anchors, starts, free, refine, refine_nodes, joint,
+// anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
+// bone_w, density_w, hypotheses). Returns false for an unknown name or key,
+// or options that fail Check().
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
 std::vector<std::string> KnownMethodNames();
 // The product's default method name.
@@ -79,6 +95,20 @@ std::string DefaultMethodName();
 struct WarmStart {
   int anchor_node = -1;
   WeakPerspectiveCamera camera;
+};
+
+// One PMP run's reading of the frame (ReconstructOptions::max_hypotheses).
+struct PoseHypothesis {
+  JointPositions joints_in_model = JointPositions::Zero();
+  WeakPerspectiveCamera camera;
+  double objective = 0;       // the final objective (reprojection + prior), relative to the 2D pose's squared norm
+  double score = 0;           // what the runs were ranked by (options.run_selection), lower is better
+  double relative_error = 0;  // as ReconstructResult::relative_error
+  int anchor_node = -1;       // -1 for an anchor-free run
+  int camera_candidate = 0;
+  // The run's place among the runs from its camera: anchors best score
+  // first, then the anchor-free starts (s-th best first basis).
+  int run = 0;
 };
 
 struct ReconstructResult {
@@ -98,6 +128,7 @@ struct ReconstructResult {
   double relative_error = std::numeric_limits<double>::quiet_NaN();     // rmse / 2D RMS radius
   int iterations = 0;               // inner iterations in all
   int camera_candidate = 0;         // which initial camera won
+  std::vector<PoseHypothesis> hypotheses;  // best first; empty unless options.max_hypotheses > 0
 };
 
 // A dictionary: bases as columns, with the node (or category) of each.
@@ -121,8 +152,25 @@ class ReconstructionModel {
   const Dictionary& category_dictionary() const { return categories_; }
   int NodeDistance(int a, int b) const { return distance_[a * model_.NumNodes() + b]; }
   double sum_squared_bone_length() const { return sum_squared_bone_length_; }
+  // -2 log density (+ const) of a model-frame pose under the tree read as a
+  // set of probabilistic PCA models, one per node (its mean, principal
+  // components and their variances, the unexplained variance spread evenly
+  // over the other directions): the minimum over the nodes.
+  double TreeNegLogDensity(const PoseVector& pose_in_model) const;
+  // sqrt(sum over bones (|bone| - mean length)^2 / sum of mean lengths^2):
+  // 0 for a pose with the skeleton's bone lengths.
+  double BoneLengthDeviation(const JointPositions& joints_in_model) const;
 
  private:
+  // The nodes' probabilistic PCA, stacked: every node's components as
+  // columns of one matrix, so one product gives every node's coordinates.
+  Eigen::MatrixXd density_components_;        // 54 x (sum of k)
+  Eigen::VectorXd density_inverse_variances_;  // per column
+  Eigen::VectorXd density_component_of_mean_;  // per column: component . node mean
+  Eigen::MatrixXd density_means_;              // 54 x nodes
+  Eigen::VectorXd density_mean_norm2_;         // per node |mean|^2
+  std::vector<int> density_begin_;             // per node: first column; [nodes] = the end
+  std::vector<double> density_inverse_residual_, density_log_normalizer_;  // per node
   PoseModel model_;
   Dictionary tree_;
   Dictionary categories_;

@@ -147,7 +147,7 @@ TEST(ReconstructRobustness, EveryMethodOnDegenerateAndExtremeInputs) {
   const std::vector<Case> cases = SweepCases();
   int successes = 0, failures = 0;
   for (const std::string method : {"plcr", "sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi",
-                                   "plcr_prior", "plcr_multi", "plcr_lambda_0.1"}) {
+                                   "plcr_prior", "plcr_multi", "sparse_hybrid", "plcr_hybrid", "plcr_lambda_0.1"}) {
     ReconstructOptions options;
     ASSERT_TRUE(ReconstructOptionsForMethod(method, &options)) << method;
     for (const Case& c : cases) {
