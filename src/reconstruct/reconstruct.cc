@@ -1059,9 +1059,7 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     runs.push_back(std::move(run));
     run_of.push_back(place);
   }
-  // The lowest objective wins; ties keep the task order.
-  std::vector<size_t> order(runs.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  // The lowest score (options.run_selection) wins; ties keep the task order.
   std::vector<double> scores(runs.size());
   const double target_norm2 = frame.target_norm * frame.target_norm;
   for (size_t i = 0; i < runs.size(); ++i) {
@@ -1076,8 +1074,9 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     }
     scores[i] = std::isnan(score) ? kInf : score;
   }
-  auto key = [&](size_t i) { return scores[i]; };
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
+  std::vector<size_t> order(runs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return scores[a] < scores[b]; });
   std::vector<PoseHypothesis> hypotheses;
   for (size_t i = 0; i < order.size() && static_cast<int>(i) < options.max_hypotheses; ++i) {
     const Solver::Run& run = runs[order[i]];
