@@ -1,5 +1,6 @@
 #include "reconstruct/reconstruct.h"
 #include "../common/synthetic_model.h"
+#include "../common/test_camera.h"
 #include "skeleton/synthetic.h"
 
 #include <Eigen/Geometry>
@@ -14,16 +15,7 @@ namespace {
 using test::SyntheticModel;
 
 WeakPerspectiveCamera TestCamera(double azimuth) {
-  WeakPerspectiveCamera c;
-  c.rotation = (Eigen::AngleAxisd(0.15, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(azimuth, Eigen::Vector3d::UnitY()))
-                   .toRotationMatrix();
-  // Image y grows downwards: flip the second row (a reflection of the image, still a weak-perspective
-  // camera with orthonormal rows).
-  c.rotation.row(1) *= -1;
-  c.rotation.row(2) = c.rotation.row(0).cross(c.rotation.row(1));
-  c.scale = 1.7;
-  c.translation = Eigen::Vector2d(320, 240);
-  return c;
+  return test::UprightCamera(0.15, azimuth, 1.7, Eigen::Vector2d(320, 240));
 }
 
 // A pose in the span of node `node`'s block: mean + B_i w.

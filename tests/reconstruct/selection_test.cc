@@ -3,6 +3,7 @@
 #include "model/train.h"
 #include "reconstruct/reconstruct.h"
 #include "../common/synthetic_model.h"
+#include "../common/test_camera.h"
 #include "skeleton/synthetic.h"
 
 #include <Eigen/Geometry>
@@ -71,13 +72,7 @@ TEST(RunSelection, BoneLengthDeviationIsZeroForTheSkeletonAndTheScaleError) {
 Observation ProjectedPose(uint64_t seed) {
   std::mt19937_64 rng(seed);
   const JointPositions pose = SyntheticMotion(SyntheticFamily::kWalk, 3, rng).back();
-  WeakPerspectiveCamera camera;
-  camera.rotation = (Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(2.1, Eigen::Vector3d::UnitY()))
-                        .toRotationMatrix();
-  camera.rotation.row(1) *= -1;
-  camera.rotation.row(2) = camera.rotation.row(0).cross(camera.rotation.row(1));
-  camera.scale = 1.9;
-  camera.translation = Eigen::Vector2d(300, 200);
+  const WeakPerspectiveCamera camera = test::UprightCamera(0.2, 2.1, 1.9, Eigen::Vector2d(300, 200));
   Observation o;
   o.keypoints_in_image = camera.Project(pose);
   return o;
