@@ -8,7 +8,6 @@
 #include "io/manifest.h"
 #include "io/model_file.h"
 #include "pipeline/one_euro.h"
-#include "pipeline/temporal_choice.h"
 #include "util/error.h"
 #include "util/timer.h"
 
@@ -38,7 +37,6 @@ struct BenchArgs {
   std::string method = "default";
   double noise_px = 2.0;
   int max_frames = 300;  // per trial, sequence mode
-  TemporalChoiceOptions temporal;  // sequence mode's temporal rows
 };
 
 double Quantile(std::vector<double> v, double q) {
@@ -67,43 +65,23 @@ double MeanAcceleration(const std::vector<JointPositions>& seq, const std::vecto
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
   ReconstructOptions options;
   if (!ReconstructOptionsForMethod(args.method, &options)) throw OptionError("--method", "unknown method '" + args.method + "'");
-  std::string why;
-  if (!args.temporal.Check(&why)) throw OptionError("--temporal-*", why);
   struct Variant {
-    std::string name;
+    const char* name;
     bool warm;
     bool smooth;
     OneEuroParameters p;
-    int temporal_lag = -1;  // >= 0: cold, each frame's hypotheses chosen by TemporalChooser with this lag
   };
-  const OneEuroParameters one_euro{3.0, 0.05, 1.0};
-  const std::string temporal_name =
-      fmt::format("temporal ({} hypotheses, motion weight {:g}", args.temporal.hypotheses, args.temporal.motion_weight);
-  const std::vector<Variant> variants = {
-      {"cold", false, false, {}},
-      {"warm", true, false, {}},
-      {"warm + One Euro (1.0 Hz, beta 0.01)", true, true, {1.0, 0.01, 1.0}},
-      {"warm + One Euro (3.0 Hz, beta 0.05)", true, true, one_euro},
-      {"cold + One Euro (3.0 Hz, beta 0.05)", false, true, one_euro},
-      {temporal_name + ", lag 0)", false, false, {}, 0},
-      {temporal_name + fmt::format(", lag {})", args.temporal.lag), false, false, {}, args.temporal.lag},
-      {temporal_name + fmt::format(", lag {}) + One Euro (3.0 Hz, beta 0.05)", args.temporal.lag), false, true, one_euro,
-       args.temporal.lag},
-      {temporal_name + ", whole trial)", false, false, {}, 1 << 30},
-      {"warm + " + temporal_name + fmt::format(", lag {}) + One Euro (3.0 Hz, beta 0.05)", args.temporal.lag), true, true,
-       one_euro, args.temporal.lag}};
+  const std::vector<Variant> variants = {{"cold", false, false, {}},
+                                         {"warm", true, false, {}},
+                                         {"warm + One Euro (1.0 Hz, beta 0.01)", true, true, {1.0, 0.01, 1.0}},
+                                         {"warm + One Euro (3.0 Hz, beta 0.05)", true, true, {3.0, 0.05, 1.0}},
+                                         {"cold + One Euro (3.0 Hz, beta 0.05)", false, true, {3.0, 0.05, 1.0}}};
   std::printf("plcr bench --mode sequence: %zu held-out trials (role %s), stride 4 (30 fps), at most %d frames each, "
               "one camera per trial, 2D noise %.1f px, method %s, 1 thread\n\n",
               dataset.trials.size(), args.role.c_str(), args.max_frames, args.noise_px, args.method.c_str());
   std::printf("| variant | rec_rate | rec_error | median us/frame | jitter (cm/frame^2) | truth jitter |\n|---|---|---|---|---|---|\n");
   const Eigen::Vector2d centre(320, 240);
-  const double dt = 4.0 / 120.0;
   for (const Variant& v : variants) {
-    const bool temporal = v.temporal_lag >= 0;
-    ReconstructOptions variant_options = options;
-    if (temporal) variant_options.max_hypotheses = args.temporal.hypotheses;
-    TemporalChoiceOptions temporal_options = args.temporal;
-    if (temporal) temporal_options.lag = v.temporal_lag;
     int hits = 0, frames = 0;
     double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
     std::vector<double> times;
@@ -123,74 +101,41 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
       for (auto& f : filters) f = OneEuroFilter(v.p);
       WarmStart warm;
       bool have_warm = false;
-      TemporalChooser chooser(temporal_options);
-      std::vector<std::vector<TemporalCandidate>> pending;  // per frame not yet chosen, its candidates
-      size_t next_final = 0;                                // the frame the chooser decides next
-      // One frame's final reading (nullptr: not reconstructed) into the figures.
-      auto account = [&](size_t f, const JointPositions* view_in) {
-        ++frames;
-        if (!view_in) {
-          for (auto& fl : filters) fl.Reset();
-          error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
-          return;
-        }
-        JointPositions view = *view_in;
-        if (v.smooth)
-          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], dt);
-        estimate[f] = view;
-        valid[f] = 1;
-        const PoseError e = EvaluatePose(view, truth[f]);
-        error_sum += e.max_joint;
-        hits += e.max_joint < 0.3 ? 1 : 0;
-      };
-      auto drain = [&] {
-        int choice;
-        while (chooser.Pop(&choice)) {
-          const size_t f = next_final++;
-          account(f, choice >= 0 ? &pending.front()[choice].joints_in_view : nullptr);
-          pending.erase(pending.begin());
-        }
-      };
       for (size_t f = 0; f < n; ++f) {
         Observation o;
         o.keypoints_in_image = camera.Project(all[f]);
         for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
         ReconstructResult r;
         const auto start = std::chrono::steady_clock::now();
-        const bool ok = Reconstruct(variant_options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
+        const bool ok = Reconstruct(options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
         times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count());
         truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
-        if (temporal) {
-          std::vector<TemporalCandidate> candidates;
-          if (ok)
-            for (const PoseHypothesis& h : r.hypotheses)
-              candidates.push_back({RootRelative(h.camera.rotation * h.joints_in_model), h.score});
-          pending.push_back(candidates);
-          chooser.Push(std::move(candidates), dt);
-          drain();
-        }
-        have_warm = ok;
         if (!ok) {
-          if (!temporal) account(f, nullptr);
+          have_warm = false;
+          for (auto& fl : filters) fl.Reset();
+          error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
+          ++frames;
           continue;
         }
+        have_warm = true;
         warm.anchor_node = r.anchor_node;
         warm.camera = r.camera;
-        if (temporal) continue;
-        const JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
-        account(f, &view);
-      }
-      if (temporal) {
-        chooser.Finish();
-        drain();
+        JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
+        if (v.smooth)
+          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], 4.0 / 120.0);
+        estimate[f] = view;
+        valid[f] = 1;
+        const PoseError e = EvaluatePose(view, truth[f]);
+        error_sum += e.max_joint;
+        hits += e.max_joint < 0.3 ? 1 : 0;
+        ++frames;
       }
       jitter_sum += MeanAcceleration(estimate, valid) * n;
       truth_jitter_sum += MeanAcceleration(truth, std::vector<char>(n, 1)) * n;
     }
-    std::printf("| %s | %.1f%% | %.3f | %.0f | %.2f | %.2f |\n", v.name.c_str(), 100.0 * hits / std::max(frames, 1),
+    std::printf("| %s | %.1f%% | %.3f | %.0f | %.2f | %.2f |\n", v.name, 100.0 * hits / std::max(frames, 1),
                 error_sum / std::max(frames, 1), Quantile(times, 0.5), jitter_sum / std::max(frames, 1),
                 truth_jitter_sum / std::max(frames, 1));
-    std::fflush(stdout);
   }
   return kExitOk;
 }
@@ -269,12 +214,6 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--method", args->method, "sequence mode: the method")->capture_default_str();
   app.add_option("--noise", args->noise_px, "sequence mode: 2D noise std in pixels")->capture_default_str();
   app.add_option("--max-frames", args->max_frames, "sequence mode: frames per trial at most")->capture_default_str();
-  app.add_option("--temporal-hypotheses", args->temporal.hypotheses, "sequence mode: readings per frame for the temporal rows")
-      ->capture_default_str();
-  app.add_option("--temporal-motion-weight", args->temporal.motion_weight,
-                 "sequence mode: weight of the frame-to-frame change in the temporal rows")->capture_default_str();
-  app.add_option("--temporal-lag", args->temporal.lag, "sequence mode: look-ahead frames of the temporal rows")
-      ->capture_default_str();
   return [args] { return RunBench(*args); };
 }
 

@@ -72,6 +72,17 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_flag("--oracle", o.oracle, "also report <method>/oracle: per pose the best of the method's PMP runs by "
                                      "the true 3D error (how much the choice among runs loses)");
+  // How each round's model is trained (as plcr train's options of the same names).
+  app.add_option("--branch-factor,-K", o.train.branch_factor, "training: children per inner node")->capture_default_str();
+  app.add_option("--max-depth", o.train.max_depth, "training: deepest level of the tree (root = 0)")->capture_default_str();
+  app.add_option("--min-node-size", o.train.min_node_size, "training: do not split nodes with fewer poses")
+      ->capture_default_str();
+  app.add_option("--min-child-size", o.train.min_child_size, "training: refuse a split that makes a smaller child")
+      ->capture_default_str();
+  app.add_option("--explained-variance", o.train.explained_variance, "training: PCs per node, enough to explain this share")
+      ->capture_default_str();
+  app.add_option("--max-bases", o.train.max_bases_per_node, "training: PCs per node, at most this many")
+      ->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");

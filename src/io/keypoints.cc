@@ -363,6 +363,7 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
                                        Describe(root)));
   constexpr int kCount = 17;
   std::map<int, std::vector<Detection>> frames;
+  std::map<std::pair<int, int>, size_t> result_of_track;  // (frame, track) -> its result's index
   bool tracked = !root.empty();
   std::array<double, 3 * kCount> xyc{};
   for (size_t i = 0; i < root.size(); ++i) {
@@ -383,6 +384,11 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
     Detection d = MakeDetection(KeypointLayout::kCoco17, xyc.data(), kCount, options.min_confidence);
     const std::optional<int> track = TrackOfIdx(result, path, i);
     if (track) {
+      // A track is one person: once per frame (the pipeline keeps one state per track).
+      const auto [at, inserted] = result_of_track.try_emplace({frame, *track}, i);
+      if (!inserted)
+        throw InputError(path, fmt::format("[{}].idx: track id {} is already in frame {} (result [{}])", i, *track, frame,
+                                           at->second));
       d.track = *track;
     } else {
       tracked = false;

@@ -414,6 +414,9 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   ExpectError(coco(R"([{"image_id":"1.jpg","keypoints":"none"}])"), {path, "[0].keypoints: expected an array"});
   ExpectError(coco(CocoText(Triples(17), R"(,"idx":"seven")")), {path, "[1].idx", "expected a number"});
   ExpectError(coco(CocoText(Triples(17), R"(,"idx":[-2.0])")), {path, "[1].idx", "negative"});
+  ExpectError(coco(R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) + R"(]},{"image_id":"3.jpg","idx":[2.1],"keypoints":[)" +
+                   Triples(17) + "]}]"),
+              {path, "[1].idx", "track id 2 is already in frame 3", "result [0]"});
   ExpectError(coco("[1]"), {path, "[0]: expected an object"});
 }
 
