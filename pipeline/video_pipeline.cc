@@ -52,11 +52,14 @@ struct FrameJob {
 };
 using JobPtr = std::shared_ptr<FrameJob>;
 
+// Per track: the warm start (reconstruction, in frame order when used) and
+// the smoothing (always in frame order); the two stages never share a field.
 struct TrackState {
   bool have_warm = false;
   WarmStart warm;
-  int last_frame = -1000;
+  int last_reconstructed_frame = -1000;
   std::array<OneEuroFilter, kPoseDim> filters;
+  int last_smoothed_frame = -1000;
 };
 
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
@@ -223,19 +226,22 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     return job;
   });
   tbb::flow::limiter_node<JobPtr> limiter(g, static_cast<size_t>(options.max_frames_in_flight));
-  tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, tbb::flow::serial, [&](JobPtr job) {
-    // In frame order: each track continues from its own previous frame.
+  // Frames are independent without the warm start, so reconstruction runs
+  // on as many frames at once as the limiter lets through; with it, each
+  // track continues from its own previous frame, one frame at a time.
+  const size_t reconstruct_concurrency = options.warm_start ? tbb::flow::serial : tbb::flow::unlimited;
+  tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, reconstruct_concurrency, [&](JobPtr job) {
     job->results.resize(job->people.size());
     tbb::parallel_for(size_t(0), job->people.size(), [&](size_t k) {
       const Detection& d = job->people[k];
       TrackResult& r = job->results[k];
       r.track = d.track;
       r.observed = d.observation;
-      TrackState& state = states.at(d.track);
-      const bool warm = options.warm_start && state.have_warm && job->frame - state.last_frame <= 2;
+      TrackState* state = options.warm_start ? &states.at(d.track) : nullptr;
+      const bool warm = state && state->have_warm && job->frame - state->last_reconstructed_frame <= 2;
       ReconstructResult result;
       const auto start = std::chrono::steady_clock::now();
-      r.ok = Reconstruct(reconstruct_options, model, d.observation, &result, warm ? &state.warm : nullptr);
+      r.ok = Reconstruct(reconstruct_options, model, d.observation, &result, warm ? &state->warm : nullptr);
       r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       r.status = r.ok ? "ok" : result.termination;
       if (r.ok) {
@@ -243,19 +249,30 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
         r.scale = result.camera.scale;
         r.reprojection_error = result.reprojection_rmse;
         r.anchor = result.anchor_node;
-        state.have_warm = true;
-        state.warm.anchor_node = result.anchor_node;
-        state.warm.camera = result.camera;
-        if (options.smoothing) {
-          const double dt = (job->frame - state.last_frame) / fps;
-          for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
-        }
+      }
+      if (state) {
+        state->have_warm = r.ok;
+        state->warm.anchor_node = result.anchor_node;
+        state->warm.camera = result.camera;
+        state->last_reconstructed_frame = job->frame;
+      }
+    });
+    return job;
+  });
+  // Back in frame order for the smoothing.
+  tbb::flow::sequencer_node<JobPtr> reorder(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
+  tbb::flow::function_node<JobPtr, JobPtr> smooth(g, tbb::flow::serial, [&](JobPtr job) {
+    if (!options.smoothing) return job;
+    for (TrackResult& r : job->results) {
+      TrackState& state = states.at(r.track);
+      if (r.ok) {
+        const double dt = (job->frame - state.last_smoothed_frame) / fps;
+        for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
       } else {
-        state.have_warm = false;
         for (auto& f : state.filters) f.Reset();
       }
-      state.last_frame = job->frame;
-    });
+      state.last_smoothed_frame = job->frame;
+    }
     return job;
   });
   tbb::flow::function_node<JobPtr, JobPtr> render(g, tbb::flow::unlimited, [&](JobPtr job) {
@@ -320,12 +337,18 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   });
   tbb::flow::make_edge(source, limiter);
   tbb::flow::make_edge(limiter, reconstruct);
-  tbb::flow::make_edge(reconstruct, render);
+  tbb::flow::make_edge(reconstruct, reorder);
+  tbb::flow::make_edge(reorder, smooth);
+  tbb::flow::make_edge(smooth, render);
   tbb::flow::make_edge(render, sequencer);
   tbb::flow::make_edge(sequencer, write);
   tbb::flow::make_edge(write, limiter.decrementer());
   for (const KeypointFrame& f : sequence.frames)
-    for (const Detection& d : f.people) states.try_emplace(d.track);
+    for (const Detection& d : f.people) {
+      auto [it, inserted] = states.try_emplace(d.track);
+      if (inserted)
+        for (auto& filter : it->second.filters) filter = OneEuroFilter(options.one_euro);
+    }
   // A failure in any stage (a corrupt video frame, a full disk) cancels the
   // graph; the outputs are still closed up to the last frame written and
   // summary.json says "failed" with the reason, then the error goes on up.

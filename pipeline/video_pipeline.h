@@ -1,8 +1,9 @@
 // `plcr video`: keypoint tracks (+ the video) in; overlay.mp4,
 // trajectories.csv, track_<id>.bvh and summary.json out. A oneTBB flow graph:
-//   source (decode + keypoints) -> limiter -> reconstruct (in frame order,
-//   parallel across tracks, each track warm-started from its previous frame)
-//   -> render (parallel) -> sequencer -> write (video, CSV, BVH frames).
+//   source (decode + keypoints) -> limiter -> reconstruct (frames in
+//   parallel, and a frame's tracks in parallel; with the warm start, in frame
+//   order, each track from its previous frame) -> sequencer -> smooth (in
+//   frame order) -> render (parallel) -> sequencer -> write (video, CSV, BVH).
 // Frames in flight are bounded by the limiter, so memory does not grow with
 // the video's length.
 #pragma once
@@ -29,7 +30,10 @@ struct VideoOptions {
   std::string method = "default";
   KeypointReadOptions read;
   TrackingOptions tracking;
-  bool warm_start = true;          // each frame starts from its track's previous anchor and camera
+  // Each frame starts from its track's previous anchor and camera: half the
+  // time per frame, but less accurate with the default method (README "Warm
+  // start and smoothing, measured"), and frames are then reconstructed one at a time.
+  bool warm_start = false;
   // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (README).
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};

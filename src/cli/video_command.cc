@@ -36,7 +36,7 @@ int RunVideo(VideoArgs args) {
     throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
-  o.warm_start = !args.cold;
+  if (args.cold) o.warm_start = false;
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
   const bool tty = !args.quiet && ::isatty(fileno(stderr));
@@ -96,7 +96,11 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
-  app.add_flag("--cold", args->cold, "no warm start: every frame from scratch");
+  app.add_option("--warm-start", o.warm_start,
+                 "start each frame from its track's previous anchor and camera: about half the reconstruction time, "
+                 "somewhat less accurate, frames one at a time")
+      ->capture_default_str();
+  app.add_flag("--cold", args->cold, "every frame from scratch (the default; overrides --warm-start)");
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();

@@ -1,6 +1,7 @@
 // plcr video end to end on a sample made by plcr synth (from the CMU excerpt
 // in tests/data, so the core suite needs nothing outside the repository).
 #include "io/bvh.h"
+#include "pipeline/one_euro.h"
 #include "pipeline/video_pipeline.h"
 #include "video/video_io.h"
 #include "../common/test_util.h"
@@ -8,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -195,6 +197,50 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
   std::ifstream log(dir / "log");
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("interrupted"), std::string::npos) << text;
+}
+
+// Frames are reconstructed in parallel (no warm start): the output must not
+// depend on the threads, and the smoothing must still run in frame order.
+TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {
+  test::TempDir dir;
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 24 --width 320 "
+                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  auto run = [&](const std::string& out, const std::string& extra) {
+    const auto r = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / out) +
+                                 " --no-video --csv-layout wide --fps 30 --quiet " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return ReadCsv(dir / (out + "/trajectories.csv"));
+  };
+  const auto one = run("one", "--threads 1");
+  const auto many = run("many", "--threads 4 --max-frames-in-flight 8");
+  ASSERT_EQ(one.size(), 1u + 24u);
+  EXPECT_EQ(one, many);
+  // The smoothed output is the One Euro filter (the defaults: 3 Hz, beta
+  // 0.05) run over the raw output frame after frame.
+  const auto raw = run("raw", "--threads 4 --smooth false");
+  ASSERT_EQ(raw.size(), one.size());
+  std::array<OneEuroFilter, kPoseDim> filters;
+  for (auto& f : filters) f = OneEuroFilter({3.0, 0.05, 1.0});
+  int compared = 0;
+  for (size_t row = 1; row < raw.size(); ++row) {
+    ASSERT_EQ(raw[row][0], one[row][0]);  // the same frame
+    ASSERT_EQ(raw[row][3], "ok") << "frame " << raw[row][0];
+    for (int l = 0; l < kNumJoints; ++l)
+      for (int a = 0; a < 3; ++a) {
+        const double filtered = filters[3 * l + a].Filter(std::stod(raw[row][5 + 4 * l + a]), 1.0 / 30);
+        EXPECT_NEAR(std::stod(one[row][5 + 4 * l + a]), filtered, 2e-3) << "frame " << raw[row][0] << " joint " << l;
+        ++compared;
+      }
+  }
+  EXPECT_EQ(compared, 24 * kPoseDim);
+  // The warm start still runs (frames one at a time) and says so.
+  const auto warm = run("warm", "--warm-start true");
+  EXPECT_EQ(warm.size(), one.size());
+  std::ifstream in(dir / "warm/summary.json");
+  const auto summary = nlohmann::json::parse(in);
+  EXPECT_EQ(summary["options"]["warm_start"], true);
+  std::ifstream cold_in(dir / "one/summary.json");
+  EXPECT_EQ(nlohmann::json::parse(cold_in)["options"]["warm_start"], false);
 }
 
 }  // namespace
