@@ -651,7 +651,6 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (!(density_weight >= 0)) return fail(fmt::format("density_weight must be >= 0, got {}", density_weight));
   if (max_hypotheses < 0) return fail(fmt::format("max_hypotheses must be >= 0, got {}", max_hypotheses));
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
-  if (anchor_spread < 0) return fail(fmt::format("anchor_spread must be >= 0, got {}", anchor_spread));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
   return true;
@@ -689,7 +688,6 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   else if (key == "anchors" && numeric) o->anchor_candidates = static_cast<int>(number);
   else if (key == "starts" && numeric) o->sparse_starts = static_cast<int>(number);
   else if (key == "free" && numeric) o->free_starts = static_cast<int>(number);
-  else if (key == "spread" && numeric) o->anchor_spread = static_cast<int>(number);
   else if (key == "joint" && numeric) o->joint_anchors = number != 0;
   else if (key == "refine" && numeric) o->anchor_refine = static_cast<int>(number);
   else if (key == "refine_nodes" && numeric) o->anchor_refine_nodes = static_cast<int>(number);
@@ -1030,18 +1028,6 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
       std::stable_sort(anchored.begin(), anchored.end(), [](const Task& a, const Task& b) { return a.score < b.score; });
     } else {
       for (const auto& [score, node] : scored) anchored.push_back({k, node, cameras[k], {}, score});
-    }
-    // Spread: best first, skipping an anchor nearer than anchor_spread tree
-    // edges to one already kept; the skipped ones fill up what is left.
-    if (options.anchor_spread > 0 && static_cast<int>(anchored.size()) > options.anchor_candidates) {
-      std::vector<Task> kept, skipped;
-      for (Task& t : anchored) {
-        bool near = false;
-        for (const Task& k2 : kept) near = near || model.NodeDistance(t.anchor, k2.anchor) < options.anchor_spread;
-        (near || static_cast<int>(kept.size()) >= options.anchor_candidates ? skipped : kept).push_back(std::move(t));
-      }
-      for (Task& t : skipped) kept.push_back(std::move(t));
-      anchored = std::move(kept);
     }
     // Joint pooling keeps every scored anchor for the ranking below.
     if (!options.joint_anchors && static_cast<int>(anchored.size()) > options.anchor_candidates)

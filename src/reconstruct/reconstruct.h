@@ -45,9 +45,6 @@ struct ReconstructOptions {
   // Run PMP around the best `anchor_candidates` anchors and keep the lowest
   // final objective (1 = the paper: the single best anchor).
   int anchor_candidates = 1;
-  // Keep the anchor_candidates apart: an anchor nearer than this many tree
-  // edges to a better one is passed over while others remain (0 = off).
-  int anchor_spread = 0;
   // Before picking the anchor_candidates: rescore the best anchor_refine_nodes
   // nodes after anchor_refine alternations of the node's block fit and the
   // camera fit (0 = score at the initial camera only, the paper).
@@ -83,7 +80,7 @@ struct ReconstructOptions {
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
 // lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
-// min_joints, anchors, spread, starts, free, refine, refine_nodes, joint,
+// min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
 // bone_w, density_w, hypotheses). Returns false for an unknown name or key,
 // or options that fail Check().
