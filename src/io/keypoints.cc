@@ -364,6 +364,7 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
   constexpr int kCount = 17;
   std::map<int, std::vector<Detection>> frames;
   std::map<std::pair<int, int>, size_t> result_of_track;  // (frame, track) -> its result's index
+  std::string duplicate;                                  // the first track id seen twice in a frame
   bool tracked = !root.empty();
   std::array<double, 3 * kCount> xyc{};
   for (size_t i = 0; i < root.size(); ++i) {
@@ -384,17 +385,18 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
     Detection d = MakeDetection(KeypointLayout::kCoco17, xyc.data(), kCount, options.min_confidence);
     const std::optional<int> track = TrackOfIdx(result, path, i);
     if (track) {
-      // A track is one person: once per frame (the pipeline keeps one state per track).
+      // A track is one person: once per frame (the pipeline keeps one state
+      // per track). Checked below, as the ids only count when all results have one.
       const auto [at, inserted] = result_of_track.try_emplace({frame, *track}, i);
-      if (!inserted)
-        throw InputError(path, fmt::format("[{}].idx: track id {} is already in frame {} (result [{}])", i, *track, frame,
-                                           at->second));
+      if (!inserted && duplicate.empty())
+        duplicate = fmt::format("[{}].idx: track id {} is already in frame {} (result [{}])", i, *track, frame, at->second);
       d.track = *track;
     } else {
       tracked = false;
     }
     frames[frame].push_back(std::move(d));
   }
+  if (tracked && !duplicate.empty()) throw InputError(path, duplicate);
   KeypointSequence sequence;
   sequence.source = path;
   sequence.format = KeypointFormat::kCoco;

@@ -417,6 +417,12 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   ExpectError(coco(R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) + R"(]},{"image_id":"3.jpg","idx":[2.1],"keypoints":[)" +
                    Triples(17) + "]}]"),
               {path, "[1].idx", "track id 2 is already in frame 3", "result [0]"});
+  // Partly tracked: the ids are not used (tracks are assigned), so a repeated one is no error.
+  WriteText(path, R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) + R"(]},{"image_id":"3.jpg","idx":2,"keypoints":[)" +
+                      Triples(17) + R"(]},{"image_id":"4.jpg","keypoints":[)" + Triples(17) + "]}]");
+  const KeypointSequence partly = ReadCocoResults(path, {});
+  EXPECT_FALSE(partly.tracked);
+  EXPECT_EQ(partly.NumDetections(), 3);
   ExpectError(coco("[1]"), {path, "[0]: expected an object"});
 }
 
