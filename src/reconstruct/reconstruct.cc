@@ -151,34 +151,62 @@ void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Di
   }
 }
 
+// pose = mean + sum_k w_k column_k, each entry summed in the order of the
+// columns, six entries at a time kept in registers (the compiler packs them;
+// an axpy per column would store and reload the pose once per column).
+void ComposePose(const double* mean, const double* const* columns, const double* w, int count,
+                 double* __restrict pose) {
+  static_assert(kPoseDim % 6 == 0);
+  for (int e = 0; e < kPoseDim; e += 6) {
+    double v[6];
+    for (int t = 0; t < 6; ++t) v[t] = mean[e + t];
+    for (int k = 0; k < count; ++k) {
+      const double* __restrict c = columns[k] + e;
+      const double a = w[k];
+      for (int t = 0; t < 6; ++t) v[t] += a * c[t];
+    }
+    for (int t = 0; t < 6; ++t) pose[e + t] = v[t];
+  }
+}
+
 // Solves S x = b in place (b becomes x) for a symmetric positive definite S
-// by Cholesky: only S's lower triangle is read, and S is overwritten by the
-// factor. False when a pivot is not positive; then neither is usable.
+// by Cholesky: only S's lower triangle is read, and its strict upper triangle
+// is overwritten (by the factor's transpose). False when a pivot is not
+// positive; then x is not usable.
 bool CholeskySolve(SmallMatrix* s, SmallVector* b) {
   SmallMatrix& l = *s;
   SmallVector& x = *b;
   const Eigen::Index k = l.rows();
+  // The factor's rows are read along (l(i, p) for p < j), so it is built in
+  // the upper triangle of u = l^T, whose columns are contiguous; the pivots'
+  // reciprocals replace the divisions.
+  double* u = l.data();  // u[p + i * k] = l(i, p) for p <= i
+  std::array<double, kMaxBlock> inverse_pivot;
   for (Eigen::Index j = 0; j < k; ++j) {
+    const double* uj = u + j * k;
     double d = l(j, j);
-    for (Eigen::Index p = 0; p < j; ++p) d -= l(j, p) * l(j, p);
+    for (Eigen::Index p = 0; p < j; ++p) d -= uj[p] * uj[p];
     if (!(d > 0)) return false;
     d = std::sqrt(d);
-    l(j, j) = d;
+    const double inverse = 1.0 / d;
+    inverse_pivot[j] = inverse;
     for (Eigen::Index i = j + 1; i < k; ++i) {
-      double v = l(i, j);
-      for (Eigen::Index p = 0; p < j; ++p) v -= l(i, p) * l(j, p);
-      l(i, j) = v / d;
+      double* ui = u + i * k;
+      double v = l(i, j);  // the lower triangle (row i > j, column j) is still S's
+      for (Eigen::Index p = 0; p < j; ++p) v -= ui[p] * uj[p];
+      ui[j] = v * inverse;
     }
   }
   for (Eigen::Index i = 0; i < k; ++i) {
+    const double* ui = u + i * k;
     double v = x[i];
-    for (Eigen::Index p = 0; p < i; ++p) v -= l(i, p) * x[p];
-    x[i] = v / l(i, i);
+    for (Eigen::Index p = 0; p < i; ++p) v -= ui[p] * x[p];
+    x[i] = v * inverse_pivot[i];
   }
   for (Eigen::Index i = k - 1; i >= 0; --i) {
     double v = x[i];
-    for (Eigen::Index p = i + 1; p < k; ++p) v -= l(p, i) * x[p];
-    x[i] = v / l(i, i);
+    for (Eigen::Index p = i + 1; p < k; ++p) v -= u[i + p * k] * x[p];
+    x[i] = v * inverse_pivot[i];
   }
   return true;
 }
@@ -472,6 +500,7 @@ struct Solver {
     // adds nothing and makes the solves singular (e.g. the mean columns of a
     // node and of its children are linearly dependent).
     Eigen::Matrix<double, kPoseDim, Eigen::Dynamic, 0, kPoseDim, kPoseDim> span(kPoseDim, 0);
+    std::array<const double*, kMaxBlock> columns{};  // the selected bases' columns
     SmallVector w;
     PoseVector pose = mean;
     TargetVector residual = y;  // c(p) - c(M pose)
@@ -578,12 +607,9 @@ struct Solver {
             w = normal.ldlt().solve(aty);
           }
         }
-        pose = mean;
-        for (size_t k = 0; k < selected.size(); ++k) {
-          // A plain loop: Eigen's unrolled fixed-size axpy is not inlined at -O2.
-          const double* b = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[k];
-          for (int e = 0; e < kPoseDim; ++e) pose[e] += w[k] * b[e];
-        }
+        for (int t = 0; t < k; ++t)
+          columns[t] = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[t];
+        ComposePose(mean.data(), columns.data(), w.data(), k, pose.data());
         const auto x = CentredJoints(frame, pose);
         if (options.refine_camera && RefitCamera(x, frozen_scale, &camera)) m = camera.Projection();
         const TargetVector projected = ProjectColumns(m, x);
