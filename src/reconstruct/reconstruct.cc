@@ -151,21 +151,27 @@ void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Di
   }
 }
 
-// pose = mean + sum_k w_k column_k, each entry summed in the order of the
-// columns, six entries at a time kept in registers (the compiler packs them;
-// an axpy per column would store and reload the pose once per column).
-void ComposePose(const double* mean, const double* const* columns, const double* w, int count,
-                 double* __restrict pose) {
-  static_assert(kPoseDim % 6 == 0);
-  for (int e = 0; e < kPoseDim; e += 6) {
+// out = base + sum_k w_k columns_k over `length` entries, each entry summed
+// in the order of the columns, six entries at a time kept in registers (the
+// compiler packs them; an axpy per column would store and reload out once
+// per column).
+void Combine(const double* base, const double* const* columns, const double* w, int count, int length,
+             double* __restrict out) {
+  int e = 0;
+  for (; e + 6 <= length; e += 6) {
     double v[6];
-    for (int t = 0; t < 6; ++t) v[t] = mean[e + t];
+    for (int t = 0; t < 6; ++t) v[t] = base[e + t];
     for (int k = 0; k < count; ++k) {
       const double* __restrict c = columns[k] + e;
       const double a = w[k];
       for (int t = 0; t < 6; ++t) v[t] += a * c[t];
     }
-    for (int t = 0; t < 6; ++t) pose[e + t] = v[t];
+    for (int t = 0; t < 6; ++t) out[e + t] = v[t];
+  }
+  for (; e < length; ++e) {
+    double v = base[e];
+    for (int k = 0; k < count; ++k) v += w[k] * columns[k][e];
+    out[e] = v;
   }
 }
 
@@ -500,7 +506,16 @@ struct Solver {
     // adds nothing and makes the solves singular (e.g. the mean columns of a
     // node and of its children are linearly dependent).
     Eigen::Matrix<double, kPoseDim, Eigen::Dynamic, 0, kPoseDim, kPoseDim> span(kPoseDim, 0);
-    std::array<const double*, kMaxBlock> columns{};  // the selected bases' columns
+    // Per selected basis b: its observed joints weighted-centred and
+    // sqrt-weighted, x_b = CentredJoints(b) as a column (x y z per joint), and
+    // its moments with the target t and with the mean's x_m: P_b = sum_l t_l
+    // x_bl^T (2 x 3, row-major) and C_b = sym(sum_l x_bl x_ml^T). Then the
+    // ridge's right side is c(M b) . (t - M x_m) = <M, P_b> - <M^T M, C_b>,
+    // and an inner iteration never touches the 54-vectors.
+    const int observed3 = 3 * static_cast<int>(frame.joints.size());
+    Eigen::Matrix<double, 3 * kNumJoints, kPoseDim> centred_bases;
+    std::vector<std::array<double, 6>> target_moment, mean_moment;
+    std::array<const double*, kMaxBlock> columns{};  // the selected bases' columns (centred, or in the dictionary)
     SmallVector w;
     PoseVector pose = mean;
     TargetVector residual = y;  // c(p) - c(M pose)
@@ -580,24 +595,47 @@ struct Solver {
         for (int t = 0; t < k; ++t) cross_gram.push_back(CrossGram(pick, selected[t]));
       selected_prior.conservativeResize(k);
       selected_prior[k - 1] = PriorOf(&pick, 1)[0];
+      {
+        const double* b = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * pick;
+        double* xb = centred_bases.col(k - 1).data();
+        const Eigen::Vector3d& c = centroid[pick];
+        std::array<double, 6> pt{};
+        Eigen::Matrix3d cm = Eigen::Matrix3d::Zero();
+        for (size_t i = 0; i < frame.joints.size(); ++i) {
+          for (int d = 0; d < 3; ++d) {
+            const double v = frame.sqrt_weight[i] * (b[3 * frame.joints[i] + d] - c[d]);
+            xb[3 * i + d] = v;
+            pt[d] += frame.target[2 * i] * v;
+            pt[3 + d] += frame.target[2 * i + 1] * v;
+          }
+          cm.noalias() += Eigen::Map<const Eigen::Vector3d>(xb + 3 * i) * frame.centred_mean.col(i).transpose();
+        }
+        target_moment.push_back(pt);
+        mean_moment.push_back({cm(0, 0), cm(1, 1), cm(2, 2), 0.5 * (cm(0, 1) + cm(1, 0)), 0.5 * (cm(0, 2) + cm(2, 0)),
+                               0.5 * (cm(1, 2) + cm(2, 1))});
+      }
       // Alternate coefficients and camera.
       TargetVector previous = frame.target - residual;
       for (int it = 0; it < options.inner_iterations; ++it) {
         ++r.iterations;
-        y = frame.target - ProjectColumns(m, frame.centred_mean);
         if (options.limb_constraint) {
+          y = frame.target - ProjectColumns(m, frame.centred_mean);
           ProjectedBases a;
           ProjectBases(frame, m, dictionary, selected.data(), k, &a);
           w = SolveCoefficients(a, y, selected);
         } else {
-          // The ridge solve of SolveRidge from the Grams: A^T A = <M^T M, G>, A^T y = B^T g(y).
+          // The ridge solve of SolveRidge from the moments: A^T A = <M^T M, G>,
+          // A^T y = <M, P> - <M^T M, C>.
           const Eigen::Matrix3d q = m.transpose() * m;
           SmallMatrix normal(k, k);
           for (int i = 0, at = 0; i < k; ++i)
             for (int j = 0; j <= i; ++j) normal(i, j) = SymmetricInner(q, cross_gram[at++]);
-          const PoseVector gy = PullBack(frame, m, y);
           SmallVector aty(k);
-          for (int t = 0; t < k; ++t) aty[t] = dictionary.Basis(selected[t]).dot(gy);
+          for (int t = 0; t < k; ++t) {
+            const std::array<double, 6>& pt = target_moment[t];
+            aty[t] = m(0, 0) * pt[0] + m(0, 1) * pt[1] + m(0, 2) * pt[2] + m(1, 0) * pt[3] + m(1, 1) * pt[4] +
+                     m(1, 2) * pt[5] - SymmetricInner(q, mean_moment[t]);
+          }
           normal.diagonal() += selected_prior;
           normal.diagonal().array() += 1e-12 * LargestDiagonal(normal);
           w = aty;
@@ -607,10 +645,10 @@ struct Solver {
             w = normal.ldlt().solve(aty);
           }
         }
-        for (int t = 0; t < k; ++t)
-          columns[t] = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[t];
-        ComposePose(mean.data(), columns.data(), w.data(), k, pose.data());
-        const auto x = CentredJoints(frame, pose);
+        // x = CentredJoints(mean + sum_t w_t b_t), from the centred bases.
+        for (int t = 0; t < k; ++t) columns[t] = centred_bases.col(t).data();
+        Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> x(3, frame.centred_mean.cols());
+        Combine(frame.centred_mean.data(), columns.data(), w.data(), k, observed3, x.data());
         if (options.refine_camera && RefitCamera(x, frozen_scale, &camera)) m = camera.Projection();
         const TargetVector projected = ProjectColumns(m, x);
         residual = frame.target - projected;
@@ -623,7 +661,10 @@ struct Solver {
         break;
       }
     }
-    // Final T for the final pose and camera.
+    // The final pose, and T for it and the final camera.
+    for (size_t t = 0; t < selected.size(); ++t)
+      columns[t] = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[t];
+    Combine(mean.data(), columns.data(), w.data(), static_cast<int>(selected.size()), kPoseDim, pose.data());
     const JointPositions joints = ToJointPositions(pose);
     Eigen::Vector2d mean2 = Eigen::Vector2d::Zero(), mean_proj = Eigen::Vector2d::Zero();
     for (size_t i = 0; i < frame.joints.size(); ++i) {
