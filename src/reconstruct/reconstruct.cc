@@ -159,14 +159,23 @@ void Combine(const double* base, const double* const* columns, const double* w, 
              double* __restrict out) {
   int e = 0;
   for (; e + 6 <= length; e += 6) {
-    double v[6];
-    for (int t = 0; t < 6; ++t) v[t] = base[e + t];
+    double v0 = base[e], v1 = base[e + 1], v2 = base[e + 2], v3 = base[e + 3], v4 = base[e + 4], v5 = base[e + 5];
     for (int k = 0; k < count; ++k) {
-      const double* __restrict c = columns[k] + e;
+      const double* c = columns[k] + e;
       const double a = w[k];
-      for (int t = 0; t < 6; ++t) v[t] += a * c[t];
+      v0 += a * c[0];
+      v1 += a * c[1];
+      v2 += a * c[2];
+      v3 += a * c[3];
+      v4 += a * c[4];
+      v5 += a * c[5];
     }
-    for (int t = 0; t < 6; ++t) out[e + t] = v[t];
+    out[e] = v0;
+    out[e + 1] = v1;
+    out[e + 2] = v2;
+    out[e + 3] = v3;
+    out[e + 4] = v4;
+    out[e + 5] = v5;
   }
   for (; e < length; ++e) {
     double v = base[e];
@@ -476,18 +485,22 @@ struct Solver {
       r.anchor_path = path;
       r.anchor_depth = pm.nodes[r.anchor_node].depth;
     }
-    std::vector<int> groups;
-    std::vector<double> group_penalty;
+    // The penalty depends on the tree distance only: groups at one distance
+    // share a class (the anchor-free runs have one class, penalty 0).
+    std::vector<int> groups, group_class;
+    std::vector<double> class_penalty(local ? options.locality_max_distance + 1 : 1, 0.0);
+    if (local)
+      for (int dist = 0; dist <= options.locality_max_distance; ++dist)
+        class_penalty[dist] = options.locality_weight * std::exp(dist / options.locality_sigma);
     std::vector<std::pair<int, int>> ranges;
     for (int g = 0; g < dictionary.NumGroups(); ++g) {
-      double penalty = 0;
+      int cls = 0;
       if (local) {
-        const int dist = model.NodeDistance(g, r.anchor_node);
-        if (dist > options.locality_max_distance) continue;
-        penalty = options.locality_weight * std::exp(dist / options.locality_sigma);
+        cls = model.NodeDistance(g, r.anchor_node);
+        if (cls > options.locality_max_distance) continue;
       }
       groups.push_back(g);
-      group_penalty.push_back(penalty);
+      group_class.push_back(cls);
       EnsureGram(g);
       const int begin = dictionary.group_begin[g], end = dictionary.group_begin[g + 1];
       if (!ranges.empty() && ranges.back().second == begin)
@@ -496,6 +509,11 @@ struct Solver {
         ranges.emplace_back(begin, end);
     }
     Eigen::VectorXd dots(dictionary.bases.cols()), norms2(dictionary.bases.cols());
+    struct ClassBest {
+      int pick = -1;  // the class's best basis so far
+      double dot2 = 0, norm2 = 1;
+    };
+    std::vector<ClassBest> class_best;
     // The cross Grams of the selected bases (lower triangle, row-major
     // packed: entry (i, j <= i) at i (i + 1) / 2 + j) and their prior.
     std::vector<std::array<double, 6>> cross_gram;
@@ -533,38 +551,48 @@ struct Solver {
         dots.segment(begin, end - begin).noalias() = dictionary.bases.middleCols(begin, end - begin).transpose() * g;
         norms2.segment(begin, end - begin).noalias() = gram.middleCols(begin, end - begin).transpose() * q6;
       }
-      int pick = -1;
-      double pick_score = kInf;
+      // Eq. 5: the angle to the residual plus the penalty. Within a class
+      // the penalty is one, so its best basis has the largest |cosine|, i.e.
+      // the largest dot^2 / norm^2 (Ramakrishna: the largest |dot|, one
+      // class), the first such in dictionary order; the angle is taken for
+      // each class's best only.
+      const double inverse_residual_norm = 1.0 / std::max(residual_norm, 1e-300);
+      auto angle = [&](double dot2, double norm2) {
+        return std::acos(std::min(1.0, std::sqrt(dot2 / norm2) * inverse_residual_norm));
+      };
+      for (ClassBest& c : class_best) c = ClassBest{};
+      class_best.resize(class_penalty.size());
       const bool rank_all = step == 0 && first_rank > 0;
       std::vector<std::pair<double, int>> ranked;  // only filled for a forced first pick
       for (size_t gi = 0; gi < groups.size(); ++gi) {
-        // Within a group the penalty is one: its best basis has the largest
-        // |cosine|, i.e. the largest dot^2 / norm^2 (Ramakrishna: |dot|).
-        int group_pick = -1;
-        double best_dot2 = 0, best_norm2 = 1;  // dot^2 / norm^2 of group_pick
+        ClassBest& c = class_best[group_class[gi]];
         for (int j = dictionary.group_begin[groups[gi]]; j < dictionary.group_begin[groups[gi] + 1]; ++j) {
           if (used[j]) continue;
           const double norm2 = norms2[j];
           if (!(norm2 > 1e-24)) continue;
           const double dot2 = dots[j] * dots[j];
-          if (rank_all) {
-            const double cosine = std::min(1.0, std::sqrt(dot2 / norm2) / std::max(residual_norm, 1e-300));
-            ranked.emplace_back(ramakrishna ? -dot2 : std::acos(cosine) + group_penalty[gi], j);
-          }
-          if (group_pick < 0 || (ramakrishna ? dot2 > best_dot2 : dot2 * best_norm2 > best_dot2 * norm2)) {
-            best_dot2 = dot2;
-            best_norm2 = norm2;
-            group_pick = j;
+          if (rank_all)  // without locality the order of the angles is that of dot^2 / norm^2
+            ranked.emplace_back(ramakrishna ? -dot2
+                                : local     ? angle(dot2, norm2) + class_penalty[group_class[gi]]
+                                            : -dot2 / norm2,
+                                j);
+          if (c.pick < 0 || (ramakrishna ? dot2 > c.dot2 : dot2 * c.norm2 > c.dot2 * norm2)) {
+            c.dot2 = dot2;
+            c.norm2 = norm2;
+            c.pick = j;
           }
         }
-        if (group_pick < 0) continue;
-        const double score =
-            ramakrishna ? -best_dot2
-                        : std::acos(std::min(1.0, std::sqrt(best_dot2 / best_norm2) / std::max(residual_norm, 1e-300))) +
-                              group_penalty[gi];
-        if (score < pick_score) {
+      }
+      int pick = -1;
+      double pick_score = kInf;
+      for (size_t cls = 0; cls < class_best.size(); ++cls) {
+        const ClassBest& c = class_best[cls];
+        if (c.pick < 0) continue;
+        const double score = ramakrishna ? -c.dot2 : angle(c.dot2, c.norm2) + class_penalty[cls];
+        // Equal scores: the basis first in dictionary order, as group by group.
+        if (score < pick_score || (score == pick_score && c.pick < pick)) {
           pick_score = score;
-          pick = group_pick;
+          pick = c.pick;
         }
       }
       if (rank_all) {
