@@ -560,12 +560,15 @@ struct Solver {
       auto angle = [&](double dot2, double norm2) {
         return std::acos(std::min(1.0, std::sqrt(dot2 / norm2) * inverse_residual_norm));
       };
+      // Adaptive locality: the penalty fades as exp(-widen x the relative residual).
+      const double penalty_scale =
+          options.locality_widen > 0 ? std::exp(-options.locality_widen * residual_norm / frame.target_norm) : 1.0;
       for (ClassBest& c : class_best) c = ClassBest{};
       class_best.resize(class_penalty.size());
       const bool rank_all = step == 0 && first_rank > 0;
       std::vector<std::pair<double, int>> ranked;  // only filled for a forced first pick
       for (size_t gi = 0; gi < groups.size(); ++gi) {
-        ClassBest& c = class_best[group_class[gi]];
+        ClassBest c = class_best[group_class[gi]];  // a copy: kept in registers over the group
         for (int j = dictionary.group_begin[groups[gi]]; j < dictionary.group_begin[groups[gi] + 1]; ++j) {
           if (used[j]) continue;
           const double norm2 = norms2[j];
@@ -573,7 +576,7 @@ struct Solver {
           const double dot2 = dots[j] * dots[j];
           if (rank_all)  // without locality the order of the angles is that of dot^2 / norm^2
             ranked.emplace_back(ramakrishna ? -dot2
-                                : local     ? angle(dot2, norm2) + class_penalty[group_class[gi]]
+                                : local     ? angle(dot2, norm2) + penalty_scale * class_penalty[group_class[gi]]
                                             : -dot2 / norm2,
                                 j);
           if (c.pick < 0 || (ramakrishna ? dot2 > c.dot2 : dot2 * c.norm2 > c.dot2 * norm2)) {
@@ -582,13 +585,14 @@ struct Solver {
             c.pick = j;
           }
         }
+        class_best[group_class[gi]] = c;
       }
       int pick = -1;
       double pick_score = kInf;
       for (size_t cls = 0; cls < class_best.size(); ++cls) {
         const ClassBest& c = class_best[cls];
         if (c.pick < 0) continue;
-        const double score = ramakrishna ? -c.dot2 : angle(c.dot2, c.norm2) + class_penalty[cls];
+        const double score = ramakrishna ? -c.dot2 : angle(c.dot2, c.norm2) + penalty_scale * class_penalty[cls];
         // Equal scores: the basis first in dictionary order, as group by group.
         if (score < pick_score || (score == pick_score && c.pick < pick)) {
           pick_score = score;
@@ -731,6 +735,8 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (max_bases < 1) return fail(fmt::format("max_bases (E) must be >= 1, got {}", max_bases));
   if (!(locality_weight >= 0)) return fail(fmt::format("locality_weight (lambda) must be >= 0, got {}", locality_weight));
   if (!(locality_sigma > 0)) return fail(fmt::format("locality_sigma must be > 0, got {}", locality_sigma));
+  if (!(locality_widen >= 0) || !std::isfinite(locality_widen))
+    return fail(fmt::format("locality_widen must be finite and >= 0, got {}", locality_widen));
   if (locality_max_distance < 0) return fail(fmt::format("locality_max_distance (d_M) must be >= 0, got {}", locality_max_distance));
   if (!(tolerance >= 0)) return fail(fmt::format("tolerance (tau) must be >= 0, got {}", tolerance));
   if (inner_iterations < 1) return fail(fmt::format("inner_iterations must be >= 1, got {}", inner_iterations));
@@ -771,6 +777,7 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   if (key == "E" && numeric) o->max_bases = static_cast<int>(number);
   else if (key == "lambda" && numeric) o->locality_weight = number;
   else if (key == "sigma" && numeric) o->locality_sigma = number;
+  else if (key == "widen" && numeric) o->locality_widen = number;
   else if (key == "dM" && numeric) o->locality_max_distance = static_cast<int>(number);
   else if (key == "tau" && numeric) o->tolerance = number;
   else if (key == "inner" && numeric) o->inner_iterations = static_cast<int>(number);

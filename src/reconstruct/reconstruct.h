@@ -35,6 +35,10 @@ struct ReconstructOptions {
   double locality_weight = 0.2;     // lambda of Eq. 5
   double locality_sigma = 1.0;      // sigma of the locality adaptor
   int locality_max_distance = 2;    // d_M (tree edges); bases farther from the anchor are never picked
+  // Adaptive locality: at each step the penalty is scaled by exp(-widen r),
+  // r the relative residual (|2D residual| / |2D pose|): weaker while the fit
+  // is poor. 0 = the paper's fixed penalty.
+  double locality_widen = 0.0;
   // Stop adding bases when the RMS reprojection error, relative to the 2D
   // pose's RMS radius, falls below this (tau).
   double tolerance = 1e-3;
@@ -79,7 +83,7 @@ struct ReconstructOptions {
 
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
-// lambda, sigma, dM, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
+// lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
 // bone_w, density_w, hypotheses). Returns false for an unknown name or key,

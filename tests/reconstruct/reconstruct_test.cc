@@ -118,6 +118,43 @@ TEST(Reconstruct, EveryMethodRunsAndIsDeterministicAndThreadSafe) {
   EXPECT_FALSE(ReconstructOptionsForMethod("nope", &options));
 }
 
+// Adaptive locality (ReconstructOptions::locality_widen): the penalty is
+// scaled by exp(-widen x relative residual), so a huge widen removes it and
+// an anchored run over the whole tree picks what the anchor-free run picks.
+TEST(Reconstruct, AdaptiveLocalityFadesThePenaltyWhileTheFitIsPoor) {
+  const ReconstructionModel& model = SyntheticModel();
+  std::mt19937_64 rng(21);
+  const auto poses = SyntheticMotion(SyntheticFamily::kJump, 6, rng);
+  ReconstructOptions local;
+  ASSERT_TRUE(ReconstructOptionsForMethod("plcr:dM=100:lambda=0.5", &local));
+  ReconstructOptions faded = local;
+  faded.locality_widen = 1e9;
+  ReconstructOptions free = local;
+  free.method = ReconstructMethod::kSparse;
+  int differ_with_locality = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    Observation o;
+    o.keypoints_in_image = TestCamera(0.5 * i).Project(poses[i]);
+    ReconstructResult a, b, c;
+    ASSERT_TRUE(Reconstruct(local, model, o, &a));
+    ASSERT_TRUE(Reconstruct(faded, model, o, &b));
+    ASSERT_TRUE(Reconstruct(free, model, o, &c));
+    EXPECT_GE(b.anchor_node, 0);
+    EXPECT_EQ(b.selected_bases, c.selected_bases) << "pose " << i;
+    EXPECT_LT((b.joints_in_model - c.joints_in_model).cwiseAbs().maxCoeff(), 1e-9) << "pose " << i;
+    if (a.selected_bases != c.selected_bases) ++differ_with_locality;
+  }
+  // Without the fading the penalty changes the picks (else the test shows nothing).
+  EXPECT_GT(differ_with_locality, 0);
+  ReconstructOptions bad = local;
+  bad.locality_widen = -1;
+  std::string why;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("locality_widen"), std::string::npos) << why;
+  EXPECT_TRUE(ReconstructOptionsForMethod("plcr_hybrid:widen=20", &bad));
+  EXPECT_DOUBLE_EQ(bad.locality_widen, 20);
+}
+
 TEST(Reconstruct, LimbConstraintHoldsForRamakrishna) {
   const ReconstructionModel& model = SyntheticModel();
   std::mt19937_64 rng(10);
