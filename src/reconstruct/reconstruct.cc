@@ -533,7 +533,7 @@ struct Solver {
     const int observed3 = 3 * static_cast<int>(frame.joints.size());
     Eigen::Matrix<double, 3 * kNumJoints, kPoseDim> centred_bases;
     std::vector<std::array<double, 6>> target_moment, mean_moment;
-    std::array<const double*, kMaxBlock> columns{};  // the selected bases' columns (centred, or in the dictionary)
+    std::array<const double*, kMaxBlock> centred_columns{};  // centred_bases' columns, one per selected basis
     SmallVector w;
     PoseVector pose = mean;
     TargetVector residual = y;  // c(p) - c(M pose)
@@ -630,6 +630,7 @@ struct Solver {
       {
         const double* b = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * pick;
         double* xb = centred_bases.col(k - 1).data();
+        centred_columns[k - 1] = xb;
         const Eigen::Vector3d& c = centroid[pick];
         std::array<double, 6> pt{};
         Eigen::Matrix3d cm = Eigen::Matrix3d::Zero();
@@ -678,9 +679,8 @@ struct Solver {
           }
         }
         // x = CentredJoints(mean + sum_t w_t b_t), from the centred bases.
-        for (int t = 0; t < k; ++t) columns[t] = centred_bases.col(t).data();
         Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> x(3, frame.centred_mean.cols());
-        Combine(frame.centred_mean.data(), columns.data(), w.data(), k, observed3, x.data());
+        Combine(frame.centred_mean.data(), centred_columns.data(), w.data(), k, observed3, x.data());
         if (options.refine_camera && RefitCamera(x, frozen_scale, &camera)) m = camera.Projection();
         const TargetVector projected = ProjectColumns(m, x);
         residual = frame.target - projected;
@@ -694,6 +694,7 @@ struct Solver {
       }
     }
     // The final pose, and T for it and the final camera.
+    std::array<const double*, kMaxBlock> columns{};
     for (size_t t = 0; t < selected.size(); ++t)
       columns[t] = dictionary.bases.data() + static_cast<Eigen::Index>(kPoseDim) * selected[t];
     Combine(mean.data(), columns.data(), w.data(), static_cast<int>(selected.size()), kPoseDim, pose.data());
