@@ -519,27 +519,37 @@ void GlobalTransforms(const BvhMotion& m, const std::vector<double>& row,
   }
 }
 
-// The BVH joints a rig source names: one joint, or the mean of "a+b+...".
+// The BVH joints a rig source names with their weights: one joint, the mean of
+// "a+b+...", or a weighted sum "a*0.7+b*0.3" (weights as written, summing to 1).
 // Returns the names that do not exist in *missing (if given).
-std::vector<int> ResolveSource(const BvhMotion& m, const std::string& source,
-                               std::vector<std::string>* missing) {
-  std::vector<int> indices;
+std::vector<std::pair<int, double>> ResolveSource(const BvhMotion& m, const std::string& source,
+                                                  std::vector<std::string>* missing) {
   const int whole = m.FindJoint(source);
-  if (whole >= 0) return {whole};
+  if (whole >= 0) return {{whole, 1.0}};
+  std::vector<std::pair<int, double>> terms;
+  bool weighted = false;
   size_t start = 0;
   while (true) {
     const size_t plus = source.find('+', start);
-    const std::string name = source.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
+    std::string name = source.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
+    double weight = 1.0;
+    if (const size_t star = name.rfind('*'); star != std::string::npos) {
+      weight = std::stod(name.substr(star + 1));  // rig tables are ours: a bad weight is a bug
+      name.resize(star);
+      weighted = true;
+    }
     const int idx = m.FindJoint(name);
     if (idx >= 0) {
-      indices.push_back(idx);
+      terms.emplace_back(idx, weight);
     } else if (missing != nullptr) {
       missing->push_back(name);
     }
     if (plus == std::string::npos) break;
     start = plus + 1;
   }
-  return indices;
+  if (!weighted)
+    for (auto& term : terms) term.second = 1.0 / static_cast<double>(terms.size());
+  return terms;
 }
 
 std::vector<std::string> MissingJoints(const BvhMotion& m, const RigTable& rig) {
@@ -640,6 +650,18 @@ const std::vector<RigTable>& BuiltinRigs() {
         "RightHand", "LeftArm", "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg", "RightFoot",
         "LeftUpLeg", "LeftLeg", "LeftFoot"},
        1.0},
+      // Human3.6M as BVH (h36m-bvh/, the motion-prediction literature's 32-joint
+      // skeleton, cm). There is no joint at chest height: chest is put on the
+      // Spine1-Neck bone at the daz rig's fraction of its spine-neck distance
+      // (abdomen-chest 11.7145 cm, chest-neck 22.2977 cm of the cgspeed files:
+      // 0.3444 from Spine1). Neck is the neck base where the shoulders start,
+      // Head the skull base, its End Site the top of the head; LeftArm is the
+      // shoulder joint. No file starts with a T-pose (the rest pose has the arms up).
+      {"h36m",
+       {"Hips", "Spine1", "Spine1*0.6556+Neck*0.3444", "Neck", "Head", "Head/End Site", "RightArm",
+        "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg",
+        "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"},
+       1.0, /*leading_tpose=*/false},
   };
   return kRigs;
 }
@@ -671,7 +693,7 @@ bool IsTPose(const JointPositions& joints) {
 
 MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePolicy tpose) {
   // Resolve the sources once.
-  std::array<std::vector<int>, kNumJoints> sources;
+  std::array<std::vector<std::pair<int, double>>, kNumJoints> sources;
   for (int l = 0; l < kNumJoints; ++l) {
     std::vector<std::string> missing;
     sources[l] = ResolveSource(motion, rig.source[l], &missing);
@@ -695,8 +717,8 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
     JointPositions joints;
     for (int l = 0; l < kNumJoints; ++l) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (int idx : sources[l]) sum += position[static_cast<size_t>(idx)];
-      joints.col(l) = sum * (rig.centimetres_per_unit / static_cast<double>(sources[l].size()));
+      for (const auto& [idx, weight] : sources[l]) sum += weight * position[static_cast<size_t>(idx)];
+      joints.col(l) = sum * rig.centimetres_per_unit;
       if (!joints.col(l).allFinite())
         throw InputError(motion.path, "frame " + std::to_string(clip.joints_in_world.size()) + ": joint '" +
                                           kPlcrJointNames[l] +
@@ -708,7 +730,7 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
   bool drop = false;
   if (!clip.joints_in_world.empty()) {
     if (tpose == TPosePolicy::kDrop) drop = true;
-    if (tpose == TPosePolicy::kAuto) drop = IsTPose(clip.joints_in_world.front());
+    if (tpose == TPosePolicy::kAuto) drop = rig.leading_tpose && IsTPose(clip.joints_in_world.front());
   }
   if (drop) {
     clip.joints_in_world.erase(clip.joints_in_world.begin());

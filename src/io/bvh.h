@@ -45,11 +45,16 @@ BvhMotion ReadBvh(const std::string& path);
 BvhMotion ParseBvh(const std::string& text, const std::string& path);
 
 // How a rig's joints give the 18 plcr joints. A source is one BVH joint name,
-// the midpoint of two ("a+b"), or the end site of a joint ("a/End Site").
+// the midpoint of two or more ("a+b"), a weighted sum ("a*0.7+b*0.3", the
+// weights summing to 1: a point on the segment a-b), or the end site of a
+// joint ("a/End Site").
 struct RigTable {
   std::string name;                            // "daz", "cmu-asf", ...
   std::array<std::string, kNumJoints> source;  // per plcr joint, see above
   double centimetres_per_unit = 1.0;           // scale to centimetres
+  // The rig's files may start with an added T-pose frame (TPosePolicy::kAuto
+  // drops frame 0 only when this is true and the frame looks like one).
+  bool leading_tpose = true;
 };
 
 // The built-in tables (README "Rigs").

@@ -451,10 +451,12 @@ TEST(BvhErrors, ReadBvhMissingFile) {
 
 TEST(BvhRig, BuiltinTables) {
   const auto& rigs = BuiltinRigs();
-  ASSERT_EQ(rigs.size(), 3u);
+  ASSERT_EQ(rigs.size(), 4u);
   EXPECT_EQ(rigs[0].name, "daz");
   EXPECT_EQ(rigs[1].name, "cmu-asf");
   EXPECT_EQ(rigs[2].name, "motionbuilder");
+  EXPECT_EQ(rigs[3].name, "h36m");
+  EXPECT_FALSE(rigs[3].leading_tpose);
   EXPECT_DOUBLE_EQ(rigs[0].centimetres_per_unit, 1.0);
   EXPECT_NEAR(rigs[1].centimetres_per_unit, 5.6444444, 1e-6);
   EXPECT_DOUBLE_EQ(rigs[2].centimetres_per_unit, 1.0);
@@ -531,6 +533,73 @@ TEST(BvhRig, ExtractMapsSourcesAndScales) {
   EXPECT_NEAR((daz_clip.joints_in_world[7].col(kRWrist) -
                dfk[static_cast<size_t>(daz.FindJoint("rHand"))]).norm(),
               0.0, 1e-9);
+}
+
+// Human3.6M (h36m-bvh/): two frames of S1 sitting_1 (source frames 0 and 300;
+// Human3.6M's research-only license, as the shared set). The expected
+// positions were computed by an independent forward kinematics (Python, from
+// the file's OFFSETs and ZXY channels), and checked by hand: the bone lengths
+// are the file's offsets (hip-knee 44.29, knee-ankle 45.42 cm), frame 0 stands
+// (ankles 85 cm below the hips), frame 300 reclines with the legs stretched out.
+TEST(BvhRig, Human36mRigGivesThe18JointsOfAHandCheckedFrame) {
+  const BvhMotion motion = ReadBvh(kDataDir + "/h36m_s1_sitting_1_2frames.bvh");
+  EXPECT_EQ(DetectRig(motion).name, "h36m");
+  const MotionClip clip = LoadMotionClip(motion.path);
+  EXPECT_EQ(clip.rig, "h36m");
+  EXPECT_FALSE(clip.dropped_tpose);  // the arms-up rest pose is never a T-pose frame
+  ASSERT_EQ(clip.joints_in_world.size(), 2u);
+  const double expected[2][kNumJoints][3] = {
+      {{0.606, -3.034, -10.504}, {-1.539, 19.797, -14.895}, {-1.940, 28.366, -17.082}, {-2.704, 44.680, -21.247},
+       {-7.504, 55.614, -19.214}, {-4.053, 61.221, -28.643}, {-15.512, 36.744, -20.207}, {-21.386, 12.872, -7.038},
+       {-15.647, 0.028, 13.838}, {10.468, 38.555, -17.112}, {17.062, 17.157, -0.487}, {11.016, 3.411, 19.717},
+       {-12.687, -2.810, -10.608}, {-6.285, -43.413, 5.885}, {-2.027, -88.192, 12.188}, {13.898, -3.258, -10.401},
+       {12.081, -43.337, 8.358}, {14.893, -88.179, 15.018}},
+      {{4.998, -39.669, -37.745}, {4.300, -31.866, -59.740}, {4.518, -24.822, -65.100}, {4.932, -11.414, -75.303},
+       {1.204, -1.099, -70.161}, {1.810, 3.455, -80.703}, {-9.036, -16.677, -73.006}, {-31.994, -1.608, -68.140},
+       {-12.692, 1.281, -84.038}, {18.632, -16.000, -70.898}, {36.289, 4.801, -65.126}, {17.952, 4.683, -82.373},
+       {-8.293, -39.803, -38.026}, {0.212, -39.059, 5.433}, {6.546, -43.647, 50.175}, {18.289, -39.535, -37.464},
+       {11.078, -32.385, 5.645}, {4.782, -36.767, 50.414}}};
+  for (int f = 0; f < 2; ++f)
+    for (int l = 0; l < kNumJoints; ++l)
+      EXPECT_NEAR((clip.joints_in_world[f].col(l) - Eigen::Vector3d(expected[f][l][0], expected[f][l][1],
+                                                                     expected[f][l][2]))
+                      .norm(),
+                  0.0, 2e-3)
+          << "frame " << f << " " << JointName(l);
+  ExpectHumanGeometry(clip.joints_in_world[0], "S1 sitting_1 frame 0");
+  for (int f = 0; f < 2; ++f) {
+    const JointPositions& j = clip.joints_in_world[f];
+    EXPECT_NEAR((j.col(kRKnee) - j.col(kRHip)).norm(), 44.28946, 1e-3);
+    EXPECT_NEAR((j.col(kRAnkle) - j.col(kRKnee)).norm(), 45.42064, 1e-3);
+    EXPECT_NEAR((j.col(kNeck) - j.col(kSpine)).norm(), 25.70777, 1e-3);  // Spine1 -> Neck
+  }
+}
+
+// The h36m chest sits on the Spine1-Neck bone at the daz rig's fraction of
+// its spine-neck distance, measured here on the daz fixture.
+TEST(BvhRig, Human36mChestIsOnTheSpineNeckBoneAtTheDazFraction) {
+  const MotionClip daz = LoadMotionClip(kDataDir + "/cmu_02_01_head.bvh");
+  const JointPositions& d = daz.joints_in_world.front();
+  const double daz_fraction = (d.col(kChest) - d.col(kSpine)).norm() /
+                              ((d.col(kChest) - d.col(kSpine)).norm() + (d.col(kNeck) - d.col(kChest)).norm());
+  const MotionClip h36m = LoadMotionClip(kDataDir + "/h36m_s1_sitting_1_2frames.bvh");
+  for (const JointPositions& j : h36m.joints_in_world) {
+    const Eigen::Vector3d along = j.col(kNeck) - j.col(kSpine);
+    const Eigen::Vector3d to_chest = j.col(kChest) - j.col(kSpine);
+    EXPECT_NEAR(to_chest.cross(along).norm() / along.norm(), 0.0, 1e-9);  // on the segment
+    EXPECT_NEAR(to_chest.dot(along) / along.squaredNorm(), daz_fraction, 2e-4);
+  }
+}
+
+TEST(BvhRig, WeightedSourcesArePointsOnTheSegment) {
+  RigTable rig = DetectRig(ReadBvh(kDataDir + "/cmu_02_01_head.bvh"));
+  rig.source[kChest] = "abdomen*0.25+neck*0.75";
+  const BvhMotion daz = ReadBvh(kDataDir + "/cmu_02_01_head.bvh");
+  const MotionClip clip = ExtractJoints(daz, rig, TPosePolicy::kKeep);
+  const auto fk = daz.ForwardKinematics(3);
+  const Eigen::Vector3d expected = 0.25 * fk[static_cast<size_t>(daz.FindJoint("abdomen"))] +
+                                   0.75 * fk[static_cast<size_t>(daz.FindJoint("neck"))];
+  EXPECT_NEAR((clip.joints_in_world[3].col(kChest) - expected).norm(), 0.0, 1e-9);
 }
 
 TEST(BvhRig, ChannelValuesThatOverflowThePositionsAreRefused) {
