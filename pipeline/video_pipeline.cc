@@ -108,7 +108,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   VideoSummary summary;
 
   // Inputs first: every problem with them is reported before anything is written.
-  const std::string model_path = options.model.empty() ? DefaultModelPath() : options.model;
+  const std::string model_path = ResolveModelPath(options.model);
   const ReconstructionModel model(ReadModel(model_path));
   summary.model_id = ModelId(model.model());
   ReconstructOptions reconstruct_options;

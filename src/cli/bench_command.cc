@@ -25,9 +25,9 @@ namespace {
 
 struct BenchArgs {
   std::string model_path;
-  std::string data_dir;
+  std::vector<std::string> data;
   std::string manifest;
-  std::string role = "opt";
+  std::vector<std::string> roles = {"opt"};
   std::vector<std::string> methods = {"plcr",       "sparse",     "ramakrishna",   "sparse_prior",
                                       "sparse_multi", "plcr_prior", "plcr_multi", "sparse_hybrid", "plcr_hybrid"};
   int poses = 300;
@@ -60,6 +60,12 @@ double MeanAcceleration(const std::vector<JointPositions>& seq, const std::vecto
   return count ? sum / count : 0.0;
 }
 
+DatasetSelection DatasetSelectionOf(const BenchArgs& args) {
+  DatasetSelection selection;
+  selection.roles = args.roles;
+  return selection;
+}
+
 // Sequence mode: held-out trials as 30 fps sequences under one fixed camera
 // each, with 2D noise; cold vs warm start vs warm + One Euro smoothing.
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
@@ -76,9 +82,9 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
                                          {"warm + One Euro (1.0 Hz, beta 0.01)", true, true, {1.0, 0.01, 1.0}},
                                          {"warm + One Euro (3.0 Hz, beta 0.05)", true, true, {3.0, 0.05, 1.0}},
                                          {"cold + One Euro (3.0 Hz, beta 0.05)", false, true, {3.0, 0.05, 1.0}}};
-  std::printf("plcr bench --mode sequence: %zu held-out trials (role %s), stride 4 (30 fps), at most %d frames each, "
+  std::printf("plcr bench --mode sequence: %zu held-out trials (%s), at most %d frames each, "
               "one camera per trial, 2D noise %.1f px, method %s, 1 thread\n\n",
-              dataset.trials.size(), args.role.c_str(), args.max_frames, args.noise_px, args.method.c_str());
+              dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px, args.method.c_str());
   std::printf("| variant | rec_rate | rec_error | median us/frame | jitter (cm/frame^2) | truth jitter |\n|---|---|---|---|---|---|\n");
   const Eigen::Vector2d centre(320, 240);
   for (const Variant& v : variants) {
@@ -149,10 +155,11 @@ int RunBench(const BenchArgs& args) {
   for (size_t m = 0; m < args.methods.size(); ++m)
     if (!ReconstructOptionsForMethod(args.methods[m], &options[m]))
       throw OptionError("--methods", "unknown method '" + args.methods[m] + "'");
-  const std::string model_path = args.model_path.empty() ? DefaultModelPath() : args.model_path;
+  const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
-  const std::string manifest = FindManifest(args.data_dir, args.manifest);
-  const Dataset dataset = LoadDataset(args.data_dir, ReadManifest(manifest), args.role, 4);
+  const DatasetSelection selection = DatasetSelectionOf(args);
+  const Dataset dataset = LoadDatasets(DatasetSources(args.data, args.manifest), selection);
+  const std::string role = selection.Describe();
   if (args.mode == "sequence") return RunSequenceBench(args, model, dataset);
   if (args.mode != "reconstruct") throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
   std::vector<JointPositions> all;
@@ -167,8 +174,8 @@ int RunBench(const BenchArgs& args) {
     camera.translation -= camera.Projection() * Eigen::Vector3d(poses[i].rowwise().mean());
     observations[i].keypoints_in_image = camera.Project(poses[i]);
   }
-  std::printf("plcr bench: %zu held-out poses (role %s, stride 4) from %zu trials, model %s (%s), 1 thread, best of %d\n\n",
-              poses.size(), args.role.c_str(), dataset.trials.size(), model_path.c_str(), ModelId(model.model()).c_str(),
+  std::printf("plcr bench: %zu held-out poses (%s) from %zu trials, model %s (%s), 1 thread, best of %d\n\n",
+              poses.size(), role.c_str(), dataset.trials.size(), model_path.c_str(), ModelId(model.model()).c_str(),
               args.repeats);
   std::printf("| method | median us | p95 us | rec_rate | rec_error | bases | inner iterations |\n|---|---|---|---|---|---|---|\n");
   for (size_t m = 0; m < args.methods.size(); ++m) {
@@ -201,10 +208,10 @@ int RunBench(const BenchArgs& args) {
 
 CommandRunner AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
-  app.add_option("--model", args->model_path, "model file (default: the bundled model)");
-  app.add_option("--data", args->data_dir, "folder with <trial>.bvh files")->required();
-  app.add_option("--manifest", args->manifest, "manifest.csv; default: DATA/manifest.csv or DATA/../manifest.csv");
-  app.add_option("--role", args->role, "manifest role of the held-out trials")->capture_default_str();
+  app.add_option("--model", args->model_path, "model file or bundled model name (default, wide-research; default: default)");
+  app.add_option("--data", args->data, "held-out dataset: DIR or DIR:MANIFEST (as plcr train); repeatable")->required();
+  app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--role", args->roles, "manifest roles of the held-out trials, comma separated")->delimiter(',')->capture_default_str();
   app.add_option("--methods", args->methods, "methods to time")->delimiter(',')->capture_default_str();
   app.add_option("--poses", args->poses, "poses to time (evenly spaced)")->capture_default_str();
   app.add_option("--repeats", args->repeats, "runs per pose; the fastest counts")->capture_default_str();

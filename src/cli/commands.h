@@ -1,6 +1,7 @@
 // One function per subcommand, callable from tests; main.cc only dispatches.
 #pragma once
 
+#include "io/dataset.h"
 #include "model/train.h"
 
 #include <CLI/CLI.hpp>
@@ -22,12 +23,19 @@ CommandRunner AddVideoCommand(CLI::App& app);
 CommandRunner AddSynthCommand(CLI::App& app);
 
 struct TrainCommandArgs {
-  std::string data_dir;
-  std::string manifest;
+  std::vector<std::string> data;  // DIR or DIR:MANIFEST, one per set
+  std::string manifest;           // the manifest of a single --data DIR
   std::string out = "model.plcr";
+  DatasetSelection selection;
+  std::string license;  // "" = from the data (Human3.6M: research only; CMU: free)
+  std::string name;
   TrainOptions options;
   bool quiet = false;
 };
+// The datasets of --data (and --manifest with a single --data).
+std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest);
+// The license a model trained on these trials carries.
+std::string LicenseOfTrainingData(const Dataset& dataset);
 int RunTrain(const TrainCommandArgs& args);
 
 // Prints `plcr model info` to stdout.

@@ -1,6 +1,7 @@
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
 #include "eval/protocol.h"
+#include "io/dataset.h"
 #include "io/manifest.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -15,8 +16,9 @@
 namespace plcr {
 
 struct EvalCommandArgs {
-  std::string data_dir;
+  std::vector<std::string> data, test_data;
   std::string manifest;
+  std::vector<std::string> roles, test_roles, categories, test_categories;
   std::string json_path;
   std::string markdown_path;
   EvalOptions options;
@@ -35,14 +37,33 @@ int RunEval(const EvalCommandArgs& args) {
     if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0)
       throw OutputError(path, "its folder does not exist or is not writable");
   }
-  const std::vector<ManifestEntry> manifest = ReadManifest(FindManifest(args.data_dir, args.manifest));
   EvalProgress progress;
   if (!args.quiet) progress = [](const std::string& line) { std::fprintf(stderr, "eval: %s\n", line.c_str()); };
-  const Dataset dataset = LoadDataset(args.data_dir, manifest, "main", args.options.stride);
+  const EvalOptions& o = args.options;
+  const bool paper = o.protocol == "paper";
+  if (paper && !args.test_data.empty())
+    throw OptionError("--test-data", "the paper protocol tests on its own --data (the CMU main set); use "
+                                     "--protocol loso or cross for another test set");
+  if (!paper && args.test_data.empty())
+    throw OptionError("--test-data", "--protocol " + o.protocol + " needs the set to test on");
+  DatasetSelection selection;
+  selection.pose_rate = o.pose_rate;
+  selection.stride = o.stride;
+  selection.roles = paper && args.roles.empty() ? std::vector<std::string>{"main"} : args.roles;
+  selection.categories = args.categories;
+  const Dataset train = LoadDatasets(DatasetSources(args.data, args.manifest), selection);
+  DatasetSelection test_selection = selection;
+  test_selection.roles = args.test_roles;
+  test_selection.categories = args.test_categories;
+  const Dataset test = paper ? Dataset{} : LoadDatasets(DatasetSources(args.test_data, ""), test_selection);
   if (progress)
-    progress(fmt::format("{} poses from {} main trials; methods {}", dataset.NumPoses(), dataset.trials.size(),
-                         fmt::format("{}", fmt::join(args.options.EffectiveMethods(), ", "))));
-  const EvalReport report = RunEvaluation(dataset, args.options, progress);
+    progress(fmt::format("protocol {}: training sets {} poses from {} trials ({}){}; methods {}", o.protocol,
+                         train.NumPoses(), train.trials.size(), selection.Describe(),
+                         paper ? std::string()
+                               : fmt::format("; test set {} poses from {} trials ({})", test.NumPoses(),
+                                             test.trials.size(), test_selection.Describe()),
+                         fmt::format("{}", fmt::join(o.EffectiveMethods(), ", "))));
+  const EvalReport report = RunEvaluation(train, paper ? train : test, args.options, progress);
   const std::string markdown = FormatMarkdown(report);
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty()) WriteFileAtomically(args.json_path, ToJson(report).dump(2) + "\n");
@@ -55,9 +76,31 @@ int RunEval(const EvalCommandArgs& args) {
 CommandRunner AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalCommandArgs>();
   EvalOptions& o = args->options;
-  app.add_option("--data", args->data_dir, "folder with <trial>.bvh files (or a bvh/ subfolder)")->required();
-  app.add_option("--manifest", args->manifest, "manifest.csv; default: DATA/manifest.csv or DATA/../manifest.csv");
-  app.add_option("--stride", o.stride, "keep every N-th frame of the 120 fps data")->capture_default_str();
+  app.add_option("--protocol", o.protocol, "paper: the paper's rounds on the CMU main set (Tables 2-5); loso: one "
+                                           "round per subject of --test-data, its trials of every set out of "
+                                           "training (a category of one subject: --folds folds of its trials); "
+                                           "cross: train on --data, test on --test-data")
+      ->capture_default_str();
+  app.add_option("--data", args->data, "training set: DIR or DIR:MANIFEST (as plcr train); repeatable; the paper "
+                                       "protocol also tests on it")
+      ->required();
+  app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--test-data", args->test_data, "loso, cross: the set tested on, DIR or DIR:MANIFEST; repeatable");
+  app.add_option("--role", args->roles, "training sets' manifest roles, comma separated (default: main for the "
+                                        "paper protocol, every role otherwise)")
+      ->delimiter(',');
+  app.add_option("--categories", args->categories, "training sets' categories, comma separated (default: all)")
+      ->delimiter(',');
+  app.add_option("--test-role", args->test_roles, "test set's manifest roles (default: all)")->delimiter(',');
+  app.add_option("--test-categories", args->test_categories, "test set's categories (default: all)")->delimiter(',');
+  app.add_option("--folds", o.folds, "loso: folds of the trials of a category with a single subject")
+      ->capture_default_str();
+  app.add_option("--pose-rate", o.pose_rate, "poses per second of motion read from every file (30 = every 4th "
+                                             "frame of the 120 fps CMU main set)")
+      ->capture_default_str();
+  app.add_option("--stride", o.stride, "keep every N-th frame of every file instead of --pose-rate (0 = by the "
+                                       "pose rate)")
+      ->capture_default_str();
   app.add_option("--seed", o.seed, "seed of the random cameras and the noise")->capture_default_str();
   app.add_option("--methods", o.methods, "methods, comma separated (default: plcr_lambda_<v> per --lambdas, sparse, "
                                          "ramakrishna, ramakrishna_2cam, sparse_prior, sparse_multi, plcr_prior, plcr_multi, sparse_hybrid, default)")

@@ -38,7 +38,7 @@ int RunLift(const LiftArgs& args) {
   if (!ReconstructOptionsForMethod(args.method, &options))
     throw OptionError("--method", fmt::format("unknown method '{}' (known: {})", args.method, fmt::join(KnownMethodNames(), ", ")));
   if (!(args.min_confidence >= 0)) throw OptionError("--min-confidence", "must be >= 0");
-  const std::string model_path = args.model_path.empty() ? DefaultModelPath() : args.model_path;
+  const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
   std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input);
   for (TrackFrame& f : frames)
@@ -93,7 +93,7 @@ int RunLift(const LiftArgs& args) {
 
 CommandRunner AddLiftCommand(CLI::App& app) {
   auto args = std::make_shared<LiftArgs>();
-  app.add_option("--model", args->model_path, "model file (default: the bundled model)");
+  app.add_option("--model", args->model_path, "model file or bundled model name (default, wide-research; default: default)");
   app.add_option("--input,-i", args->input, "2D keypoints: CSV frame,track,joint,x,y,confidence")->required();
   app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status")
       ->required();

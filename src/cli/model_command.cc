@@ -14,13 +14,18 @@ CommandRunner AddModelCommand(CLI::App& app) {
   app.require_subcommand(1);
   auto path = std::make_shared<std::string>();
   CLI::App* info = app.add_subcommand("info", "print a model's tree, blocks, options and training data");
-  info->add_option("file", *path, "model file (default: the bundled model)");
-  return [path] { return RunModelInfo(path->empty() ? DefaultModelPath() : *path); };
+  info->add_option("file", *path, "model file or bundled model name (default: the bundled default model)");
+  return [path] { return RunModelInfo(ResolveModelPath(*path, "model info")); };
 }
 
 std::string DescribeModel(const PoseModel& model, const std::string& path) {
   std::string s;
   s += fmt::format("model      {}\n", path);
+  if (auto it = model.metadata.find("name"); it != model.metadata.end()) s += fmt::format("name       {}\n", it->second);
+  const auto license = model.metadata.find("license");
+  s += fmt::format("license    {}\n", license != model.metadata.end() ? license->second
+                                                                     : "not recorded (a format version 1 model)");
+  if (auto it = model.metadata.find("sources"); it != model.metadata.end()) s += fmt::format("sources    {}\n", it->second);
   s += fmt::format("id         {} (format version {})\n", ModelId(model), kModelFormatVersion);
   s += fmt::format("tree       {} nodes, {} leaves, depth {}, {} bases in all\n", model.NumNodes(), model.NumLeaves(),
                    model.Depth(), model.NumBases());
@@ -48,8 +53,11 @@ std::string DescribeModel(const PoseModel& model, const std::string& path) {
   s += "leaves by ";
   for (const auto& [reason, count] : reasons) s += fmt::format(" {} {}", reason.empty() ? "?" : reason, count);
   s += "\n";
-  s += fmt::format("data       {} poses from {} trials, stride {}\n", model.data.num_poses, model.data.num_trials,
-                   model.data.stride);
+  const auto rate = model.training_options.find("pose_rate");
+  s += fmt::format("data       {} poses from {} trials, {}\n", model.data.num_poses, model.data.num_trials,
+                   model.data.stride > 0 || rate == model.training_options.end()
+                       ? fmt::format("stride {}", model.data.stride)
+                       : fmt::format("{} poses per second of motion", rate->second));
   for (const auto& [category, count] : model.data.poses_per_category)
     s += fmt::format("  {:<10} {}\n", category, count);
   s += "categories ";

@@ -17,11 +17,28 @@ namespace plcr {
 CommandRunner AddTrainCommand(CLI::App& app) {
   auto args = std::make_shared<TrainCommandArgs>();
   TrainOptions& o = args->options;
-  app.add_option("--data", args->data_dir, "folder with <trial>.bvh files (or a bvh/ subfolder)")->required();
-  app.add_option("--manifest", args->manifest, "manifest.csv (category, role, subject, trial); default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--data", args->data,
+                 "a dataset: DIR or DIR:MANIFEST (a folder of <trial>.bvh files or with a bvh/ subfolder; the "
+                 "manifest defaults to DIR/manifest.csv or DIR/../manifest.csv); repeat for several sets")
+      ->required();
+  app.add_option("--manifest", args->manifest, "manifest.csv of a single --data (category, role, subject, trial)");
   app.add_option("--out,-o", args->out, "model file to write")->capture_default_str();
-  app.add_option("--role", o.role, "train on the manifest rows with this role ('' = all)")->capture_default_str();
-  app.add_option("--stride", o.stride, "keep every N-th frame (the data is 120 fps)")->capture_default_str();
+  app.add_option("--role", args->selection.roles, "train on the manifest rows with these roles, comma separated "
+                                                  "(default: every role)")
+      ->delimiter(',');
+  app.add_option("--categories", args->selection.categories, "train on these manifest categories, comma separated "
+                                                             "(default: every category)")
+      ->delimiter(',');
+  app.add_option("--pose-rate", args->selection.pose_rate, "poses per second of motion kept from every file (Hz): a "
+                                                           "file at R Hz keeps every round(R / rate)-th frame, a "
+                                                           "slower file every frame")
+      ->capture_default_str();
+  app.add_option("--stride", args->selection.stride, "keep every N-th frame of every file instead of --pose-rate "
+                                                     "(0 = by the pose rate)")
+      ->capture_default_str();
+  app.add_option("--license", args->license, "license text stored in the model (default: from the data: Human3.6M "
+                                              "trials make it research-only)");
+  app.add_option("--name", args->name, "a name stored in the model (shown by plcr model info)");
   app.add_option("--branch-factor,-K", o.branch_factor, "children per inner node (paper: K)")->capture_default_str();
   app.add_option("--max-depth", o.max_depth, "deepest level of the tree (root = 0)")->capture_default_str();
   app.add_option("--min-node-size", o.min_node_size, "do not split nodes with fewer poses")->capture_default_str();
@@ -48,11 +65,37 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   return [args] { return RunTrain(*args); };
 }
 
+std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {
+  std::vector<DatasetSource> sources;
+  for (const std::string& d : data) sources.push_back(DatasetSource::Parse(d));
+  if (!manifest.empty()) {
+    if (sources.size() != 1 || !sources[0].manifest.empty())
+      throw OptionError("--manifest", "goes with a single --data DIR; with several sets write --data DIR:MANIFEST");
+    sources[0].manifest = manifest;
+  }
+  return sources;
+}
+
+std::string LicenseOfTrainingData(const Dataset& dataset) {
+  bool h36m = false, other = false;
+  for (const DatasetTrial& t : dataset.trials) (t.clip.rig == "h36m" ? h36m : other) = true;
+  std::string license;
+  if (h36m)
+    license = "RESEARCH ONLY: trained on Human3.6M motion capture, whose license allows academic, non-commercial "
+              "research use only; a model trained on it carries that restriction";
+  if (other)
+    license += std::string(h36m ? "; also " : "") +
+               "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu, free for research and commercial use; "
+               "the database was created with funding from NSF EIA-0196217) or other BVH data: see its terms";
+  return license;
+}
+
 int RunTrain(const TrainCommandArgs& args) {
   namespace fs = std::filesystem;
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("train", why);
-  const std::string manifest = FindManifest(args.data_dir, args.manifest);
+  if (!args.selection.Check(&why)) throw OptionError("train", why);
+  const std::vector<DatasetSource> sources = DatasetSources(args.data, args.manifest);
   // Fail on an unwritable output before the long work, not after.
   const fs::path out_dir = fs::absolute(args.out).parent_path();
   if (!fs::is_directory(out_dir)) throw OutputError(args.out, "its folder does not exist");
@@ -66,15 +109,14 @@ int RunTrain(const TrainCommandArgs& args) {
       std::fflush(stderr);
     };
   Timer timer;
-  const std::vector<ManifestEntry> entries = ReadManifest(manifest);
-  Dataset dataset = LoadDataset(args.data_dir, entries, args.options.role, args.options.stride, progress);
+  Dataset dataset = LoadDatasets(sources, args.selection, progress);
   const double load_seconds = timer.Seconds();
   if (tty) std::fputc('\n', stderr);
   std::vector<JointPositions> poses;
   std::vector<std::string> categories;
   poses.reserve(dataset.NumPoses());
   TrainingDataSummary data;
-  data.stride = args.options.stride;
+  data.stride = args.selection.stride;
   for (const DatasetTrial& t : dataset.trials) {
     poses.insert(poses.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
     categories.insert(categories.end(), t.clip.joints_in_world.size(), t.entry.category);
@@ -94,12 +136,27 @@ int RunTrain(const TrainCommandArgs& args) {
                                 : ProgressFn();
   PoseModel model = TrainModel(poses, args.options, &summary, line_progress, categories);
   model.data = data;
+  model.training_options["roles"] = args.selection.roles.empty() ? "" : fmt::format("{}", fmt::join(args.selection.roles, ","));
+  model.training_options["categories"] =
+      args.selection.categories.empty() ? "" : fmt::format("{}", fmt::join(args.selection.categories, ","));
+  model.training_options["pose_rate"] = fmt::format("{}", args.selection.pose_rate);
+  model.training_options["stride"] = std::to_string(args.selection.stride);
+  std::vector<std::string> source_names;
+  for (const DatasetSource& source : sources) {
+    // The set's folder name ("cmu-bvh" for .../cmu-bvh/bvh), not the machine's path.
+    fs::path dir = fs::path(source.data_dir).lexically_normal();
+    if (dir.filename().empty()) dir = dir.parent_path();
+    source_names.push_back((dir.filename() == "bvh" ? dir.parent_path().filename() : dir.filename()).string());
+  }
+  model.metadata["sources"] = fmt::format("{}", fmt::join(source_names, " "));
+  model.metadata["license"] = args.license.empty() ? LicenseOfTrainingData(dataset) : args.license;
+  if (!args.name.empty()) model.metadata["name"] = args.name;
   WriteModel(model, args.out);
   const double total = timer.Seconds();
 
   std::printf("trained %s\n", args.out.c_str());
-  std::printf("  data       %d poses from %d trials (role %s, stride %d)", data.num_poses, data.num_trials,
-              args.options.role.empty() ? "any" : args.options.role.c_str(), data.stride);
+  std::printf("  data       %d poses from %d trials (%s)", data.num_poses, data.num_trials,
+              args.selection.Describe().c_str());
   for (const auto& [category, count] : data.poses_per_category) std::printf(" %s %d", category.c_str(), count);
   std::printf("\n  tree       %d nodes, %d leaves, depth %d, %d bases\n", summary.num_nodes, summary.num_leaves,
               summary.depth, summary.num_bases);

@@ -91,7 +91,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--video", o.video, "the video the keypoints belong to (else a blank canvas)");
   app.add_option("--out,-o", o.out_dir, "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json)")
       ->required();
-  app.add_option("--model", o.model, "model file (default: the bundled model)");
+  app.add_option("--model", o.model, "model file or bundled model name (default, wide-research; default: default)");
   app.add_option("--format", args->format, "keypoint format: auto, openpose, coco, csv")->capture_default_str();
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();

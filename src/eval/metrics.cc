@@ -17,6 +17,18 @@ PoseError EvaluatePose(const JointPositions& reconstruction, const JointPosition
   e.per_joint = (aligned - truth).colwise().norm().transpose() / unit;
   e.max_joint = e.per_joint.maxCoeff();
   e.mean_joint = e.per_joint.mean();
+  // The 17 joints: every joint but chest.
+  Eigen::Matrix<double, 3, kNumJoints - 1> src, dst;
+  for (int l = 0, k = 0; l < kNumJoints; ++l) {
+    if (l == kChest) continue;
+    src.col(k) = reconstruction.col(l);
+    dst.col(k) = truth.col(l);
+    ++k;
+  }
+  const Eigen::Matrix4d transform = Eigen::umeyama(Eigen::Matrix3Xd(src), Eigen::Matrix3Xd(dst), true);
+  const Eigen::Matrix3Xd aligned17 =
+      (transform.topLeftCorner<3, 3>() * src).colwise() + transform.topRightCorner<3, 1>();
+  e.pa_mpjpe_17 = (aligned17 - dst).colwise().norm().mean();
   return e;
 }
 

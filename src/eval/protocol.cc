@@ -47,7 +47,12 @@ bool EvalOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (stride < 1) return fail(fmt::format("--stride must be >= 1, got {}", stride));
+  if (protocol != "paper" && protocol != "loso" && protocol != "cross")
+    return fail(fmt::format("--protocol must be paper, loso or cross, got '{}'", protocol));
+  if (folds < 2 || folds > 100) return fail(fmt::format("--folds must be in [2, 100], got {}", folds));
+  if (stride < 0) return fail(fmt::format("--stride must be >= 0 (0 = by --pose-rate), got {}", stride));
+  if (stride == 0 && !(pose_rate > 0 && pose_rate <= 1000))
+    return fail(fmt::format("--pose-rate must be in (0, 1000] Hz, got {}", pose_rate));
   if (max_poses_per_round < 0) return fail("--max-poses-per-round must be >= 0");
   if (threads < 0) return fail("--threads must be >= 0");
   for (double k : noise)
@@ -158,43 +163,173 @@ CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::s
     for (const ErrorSums& s : *sums) {
       total.error_sum += s.error_sum;
       total.mean_joint_sum += s.mean_joint_sum;
+      total.pa_mpjpe_sum += s.pa_mpjpe_sum;
       total.hits += s.hits;
       total.poses += s.poses;
       total.failures += s.failures;
     }
     if (total.poses == 0) return f;
     return {total.error_sum / total.poses, static_cast<double>(total.hits) / total.poses,
-            total.mean_joint_sum / total.poses, total.poses, total.failures};
+            total.mean_joint_sum / total.poses, 10.0 * total.pa_mpjpe_sum / total.poses, total.poses, total.failures};
   }
-  // Unweighted mean of parts: the categories for "all", the category's rounds otherwise.
+  // Unweighted mean of parts: the categories for "all", the category's cells otherwise.
   int n = 0;
   auto add = [&](const CategoryFigures& part) {
     f.rec_error += part.rec_error;
     f.rec_rate += part.rec_rate;
     f.mpjpe += part.mpjpe;
+    f.pa_mpjpe_mm += part.pa_mpjpe_mm;
     f.poses += part.poses;
     f.failures += part.failures;
     ++n;
   };
   if (category == "all") {
-    for (const std::string& c : EvalCategories())
+    for (const std::string& c : categories)
       if (const CategoryFigures cf = NoiseFigures(method, k, c); cf.poses > 0) add(cf);
   } else {
-    for (size_t r = 0; r < rounds.size(); ++r) {
-      const ErrorSums& s = (*sums)[r];
-      if (rounds[r].category != category || s.poses == 0) continue;
-      add({s.error_sum / s.poses, static_cast<double>(s.hits) / s.poses, s.mean_joint_sum / s.poses, s.poses, s.failures});
+    for (size_t c = 0; c < cells.size() && c < sums->size(); ++c) {
+      const ErrorSums& s = (*sums)[c];
+      if (cells[c].category != category || s.poses == 0) continue;
+      add({s.error_sum / s.poses, static_cast<double>(s.hits) / s.poses, s.mean_joint_sum / s.poses,
+           10.0 * s.pa_mpjpe_sum / s.poses, s.poses, s.failures});
     }
   }
   if (n > 0) {
     f.rec_error /= n;
     f.rec_rate /= n;
     f.mpjpe /= n;
+    f.pa_mpjpe_mm /= n;
   }
   return f;
 }
 
-EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, const EvalProgress& progress) {
+namespace {
+
+// One round: the trials it tests and the trials its model is trained on.
+struct RoundPlan {
+  EvalRound info;
+  std::vector<const DatasetTrial*> test, train;
+};
+
+bool IsPaperCategory(const std::string& c) {
+  return std::find(EvalCategories().begin(), EvalCategories().end(), c) != EvalCategories().end();
+}
+
+std::vector<RoundPlan> PaperRounds(const Dataset& dataset) {
+  // Rounds: (category, subject) for the four, one more for climbing.
+  std::vector<std::pair<std::string, std::string>> keys;
+  std::set<std::pair<std::string, std::string>> seen;
+  for (const DatasetTrial& t : dataset.trials) {
+    const std::string& c = t.entry.category;
+    if (!IsPaperCategory(c)) continue;
+    const std::pair<std::string, std::string> key = {c, c == "climbing" ? "" : t.entry.subject};
+    if (seen.insert(key).second) keys.push_back(key);
+  }
+  std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) {
+    const auto ia = std::find(EvalCategories().begin(), EvalCategories().end(), a.first);
+    const auto ib = std::find(EvalCategories().begin(), EvalCategories().end(), b.first);
+    return ia != ib ? ia < ib : a.second < b.second;
+  });
+  if (keys.empty()) throw InputError("eval", "the data has no trials of the five categories");
+  std::vector<RoundPlan> plans;
+  for (const auto& [category, subject] : keys) {
+    RoundPlan plan;
+    plan.info.category = category;
+    plan.info.subject = subject;
+    plan.info.name = subject.empty() ? category + " (all)" : category + " " + subject;
+    for (const DatasetTrial& t : dataset.trials) {
+      const std::string& c = t.entry.category;
+      const bool is_test = c == category && (category == "climbing" || t.entry.subject == subject);
+      if (is_test)
+        plan.test.push_back(&t);
+      else if (c != "climbing" && IsPaperCategory(c))
+        plan.train.push_back(&t);
+    }
+    plans.push_back(std::move(plan));
+  }
+  return plans;
+}
+
+std::vector<RoundPlan> LosoRounds(const Dataset& train, const Dataset& test, int folds) {
+  std::map<std::string, std::set<std::string>> subjects_of;
+  for (const DatasetTrial& t : test.trials) subjects_of[t.entry.category].insert(t.entry.subject);
+  std::vector<RoundPlan> plans;
+  std::set<std::string> subjects;
+  for (const DatasetTrial& t : test.trials)
+    if (subjects_of[t.entry.category].size() > 1) subjects.insert(t.entry.subject);
+  for (const std::string& subject : subjects) {
+    RoundPlan plan;
+    plan.info.subject = subject;
+    plan.info.name = subject;
+    for (const DatasetTrial& t : test.trials)
+      if (t.entry.subject == subject && subjects_of[t.entry.category].size() > 1) plan.test.push_back(&t);
+    // The subject's trials of every set stay out of training (CMU subjects walk in several sets).
+    for (const DatasetTrial& t : train.trials)
+      if (t.entry.subject != subject) plan.train.push_back(&t);
+    plans.push_back(std::move(plan));
+  }
+  // A category of one subject: leave-one-subject-out would leave the whole
+  // category out, so its trials are held out in folds instead.
+  std::vector<std::string> single;
+  for (const DatasetTrial& t : test.trials)
+    if (subjects_of[t.entry.category].size() == 1 &&
+        std::find(single.begin(), single.end(), t.entry.category) == single.end())
+      single.push_back(t.entry.category);
+  for (const std::string& category : single) {
+    std::vector<const DatasetTrial*> trials;
+    for (const DatasetTrial& t : test.trials)
+      if (t.entry.category == category) trials.push_back(&t);
+    const int n = std::min<int>(folds, static_cast<int>(trials.size()));
+    for (int f = 0; f < n; ++f) {
+      RoundPlan plan;
+      plan.info.category = category;
+      plan.info.name = fmt::format("{} fold {}/{}", category, f + 1, n);
+      std::set<std::string> held_out;
+      for (size_t i = static_cast<size_t>(f); i < trials.size(); i += static_cast<size_t>(n)) {
+        plan.test.push_back(trials[i]);
+        held_out.insert(trials[i]->entry.trial);
+      }
+      for (const DatasetTrial& t : train.trials)
+        if (!held_out.count(t.entry.trial)) plan.train.push_back(&t);
+      plans.push_back(std::move(plan));
+    }
+  }
+  return plans;
+}
+
+std::vector<RoundPlan> PlanRounds(const Dataset& train, const Dataset& test, const EvalOptions& options,
+                                  std::vector<std::string>* categories) {
+  std::vector<RoundPlan> plans;
+  if (options.protocol == "paper") {
+    *categories = EvalCategories();
+    plans = PaperRounds(train);
+  } else {
+    for (const DatasetTrial& t : test.trials)
+      if (std::find(categories->begin(), categories->end(), t.entry.category) == categories->end())
+        categories->push_back(t.entry.category);
+    if (options.protocol == "loso") {
+      plans = LosoRounds(train, test, options.folds);
+    } else {
+      RoundPlan plan;
+      plan.info.name = "cross";
+      for (const DatasetTrial& t : test.trials) plan.test.push_back(&t);
+      for (const DatasetTrial& t : train.trials) plan.train.push_back(&t);
+      plans.push_back(std::move(plan));
+    }
+  }
+  for (const RoundPlan& plan : plans) {
+    if (plan.test.empty()) throw InputError("eval", "round " + plan.info.name + " has no test trials");
+    if (plan.train.empty())
+      throw InputError("eval", "round " + plan.info.name + " has no training trials (every trial is the test's)");
+  }
+  if (plans.empty()) throw InputError("eval", "the test data gives no rounds");
+  return plans;
+}
+
+}  // namespace
+
+EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, const EvalOptions& options,
+                         const EvalProgress& progress) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("eval", why);
   Timer total_timer;
@@ -225,56 +360,53 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
       anchor_slot = static_cast<int>(m);
   }
 
-  // Rounds: (category, subject) for the four, one more for climbing.
-  std::vector<std::pair<std::string, std::string>> round_keys;
-  std::set<std::pair<std::string, std::string>> seen;
-  for (const DatasetTrial& t : dataset.trials) {
-    const std::string& c = t.entry.category;
-    if (std::find(EvalCategories().begin(), EvalCategories().end(), c) == EvalCategories().end()) continue;
-    const std::pair<std::string, std::string> key = {c, c == "climbing" ? "" : t.entry.subject};
-    if (seen.insert(key).second) round_keys.push_back(key);
-  }
-  std::stable_sort(round_keys.begin(), round_keys.end(), [](const auto& a, const auto& b) {
-    const auto ia = std::find(EvalCategories().begin(), EvalCategories().end(), a.first);
-    const auto ib = std::find(EvalCategories().begin(), EvalCategories().end(), b.first);
-    return ia != ib ? ia < ib : a.second < b.second;
-  });
-  if (round_keys.empty()) throw InputError("eval", "the data has no trials of the five categories");
+  const std::vector<RoundPlan> plans = PlanRounds(train_data, test_data, options, &report.categories);
+  // Cells: per round, one per category it tests, in the order of the rows.
+  std::vector<std::map<std::string, int>> cell_of(plans.size());
+  for (size_t r = 0; r < plans.size(); ++r)
+    for (const std::string& c : report.categories)
+      for (const DatasetTrial* t : plans[r].test)
+        if (t->entry.category == c) {
+          cell_of[r][c] = static_cast<int>(report.cells.size());
+          report.cells.push_back({static_cast<int>(r), c});
+          break;
+        }
 
   const int threads = options.threads > 0 ? options.threads
                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   for (const std::string& m : report.methods) {
-    report.by_round[m].assign(round_keys.size(), ErrorSums{});
+    report.by_round[m].assign(report.cells.size(), ErrorSums{});
     report.per_joint_sum[m].fill(0.0);
   }
   for (const std::string& m : report.noise_methods)
     for (double k : options.noise)
-      if (k > 0) report.noise_by_round[m][NoiseKey(k)].assign(round_keys.size(), ErrorSums{});
+      if (k > 0) report.noise_by_round[m][NoiseKey(k)].assign(report.cells.size(), ErrorSums{});
   std::mutex merge_mutex;
 
-  for (size_t r = 0; r < round_keys.size(); ++r) {
-    const auto& [category, subject] = round_keys[r];
-    EvalRound round{category, subject};
+  for (size_t r = 0; r < plans.size(); ++r) {
+    EvalRound round = plans[r].info;
     std::vector<JointPositions> train, test;
     std::vector<std::string> train_categories;
-    for (const DatasetTrial& t : dataset.trials) {
-      const std::string& c = t.entry.category;
-      const bool is_test = c == category && (category == "climbing" || t.entry.subject == subject);
-      const bool trainable = c != "climbing" &&
-                             std::find(EvalCategories().begin(), EvalCategories().end(), c) != EvalCategories().end();
-      if (is_test)
-        test.insert(test.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
-      else if (trainable) {
-        train.insert(train.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
-        train_categories.insert(train_categories.end(), t.clip.joints_in_world.size(), c);
-      }
+    std::vector<int> test_cell;  // per test pose
+    for (const DatasetTrial* t : plans[r].test) {
+      test.insert(test.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
+      test_cell.insert(test_cell.end(), t->clip.joints_in_world.size(), cell_of[r].at(t->entry.category));
+    }
+    for (const DatasetTrial* t : plans[r].train) {
+      train.insert(train.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
+      train_categories.insert(train_categories.end(), t->clip.joints_in_world.size(), t->entry.category);
     }
     if (options.max_poses_per_round > 0 && static_cast<int>(test.size()) > options.max_poses_per_round) {
       std::vector<JointPositions> subset;
-      for (int i = 0; i < options.max_poses_per_round; ++i)
-        subset.push_back(test[static_cast<size_t>(i) * test.size() / options.max_poses_per_round]);
+      std::vector<int> subset_cell;
+      for (int i = 0; i < options.max_poses_per_round; ++i) {
+        const size_t at = static_cast<size_t>(i) * test.size() / options.max_poses_per_round;
+        subset.push_back(test[at]);
+        subset_cell.push_back(test_cell[at]);
+      }
       test = std::move(subset);
+      test_cell = std::move(subset_cell);
     }
     round.train_poses = static_cast<int>(train.size());
     round.test_poses = static_cast<int>(test.size());
@@ -288,13 +420,14 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
 
     Timer test_timer;
     tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(test.size()), 4), [&](const tbb::blocked_range<int>& range) {
-      std::map<std::string, ErrorSums> local;
-      std::map<std::string, std::map<std::string, ErrorSums>> local_noise;
+      std::map<std::pair<std::string, int>, ErrorSums> local;  // (method, cell)
+      std::map<std::string, std::map<std::string, std::map<int, ErrorSums>>> local_noise;
       std::map<std::string, std::array<double, kNumJoints>> local_joint;
       std::map<std::string, std::vector<double>> local_time;
       std::map<int, int> local_depth, local_distance;
       for (int i = range.begin(); i < range.end(); ++i) {
         const JointPositions& truth = test[i];
+        const int cell = test_cell[i];
         WeakPerspectiveCamera camera = ProtocolCamera(options.seed, static_cast<int>(r), i, scale);
         const Eigen::Vector3d centroid = truth.rowwise().mean();
         camera.translation -= camera.Projection() * centroid;
@@ -313,7 +446,7 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
           ReconstructResult res;
           double seconds = 0;
           const auto [e, failed] = run(method_options[m], clean, &seconds, &res);
-          local[name].Add(e.max_joint, e.mean_joint, e.max_joint < options.threshold, failed);
+          local[{name, cell}].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17, e.max_joint < options.threshold, failed);
           auto& joint_sum = local_joint.try_emplace(name, std::array<double, kNumJoints>{}).first->second;
           for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
           local_time[name].push_back(seconds * 1e6);
@@ -323,7 +456,8 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
             for (const PoseHypothesis& h : res.hypotheses)
               if (const PoseError he = EvaluatePose(h.joints_in_model, truth); he.max_joint < oracle.max_joint) oracle = he;
             const std::string oracle_name = report.methods[real_methods + m];
-            local[oracle_name].Add(oracle.max_joint, oracle.mean_joint, oracle.max_joint < options.threshold, failed);
+            local[{oracle_name, cell}].Add(oracle.max_joint, oracle.mean_joint, oracle.pa_mpjpe_17,
+                                           oracle.max_joint < options.threshold, failed);
             auto& oracle_joint = local_joint.try_emplace(oracle_name, std::array<double, kNumJoints>{}).first->second;
             for (int l = 0; l < kNumJoints; ++l) oracle_joint[l] += oracle.per_joint[l];
           }
@@ -349,8 +483,8 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
             ReconstructResult res;
             double seconds = 0;
             const auto [e, failed] = run(noise_options[m], noisy, &seconds, &res);
-            local_noise[report.noise_methods[m]][NoiseKey(k)].Add(e.max_joint, e.mean_joint,
-                                                                   e.max_joint < options.threshold, failed);
+            local_noise[report.noise_methods[m]][NoiseKey(k)][cell].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17,
+                                                                         e.max_joint < options.threshold, failed);
           }
         }
       }
@@ -358,13 +492,15 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
       auto merge = [](ErrorSums& into, const ErrorSums& from) {
         into.error_sum += from.error_sum;
         into.mean_joint_sum += from.mean_joint_sum;
+        into.pa_mpjpe_sum += from.pa_mpjpe_sum;
         into.hits += from.hits;
         into.poses += from.poses;
         into.failures += from.failures;
       };
-      for (const auto& [m, s] : local) merge(report.by_round[m][r], s);
+      for (const auto& [key, s] : local) merge(report.by_round[key.first][static_cast<size_t>(key.second)], s);
       for (const auto& [m, levels] : local_noise)
-        for (const auto& [k, s] : levels) merge(report.noise_by_round[m][k][r], s);
+        for (const auto& [k, cells] : levels)
+          for (const auto& [c, s] : cells) merge(report.noise_by_round[m][k][static_cast<size_t>(c)], s);
       for (const auto& [m, joints] : local_joint)
         for (int l = 0; l < kNumJoints; ++l) report.per_joint_sum[m][l] += joints[l];
       for (auto& [m, t] : local_time) report.timing_us[m].insert(report.timing_us[m].end(), t.begin(), t.end());
@@ -375,11 +511,14 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
     report.test_poses += round.test_poses;
     if (progress) {
       const std::string head = report.methods[real_methods - 1];
-      const ErrorSums& s = report.by_round[head][r];
-      progress(fmt::format("round {}/{} {} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
-                           r + 1, round_keys.size(), category, subject.empty() ? "(all)" : "subject " + subject,
-                           round.train_poses, round.train_seconds, round.test_poses, test_timer.Seconds(), head,
-                           s.poses ? 100.0 * s.hits / s.poses : 0.0));
+      ErrorSums s;
+      for (const auto& [c, cell] : cell_of[r]) {
+        s.hits += report.by_round[head][static_cast<size_t>(cell)].hits;
+        s.poses += report.by_round[head][static_cast<size_t>(cell)].poses;
+      }
+      progress(fmt::format("round {}/{} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
+                           r + 1, plans.size(), round.name, round.train_poses, round.train_seconds, round.test_poses,
+                           test_timer.Seconds(), head, s.poses ? 100.0 * s.hits / s.poses : 0.0));
     }
   }
   report.total_seconds = total_timer.Seconds();
@@ -389,29 +528,41 @@ EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, con
 std::string FormatMarkdown(const EvalReport& report) {
   std::string s;
   const EvalOptions& o = report.options;
-  s += fmt::format("Protocol: leave-one-subject-out, {} rounds, {} test poses, stride {} ({} fps), seed {}, "
-                   "threshold {}{}.\n\n",
-                   report.rounds.size(), report.test_poses, o.stride, 120 / o.stride, o.seed, o.threshold,
+  const char* kind = o.protocol == "paper" ? "the paper's leave-one-subject-out"
+                     : o.protocol == "loso"  ? "leave-one-subject-out over the test set"
+                                             : "cross-dataset (train on the training sets, test on the test set)";
+  s += fmt::format("Protocol: {}, {} rounds, {} test poses, {}, seed {}, threshold {}{}.\n\n", kind,
+                   report.rounds.size(), report.test_poses,
+                   o.stride > 0 ? fmt::format("stride {}", o.stride) : fmt::format("{} poses per second", o.pose_rate),
+                   o.seed, o.threshold,
                    o.max_poses_per_round > 0 ? fmt::format(", at most {} test poses per round", o.max_poses_per_round)
                                              : std::string());
-  s += "Table 2: reconstruction error and rate per category (mean over the category's rounds)\n\n";
+  if (o.protocol != "paper") {
+    s += "Rounds:";
+    for (const EvalRound& r : report.rounds)
+      s += fmt::format(" {} (train {}, test {});", r.name, r.train_poses, r.test_poses);
+    s += "\n\n";
+  }
+  s += "Table 2: reconstruction error and rate per category (mean over the category's rounds); pa_mpjpe_mm: "
+       "PA-MPJPE over the 17 Human3.6M-style joints, mm\n\n";
   s += "| category | metric |";
   for (const std::string& m : report.methods) s += " " + m + " |";
   s += "\n|---|---|";
   for (size_t i = 0; i < report.methods.size(); ++i) s += "---|";
   s += "\n";
-  std::vector<std::string> rows = EvalCategories();
+  std::vector<std::string> rows = report.categories;
   rows.push_back("all");
   rows.push_back("pooled");
   for (const std::string& c : rows) {
     const std::string label = c == "all" ? "mean of categories" : c == "pooled" ? "pooled (all poses)" : c;
-    for (const char* metric : {"rec_error", "rec_rate", "mpjpe"}) {
+    for (const char* metric : {"rec_error", "rec_rate", "mpjpe", "pa_mpjpe_mm"}) {
       s += fmt::format("| {} | {} |", label, metric);
       for (const std::string& m : report.methods) {
         const CategoryFigures f = report.Figures(m, c);
         if (std::string(metric) == "rec_error") s += fmt::format(" {:.3f} |", f.rec_error);
         else if (std::string(metric) == "rec_rate") s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
-        else s += fmt::format(" {:.3f} |", f.mpjpe);
+        else if (std::string(metric) == "mpjpe") s += fmt::format(" {:.3f} |", f.mpjpe);
+        else s += fmt::format(" {:.1f} |", f.pa_mpjpe_mm);
       }
       s += "\n";
     }
@@ -482,10 +633,16 @@ nlohmann::json ToJson(const EvalReport& report) {
   json j;
   json rounds = json::array();
   for (const EvalRound& r : report.rounds)
-    rounds.push_back({{"category", r.category}, {"subject", r.subject}, {"train_poses", r.train_poses},
-                      {"test_poses", r.test_poses}, {"train_seconds", r.train_seconds}});
-  j["protocol"] = {{"stride", o.stride},
-                   {"fps", 120.0 / o.stride},
+    rounds.push_back({{"category", r.category}, {"subject", r.subject}, {"name", r.name},
+                      {"train_poses", r.train_poses}, {"test_poses", r.test_poses}, {"train_seconds", r.train_seconds}});
+  json cells = json::array();
+  for (const EvalReport::Cell& c : report.cells) cells.push_back({{"round", c.round}, {"category", c.category}});
+  j["protocol"] = {{"name", o.protocol},
+                   {"stride", o.stride},
+                   {"pose_rate", o.pose_rate},
+                   {"folds", o.folds},
+                   {"categories", report.categories},
+                   {"cells", cells},
                    {"seed", o.seed},
                    {"threshold", o.threshold},
                    {"max_poses_per_round", o.max_poses_per_round},
@@ -496,21 +653,23 @@ nlohmann::json ToJson(const EvalReport& report) {
                    {"train_options", o.train.ToMap()},
                    {"rounds", rounds},
                    {"wall_seconds", report.total_seconds}};
-  std::vector<std::string> rows = EvalCategories();
+  std::vector<std::string> rows = report.categories;
   rows.push_back("all");
   rows.push_back("pooled");
   auto figures = [](const CategoryFigures& f) {
-    return json{{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe}, {"poses", f.poses},
-                {"failures", f.failures}};
+    return json{{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe},
+                {"pa_mpjpe_mm", f.pa_mpjpe_mm}, {"poses", f.poses}, {"failures", f.failures}};
   };
   for (const std::string& m : report.methods) {
     for (const std::string& c : rows) j["methods"][m][c] = figures(report.Figures(m, c));
-    // Per round, in the order of protocol.rounds (what the category figures average).
+    // Per cell, in the order of protocol.cells (what the category figures average;
+    // in the paper's protocol a cell is a round).
     json per_round = json::array();
     for (const ErrorSums& s : report.by_round.at(m))
       per_round.push_back({{"rec_error", s.poses ? s.error_sum / s.poses : 0.0},
                            {"rec_rate", s.poses ? static_cast<double>(s.hits) / s.poses : 0.0},
                            {"mpjpe", s.poses ? s.mean_joint_sum / s.poses : 0.0},
+                           {"pa_mpjpe_mm", s.poses ? 10.0 * s.pa_mpjpe_sum / s.poses : 0.0},
                            {"poses", s.poses},
                            {"failures", s.failures}});
     j["rounds"][m] = per_round;

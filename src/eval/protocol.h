@@ -1,9 +1,12 @@
 // The paper's evaluation protocol (Sec. 4) as plcr-spec.md fixes it:
 // leave-one-subject-out rounds on the CMU main set (plus the climbing round),
 // seeded random weak-perspective cameras, similarity-Procrustes errors,
-// reconstruction rate at 0.3, 2D noise levels, anchor statistics.
+// reconstruction rate at 0.3, 2D noise levels, anchor statistics; and the same
+// measurements on other splits: leave-one-subject-out over any test set with
+// any training sets ("loso"), and train on some sets, test on another ("cross").
 #pragma once
 
+#include "io/dataset.h"
 #include "model/train.h"
 #include "reconstruct/reconstruct.h"
 
@@ -17,7 +20,15 @@
 namespace plcr {
 
 struct EvalOptions {
-  int stride = 4;      // every stride-th frame of the 120 fps data (4 = 30 fps)
+  // "paper": the paper's rounds on the CMU main set (its five categories);
+  // "loso": one round per subject of the test set, training on every trial of
+  //   the training sets that is not that subject's; a test category with a single
+  //   subject is held out instead in `folds` folds of its trials;
+  // "cross": one round, training on the training sets, testing on the test set.
+  std::string protocol = "paper";
+  int folds = 4;
+  double pose_rate = 30;  // poses per second of motion read from every file (4 = every 4th of 120 fps)
+  int stride = 0;         // > 0: every stride-th frame of every file instead
   uint64_t seed = 1;   // cameras and noise
   // Methods (ReconstructOptionsForMethod names); empty = plcr_lambda_<v> for
   // every lambda, sparse, ramakrishna, the named variants and default.
@@ -47,8 +58,9 @@ inline const std::vector<std::string>& EvalCategories() {
 }
 
 struct EvalRound {
-  std::string category;
-  std::string subject;  // "" for the climbing round (all climbing)
+  std::string category;  // paper and fold rounds: the category tested; "" when the round tests several
+  std::string subject;   // "" for the climbing round (all climbing), fold and cross rounds
+  std::string name;      // "walking 02", "S1", "dance fold 2/4", "cross"
   int train_poses = 0;
   int test_poses = 0;
   double train_seconds = 0;
@@ -58,12 +70,14 @@ struct EvalRound {
 struct ErrorSums {
   double error_sum = 0;  // normalized max joint errors
   double mean_joint_sum = 0;
+  double pa_mpjpe_sum = 0;  // cm, over the 17 Human3.6M-style joints
   int hits = 0;          // error < threshold
   int poses = 0;
   int failures = 0;      // frames Reconstruct refused (counted with the mean pose)
-  void Add(double max_joint, double mean_joint, bool hit, bool failed) {
+  void Add(double max_joint, double mean_joint, double pa_mpjpe, bool hit, bool failed) {
     error_sum += max_joint;
     mean_joint_sum += mean_joint;
+    pa_mpjpe_sum += pa_mpjpe;
     hits += hit ? 1 : 0;
     poses += 1;
     failures += failed ? 1 : 0;
@@ -72,6 +86,7 @@ struct ErrorSums {
 
 struct CategoryFigures {
   double rec_error = 0, rec_rate = 0, mpjpe = 0;
+  double pa_mpjpe_mm = 0;  // PA-MPJPE over the 17 Human3.6M-style joints, mm
   int poses = 0, failures = 0;
 };
 
@@ -79,10 +94,19 @@ struct EvalReport {
   EvalOptions options;
   std::vector<std::string> methods, noise_methods;
   std::vector<EvalRound> rounds;
+  // The table's rows: the paper's five, or the test set's categories.
+  std::vector<std::string> categories;
+  // A cell is the test poses of one category in one round (the paper's rounds
+  // have one category each, so there cells and rounds are the same).
+  struct Cell {
+    int round = 0;
+    std::string category;
+  };
+  std::vector<Cell> cells;
   int test_poses = 0;
-  // method -> round index -> sums
+  // method -> cell index -> sums
   std::map<std::string, std::vector<ErrorSums>> by_round;
-  // method -> noise k (as text) -> round -> sums
+  // method -> noise k (as text) -> cell -> sums
   std::map<std::string, std::map<std::string, std::vector<ErrorSums>>> noise_by_round;
   std::map<std::string, std::array<double, kNumJoints>> per_joint_sum;  // method -> joint
   std::map<std::string, std::vector<double>> timing_us;                 // method -> per call
@@ -90,15 +114,22 @@ struct EvalReport {
   std::map<int, int> anchor_depth_count, node_path_distance_count;
   double total_seconds = 0;
 
-  // Mean over the category's rounds (the paper), "all" = mean over categories,
-  // "pooled" = over every test pose.
+  // Mean over the category's cells (the paper: its rounds), "all" = mean over
+  // categories, "pooled" = over every test pose.
   CategoryFigures Figures(const std::string& method, const std::string& category) const;
   CategoryFigures NoiseFigures(const std::string& method, const std::string& k, const std::string& category) const;
 };
 
 using EvalProgress = std::function<void(const std::string&)>;
 
-EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options, const EvalProgress& progress = nullptr);
+// The paper's protocol reads its test poses from `train` (pass the same set as
+// `test`); loso and cross test on `test`.
+EvalReport RunEvaluation(const Dataset& train, const Dataset& test, const EvalOptions& options,
+                         const EvalProgress& progress = nullptr);
+inline EvalReport RunEvaluation(const Dataset& dataset, const EvalOptions& options,
+                                const EvalProgress& progress = nullptr) {
+  return RunEvaluation(dataset, dataset, options, progress);
+}
 
 std::string FormatMarkdown(const EvalReport& report);
 nlohmann::json ToJson(const EvalReport& report);

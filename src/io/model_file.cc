@@ -5,6 +5,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <filesystem>
+
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -186,6 +189,11 @@ std::string Payload(const PoseModel& model) {
   }
   w.U32(static_cast<uint32_t>(model.data.trials.size()));
   for (const std::string& t : model.data.trials) w.Str(t);
+  w.U32(static_cast<uint32_t>(model.metadata.size()));
+  for (const auto& [key, value] : model.metadata) {
+    w.Str(key);
+    w.Str(value);
+  }
   return std::move(w.bytes());
 }
 
@@ -239,9 +247,9 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     throw InputError(path + ": byte 0", "not a plcr model (expected the magic 'PLCRMODL')");
   Reader header(bytes, 8, path);
   const uint32_t version = header.U32("format version");
-  if (version != kModelFormatVersion)
+  if (version < 1 || version > kModelFormatVersion)
     throw InputError(path + ": byte 8", fmt::format("model format version {} is not supported (this plcr reads "
-                                                    "version {}); retrain it with this plcr",
+                                                    "versions 1 to {}); retrain it with this plcr",
                                                     version, kModelFormatVersion));
   header.U32("flags");
   const uint64_t payload_size = header.U64("payload size");
@@ -305,6 +313,13 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
   }
   const uint32_t trials = r.Count("trial list count", 1 << 20, kMinStringBytes);
   for (uint32_t i = 0; i < trials; ++i) model.data.trials.push_back(r.Str("trial id"));
+  if (version >= 2) {
+    const uint32_t entries = r.Count("metadata count", 4096, 2 * kMinStringBytes);
+    for (uint32_t i = 0; i < entries; ++i) {
+      std::string key = r.Str("metadata name");
+      model.metadata[key] = r.Str("metadata " + key);
+    }
+  }
   if (r.pos() != r.size())
     r.Fail("end of model", fmt::format("{} unexpected bytes after the last field", r.size() - r.pos()));
   const std::string invalid = model.Validate();
@@ -318,9 +333,41 @@ void WriteModel(const PoseModel& model, const std::string& path) {
 
 PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileToString(path), path); }
 
+std::string BundledModelDir() {
+  if (const char* env = std::getenv("PLCR_MODEL_DIR"); env && *env) return env;
+  return std::string(PLCR_SOURCE_DIR) + "/models";
+}
+
+std::vector<std::string> BundledModelNames() {
+  namespace fs = std::filesystem;
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (fs::directory_iterator it(BundledModelDir(), ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().extension() == ".plcr") names.push_back(it->path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 std::string DefaultModelPath() {
   if (const char* env = std::getenv("PLCR_MODEL"); env && *env) return env;
-  return std::string(PLCR_SOURCE_DIR) + "/models/default.plcr";
+  return BundledModelDir() + "/default.plcr";
+}
+
+std::string ResolveModelPath(const std::string& name_or_path, const std::string& option) {
+  namespace fs = std::filesystem;
+  if (name_or_path.empty()) return DefaultModelPath();
+  std::error_code ec;
+  if (fs::exists(name_or_path, ec)) return name_or_path;
+  const bool plain_name = name_or_path.find('/') == std::string::npos && name_or_path.find('.') == std::string::npos;
+  if (plain_name) {
+    if (name_or_path == "default") return DefaultModelPath();
+    const std::string bundled = BundledModelDir() + "/" + name_or_path + ".plcr";
+    if (fs::exists(bundled, ec)) return bundled;
+  }
+  const std::vector<std::string> names = BundledModelNames();
+  throw OptionError(option, fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})",
+                                        name_or_path, BundledModelDir(),
+                                        names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
 }
 
 std::string ModelId(const PoseModel& model) { return fmt::format("{:016x}", Fnv1a(Payload(model))); }

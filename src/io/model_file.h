@@ -8,10 +8,12 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace plcr {
 
-inline constexpr uint32_t kModelFormatVersion = 1;
+// Version 2 added the metadata (license, sources); version 1 files are read too.
+inline constexpr uint32_t kModelFormatVersion = 2;
 
 void WriteModel(const PoseModel& model, const std::string& path);
 PoseModel ReadModel(const std::string& path);
@@ -25,7 +27,15 @@ std::string ModelId(const PoseModel& model);
 
 uint32_t Crc32(const void* data, size_t size);
 
-// The bundled model: $PLCR_MODEL, else models/default.plcr of the source tree.
+// The folder of the bundled models: $PLCR_MODEL_DIR, else the source tree's models/.
+std::string BundledModelDir();
+// Names of the bundled models (the .plcr files there, without the extension).
+std::vector<std::string> BundledModelNames();
+// The default model: $PLCR_MODEL, else BundledModelDir()/default.plcr.
 std::string DefaultModelPath();
+// A --model value: "" = the default model; an existing file; or the name of a
+// bundled model ("default", "wide-research"). Throws OptionError(option) naming
+// the bundled models when it is neither.
+std::string ResolveModelPath(const std::string& name_or_path, const std::string& option = "--model");
 
 }  // namespace plcr

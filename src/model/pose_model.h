@@ -53,7 +53,7 @@ struct CategoryBlock {
 struct TrainingDataSummary {
   int num_trials = 0;
   int num_poses = 0;
-  int stride = 1;
+  int stride = 1;  // every stride-th frame of every file; 0 = each file at the pose rate (training_options)
   std::map<std::string, int> poses_per_category;
   std::vector<std::string> trials;  // trial ids used, in order
 };
@@ -68,6 +68,9 @@ class PoseModel {
   // Training options as "name" -> value text (what `plcr train` was given).
   std::map<std::string, std::string> training_options;
   TrainingDataSummary data;
+  // What a user must know of the model: "license" (the terms its training data
+  // puts on it), "sources" (the datasets), "name". Format version 2 and later.
+  std::map<std::string, std::string> metadata;
 
   int NumNodes() const { return static_cast<int>(nodes.size()); }
   int NumLeaves() const;

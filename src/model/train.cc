@@ -20,7 +20,6 @@ bool TrainOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (stride < 1) return fail("stride must be >= 1, got " + std::to_string(stride));
   if (branch_factor < 2) return fail("branch factor K must be >= 2, got " + std::to_string(branch_factor));
   if (max_depth < 0 || max_depth > 30) return fail("max_depth must be in [0, 30], got " + std::to_string(max_depth));
   if (min_child_size < 1) return fail("min_child_size must be >= 1, got " + std::to_string(min_child_size));
@@ -46,8 +45,6 @@ bool TrainOptions::Check(std::string* error) const {
 
 std::map<std::string, std::string> TrainOptions::ToMap() const {
   return {
-      {"role", role},
-      {"stride", std::to_string(stride)},
       {"branch_factor", std::to_string(branch_factor)},
       {"max_depth", std::to_string(max_depth)},
       {"min_node_size", std::to_string(min_node_size)},
@@ -68,43 +65,6 @@ std::map<std::string, std::string> TrainOptions::ToMap() const {
       {"max_bases_per_category", std::to_string(max_bases_per_category)},
       {"seed", std::to_string(seed)},
   };
-}
-
-int Dataset::NumPoses() const {
-  int n = 0;
-  for (const DatasetTrial& t : trials) n += static_cast<int>(t.clip.joints_in_world.size());
-  return n;
-}
-
-Dataset LoadDataset(const std::string& data_dir, const std::vector<ManifestEntry>& manifest,
-                    const std::string& role, int stride, const ProgressFn& progress) {
-  namespace fs = std::filesystem;
-  if (stride < 1) throw OptionError("--stride", "must be >= 1, got " + std::to_string(stride));
-  if (!fs::is_directory(data_dir)) throw InputError(data_dir, "no such directory (expected the BVH data folder)");
-  Dataset dataset;
-  int index = 0;
-  for (const ManifestEntry& entry : manifest) {
-    if (!role.empty() && entry.role != role) continue;
-    fs::path path = fs::path(data_dir) / (entry.trial + ".bvh");
-    if (!fs::exists(path)) path = fs::path(data_dir) / "bvh" / (entry.trial + ".bvh");
-    if (!fs::exists(path))
-      throw InputError(data_dir, fmt::format("trial {} (manifest line {}) has no file {}.bvh here or in bvh/",
-                                             entry.trial, entry.line, entry.trial));
-    MotionClip clip = LoadMotionClip(path.string());
-    std::vector<JointPositions> kept;
-    for (size_t f = 0; f < clip.joints_in_world.size(); f += static_cast<size_t>(stride))
-      kept.push_back(clip.joints_in_world[f]);
-    clip.joints_in_world = std::move(kept);
-    clip.frame_time *= stride;
-    ++index;
-    if (progress)
-      progress(fmt::format("read {} ({}, {}): {} poses", entry.trial, entry.category, clip.rig,
-                           clip.joints_in_world.size()));
-    dataset.trials.push_back({entry, std::move(clip)});
-  }
-  if (dataset.trials.empty())
-    throw InputError("manifest", role.empty() ? "lists no trials" : "lists no trials with role '" + role + "'");
-  return dataset;
 }
 
 PoseVector PrepareTrainingPose(const SkeletonNormalizer& skeleton, const JointPositions& joints_in_world) {

@@ -1,9 +1,7 @@
 // Training (paper Sec. 3.2-3.3): poses in, a pose tree with a PCA block per
-// node out. `plcr train` is a thin wrapper around LoadDataset + TrainModel.
+// node out. `plcr train` is a thin wrapper around LoadDatasets (io/dataset.h) + TrainModel.
 #pragma once
 
-#include "io/bvh.h"
-#include "io/manifest.h"
 #include "model/lrr.h"
 #include "model/pose_model.h"
 #include "model/spectral.h"
@@ -17,9 +15,6 @@
 namespace plcr {
 
 struct TrainOptions {
-  // Data selection.
-  std::string role = "main";  // manifest role to train on ("" = all)
-  int stride = 4;             // keep every stride-th frame (120 fps mocap; 4 = 30 fps)
   // Tree shape (paper: K = 2; the rest as plcr-spec.md).
   int branch_factor = 2;      // K, children per inner node
   int max_depth = 7;          // the root has depth 0
@@ -48,23 +43,6 @@ struct TrainOptions {
   // name -> value text, stored in the model.
   std::map<std::string, std::string> ToMap() const;
 };
-
-// One trial's poses, already subsampled by the stride.
-struct DatasetTrial {
-  ManifestEntry entry;
-  MotionClip clip;
-};
-
-struct Dataset {
-  std::vector<DatasetTrial> trials;
-  int NumPoses() const;
-};
-
-// Reads the manifest's trials of `role` ("" = all) from data_dir/<trial>.bvh
-// (or data_dir/bvh/<trial>.bvh), keeping every stride-th frame after the T-pose drop.
-Dataset LoadDataset(const std::string& data_dir, const std::vector<ManifestEntry>& manifest,
-                    const std::string& role, int stride,
-                    const std::function<void(const std::string&)>& progress = nullptr);
 
 struct TrainSummary {
   int num_poses = 0;

@@ -20,6 +20,23 @@ TEST(Metrics, SimilarityAlignmentRemovesRotationScaleTranslation) {
   const PoseError e = EvaluatePose(moved, truth);
   EXPECT_LT(e.max_joint, 1e-9);
   EXPECT_LT(e.mean_joint, 1e-9);
+  EXPECT_LT(e.pa_mpjpe_17, 1e-9);
+}
+
+TEST(Metrics, PaMpjpeIsTheMeanDistanceOverTheSeventeenJointsWithoutChest) {
+  const JointPositions truth = SyntheticPose(SyntheticPoseAngles{});
+  // Chest alone wrong: not one of the 17, so PA-MPJPE stays 0 while the paper's error does not.
+  JointPositions chest_off = truth;
+  chest_off.col(kChest) += Eigen::Vector3d(0, 0, 30.0);
+  EXPECT_LT(EvaluatePose(chest_off, truth).pa_mpjpe_17, 1e-9);
+  EXPECT_GT(EvaluatePose(chest_off, truth).max_joint, 0.1);
+  // Alternate joints 1 cm forward and 1 cm back: no similarity removes that,
+  // so the mean error stays near 1 cm, and never above it (the fit only lowers it).
+  JointPositions shifted = truth;
+  for (int l = 0; l < kNumJoints; ++l) shifted(2, l) += (l % 2 == 0 ? 1.0 : -1.0);
+  const double pa = EvaluatePose(shifted, truth).pa_mpjpe_17;
+  EXPECT_LE(pa, 1.0 + 1e-9);
+  EXPECT_GT(pa, 0.5);
 }
 
 TEST(Metrics, ErrorIsTheMaxJointOverChestWaist) {

@@ -28,6 +28,7 @@ const PoseModel& SmallModel() {
     m.data.stride = 1;
     m.data.poses_per_category = {{"walking", 120}, {"jumping", 120}};
     m.data.trials = {"w_01", "j_01"};
+    m.metadata = {{"license", "test only"}, {"sources", "synthetic"}};
     return m;
   }();
   return model;
@@ -40,6 +41,28 @@ std::string ErrorOf(const std::string& bytes) {
     return e.what();
   }
   return "";
+}
+
+TEST(ModelFile, MetadataRoundTripsAndVersion1FilesAreStillRead) {
+  const PoseModel& model = SmallModel();
+  const std::string v2 = SerializeModel(model);
+  const PoseModel back = DeserializeModel(v2, "m.plcr");
+  EXPECT_EQ(back.metadata, model.metadata);
+  // The same model as format version 1: no metadata map at the end.
+  PoseModel bare = model;
+  bare.metadata.clear();
+  std::string v1 = SerializeModel(bare);
+  v1.resize(v1.size() - 4);  // the metadata count (0)
+  const auto put32 = [&](size_t at, uint32_t v) {
+    for (int b = 0; b < 4; ++b) v1[at + b] = static_cast<char>((v >> (8 * b)) & 0xFF);
+  };
+  put32(8, 1);                                              // version
+  const uint64_t payload = v1.size() - 32;
+  for (int b = 0; b < 8; ++b) v1[16 + b] = static_cast<char>((payload >> (8 * b)) & 0xFF);
+  put32(24, Crc32(v1.data() + 32, payload));
+  const PoseModel old = DeserializeModel(v1, "old.plcr");
+  EXPECT_TRUE(old.metadata.empty());
+  EXPECT_EQ(SerializeModel(old), SerializeModel(bare));
 }
 
 TEST(ModelFile, RoundTripIsIdentical) {

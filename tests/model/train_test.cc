@@ -120,9 +120,9 @@ TEST(Train, OptionsCheck) {
   TrainOptions o;
   std::string why;
   EXPECT_TRUE(o.Check(&why)) << why;
-  o.stride = 0;
+  o.branch_factor = 1;
   EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("stride"), std::string::npos);
+  EXPECT_NE(why.find("branch factor"), std::string::npos);
   o = TrainOptions{};
   o.explained_variance = 1.5;
   EXPECT_FALSE(o.Check(&why));
