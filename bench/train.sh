@@ -9,7 +9,7 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
 for stride in 4 1; do
-  echo "== plcr train --data $data --stride $stride"
-  "$plcr" train --data "$data" --stride "$stride" --out "$out/s$stride.plcr" --quiet |
+  echo "== plcr train --data $data --role main --stride $stride"
+  "$plcr" train --data "$data" --role main --stride "$stride" --out "$out/s$stride.plcr" --quiet |
     grep -E 'data|tree|per depth|time|memory'
 done

@@ -113,6 +113,8 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--max-poses-per-round", o.max_poses_per_round, "evenly spaced subset of each round's test poses "
                                                                  "(0 = all), for quick checks")
       ->capture_default_str();
+  app.add_flag("--skeleton-floor", o.skeleton_floor, "also report skeleton_floor: the truth at the model's bone "
+                                                     "lengths (the error of a perfect pose of the model's body)");
   app.add_flag("--oracle", o.oracle, "also report <method>/oracle: per pose the best of the method's PMP runs by "
                                      "the true 3D error (how much the choice among runs loses)");
   // How each round's model is trained (as plcr train's options of the same names).
@@ -125,6 +127,12 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--explained-variance", o.train.explained_variance, "training: PCs per node, enough to explain this share")
       ->capture_default_str();
   app.add_option("--max-bases", o.train.max_bases_per_node, "training: PCs per node, at most this many")
+      ->capture_default_str();
+  app.add_option("--proportion-jitter", o.train.proportion_jitter, "training: each pose's body groups scaled by "
+                                                                   "exp(N(0, J^2))")
+      ->capture_default_str();
+  app.add_option("--skeleton-per-rig", o.train.skeleton_per_rig, "training: each rig's poses to its own mean "
+                                                                 "skeleton")
       ->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");

@@ -59,6 +59,12 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--category-explained-variance", o.category_explained_variance,
                  "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")->capture_default_str();
   app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")->capture_default_str();
+  app.add_option("--proportion-jitter", o.proportion_jitter, "give every training pose a body of its own: each "
+                                                             "body group's bones scaled by exp(N(0, J^2)) (0 = off)")
+      ->capture_default_str();
+  app.add_option("--skeleton-per-rig", o.skeleton_per_rig, "normalize each rig's poses to its own mean skeleton "
+                                                           "(the blocks keep the bodies' proportions)")
+      ->capture_default_str();
   app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
@@ -134,7 +140,13 @@ int RunTrain(const TrainCommandArgs& args) {
     std::fprintf(stderr, "train: %s\n", line.c_str());
   })
                                 : ProgressFn();
-  PoseModel model = TrainModel(poses, args.options, &summary, line_progress, categories);
+  std::vector<int> body_groups;
+  if (args.options.skeleton_per_rig) {
+    std::vector<std::string> rigs;
+    for (const DatasetTrial& t : dataset.trials)
+      body_groups.insert(body_groups.end(), t.clip.joints_in_world.size(), RigGroup(t.clip.rig, &rigs));
+  }
+  PoseModel model = TrainModel(poses, args.options, &summary, line_progress, categories, body_groups);
   model.data = data;
   model.training_options["roles"] = args.selection.roles.empty() ? "" : fmt::format("{}", fmt::join(args.selection.roles, ","));
   model.training_options["categories"] =

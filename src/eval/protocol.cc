@@ -23,6 +23,8 @@
 namespace plcr {
 namespace {
 
+constexpr const char* kSkeletonFloorRow = "skeleton_floor";
+
 uint64_t SplitMix(uint64_t x) {
   x += 0x9E3779B97F4A7C15ULL;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
@@ -345,6 +347,7 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
   const size_t real_methods = report.methods.size();
   if (options.oracle)
     for (size_t m = 0; m < real_methods; ++m) report.methods.push_back(report.methods[m] + "/oracle");
+  if (options.skeleton_floor) report.methods.push_back(kSkeletonFloorRow);
   for (size_t m = 0; m < report.noise_methods.size(); ++m)
     ReconstructOptionsForMethod(report.noise_methods[m], &noise_options[m]);
   // Anchor statistics come from the default method when it uses the tree's anchor.
@@ -393,9 +396,13 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
       test.insert(test.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
       test_cell.insert(test_cell.end(), t->clip.joints_in_world.size(), cell_of[r].at(t->entry.category));
     }
+    std::vector<int> train_groups;
+    std::vector<std::string> rigs;
     for (const DatasetTrial* t : plans[r].train) {
       train.insert(train.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
       train_categories.insert(train_categories.end(), t->clip.joints_in_world.size(), t->entry.category);
+      if (options.train.skeleton_per_rig)
+        train_groups.insert(train_groups.end(), t->clip.joints_in_world.size(), RigGroup(t->clip.rig, &rigs));
     }
     if (options.max_poses_per_round > 0 && static_cast<int>(test.size()) > options.max_poses_per_round) {
       std::vector<JointPositions> subset;
@@ -413,7 +420,7 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
     Timer train_timer;
     TrainOptions train_options = options.train;
     train_options.threads = threads;
-    const ReconstructionModel model(TrainModel(train, train_options, nullptr, nullptr, train_categories));
+    const ReconstructionModel model(TrainModel(train, train_options, nullptr, nullptr, train_categories, train_groups));
     round.train_seconds = train_timer.Seconds();
     const double scale = options.subject_height_px / StandingHeight(model.model().skeleton);
     const JointPositions fallback = ToJointPositions(model.model().global_mean);
@@ -469,6 +476,15 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
             for (int node : path) distance = std::min(distance, model.NodeDistance(res.anchor_node, node));
             ++local_distance[distance];
           }
+        }
+        if (options.skeleton_floor) {
+          // The truth itself at the model's bone lengths and rigid shapes: what
+          // no pose of the model's skeleton can do better than.
+          const PoseError e = EvaluatePose(ToJointPositions(PrepareTrainingPose(model.model().skeleton, truth)), truth);
+          local[{kSkeletonFloorRow, cell}].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17, e.max_joint < options.threshold,
+                                              false);
+          auto& joint_sum = local_joint.try_emplace(kSkeletonFloorRow, std::array<double, kNumJoints>{}).first->second;
+          for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
         }
         // Noise levels: k = 0 is the clean run above.
         double min_x = clean.keypoints_in_image.row(0).minCoeff(), max_x = clean.keypoints_in_image.row(0).maxCoeff();

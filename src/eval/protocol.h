@@ -43,6 +43,10 @@ struct EvalOptions {
   // Also report "<method>/oracle": per pose the best of the method's PMP runs
   // by the true 3D error, i.e. what a perfect choice among its runs would reach.
   bool oracle = false;
+  // Also report "skeleton_floor": the truth itself brought to the model's
+  // skeleton (bone lengths, rigid shapes), i.e. the error a perfect pose of the
+  // model's body still makes on another body.
+  bool skeleton_floor = false;
   double subject_height_px = 300;  // camera scale: the skeleton's standing height in pixels
   double threshold = 0.3;          // rec_rate threshold on the normalized max joint error
   TrainOptions train;              // how each round's model is trained

@@ -70,6 +70,13 @@ std::string DatasetSelection::Describe() const {
                      stride > 0 ? fmt::format("stride {}", stride) : fmt::format("{} Hz", pose_rate));
 }
 
+int RigGroup(const std::string& rig, std::vector<std::string>* rigs_seen) {
+  const auto it = std::find(rigs_seen->begin(), rigs_seen->end(), rig);
+  if (it != rigs_seen->end()) return static_cast<int>(it - rigs_seen->begin());
+  rigs_seen->push_back(rig);
+  return static_cast<int>(rigs_seen->size()) - 1;
+}
+
 int Dataset::NumPoses() const {
   int n = 0;
   for (const DatasetTrial& t : trials) n += static_cast<int>(t.clip.joints_in_world.size());

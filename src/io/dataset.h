@@ -51,6 +51,9 @@ struct Dataset {
   int NumPoses() const;
 };
 
+// One group number per rig name, in order of first appearance ("daz" 0, "h36m" 1, ...).
+int RigGroup(const std::string& rig, std::vector<std::string>* rigs_seen);
+
 // Reads the selected trials of every source, in order. Throws InputError
 // naming the set and manifest line of a missing file, OptionError when the
 // selection keeps nothing.

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <mutex>
+#include <random>
 #include <thread>
 
 namespace plcr {
@@ -40,6 +41,8 @@ bool TrainOptions::Check(std::string* error) const {
   if (max_bases_per_node < 1 || max_bases_per_node > kPoseDim)
     return fail(fmt::format("max_bases_per_node must be in [1, {}], got {}", kPoseDim, max_bases_per_node));
   if (threads < 0) return fail("threads must be >= 0");
+  if (!(proportion_jitter >= 0 && proportion_jitter <= 0.5))
+    return fail(fmt::format("proportion_jitter must be in [0, 0.5], got {}", proportion_jitter));
   return true;
 }
 
@@ -64,6 +67,8 @@ std::map<std::string, std::string> TrainOptions::ToMap() const {
       {"category_explained_variance", fmt::format("{}", category_explained_variance)},
       {"max_bases_per_category", std::to_string(max_bases_per_category)},
       {"seed", std::to_string(seed)},
+      {"proportion_jitter", fmt::format("{}", proportion_jitter)},
+      {"skeleton_per_rig", skeleton_per_rig ? "true" : "false"},
   };
 }
 
@@ -211,7 +216,9 @@ void ParallelFor(int count, int threads, const std::function<void(int)>& fn) {
 
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
                      TrainSummary* summary_out, const ProgressFn& progress,
-                     const std::vector<std::string>& categories) {
+                     const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
+  if (!body_groups.empty() && body_groups.size() != joints_in_world.size())
+    throw InputError("training data", fmt::format("{} body groups for {} poses", body_groups.size(), joints_in_world.size()));
   if (!categories.empty() && categories.size() != joints_in_world.size())
     throw InputError("training data", fmt::format("{} categories for {} poses", categories.size(), joints_in_world.size()));
   std::string why;
@@ -229,8 +236,29 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
   for (size_t i = 0; i < joints_in_world.size(); ++i) canonical[i] = ToCanonicalFrame(joints_in_world[i]);
   model.skeleton = SkeletonNormalizer::Fit(canonical);
   const int n = static_cast<int>(joints_in_world.size());
+  // Each body group normalized to its own mean skeleton.
+  std::map<int, SkeletonNormalizer> group_skeleton;
+  if (!body_groups.empty()) {
+    std::map<int, std::vector<JointPositions>> members;
+    for (int i = 0; i < n; ++i) members[body_groups[i]].push_back(canonical[i]);
+    if (members.size() > 1)
+      for (const auto& [group, group_poses] : members) group_skeleton[group] = SkeletonNormalizer::Fit(group_poses);
+  }
   Eigen::MatrixXd poses(kPoseDim, n);
-  for (int i = 0; i < n; ++i) poses.col(i) = ToPoseVector(ToCanonicalFrame(model.skeleton.Normalize(canonical[i])));
+  for (int i = 0; i < n; ++i) {
+    const SkeletonNormalizer& skeleton = group_skeleton.empty() ? model.skeleton : group_skeleton.at(body_groups[i]);
+    JointPositions normalized = ToCanonicalFrame(skeleton.Normalize(canonical[i]));
+    if (options.proportion_jitter > 0) {
+      std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(i));
+      std::normal_distribution<double> normal(0.0, options.proportion_jitter);
+      std::array<double, kNumBodyGroups> group_scale;
+      for (double& g : group_scale) g = std::exp(normal(rng));
+      std::array<double, kNumBones> scale;
+      for (int b = 0; b < kNumBones; ++b) scale[b] = group_scale[BodyGroupOfBone(b)];
+      normalized = ToCanonicalFrame(ScaleBones(normalized, scale));
+    }
+    poses.col(i) = ToPoseVector(normalized);
+  }
   model.global_mean = poses.rowwise().mean();
   summary.num_poses = n;
 

@@ -35,6 +35,14 @@ struct TrainOptions {
   // Per-action-class blocks (the Ramakrishna baseline's dictionary).
   double category_explained_variance = 0.95;
   int max_bases_per_category = 15;
+  // Body proportions. Every pose is normalized to the training mean skeleton;
+  // with proportion_jitter > 0 each pose then gets a body of its own: every
+  // body group's bones (BodyGroupOfBone) scaled by exp(N(0, jitter^2)), seeded
+  // by the pose's index, so the blocks span people's proportions.
+  double proportion_jitter = 0.0;
+  // Callers with data of several rigs (plcr train, plcr eval) normalize each
+  // rig's poses to its own mean skeleton (TrainModel's body_groups).
+  bool skeleton_per_rig = false;
   // Misc.
   uint64_t seed = 1;
   int threads = 0;  // 0 = all hardware threads
@@ -66,10 +74,13 @@ using ProgressFn = std::function<void(const std::string&)>;
 
 // Poses are joints in the world frame of their mocap file (y up); they are
 // canonicalized, normalized (statistics learned from them) and clustered.
-// categories (optional, one per pose) give the per-class blocks.
+// categories (optional, one per pose) give the per-class blocks. body_groups
+// (optional, one per pose, e.g. the rig of its file) normalize each group to
+// its own mean skeleton instead of all to one, so the blocks keep the bodies'
+// proportions; the model's skeleton is still the mean of all poses.
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
                      TrainSummary* summary = nullptr, const ProgressFn& progress = nullptr,
-                     const std::vector<std::string>& categories = {});
+                     const std::vector<std::string>& categories = {}, const std::vector<int>& body_groups = {});
 
 // Canonical frame + normalization + canonical frame again (the hips move a
 // little when the rigid parts get their mean shape).

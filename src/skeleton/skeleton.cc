@@ -164,4 +164,31 @@ double SkeletonNormalizer::SumSquaredBoneLength() const {
   return sum;
 }
 
+JointPositions ScaleBones(const JointPositions& joints, const std::array<double, kNumBones>& scale) {
+  JointPositions out;
+  out.col(kWaist) = joints.col(kWaist);
+  for (int child : JointsRootFirst()) {
+    if (child == kWaist) continue;
+    const int parent = JointParent(child);
+    out.col(child) = out.col(parent) + scale[child - 1] * (joints.col(child) - joints.col(parent));
+  }
+  return out;
+}
+
+int BodyGroupOfBone(int bone) {
+  switch (bone + 1) {  // the bone's child joint
+    case kSpine: return 0;
+    case kChest: return 1;
+    case kNeck: return 2;
+    case kHead: return 3;
+    case kHeadTop: return 4;
+    case kRShoulder: case kLShoulder: return 5;
+    case kRElbow: case kLElbow: return 6;
+    case kRWrist: case kLWrist: return 7;
+    case kRHip: case kLHip: return 8;
+    case kRKnee: case kLKnee: return 9;
+    default: return 10;  // ankles: the shins
+  }
+}
+
 }  // namespace plcr

@@ -112,6 +112,16 @@ class SkeletonNormalizer {
   std::array<Eigen::Vector3d, kNumBones> rigid_direction_in_parent_{};
 };
 
+// The pose reassembled from the root with bone b (child joint b + 1) scaled by
+// scale[b]: every joint keeps the directions of its bones.
+JointPositions ScaleBones(const JointPositions& joints, const std::array<double, kNumBones>& scale);
+
+// Body proportions as groups of bones, left and right together: the lower,
+// middle and upper torso, neck, head, shoulder width, upper arm, forearm, hip
+// width, thigh, shin. BodyGroupOfBone(b) is the group of bone b.
+inline constexpr int kNumBodyGroups = 11;
+int BodyGroupOfBone(int bone);
+
 // Frame of the segment a rigid group hangs on: the pelvis (for the hips) or
 // the upper torso (for shoulders and neck). Columns: x (subject's left, made
 // orthogonal to y), y (along the segment, up the spine), z = x cross y.
