@@ -115,6 +115,8 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_flag("--skeleton-floor", o.skeleton_floor, "also report skeleton_floor: the truth at the model's bone "
                                                      "lengths (the error of a perfect pose of the model's body)");
+  app.add_flag("--test-at-model-skeleton", o.test_at_model_skeleton, "diagnostic: test every pose on the model's "
+                                                                     "body (its bone lengths) instead of its own");
   app.add_flag("--oracle", o.oracle, "also report <method>/oracle: per pose the best of the method's PMP runs by "
                                      "the true 3D error (how much the choice among runs loses)");
   // How each round's model is trained (as plcr train's options of the same names).

@@ -433,7 +433,10 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
       std::map<std::string, std::vector<double>> local_time;
       std::map<int, int> local_depth, local_distance;
       for (int i = range.begin(); i < range.end(); ++i) {
-        const JointPositions& truth = test[i];
+        // Diagnostic: the same pose on the model's body (bone lengths, rigid shapes).
+        const JointPositions truth = options.test_at_model_skeleton
+                                         ? ToJointPositions(PrepareTrainingPose(model.model().skeleton, test[i]))
+                                         : test[i];
         const int cell = test_cell[i];
         WeakPerspectiveCamera camera = ProtocolCamera(options.seed, static_cast<int>(r), i, scale);
         const Eigen::Vector3d centroid = truth.rowwise().mean();

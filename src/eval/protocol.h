@@ -47,6 +47,9 @@ struct EvalOptions {
   // skeleton (bone lengths, rigid shapes), i.e. the error a perfect pose of the
   // model's body still makes on another body.
   bool skeleton_floor = false;
+  // Diagnostic: test every pose on the model's body instead of its own (what
+  // the error would be if the person had the training skeleton's proportions).
+  bool test_at_model_skeleton = false;
   double subject_height_px = 300;  // camera scale: the skeleton's standing height in pixels
   double threshold = 0.3;          // rec_rate threshold on the normalized max joint error
   TrainOptions train;              // how each round's model is trained

@@ -752,6 +752,8 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (!(bone_weight >= 0)) return fail(fmt::format("bone_weight must be >= 0, got {}", bone_weight));
   if (!(density_weight >= 0)) return fail(fmt::format("density_weight must be >= 0, got {}", density_weight));
   if (max_hypotheses < 0) return fail(fmt::format("max_hypotheses must be >= 0, got {}", max_hypotheses));
+  if (body_passes < 0 || body_passes > 5) return fail(fmt::format("body_passes must be in [0, 5], got {}", body_passes));
+  if (!body.Check(error)) return false;
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
@@ -799,6 +801,8 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
   else if (key == "bone_w" && numeric) o->bone_weight = number;
   else if (key == "density_w" && numeric) o->density_weight = number;
   else if (key == "hypotheses" && numeric) o->max_hypotheses = static_cast<int>(number);
+  else if (key == "body" && numeric) o->body_passes = static_cast<int>(number);
+  else if (key == "body_prior" && numeric) o->body.prior = number;
   else if (key == "anchor" && (value == "topdown" || value == "all"))
     o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
   else if (key == "score" && (value == "reprojection" || value == "ml"))
@@ -987,8 +991,10 @@ double ReconstructionModel::BoneLengthDeviation(const JointPositions& joints) co
   return std::sqrt(deviation / std::max(sum_squared_bone_length_, 1e-300));
 }
 
-bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& input,
-                 ReconstructResult* result, const WarmStart* warm_start_in) {
+namespace {
+
+bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& input,
+                     ReconstructResult* result, const WarmStart* warm_start_in) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("reconstruct options", why);
   Frame frame;
@@ -1207,6 +1213,39 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
       !result->camera.translation.allFinite() || !std::isfinite(result->reprojection_rmse)) {
     Fail(result, "degenerate_points");
     return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
+                 ReconstructResult* result, const WarmStart* warm_start) {
+  if (options.body_passes == 0) return ReconstructOnce(options, model, observation, result, warm_start);
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("reconstruct options", why);
+  if (!ReconstructOnce(options, model, observation, result, warm_start)) return false;
+  BodyScales body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
+  for (int pass = 0; pass < options.body_passes; ++pass) {
+    ReconstructResult again;
+    const Observation moved = ToModelBody(observation, result->joints_in_model, result->camera, body);
+    if (!ReconstructOnce(options, model, moved, &again, warm_start)) break;  // keep the last good one
+    *result = std::move(again);
+    body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
+  }
+  // The person's proportions, the camera's translation refitted to them.
+  Eigen::Vector2d waist_in_image;
+  body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body, &waist_in_image);
+  result->joints_in_model = ScaleBones(result->joints_in_model, BoneScales(body));
+  result->camera.translation = waist_in_image - result->camera.Projection() * result->joints_in_model.col(kWaist);
+  result->body_scales = body;
+  const double error = ReprojectionError(result->camera, result->joints_in_model, observation);
+  double weight = 0;
+  for (int l = 0; l < kNumJoints; ++l) weight += observation.weights[l] > 0 ? observation.weights[l] : 0.0;
+  if (weight > 0) {
+    const double rmse = std::sqrt(error / weight);
+    if (result->reprojection_rmse > 0) result->relative_error *= rmse / result->reprojection_rmse;
+    result->reprojection_rmse = rmse;
   }
   return true;
 }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "model/pose_model.h"
+#include "reconstruct/body.h"
 #include "reconstruct/camera.h"
 
 #include <Eigen/Core>
@@ -77,6 +78,12 @@ struct ReconstructOptions {
   // Also return the best max_hypotheses PMP runs (the result's own first) in
   // ReconstructResult::hypotheses: the other readings of an ambiguous frame.
   int max_hypotheses = 0;
+  // The person's own body (body.h): after a reconstruction, fit the body
+  // groups' bone scales to the 2D joints, move the joints to what the model's
+  // body would show and reconstruct again, body_passes times; the result gets
+  // the fitted proportions. 0 = the model's body.
+  int body_passes = 0;
+  BodyFitOptions body;
 
   bool Check(std::string* error) const;
 };
@@ -86,7 +93,7 @@ struct ReconstructOptions {
 // lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
-// bone_w, density_w, hypotheses). Returns false for an unknown name or key,
+// bone_w, density_w, hypotheses, body, body_prior). Returns false for an unknown name or key,
 // or options that fail Check().
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
 std::vector<std::string> KnownMethodNames();
@@ -133,6 +140,7 @@ struct ReconstructResult {
   int iterations = 0;               // inner iterations in all
   int camera_candidate = 0;         // which initial camera won
   std::vector<PoseHypothesis> hypotheses;  // best first; empty unless options.max_hypotheses > 0
+  BodyScales body_scales = UnitBodyScales();  // per body group; all 1 unless options.body_passes > 0
 };
 
 // A dictionary: bases as columns, with the node (or category) of each.
