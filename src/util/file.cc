@@ -2,6 +2,8 @@
 
 #include "util/error.h"
 
+#include <fmt/format.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -11,35 +13,93 @@
 
 namespace plcr {
 
-std::string ReadFileToString(const std::string& path) {
+namespace {
+
+// "256 MiB" (or "1000 bytes" when not a whole number of MiB).
+std::string Bytes(int64_t bytes) {
+  return bytes % (int64_t{1} << 20) == 0 ? fmt::format("{} MiB", bytes >> 20) : fmt::format("{} bytes", bytes);
+}
+
+}  // namespace
+
+std::string ReadFileToString(const std::string& path, int64_t max_bytes) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path, "no such file");
-  if (fs::is_directory(path, ec)) throw InputError(path, "is a directory, expected a file");
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw InputError(path, "no such file");
+  if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a file");
+  const bool regular = fs::is_regular_file(status);
+  if (!regular && !fs::is_fifo(status))
+    throw InputError(path, "is not a regular file (a device or a socket), expected a file");
+  // A regular file is read at once (asking for one byte more than its size);
+  // a pipe, or a file that grows while it is read, in chunks up to one byte
+  // past the limit.
+  size_t chunk = size_t{1} << 20;
+  if (regular) {
+    const uintmax_t size = fs::file_size(path, ec);
+    if (!ec && size > static_cast<uintmax_t>(max_bytes))
+      throw InputError(path, fmt::format("is {} bytes, more than the {} an input file may have", size, Bytes(max_bytes)));
+    if (!ec) chunk = static_cast<size_t>(size) + 1;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, std::string("cannot open: ") + std::strerror(errno));
-  std::string contents((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string contents;
+  while (in) {
+    const size_t old_size = contents.size();
+    contents.resize(old_size + chunk);
+    in.read(contents.data() + old_size, static_cast<std::streamsize>(chunk));
+    contents.resize(old_size + static_cast<size_t>(in.gcount()));
+    if (static_cast<int64_t>(contents.size()) > max_bytes)
+      throw InputError(path, fmt::format("has more than the {} an input file may have", Bytes(max_bytes)));
+    chunk = size_t{1} << 20;
+  }
   if (in.bad()) throw InputError(path, "read error");
   return contents;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& contents) {
-  const std::string temporary = path + ".tmp-" + std::to_string(::getpid());
-  std::FILE* f = std::fopen(temporary.c_str(), "wb");
-  if (!f) throw OutputError(path, std::string("cannot write: ") + std::strerror(errno));
-  const size_t written = std::fwrite(contents.data(), 1, contents.size(), f);
-  const bool flushed = std::fflush(f) == 0 && ::fsync(fileno(f)) == 0;
+  AtomicFileWriter writer(path);
+  writer.Write(contents);
+  writer.Commit();
+}
+
+AtomicFileWriter::AtomicFileWriter(const std::string& path)
+    : path_(path), temporary_(path + ".tmp-" + std::to_string(::getpid())) {
+  file_ = std::fopen(temporary_.c_str(), "wb");
+  if (!file_) throw OutputError(path_, std::string("cannot write: ") + std::strerror(errno));
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(temporary_.c_str());
+  }
+}
+
+void AtomicFileWriter::Fail(const std::string& what, int error_number) {
+  if (file_) {
+    std::fclose(file_);
+    file_ = nullptr;
+  }
+  std::remove(temporary_.c_str());
+  throw OutputError(path_, what + std::strerror(error_number ? error_number : EIO));
+}
+
+void AtomicFileWriter::Write(std::string_view data) {
+  PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Write after Commit or a failure");
+  errno = 0;
+  if (std::fwrite(data.data(), 1, data.size(), file_) != data.size()) Fail("write failed: ", errno);
+}
+
+void AtomicFileWriter::Commit() {
+  PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Commit twice or after a failure");
+  errno = 0;
+  const bool flushed = std::fflush(file_) == 0 && ::fsync(fileno(file_)) == 0;
   const int saved_errno = errno;
-  const bool closed = std::fclose(f) == 0;
-  if (written != contents.size() || !flushed || !closed) {
-    std::remove(temporary.c_str());
-    throw OutputError(path, std::string("write failed: ") + std::strerror(saved_errno ? saved_errno : EIO));
-  }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(temporary.c_str());
-    throw OutputError(path, std::string("cannot rename into place: ") + std::strerror(e));
-  }
+  const bool closed = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!flushed || !closed) Fail("write failed: ", saved_errno ? saved_errno : errno);
+  if (std::rename(temporary_.c_str(), path_.c_str()) != 0) Fail("cannot rename into place: ", errno);
 }
 
 }  // namespace plcr
