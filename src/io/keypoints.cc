@@ -3,6 +3,7 @@
 #include "io/keypoints_csv.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/limits.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -11,7 +12,6 @@
 #include <array>
 #include <cctype>
 #include <charconv>
-#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -22,8 +22,6 @@ namespace {
 
 using Json = nlohmann::json;
 
-// Values beyond this are not pixel coordinates or confidences: a broken file.
-constexpr double kMaxAbsValue = 1e7;
 constexpr int kMaxLayoutSize = 25;
 
 // Where a plcr joint comes from: one keypoint (a), the midpoint of two (a, b),
@@ -202,14 +200,16 @@ std::string Describe(const Json& v) {
   return fmt::format("{} {}", v.type_name(), text);
 }
 
-// The number at v, checked: a JSON number, finite, |v| <= 1e7. field() names
+// The number at v, checked: a JSON number, finite, |v| <= 1e7
+// (kMaxAbsKeypointValue: beyond, not a pixel coordinate or a confidence but a
+// broken file). field() names
 // it (built only when there is an error).
 template <typename FieldFn>
 double CheckedNumber(const Json& v, const std::string& path, const FieldFn& field) {
   if (!v.is_number()) throw InputError(path, fmt::format("{}: expected a number, got {}", field(), Describe(v)));
   const double d = v.get<double>();
   if (!std::isfinite(d)) throw InputError(path, fmt::format("{}: {} is not a finite number", field(), v.dump()));
-  if (std::abs(d) > kMaxAbsValue)
+  if (std::abs(d) > kMaxAbsKeypointValue)
     throw InputError(path, fmt::format("{}: {} is out of range (|value| > 1e7)", field(), v.dump()));
   return d;
 }
@@ -304,7 +304,7 @@ void ParseOpenPoseFile(const std::string& text, const std::string& path, double 
 }
 
 // The frame of a COCO result's image_id: the last run of digits of a name, or
-// a non-negative integer.
+// an integer; 0 to kMaxFrameNumber.
 int FrameOfImageId(const Json& id, const std::string& path, size_t index) {
   int64_t v = -1;
   if (id.is_string()) {
@@ -318,22 +318,29 @@ int FrameOfImageId(const Json& id, const std::string& path, size_t index) {
                                          "\"35.jpg\" or \"frame_000035.png\", or a number)",
                                          index, s));
     while (begin + 1 < end && s[begin] == '0') ++begin;  // leading zeros
-    if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() || v > INT_MAX)
-      throw InputError(path, fmt::format("[{}].image_id: frame number of \"{}\" is too large", index, s));
+    if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() ||
+        v > kMaxFrameNumber)
+      throw InputError(path, fmt::format("[{}].image_id: the frame number of \"{}\" is out of range (0 to {})", index,
+                                         s, kMaxFrameNumber));
     return static_cast<int>(v);
   }
   if (id.is_number_integer()) {
     v = id.get<int64_t>();
   } else if (id.is_number_float()) {
     const double d = id.get<double>();
-    if (!std::isfinite(d) || d != std::floor(d) || std::abs(d) > INT_MAX)
+    if (!std::isfinite(d) || d != std::floor(d))
       throw InputError(path, fmt::format("[{}].image_id: {} is not a frame number", index, id.dump()));
+    if (d < 0 || d > kMaxFrameNumber)
+      throw InputError(path, fmt::format("[{}].image_id: frame number {} is out of range (0 to {})", index, id.dump(),
+                                         kMaxFrameNumber));
     v = static_cast<int64_t>(d);
   } else {
     throw InputError(path, fmt::format("[{}].image_id: expected a frame file name or number, got {}", index,
                                        Describe(id)));
   }
-  if (v < 0 || v > INT_MAX) throw InputError(path, fmt::format("[{}].image_id: {} is not a frame number", index, v));
+  if (v < 0 || v > kMaxFrameNumber)
+    throw InputError(path, fmt::format("[{}].image_id: frame number {} is out of range (0 to {})", index, id.dump(),
+                                       kMaxFrameNumber));
   return static_cast<int>(v);
 }
 
@@ -508,7 +515,9 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
     std::error_code type_ec;
     if (!it->is_regular_file(type_ec)) continue;
     const std::string path = it->path().string();
-    if (*number > INT_MAX) throw InputError(path, fmt::format("frame number {} is too large", *number));
+    if (*number > kMaxFrameNumber)
+      throw InputError(path, fmt::format("the frame number {} of the file name is out of range (0 to {})", *number,
+                                         kMaxFrameNumber));
     const auto [slot, inserted] = files.emplace(static_cast<int>(*number), path);
     if (!inserted)
       throw InputError(path, fmt::format("frame {} appears twice, also in {}", *number, slot->second));
@@ -523,7 +532,8 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
   sequence.frames.reserve(files.size());
   OpenPoseFolderLayout folder_layout;
   for (const auto& [frame, path] : files)
-    sequence.frames.push_back(ParseOpenPoseFrame(ReadFileToString(path), path, frame, options, &folder_layout));
+    sequence.frames.push_back(
+        ParseOpenPoseFrame(ReadFileToString(path, kMaxKeypointFileBytes), path, frame, options, &folder_layout));
   sequence.layout = folder_layout.layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
   Finish(&sequence);
   return sequence;
@@ -548,7 +558,7 @@ KeypointSequence ParseCocoResults(const std::string& text, const std::string& pa
 
 KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options) {
   CheckOptions(options);
-  return ParseCocoResultsText(ReadFileToString(path), path, options);
+  return ParseCocoResultsText(ReadFileToString(path, kMaxKeypointFileBytes), path, options);
 }
 
 KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options) {
@@ -596,7 +606,7 @@ KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, c
   if (ext != ".json")
     throw InputError(path, "cannot tell the keypoint format from the name: expected a folder of OpenPose "
                            "*_keypoints.json files, a COCO results .json or a .csv (or give the format)");
-  const std::string text = ReadFileToString(path);
+  const std::string text = ReadFileToString(path, kMaxKeypointFileBytes);
   const size_t first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && text[first] == '[') return ParseCocoResultsText(text, path, options);
   const Json root = ParseJson(text, path);

@@ -4,7 +4,9 @@
 // Every detector's keypoints are mapped to the 18 plcr joints (README
 // "Skeleton") through one table per layout (keypoints.cc); joints a detector
 // lacks (spine, chest) stay unobserved. Throws InputError naming the file,
-// the byte offset or the field, and what is wrong.
+// the byte offset or the field, and what is wrong. Every reader keeps to the
+// limits of util/limits.h: frame numbers 0 to kMaxFrameNumber, values up to
+// kMaxAbsKeypointValue, files of at most kMaxKeypointFileBytes (no devices).
 #pragma once
 
 #include "reconstruct/camera.h"

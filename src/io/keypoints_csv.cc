@@ -2,6 +2,7 @@
 
 #include "util/error.h"
 #include "util/file.h"
+#include "util/limits.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +10,9 @@
 #include <array>
 #include <bitset>
 #include <charconv>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 
 namespace plcr {
 namespace {
@@ -68,7 +71,7 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
     if (fields.size() != num_fields)
       throw InputError(where, fmt::format("{} fields, expected {} as in the header", fields.size(), num_fields));
     auto integer = [&](int c) {
-      int v = 0;
+      int64_t v = 0;
       const std::string_view f = fields[column[c]];
       const auto [p, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
       if (ec != std::errc() || p != f.data() + f.size() || f.empty())
@@ -82,9 +85,17 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
       if (ec != std::errc() || p != f.data() + f.size() || f.empty())
         throw InputError(where, fmt::format("column '{}': expected a number, got '{}'", kColumns[c], f));
       if (!std::isfinite(v)) throw InputError(where, fmt::format("column '{}': {} is not finite", kColumns[c], f));
+      if (std::abs(v) > kMaxAbsKeypointValue)
+        throw InputError(where, fmt::format("column '{}': {} is out of range (|value| > 1e7)", kColumns[c], f));
       return v;
     };
-    const int frame = integer(0), track = integer(1);
+    const int64_t frame64 = integer(0), track64 = integer(1);
+    if (frame64 < 0 || frame64 > kMaxFrameNumber)
+      throw InputError(where, fmt::format("column 'frame': {} is {} (frame numbers are 0 to {})", frame64,
+                                          frame64 < 0 ? "negative" : "out of range", kMaxFrameNumber));
+    if (track64 < INT_MIN || track64 > INT_MAX)
+      throw InputError(where, fmt::format("column 'track': {} is out of range", track64));
+    const int frame = static_cast<int>(frame64), track = static_cast<int>(track64);
     const std::string_view joint_name = fields[column[2]];
     const std::optional<int> joint = JointFromName(joint_name);
     if (!joint) throw InputError(where, fmt::format("column 'joint': unknown joint '{}' (expected one of waist, spine, "
@@ -112,6 +123,8 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
   return out;
 }
 
-std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path) { return ParseKeypointsCsv(ReadFileToString(path), path); }
+std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path) {
+  return ParseKeypointsCsv(ReadFileToString(path, kMaxKeypointFileBytes), path);
+}
 
 }  // namespace plcr

@@ -20,7 +20,10 @@ struct TrackFrame {
 };
 
 // Frames sorted by (track, frame). Throws InputError with file:line and the
-// column on malformed rows, unknown joints, non-numbers, NaN/inf, duplicates.
+// column on malformed rows, unknown joints, non-numbers, NaN/inf, values
+// beyond 1e7 (kMaxAbsKeypointValue), frames outside 0 to kMaxFrameNumber
+// (util/limits.h), duplicates; ReadKeypointsCsv also for a file of more than
+// kMaxKeypointFileBytes.
 std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path);
 std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path);
 
