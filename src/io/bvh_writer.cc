@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <stdexcept>
 
@@ -220,9 +221,15 @@ bool BvhWriteOptions::Check(std::string* error) const {
   return true;
 }
 
-std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
-                      const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
-                      BvhWriteSummary* summary) {
+namespace {
+
+// Formats the BVH of num_frames frames, frame i = pose(i) (nullptr: a missing
+// frame, written as a non-finite one), in increasing i, handing the text to
+// sink(std::string* text, bool last) after every frame and at the end (last):
+// sink takes the text when it wants (and clears it), at the end all of it.
+template <typename PoseFn, typename SinkFn>
+void FormatBvhTo(int64_t num_frames, const PoseFn& pose, const std::array<double, kNumBones>& bone_lengths,
+                 const BvhWriteOptions& options, BvhWriteSummary* summary, const SinkFn& sink) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("BVH options", why);
   for (int b = 0; b < kNumBones; ++b) {
@@ -234,45 +241,100 @@ std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
   const size_t num_channels = 6 + 3 * (nodes.size() - 1);
 
   std::string out;
-  out.reserve(4096 + joints_per_frame.size() * num_channels * 12);
   WriteHierarchy(nodes, &out);
-  fmt::format_to(std::back_inserter(out), "MOTION\nFrames: {}\nFrame Time: {:.10g}\n", joints_per_frame.size(),
+  fmt::format_to(std::back_inserter(out), "MOTION\nFrames: {}\nFrame Time: {:.10g}\n", num_frames,
                  options.frame_time);
 
+  auto line_of = [&](const std::vector<double>& values) {
+    PLCR_CHECK(values.size() == num_channels);
+    std::string line;
+    for (size_t k = 0; k < values.size(); ++k) {
+      if (k > 0) line.push_back(' ');
+      fmt::format_to(std::back_inserter(line), "{:.6f}", Clean(values[k]));
+    }
+    line.push_back('\n');
+    return line;
+  };
   BvhWriteSummary counts;
-  const std::vector<double> rest(num_channels, 0.0);  // waist at the origin, every rotation zero
-  std::vector<double> last_good;
+  // Waist at the origin, every rotation zero.
+  const std::string rest_line = line_of(std::vector<double>(num_channels, 0.0));
+  std::string last_good_line;  // a failed or missing frame repeats it
   std::vector<double> row;
-  for (const JointPositions& joints : joints_per_frame) {
-    const std::vector<double>* values = &row;
-    if (joints.allFinite()) {
-      PoseChannels(nodes, joints, &row);
-      last_good = row;
+  for (int64_t i = 0; i < num_frames; ++i) {
+    const JointPositions* joints = pose(i);
+    if (joints && joints->allFinite()) {
+      PoseChannels(nodes, *joints, &row);
+      last_good_line = line_of(row);
+      out += last_good_line;
     } else {
       ++counts.filled_frames;
-      if (last_good.empty()) {
+      if (last_good_line.empty()) {
         ++counts.rest_frames;
-        values = &rest;
+        out += rest_line;
       } else {
-        values = &last_good;
+        out += last_good_line;
       }
     }
-    PLCR_CHECK(values->size() == num_channels);
-    for (size_t k = 0; k < values->size(); ++k) {
-      if (k > 0) out.push_back(' ');
-      fmt::format_to(std::back_inserter(out), "{:.6f}", Clean((*values)[k]));
-    }
-    out.push_back('\n');
     ++counts.frames;
+    sink(&out, false);
   }
+  sink(&out, true);
   if (summary) *summary = counts;
-  return out;
+}
+
+// Writes the text to the file in pieces of about this size.
+constexpr size_t kBvhWriteChunk = size_t{1} << 20;
+
+template <typename PoseFn>
+void StreamBvh(const std::string& path, int64_t num_frames, const PoseFn& pose,
+               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+               BvhWriteSummary* summary) {
+  AtomicFileWriter file(path);
+  FormatBvhTo(num_frames, pose, bone_lengths, options, summary, [&](std::string* text, bool last) {
+    if (!last && text->size() < kBvhWriteChunk) return;
+    file.Write(*text);
+    text->clear();
+  });
+  file.Commit();
+}
+
+}  // namespace
+
+std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
+                      const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+                      BvhWriteSummary* summary) {
+  std::string text;
+  FormatBvhTo(
+      static_cast<int64_t>(joints_per_frame.size()), [&](int64_t i) { return &joints_per_frame[i]; }, bone_lengths,
+      options, summary, [&](std::string* piece, bool last) {
+        if (last) text = std::move(*piece);
+      });
+  return text;
 }
 
 void WriteBvh(const std::string& path, const std::vector<JointPositions>& joints_per_frame,
               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
               BvhWriteSummary* summary) {
-  WriteFileAtomically(path, FormatBvh(joints_per_frame, bone_lengths, options, summary));
+  StreamBvh(
+      path, static_cast<int64_t>(joints_per_frame.size()), [&](int64_t i) { return &joints_per_frame[i]; },
+      bone_lengths, options, summary);
+}
+
+void WriteBvh(const std::string& path, const std::vector<BvhFrame>& frames, int num_frames,
+              const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+              BvhWriteSummary* summary) {
+  for (size_t k = 0; k < frames.size(); ++k)
+    if (frames[k].index < 0 || frames[k].index >= num_frames || (k > 0 && frames[k].index <= frames[k - 1].index))
+      throw std::invalid_argument(fmt::format("WriteBvh: frame index {} (entry {}) is not increasing in [0, {})",
+                                              frames[k].index, k, num_frames));
+  size_t next = 0;  // the first entry of frames not yet written
+  StreamBvh(
+      path, num_frames,
+      [&](int64_t i) -> const JointPositions* {
+        if (next < frames.size() && frames[next].index == i) return &frames[next++].joints;
+        return nullptr;
+      },
+      bone_lengths, options, summary);
 }
 
 }  // namespace plcr

@@ -58,10 +58,25 @@ std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
                       const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
                       BvhWriteSummary* summary = nullptr);
 
-// FormatBvh, written atomically (util/file.h WriteFileAtomically: temporary
-// name, then rename). Throws OutputError naming the path when it cannot be
-// written.
+// FormatBvh, written atomically (util/file.h AtomicFileWriter: temporary
+// name, then rename) as it is made, without the whole text in memory. Throws
+// OutputError naming the path when it cannot be written.
 void WriteBvh(const std::string& path, const std::vector<JointPositions>& joints_per_frame,
+              const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
+              BvhWriteSummary* summary = nullptr);
+
+// One frame of a track given sparsely: its index from the track's first frame.
+struct BvhFrame {
+  int index = 0;
+  JointPositions joints;
+};
+
+// WriteBvh of num_frames frames of which only `frames` (indices increasing,
+// in [0, num_frames)) are given: the frames between are missing, written as a
+// non-finite frame is (the previous good frame, or the rest pose). The text
+// goes to the file as it is made: memory grows neither with num_frames nor with
+// the gaps. Throws std::invalid_argument for indices out of order or range.
+void WriteBvh(const std::string& path, const std::vector<BvhFrame>& frames, int num_frames,
               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
               BvhWriteSummary* summary = nullptr);
 

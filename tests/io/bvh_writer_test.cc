@@ -262,6 +262,31 @@ TEST(BvhWriter, NanFramesAreFilled) {
   EXPECT_LT((clip.joints_in_world[6].col(kWaist) - good[1].col(kWaist)).norm(), 1e-3);
 }
 
+// The sparse WriteBvh (the frames of a track with gaps, streamed to the file)
+// writes what FormatBvh writes for the dense frames with the gaps non-finite.
+TEST(BvhWriter, SparseFramesWriteWhatTheDenseOnesDo) {
+  const std::vector<JointPositions> good = SyntheticClip(7, 3);
+  const std::array<double, kNumBones> lengths = MeanBoneLengths(good);
+  const JointPositions nan = JointPositions::Constant(std::numeric_limits<double>::quiet_NaN());
+  const std::vector<BvhFrame> sparse = {{2, good[0]}, {3, nan}, {6, good[1]}, {7, good[2]}};
+  const int num_frames = 10;
+  std::vector<JointPositions> dense(num_frames, nan);
+  for (const BvhFrame& f : sparse) dense[f.index] = f.joints;
+  test::TempDir dir;
+  BvhWriteSummary written, formatted;
+  WriteBvh(dir / "sparse.bvh", sparse, num_frames, lengths, BvhWriteOptions{}, &written);
+  std::ifstream in(dir / "sparse.bvh", std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, FormatBvh(dense, lengths, BvhWriteOptions{}, &formatted));
+  EXPECT_EQ(written.frames, 10);
+  EXPECT_EQ(written.filled_frames, formatted.filled_frames);
+  EXPECT_EQ(written.rest_frames, 2);
+  EXPECT_THROW(WriteBvh(dir / "bad.bvh", {{3, good[0]}, {3, good[1]}}, 5, lengths, BvhWriteOptions{}),
+               std::invalid_argument);
+  EXPECT_THROW(WriteBvh(dir / "bad.bvh", {{5, good[0]}}, 5, lengths, BvhWriteOptions{}), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.bvh"));
+}
+
 TEST(BvhWriter, EmptyMotionReadsBack) {
   const BvhMotion motion = ParseBvh(FormatBvh({}, MeanBoneLengths(SyntheticClip(1, 2)), BvhWriteOptions{}), "empty.bvh");
   EXPECT_TRUE(motion.frames.empty());
