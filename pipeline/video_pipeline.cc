@@ -4,6 +4,7 @@
 #include "io/model_file.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/limits.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -12,16 +13,20 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <tuple>
 #include <unistd.h>
+#include <utility>
 
 namespace plcr {
 
@@ -65,6 +70,47 @@ struct TrackState {
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
 
 std::atomic<bool> g_stop_requested{false};
+
+// The q-quantile (linear between the nearest ranks) of v, reordering v.
+double Quantile(std::vector<double>* v, double q) {
+  const double rank = q * static_cast<double>(v->size() - 1);
+  const size_t below = static_cast<size_t>(std::floor(rank));
+  std::nth_element(v->begin(), v->begin() + below, v->end());
+  const double low = (*v)[below];
+  if (below + 1 >= v->size()) return low;
+  const double high = *std::min_element(v->begin() + below + 1, v->end());
+  return low + (rank - below) * (high - low);
+}
+
+// The largest of v that is at most q_hi + kCanvasFence * (q_hi - q_lo)
+// (util/limits.h): the extent of v without the values far beyond all the others.
+double RobustMax(std::vector<double> v) {
+  const double low = Quantile(&v, kCanvasQuantileLow), high = Quantile(&v, kCanvasQuantileHigh);
+  const double fence = high + kCanvasFence * (high - low);
+  double max = -std::numeric_limits<double>::infinity();
+  for (double x : v)
+    if (x <= fence) max = std::max(max, x);
+  return max;
+}
+
+// The blank canvas without a video: the robust extent of the observed
+// keypoints plus 40 px, at least 64x64 and at most kMaxCanvasWidth x
+// kMaxCanvasHeight; 640x480 when nothing is observed.
+std::pair<int, int> CanvasSize(const KeypointSequence& sequence) {
+  std::vector<double> xs, ys;
+  for (const KeypointFrame& f : sequence.frames)
+    for (const Detection& d : f.people)
+      for (int j = 0; j < kNumJoints; ++j)
+        if (d.observation.weights[j] > 0) {
+          xs.push_back(d.observation.keypoints_in_image(0, j));
+          ys.push_back(d.observation.keypoints_in_image(1, j));
+        }
+  if (xs.empty()) return {640, 480};
+  auto side = [](std::vector<double> v, int max_side) {
+    return std::min(max_side, static_cast<int>(std::ceil(std::max(64.0, RobustMax(std::move(v)) + 40))));
+  };
+  return {side(std::move(xs), kMaxCanvasWidth), side(std::move(ys), kMaxCanvasHeight)};
+}
 
 }  // namespace
 
@@ -133,11 +179,18 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     height = reader->info().height;
     if (options.fps <= 0 && reader->info().fps > 0) fps = reader->info().fps;
   } else {
-    const Eigen::AlignedBox2d& e = sequence.extent;
-    width = e.isEmpty() ? 640 : static_cast<int>(std::ceil(std::max(64.0, e.max().x() + 40)));
-    height = e.isEmpty() ? 480 : static_cast<int>(std::ceil(std::max(64.0, e.max().y() + 40)));
-    width = std::min(width, 7680);
-    height = std::min(height, 4320);
+    std::tie(width, height) = CanvasSize(sequence);
+  }
+  // Without a video every frame from the first keypoint frame to the last is
+  // visited (and drawn), and a track's BVH has every frame of its span.
+  if (!reader && !sequence.frames.empty()) {
+    const int first = sequence.frames.front().frame, last = sequence.frames.back().frame;
+    const int64_t span = int64_t{last} - first + 1;
+    if (span > kMaxFrameSpan)
+      throw InputError(options.keypoints,
+                       fmt::format("the keypoint frames {} to {} span {} frames, more than the {} a clip may span "
+                                   "without --video ({:.1f} h at {:g} fps): give the video, or split the keypoints",
+                                   first, last, span, kMaxFrameSpan, kMaxFrameSpan / fps / 3600, fps));
   }
   summary.width = width;
   summary.height = height;
@@ -175,7 +228,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                                                              : last_frame - first_frame + 1;
 
   std::map<int, TrackState> states;
-  std::map<int, std::vector<JointPositions>> bvh_frames;  // per track, from its first frame
+  // Per track, its frames (the index from its first frame): a gap costs nothing.
+  std::map<int, std::vector<BvhFrame>> bvh_frames;
   std::map<int, int> bvh_first;
   std::map<int, double> reprojection_sum;
   std::atomic<bool> stop{false};
@@ -219,6 +273,12 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
         return {};
       }
       job->frame = next_frame++;
+      // Without the overlay a frame without keypoints has nothing to do: on
+      // to the next keypoint frame (the writer counts the ones skipped).
+      if (!writer) {
+        const auto next = by_frame.upper_bound(job->frame);
+        next_frame = next == by_frame.end() ? last_frame + 1 : next->first;
+      }
     }
     job->ordinal = ordinal++;
     auto it = by_frame.find(job->frame);
@@ -295,8 +355,14 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   });
   tbb::flow::sequencer_node<JobPtr> sequencer(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
   std::string rows;
+  int last_written_frame = first_frame - 1;
   tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](JobPtr job) {
     if (writer) writer->Write(job->rendered);
+    if (!reader) {  // the frames without keypoints the source skipped
+      summary.frames += job->frame - last_written_frame - 1;
+      summary.frames_without_keypoints += job->frame - last_written_frame - 1;
+      last_written_frame = job->frame;
+    }
     ++summary.frames;
     if (reader) ++summary.video_frames;
     if (job->people.empty()) ++summary.frames_without_keypoints;
@@ -323,9 +389,10 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                               CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l], CsvNumber(r.reprojection_error));
       }
       auto [first, inserted] = bvh_first.try_emplace(r.track, job->frame);
-      std::vector<JointPositions>& frames = bvh_frames[r.track];
-      frames.resize(job->frame - first->second + 1, JointPositions::Constant(kNaN));
-      frames.back() = r.joints_in_view;
+      std::vector<BvhFrame>& frames = bvh_frames[r.track];
+      const int index = job->frame - first->second;
+      if (!frames.empty() && frames.back().index == index) frames.back().joints = r.joints_in_view;
+      else frames.push_back({index, r.joints_in_view});
     }
     csv << rows;
     if (progress) progress(summary.frames, total, run_timer.Seconds());
@@ -396,7 +463,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   for (const auto& [track, frames] : bvh_frames) {
     const std::string name = fmt::format("track_{}.bvh", track);
     try {
-      WriteBvh((out / name).string(), frames, model.model().skeleton.mean_bone_length(), bvh_options);
+      WriteBvh((out / name).string(), frames, frames.back().index + 1, model.model().skeleton.mean_bone_length(),
+               bvh_options);
       summary.outputs.push_back(name);
     } catch (const std::exception& e) {
       remember(e);
@@ -432,7 +500,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                 {"frames_without_keypoints", summary.frames_without_keypoints},
                 {"keypoint_frames_beyond_video", summary.keypoint_frames_beyond_video},
                 {"video_truncated", summary.video_truncated},
-                {"keypoints_outside_frame", !sequence.extent.isEmpty() && reader &&
+                {"keypoints_outside_frame", !sequence.extent.isEmpty() &&
                                                 (sequence.extent.max().x() > width * 1.05 ||
                                                  sequence.extent.max().y() > height * 1.05)},
                 {"width", width}, {"height", height},

@@ -24,7 +24,10 @@ namespace plcr {
 struct VideoOptions {
   std::string keypoints;           // OpenPose folder, COCO results JSON or long CSV
   KeypointFormat format = KeypointFormat::kAuto;
-  std::string video;               // "" = draw on a blank canvas sized to the keypoints
+  // "" = draw on a blank canvas sized to the keypoints (a robust extent, at
+  // most kMaxCanvasWidth x kMaxCanvasHeight; the keypoint frames then span at
+  // most kMaxFrameSpan: util/limits.h).
+  std::string video;
   std::string out_dir;
   std::string model;               // "" = the bundled model
   std::string method = "default";
