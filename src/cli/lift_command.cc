@@ -6,6 +6,7 @@
 #include "reconstruct/reconstruct.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/limits.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -94,7 +95,10 @@ int RunLift(const LiftArgs& args) {
 CommandRunner AddLiftCommand(CLI::App& app) {
   auto args = std::make_shared<LiftArgs>();
   app.add_option("--model", args->model_path, "model file or bundled model name (default, wide-research; default: default)");
-  app.add_option("--input,-i", args->input, "2D keypoints: CSV frame,track,joint,x,y,confidence")->required();
+  app.add_option("--input,-i", args->input,
+                 fmt::format("2D keypoints: CSV frame,track,joint,x,y,confidence (frames 0 to {}, at most {} MiB)",
+                             kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
+      ->required();
   app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status")
       ->required();
   app.add_option("--method", args->method, "reconstruction method (plcr, sparse, ramakrishna, ..., default); "

@@ -3,6 +3,7 @@
 #include "cli/exit_codes.h"
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
+#include "util/limits.h"
 
 #include <fmt/format.h>
 
@@ -85,10 +86,15 @@ int RunVideo(VideoArgs args) {
 CommandRunner AddVideoCommand(CLI::App& app) {
   auto args = std::make_shared<VideoArgs>();
   VideoOptions& o = args->options;
-  app.add_option("--keypoints,-k", o.keypoints, "2D keypoints: an OpenPose JSON folder, a COCO results JSON "
-                                                "(AlphaPose, MMPose) or the long CSV of plcr lift")
+  app.add_option("--keypoints,-k", o.keypoints,
+                 fmt::format("2D keypoints: an OpenPose JSON folder, a COCO results JSON (AlphaPose, MMPose) or the "
+                             "long CSV of plcr lift; frame numbers 0 to {}, each file at most {} MiB",
+                             kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
-  app.add_option("--video", o.video, "the video the keypoints belong to (else a blank canvas)");
+  app.add_option("--video", o.video,
+                 fmt::format("the video the keypoints belong to (else a blank canvas sized to the keypoints, outliers "
+                             "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
+                             kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
   app.add_option("--out,-o", o.out_dir, "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json)")
       ->required();
   app.add_option("--model", o.model, "model file or bundled model name (default, wide-research; default: default)");
