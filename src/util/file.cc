@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace plcr {
@@ -100,6 +102,66 @@ void AtomicFileWriter::Commit() {
   file_ = nullptr;
   if (!flushed || !closed) Fail("write failed: ", saved_errno ? saved_errno : errno);
   if (std::rename(temporary_.c_str(), path_.c_str()) != 0) Fail("cannot rename into place: ", errno);
+}
+
+std::string PartPath(const std::string& path) { return path + ".part-" + std::to_string(::getpid()); }
+
+bool IsTemporaryOf(const std::string& file_name, const std::string& output_name) {
+  if (file_name.size() <= output_name.size() || file_name.compare(0, output_name.size(), output_name) != 0) return false;
+  const std::string rest = file_name.substr(output_name.size());
+  if (rest == ".part") return true;
+  for (const std::string prefix : {".part-", ".tmp-"})
+    if (rest.size() > prefix.size() && rest.compare(0, prefix.size(), prefix) == 0 &&
+        rest.find_first_not_of("0123456789", prefix.size()) == std::string::npos)
+      return true;
+  return false;
+}
+
+void CheckOutputFile(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.empty()) throw OutputError(path, "an empty file name");
+  if (fs::is_directory(path, ec)) throw OutputError(path, "is a directory, expected a file name");
+  const fs::path dir = fs::absolute(path, ec).parent_path();
+  if (!fs::is_directory(dir, ec)) throw OutputError(path, "its folder does not exist");
+  if (::access(dir.c_str(), W_OK) != 0) throw OutputError(path, "its folder is not writable");
+}
+
+bool SamePath(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec_a, ec_b;
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, ec_a), ec_a);
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b, ec_b), ec_b);
+  if (ec_a || ec_b) return fs::absolute(a).lexically_normal() == fs::absolute(b).lexically_normal();
+  return ca == cb;
+}
+
+FolderLock::FolderLock(const std::string& dir) {
+  const std::string path = (std::filesystem::path(dir) / ".plcr.lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw OutputError(dir, std::string("cannot create the lock file .plcr.lock: ") + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int error_number = errno;
+    char buffer[32] = {};
+    const ssize_t n = ::pread(fd_, buffer, sizeof buffer - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (error_number != EWOULDBLOCK)
+      throw OutputError(dir, std::string("cannot lock the output folder: ") + std::strerror(error_number));
+    const std::string pid = n > 0 ? std::string(buffer, static_cast<size_t>(n)).substr(0, std::string(buffer).find('\n')) : "";
+    throw OutputError(dir, fmt::format("the output folder is in use by another plcr run{}; wait for it to end or "
+                                       "give another --out",
+                                       pid.empty() ? std::string() : " (pid " + pid + ")"));
+  }
+  // The pid of the holder, for the message of a run that finds it locked.
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    // The lock holds without the pid; a full disk shows up at the outputs.
+  }
+}
+
+FolderLock::~FolderLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock
 }
 
 }  // namespace plcr

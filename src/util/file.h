@@ -37,4 +37,37 @@ class AtomicFileWriter {
   std::FILE* file_ = nullptr;
 };
 
+// The temporary name of an output while it is written: path + ".part-<pid>"
+// (unique per process, so two runs never write the same temporary file).
+std::string PartPath(const std::string& path);
+// True when file_name is the temporary of output_name as plcr writes it
+// (output_name + ".part", ".part-<pid>" or ".tmp-<pid>"): left behind only by
+// a run that was killed.
+bool IsTemporaryOf(const std::string& file_name, const std::string& output_name);
+
+// Throws OutputError naming path unless a file can be written there: path is
+// not a directory, its folder exists and is writable. For checking an output
+// before the work that makes it.
+void CheckOutputFile(const std::string& path);
+
+// True when a and b are the same path once ".", ".." and symbolic links are
+// resolved (the parts that do not exist yet compared as written).
+bool SamePath(const std::string& a, const std::string& b);
+
+// Holds an exclusive lock on an output folder while it lives: flock on
+// DIR/.plcr.lock (created when missing and left in place; it holds the pid of
+// the run that has the lock). Another process asking for the same folder gets
+// an OutputError at once naming the folder and, when known, the pid of the
+// run holding it; the lock goes with the process, even when it is killed.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::string& dir);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace plcr
