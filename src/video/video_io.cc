@@ -3,6 +3,7 @@
 #include "video/video_io.h"
 
 #include "util/error.h"
+#include "util/file.h"
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -364,7 +365,7 @@ struct VideoWriter::Impl {
     if (failed) {
       FreeAll();
       RemovePart();
-      return;
+      throw OutputError(path, "not written: writing it failed before (its temporary file is removed)");
     }
     try {
       int r = avcodec_send_frame(encoder, nullptr);
@@ -420,7 +421,7 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   std::unique_ptr<VideoWriter> writer(new VideoWriter());
   Impl& m = *writer->impl_;
   m.path = path;
-  m.part_path = path + ".part";
+  m.part_path = PartPath(path);
   m.input_width = width;
   m.input_height = height;
   m.width = width + (width % 2);
@@ -538,6 +539,13 @@ void VideoWriter::Write(const Image& frame) {
 }
 
 void VideoWriter::Close() { impl_->Finish(); }
+
+void VideoWriter::Discard() {
+  if (impl_->closed) return;
+  impl_->closed = true;
+  impl_->FreeAll();
+  impl_->RemovePart();
+}
 int64_t VideoWriter::frames_written() const { return impl_->frames_written; }
 int VideoWriter::width() const { return impl_->width; }
 int VideoWriter::height() const { return impl_->height; }

@@ -73,8 +73,8 @@ class VideoWriter {
   // pts, dts and duration. yuv420p needs an even size: an odd width or height
   // is padded by one column/row that repeats the last one; Write still takes
   // frames of the size given here (input_width() x input_height()), and the
-  // file has width() x height(). Writes to path + ".part" and renames it to
-  // path in Close(). Throws OutputError naming the path (unwritable folder,
+  // file has width() x height(). Writes to path + ".part-<pid>" (PartPath) and
+  // renames it to path in Close(). Throws OutputError naming the path (unwritable folder,
   // invalid fps or size, encoder unavailable), OptionError for bad options.
   static std::unique_ptr<VideoWriter> Open(const std::string& path, int width, int height, double fps,
                                            const EncoderOptions& options = EncoderOptions());
@@ -89,8 +89,13 @@ class VideoWriter {
   // Calling Write after Close is a bug too (std::logic_error).
   void Write(const Image& frame);
   // Flush the encoder, write the trailer (moves moov to the front), rename
-  // .part to the final path. Idempotent. Throws OutputError naming the path.
+  // .part to the final path. Idempotent. Throws OutputError naming the path,
+  // also when a Write failed before (the .part is then removed, no file made).
   void Close();
+  // Ends without a file: the .part is removed (e.g. no frames were written:
+  // an MP4 without a video stream does not play). Idempotent; Close after it
+  // does nothing.
+  void Discard();
   int64_t frames_written() const;
 
   // Size of the encoded video (even; the input size rounded up).

@@ -5,6 +5,7 @@
 #include "video/video_io.h"
 
 #include "util/error.h"
+#include "util/file.h"
 #include "util/timer.h"
 
 #include <gtest/gtest.h>
@@ -133,7 +134,7 @@ TEST(VideoIo, RoundTrip25fps) {
   const std::string path = dir / "pattern.mp4";
   WritePatternVideo(path, 320, 240, 25.0, 50);
   EXPECT_TRUE(fs::exists(path));
-  EXPECT_FALSE(fs::exists(path + ".part"));
+  EXPECT_FALSE(fs::exists(PartPath(path)));
 
   const std::vector<std::string> boxes = TopLevelBoxes(path);
   const int moov = IndexOf(boxes, "moov"), mdat = IndexOf(boxes, "mdat");
@@ -279,11 +280,11 @@ TEST(VideoIo, DestructorFinishesTheFileAndCloseIsIdempotent) {
   {
     auto writer = VideoWriter::Open(path, 96, 64, 25.0);
     for (int t = 0; t < 12; ++t) writer->Write(Pattern(96, 64, t));
-    EXPECT_TRUE(fs::exists(path + ".part"));
+    EXPECT_TRUE(fs::exists(PartPath(path)));
     EXPECT_FALSE(fs::exists(path)) << "the final name appears only when the file is complete";
   }
   EXPECT_TRUE(fs::exists(path));
-  EXPECT_FALSE(fs::exists(path + ".part"));
+  EXPECT_FALSE(fs::exists(PartPath(path)));
   auto reader = VideoReader::Open(path);
   Image frame;
   while (reader->Read(&frame)) {
@@ -308,7 +309,7 @@ TEST(VideoIo, EncoderOptionsCheck) {
   EXPECT_NE(why.find("hyperfast"), std::string::npos) << why;
   test::TempDir dir;
   EXPECT_THROW(VideoWriter::Open(dir / "x.mp4", 64, 48, 25.0, EncoderOptions{-1, "veryfast"}), OptionError);
-  EXPECT_FALSE(fs::exists(dir / "x.mp4.part"));
+  EXPECT_FALSE(fs::exists(PartPath(dir / "x.mp4")));
 }
 
 TEST(VideoIo, WriterRejectsBadSizeAndRate) {
