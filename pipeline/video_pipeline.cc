@@ -19,7 +19,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -112,6 +111,88 @@ std::pair<int, int> CanvasSize(const KeypointSequence& sequence) {
   return {side(std::move(xs), kMaxCanvasWidth), side(std::move(ys), kMaxCanvasHeight)};
 }
 
+// What plcr video writes into --out: overlay.mp4, trajectories.csv,
+// summary.json and track_<id>.bvh.
+bool IsVideoOutputName(const std::string& name) {
+  if (name == "overlay.mp4" || name == "trajectories.csv" || name == "summary.json") return true;
+  const std::string prefix = "track_", suffix = ".bvh";
+  if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  const size_t digits = id[0] == '-' ? 1 : 0;
+  return id.size() > digits && id.find_first_not_of("0123456789", digits) == std::string::npos;
+}
+
+// An output, or the temporary file of one (output.part, .part-<pid>, .tmp-<pid>).
+bool IsVideoOutputOrTemporary(const std::string& name) {
+  if (IsVideoOutputName(name)) return true;
+  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh"}) {
+    const size_t at = name.find(ending + ".");
+    if (at != std::string::npos) {
+      const std::string output = name.substr(0, at + ending.size());
+      if (IsVideoOutputName(output) && IsTemporaryOf(name, output)) return true;
+    }
+  }
+  return false;
+}
+
+// Refuses an input that is (or, through "." or a symbolic link, resolves to)
+// one of the outputs in --out: it would be overwritten or removed.
+void CheckInputsAreNotOutputs(const VideoOptions& options) {
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(options.out_dir), ec);
+  if (ec) return;
+  for (const auto& [option, path] : {std::pair<std::string, std::string>{"--keypoints", options.keypoints},
+                                     {"--video", options.video}}) {
+    if (path.empty()) continue;
+    const fs::path input = fs::weakly_canonical(fs::absolute(path), ec);
+    if (ec || input.parent_path() != out || !IsVideoOutputOrTemporary(input.filename().string())) continue;
+    throw OptionError(option, fmt::format("{} is {}, an output plcr video writes into --out {}: it would be "
+                                          "overwritten; write into another folder or move the input",
+                                          path, input.string(), options.out_dir));
+  }
+}
+
+// The outputs of an earlier run in the folder (and the temporaries of a run
+// that was killed): removed, so that the folder holds this run's outputs
+// only. Nothing else is touched.
+void RemoveEarlierOutputs(const fs::path& out) {
+  std::error_code ec;
+  std::vector<fs::path> earlier;
+  for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec)) {
+    const fs::file_status status = it->symlink_status(ec);
+    if (ec || fs::is_directory(status)) continue;
+    if (IsVideoOutputOrTemporary(it->path().filename().string())) earlier.push_back(it->path());
+  }
+  if (ec) throw OutputError(out.string(), "cannot list the output folder: " + ec.message());
+  for (const fs::path& p : earlier)
+    if (!fs::remove(p, ec) && ec)
+      throw OutputError(p.string(), "cannot remove this output of an earlier run: " + ec.message());
+}
+
+// The first error (it stopped the run) with the others appended, as the same
+// kind of error (so the exit code is the first's).
+[[noreturn]] void ThrowFailures(const std::vector<std::exception_ptr>& errors, const std::vector<std::string>& messages) {
+  PLCR_CHECK(!errors.empty());
+  if (errors.size() == 1) std::rethrow_exception(errors[0]);
+  std::string also;
+  for (size_t i = 1; i < messages.size(); ++i) also += "; also " + messages[i];
+  auto rest = [](const InputError& e) {
+    const std::string what = e.what();
+    return e.where().empty() ? what : what.substr(std::min(what.size(), e.where().size() + 2));
+  };
+  try {
+    std::rethrow_exception(errors[0]);
+  } catch (const OutputError& e) {
+    throw OutputError(e.where(), rest(e) + also);
+  } catch (const OptionError& e) {
+    throw OptionError(e.where(), rest(e) + also);
+  } catch (const InputError& e) {
+    throw InputError(e.where(), rest(e) + also);
+  }
+}
+
 }  // namespace
 
 void RequestVideoStop() { g_stop_requested.store(true); }
@@ -136,7 +217,9 @@ bool VideoOptions::Check(std::string* error) const {
   };
   if (keypoints.empty()) return fail("--keypoints is required");
   if (out_dir.empty()) return fail("--out is required");
-  if (!(fps >= 0) || fps > 1000) return fail(fmt::format("--fps must be in [0, 1000], got {}", fps));
+  // A BVH frame lasts at most an hour (BvhWriteOptions), the video encoder takes up to 1000 fps.
+  if (!(fps == 0 || (fps >= 1.0 / 3600 && fps <= 1000)))
+    return fail(fmt::format("--fps must be 0 (the video's rate, or 25) or in [1/3600, 1000], got {}", fps));
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
   if (threads < 0) return fail("--threads must be >= 0");
   ReconstructOptions r;
@@ -152,6 +235,12 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   if (!options.Check(&why)) throw OptionError("video", why);
   Timer total_timer;
   VideoSummary summary;
+  // Before any work: no input is an output, and no other run writes into the
+  // folder (a folder that does not exist yet is locked once it is made).
+  CheckInputsAreNotOutputs(options);
+  std::unique_ptr<FolderLock> lock;
+  std::error_code ec;
+  if (fs::is_directory(options.out_dir, ec)) lock = std::make_unique<FolderLock>(options.out_dir);
 
   // Inputs first: every problem with them is reported before anything is written.
   const std::string model_path = ResolveModelPath(options.model);
@@ -192,26 +281,32 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                                    "without --video ({:.1f} h at {:g} fps): give the video, or split the keypoints",
                                    first, last, span, kMaxFrameSpan, kMaxFrameSpan / fps / 3600, fps));
   }
+  BvhWriteOptions bvh_options;
+  bvh_options.frame_time = 1.0 / fps;
+  if (!bvh_options.Check(&why))
+    throw InputError(options.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give --fps", fps));
   summary.width = width;
   summary.height = height;
   summary.fps = fps;
   const Eigen::Vector2d centre(width / 2.0, height / 2.0);
 
-  // Outputs: the folder, temporary names, renamed at the end.
-  std::error_code ec;
+  // Outputs: the folder (locked, the outputs of an earlier run removed),
+  // temporary names unique to this process, renamed at the end.
   fs::create_directories(options.out_dir, ec);
   if (!fs::is_directory(options.out_dir)) throw OutputError(options.out_dir, "cannot create the output folder");
   if (::access(options.out_dir.c_str(), W_OK) != 0) throw OutputError(options.out_dir, "the output folder is not writable");
+  if (!lock) lock = std::make_unique<FolderLock>(options.out_dir);
   const fs::path out(options.out_dir);
+  RemoveEarlierOutputs(out);
   const std::string csv_path = (out / "trajectories.csv").string();
-  std::ofstream csv(csv_path + ".part", std::ios::binary);
-  if (!csv) throw OutputError(csv_path, "cannot write");
-  csv << (options.csv_wide ? [] {
+  auto csv = std::make_unique<AtomicFileWriter>(csv_path);
+  csv->Write(options.csv_wide ? [] {
     std::string h = "frame,time_s,track,status,reprojection_error";
     for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_confidence", JointName(l));
     return h + "\n";
   }()
                            : std::string("frame,time_s,track,joint,x,y,z,confidence,reprojection_error\n"));
+  bool overlay_failed = false, csv_failed = false;  // a write to it failed: it is not claimed
   std::unique_ptr<VideoWriter> writer;
   OverlayRenderer renderer(width, height, options.overlay);
   if (options.write_video)
@@ -357,7 +452,14 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   std::string rows;
   int last_written_frame = first_frame - 1;
   tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](JobPtr job) {
-    if (writer) writer->Write(job->rendered);
+    if (writer) {
+      try {
+        writer->Write(job->rendered);
+      } catch (...) {
+        overlay_failed = true;
+        throw;
+      }
+    }
     if (!reader) {  // the frames without keypoints the source skipped
       summary.frames += job->frame - last_written_frame - 1;
       summary.frames_without_keypoints += job->frame - last_written_frame - 1;
@@ -394,7 +496,12 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
       if (!frames.empty() && frames.back().index == index) frames.back().joints = r.joints_in_view;
       else frames.push_back({index, r.joints_in_view});
     }
-    csv << rows;
+    try {
+      csv->Write(rows);
+    } catch (...) {
+      csv_failed = true;
+      throw;
+    }
     if (progress) progress(summary.frames, total, run_timer.Seconds());
     {
       std::lock_guard<std::mutex> lock(pool_mutex);
@@ -419,47 +526,53 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   // A failure in any stage (a corrupt video frame, a full disk) cancels the
   // graph; the outputs are still closed up to the last frame written and
   // summary.json says "failed" with the reason, then the error goes on up.
-  std::exception_ptr failure;
-  std::string failure_message;
+  // Every error is kept (the first stopped the run), one per output.
+  std::vector<std::exception_ptr> failures;
+  std::vector<std::string> failure_messages;
+  auto remember = [&](const std::exception& e) {
+    failures.push_back(std::current_exception());
+    failure_messages.push_back(e.what());
+  };
   try {
     source.activate();
     g.wait_for_all();
   } catch (const std::exception& e) {
-    failure = std::current_exception();
-    failure_message = e.what();
+    remember(e);
   }
-  auto remember = [&](const std::exception& e) {
-    if (!failure) {
-      failure = std::current_exception();
-      failure_message = e.what();
-    }
-  };
 
-  // Close everything; rename into place.
+  // Close everything; rename into place. A failed output's temporary file is
+  // removed first (on a full disk that makes room for the others).
   if (writer) {
     try {
-      writer->Close();
-      summary.outputs.push_back("overlay.mp4");
+      if (writer->frames_written() == 0) {
+        // No frame: an MP4 without a video stream does not play.
+        writer->Discard();
+        summary.notes.push_back("no frames, so no overlay.mp4");
+      } else {
+        writer->Close();
+        summary.outputs.push_back("overlay.mp4");
+      }
+    } catch (const std::exception& e) {
+      if (!overlay_failed) remember(e);  // else its Write error is already kept
+    }
+  }
+  if (csv_failed) {
+    csv.reset();  // removes the temporary file (AtomicFileWriter already did)
+  } else {
+    try {
+      csv->Commit();
+      summary.outputs.push_back("trajectories.csv");
     } catch (const std::exception& e) {
       remember(e);
     }
+    csv.reset();
   }
-  try {
-    csv.close();
-    if (!csv) throw OutputError(csv_path, "write failed (disk full?)");
-    fs::rename(csv_path + ".part", csv_path, ec);
-    if (ec) throw OutputError(csv_path, "cannot rename into place: " + ec.message());
-    summary.outputs.push_back("trajectories.csv");
-  } catch (const std::exception& e) {
-    remember(e);
-  }
-  if (reader && !failure) {
+  const bool failed = !failures.empty();
+  if (reader && !failed) {
     summary.video_truncated = reader->truncated();
     for (const KeypointFrame& f : sequence.frames)
       if (f.frame >= summary.video_frames) ++summary.keypoint_frames_beyond_video;
   }
-  BvhWriteOptions bvh_options;
-  bvh_options.frame_time = 1.0 / fps;
   for (const auto& [track, frames] : bvh_frames) {
     const std::string name = fmt::format("track_{}.bvh", track);
     try {
@@ -477,8 +590,13 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   summary.total_seconds = total_timer.Seconds();
 
   nlohmann::json j;
-  j["status"] = failure ? "failed" : summary.interrupted ? "interrupted" : "complete";
-  if (failure) j["error"] = failure_message;
+  j["status"] = failed ? "failed" : summary.interrupted ? "interrupted" : "complete";
+  if (failed) {
+    std::string error = failure_messages[0];
+    for (size_t i = 1; i < failure_messages.size(); ++i) error += "; also " + failure_messages[i];
+    j["error"] = error;
+  }
+  if (!summary.notes.empty()) j["notes"] = summary.notes;
   j["model"] = {{"path", model_path}, {"id", summary.model_id}};
   j["options"] = {{"keypoints", options.keypoints},
                   {"format", std::string(KeypointFormatName(sequence.format))},
@@ -524,7 +642,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   } catch (const std::exception& e) {
     remember(e);
   }
-  if (failure) std::rethrow_exception(failure);
+  if (!failures.empty()) ThrowFailures(failures, failure_messages);
   return summary;
 }
 

@@ -73,7 +73,8 @@ struct VideoSummary {
   double read_seconds = 0, total_seconds = 0;
   double reconstruct_seconds = 0;  // summed over frames (all tracks)
   std::string model_id;
-  std::vector<std::string> outputs;
+  std::vector<std::string> outputs;  // the files written (and only those), in --out
+  std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")
 };
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;
@@ -86,6 +87,11 @@ bool VideoStopRequested();
 
 // Runs the whole job; throws InputError/OutputError for bad inputs and
 // outputs (nothing complete-looking is left behind), records failed frames.
+// Before any work: refuses an input that is one of the outputs (OptionError)
+// and locks --out (FolderLock: another run on it fails at once); then removes
+// the outputs of an earlier run from --out (overlay.mp4, trajectories.csv,
+// summary.json, track_<id>.bvh and leftover temporaries), nothing else. When
+// outputs fail, every one is named in the error and in summary.json.
 VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress = nullptr);
 
 // The view frame of the outputs: x right, y up, z towards the camera, cm, the

@@ -76,6 +76,7 @@ int RunVideo(VideoArgs args) {
   }
   if (bvh == 1) std::printf(" track_%d.bvh", s.tracks.begin()->first);
   else if (bvh > 1) std::printf(" and %d track_<id>.bvh", bvh);
+  for (const std::string& note : s.notes) std::printf(" (%s)", note.c_str());
   std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
   std::fflush(stdout);
   return s.interrupted ? kExitInterrupted : kExitOk;
@@ -95,7 +96,11 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  fmt::format("the video the keypoints belong to (else a blank canvas sized to the keypoints, outliers "
                              "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
                              kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
-  app.add_option("--out,-o", o.out_dir, "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json)")
+  app.add_option("--out,-o", o.out_dir,
+                 "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json), locked while the run "
+                 "lasts (.plcr.lock: a second run on it fails at once); reused, the files of those names (and "
+                 "leftover temporaries) are removed at the start, other files are kept; an input there under an "
+                 "output's name is refused")
       ->required();
   app.add_option("--model", o.model, "model file or bundled model name (default, wide-research; default: default)");
   app.add_option("--format", args->format, "keypoint format: auto, openpose, coco, csv")->capture_default_str();
@@ -110,7 +115,8 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
-  app.add_option("--fps", o.fps, "frame rate without a video (0 = 25)")->capture_default_str();
+  app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one)")
+      ->capture_default_str();
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
   app.add_option("--panel", o.overlay.panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();

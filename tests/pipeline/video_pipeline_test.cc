@@ -3,6 +3,7 @@
 #include "io/bvh.h"
 #include "pipeline/one_euro.h"
 #include "pipeline/video_pipeline.h"
+#include "util/file.h"
 #include "video/video_io.h"
 #include "../common/test_util.h"
 
@@ -64,7 +65,7 @@ TEST_F(VideoPipelineTest, OverlayDecodesWithTheRightFramesSizeAndRate) {
   int frames = 0;
   while (reader->Read(&frame)) ++frames;
   EXPECT_EQ(frames, 40);
-  EXPECT_FALSE(fs::exists(*dir_ / "out/overlay.mp4.part"));
+  EXPECT_FALSE(fs::exists(PartPath(*dir_ / "out/overlay.mp4")));
 }
 
 TEST_F(VideoPipelineTest, CsvHasARowPerFrameTrackAndJoint) {
@@ -171,8 +172,9 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
             static_cast<char*>(nullptr));
     std::_Exit(127);
   }
-  // Wait until it is writing (the CSV's .part exists), then interrupt.
-  for (int i = 0; i < 500 && !fs::exists(dir / "out/trajectories.csv.part"); ++i) ::usleep(20000);
+  // Wait until it is writing (the CSV's temporary file exists), then interrupt.
+  const fs::path csv_temporary = dir / ("out/trajectories.csv.tmp-" + std::to_string(pid));
+  for (int i = 0; i < 500 && !fs::exists(csv_temporary); ++i) ::usleep(20000);
   ::usleep(300000);
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int status = 0;
