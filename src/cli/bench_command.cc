@@ -37,7 +37,26 @@ struct BenchArgs {
   std::string method = "default";
   double noise_px = 2.0;
   int max_frames = 300;  // per trial, sequence mode
+  bool Check(std::string* error) const;
 };
+
+bool BenchArgs::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (mode != "reconstruct" && mode != "sequence")
+    return fail("--mode: expected reconstruct or sequence, got '" + mode + "'");
+  if (poses < 1) return fail("--poses must be >= 1");
+  if (repeats < 1) return fail("--repeats must be >= 1");
+  ReconstructOptions options;
+  for (const std::string& m : methods)
+    if (!ReconstructOptionsForMethod(m, &options)) return fail("--methods: unknown method '" + m + "'");
+  if (!ReconstructOptionsForMethod(method, &options)) return fail("--method: unknown method '" + method + "'");
+  if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
+  if (max_frames < 3) return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
+  return true;
+}
 
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -149,8 +168,9 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
 
 int RunBench(const BenchArgs& args) {
   namespace fs = std::filesystem;
-  if (args.poses < 1) throw OptionError("--poses", "must be >= 1");
-  if (args.repeats < 1) throw OptionError("--repeats", "must be >= 1");
+  // Every option before the model and the data are read.
+  std::string why;
+  if (!args.Check(&why)) throw OptionError("bench", why);
   std::vector<ReconstructOptions> options(args.methods.size());
   for (size_t m = 0; m < args.methods.size(); ++m)
     if (!ReconstructOptionsForMethod(args.methods[m], &options[m]))

@@ -31,12 +31,11 @@ namespace {
 int RunEval(const EvalCommandArgs& args) {
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("eval", why);
-  for (const std::string& path : {args.json_path, args.markdown_path}) {
-    if (path.empty()) continue;
-    const auto dir = std::filesystem::absolute(path).parent_path();
-    if (!std::filesystem::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0)
-      throw OutputError(path, "its folder does not exist or is not writable");
-  }
+  for (const std::string& path : {args.json_path, args.markdown_path})
+    if (!path.empty()) CheckOutputFile(path);
+  if (!args.json_path.empty() && !args.markdown_path.empty() && SamePath(args.json_path, args.markdown_path))
+    throw OptionError("--markdown", fmt::format("{} is also the --json file: one would overwrite the other",
+                                                args.markdown_path));
   EvalProgress progress;
   if (!args.quiet) progress = [](const std::string& line) { std::fprintf(stderr, "eval: %s\n", line.c_str()); };
   const EvalOptions& o = args.options;

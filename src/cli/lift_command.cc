@@ -39,6 +39,12 @@ int RunLift(const LiftArgs& args) {
   if (!ReconstructOptionsForMethod(args.method, &options))
     throw OptionError("--method", fmt::format("unknown method '{}' (known: {})", args.method, fmt::join(KnownMethodNames(), ", ")));
   if (!(args.min_confidence >= 0)) throw OptionError("--min-confidence", "must be >= 0");
+  if (args.threads < 0) throw OptionError("--threads", "must be >= 0 (0 = all cores)");
+  // Before the work: the output can be written and is not the input.
+  if (SamePath(args.input, args.output))
+    throw OptionError("--output", fmt::format("{} is the --input {}: it would be overwritten; write to another file",
+                                              args.output, args.input));
+  CheckOutputFile(args.output);
   const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
   std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input);

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -36,7 +37,40 @@ struct SynthArgs {
   double drop = 0.03;
   uint64_t seed = 1;
   int crf = 23;
+  bool Check(std::string* error) const;
 };
+
+bool SynthArgs::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (frames < 1 || frames > 1000000) return fail(fmt::format("--frames must be in [1, 1000000], got {}", frames));
+  if (stride < 1) return fail(fmt::format("--stride must be >= 1, got {}", stride));
+  if (start < 0) return fail(fmt::format("--start must be >= 0, got {}", start));
+  // The encoder takes 1 to 16384 pixels a side; yuv420p wants them even.
+  for (const auto& [name, value] : {std::pair<const char*, int>{"--width", width}, {"--height", height}})
+    if (value < 16 || value > 16384 || (value & 1))
+      return fail(fmt::format("{} must be even and in [16, 16384], got {}", name, value));
+  if (!std::isfinite(azimuth) || !std::isfinite(elevation) || std::abs(elevation) >= 90)
+    return fail(fmt::format("--azimuth must be finite and --elevation in (-90, 90), got {} and {}", azimuth, elevation));
+  if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
+  if (!(drop >= 0 && drop <= 1)) return fail(fmt::format("--drop must be in [0, 1], got {}", drop));
+  std::string why;
+  if (!EncoderOptions{crf, "medium"}.Check(&why)) return fail("--crf: " + why);
+  return true;
+}
+
+// What plcr synth writes into --out.
+const char* const kSynthFiles[] = {"video.mp4", "truth_3d.csv", "camera.json"};
+
+// Keypoint files of an earlier plcr synth run (synth_<12 digits>_keypoints.json).
+bool IsSynthKeypointFile(const std::string& name) {
+  const std::string prefix = "synth_", suffix = "_keypoints.json";
+  return name.size() == prefix.size() + 12 + suffix.size() && name.rfind(prefix, 0) == 0 &&
+         name.compare(prefix.size() + 12, suffix.size(), suffix) == 0 &&
+         name.find_first_not_of("0123456789", prefix.size()) == prefix.size() + 12;
+}
 
 // BODY_25 keypoints of a pose (world, cm): the 18 joints plus eyes, ears and
 // nose placed on the head; feet are left missing.
@@ -73,8 +107,25 @@ std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, std::array<bool,
 
 int RunSynth(const SynthArgs& a) {
   namespace fs = std::filesystem;
-  if (a.frames < 1 || a.stride < 1 || a.start < 0) throw OptionError("--frames/--stride/--start", "must be positive");
-  if (a.width < 16 || a.height < 16 || (a.width & 1) || (a.height & 1)) throw OptionError("--width/--height", "must be even and >= 16");
+  std::string why;
+  if (!a.Check(&why)) throw OptionError("synth", why);
+  const fs::path out(a.out), openpose = out / "openpose";
+  for (const char* name : kSynthFiles)
+    if (SamePath(a.bvh, (out / name).string()))
+      throw OptionError("--bvh", fmt::format("{} is {}, an output plcr synth writes into --out {}: write into another folder",
+                                             a.bvh, (out / name).string(), a.out));
+  // A reused folder: its openpose/ is replaced as a whole, so it may hold only
+  // the keypoint files of an earlier run (else two clips would mix).
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(openpose, ec))) {
+    if (!fs::is_directory(fs::symlink_status(openpose, ec)))
+      throw OutputError(openpose.string(), "exists and is not a folder; give another --out");
+    for (const auto& e : fs::directory_iterator(openpose, ec))
+      if (!IsSynthKeypointFile(e.path().filename().string()))
+        throw OutputError(openpose.string(), fmt::format("holds {}, which plcr synth did not write; give another --out "
+                                                         "or empty the folder",
+                                                         e.path().filename().string()));
+  }
   const MotionClip clip = LoadMotionClip(a.bvh);
   std::vector<JointPositions> poses;
   for (int f = a.start; f < static_cast<int>(clip.joints_in_world.size()) && static_cast<int>(poses.size()) < a.frames; f += a.stride)
@@ -101,8 +152,28 @@ int RunSynth(const SynthArgs& a) {
   camera.scale = std::min(camera.scale, 0.8 * a.width / std::max(box.sizes().x(), 1e-9));
   camera.translation = Eigen::Vector2d(a.width / 2.0, a.height / 2.0) - camera.scale * box.center();
 
-  fs::create_directories(fs::path(a.out) / "openpose");
-  auto writer = VideoWriter::Open((fs::path(a.out) / "video.mp4").string(), a.width, a.height, fps, EncoderOptions{a.crf, "medium"});
+  // Everything goes to temporary names (openpose.part-<pid>/, video.mp4's
+  // .part) and into place at the end; a failure removes what this run made.
+  fs::create_directories(out, ec);
+  if (!fs::is_directory(out)) throw OutputError(a.out, "cannot create the output folder");
+  const FolderLock lock(a.out);
+  const fs::path openpose_part = PartPath(openpose.string());
+  fs::remove_all(openpose_part, ec);
+  auto writer = VideoWriter::Open((out / "video.mp4").string(), a.width, a.height, fps, EncoderOptions{a.crf, "medium"});
+  std::vector<std::string> committed;  // this run's files already in place
+  struct Rollback {
+    std::function<void()> undo;
+    ~Rollback() {
+      if (undo) undo();
+    }
+  } rollback{[&] {
+    writer->Discard();
+    std::error_code ignored;
+    fs::remove_all(openpose_part, ignored);
+    for (const std::string& path : committed) fs::remove(path, ignored);
+  }};
+  fs::create_directories(openpose_part, ec);
+  if (!fs::is_directory(openpose_part)) throw OutputError(openpose_part.string(), "cannot create this folder: " + ec.message());
   std::mt19937_64 rng(a.seed);
   std::normal_distribution<double> noise(0.0, a.noise_px);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -134,10 +205,10 @@ int RunSynth(const SynthArgs& a) {
     nlohmann::json person = {{"person_id", {-1}}, {"pose_keypoints_2d", flat}, {"face_keypoints_2d", nlohmann::json::array()},
                              {"hand_left_keypoints_2d", nlohmann::json::array()}, {"hand_right_keypoints_2d", nlohmann::json::array()}};
     nlohmann::json frame = {{"version", 1.3}, {"people", {person}}};
-    WriteFileAtomically((fs::path(a.out) / "openpose" / fmt::format("synth_{:012d}_keypoints.json", f)).string(), frame.dump() + "\n");
+    WriteFileAtomically((openpose_part / fmt::format("synth_{:012d}_keypoints.json", f)).string(), frame.dump() + "\n");
   }
-  writer->Close();
-  WriteFileAtomically((fs::path(a.out) / "truth_3d.csv").string(), truth);
+  WriteFileAtomically((out / "truth_3d.csv").string(), truth);
+  committed.push_back((out / "truth_3d.csv").string());
   nlohmann::json cam = {{"scale_px_per_cm", camera.scale},
                         {"rotation_camera_from_world", {{right.x(), right.y(), right.z()}, {down.x(), down.y(), down.z()}, {forward.x(), forward.y(), forward.z()}}},
                         {"translation_px", {camera.translation.x(), camera.translation.y()}},
@@ -148,7 +219,16 @@ int RunSynth(const SynthArgs& a) {
                                                 "--azimuth {} --elevation {} --noise {} --drop {} --seed {} --out {}",
                                                 fs::path(a.bvh).filename().string(), a.start, a.frames, a.stride, a.width, a.height,
                                                 a.azimuth, a.elevation, a.noise_px, a.drop, a.seed, a.out)}};
-  WriteFileAtomically((fs::path(a.out) / "camera.json").string(), cam.dump(2) + "\n");
+  WriteFileAtomically((out / "camera.json").string(), cam.dump(2) + "\n");
+  committed.push_back((out / "camera.json").string());
+  writer->Close();
+  committed.push_back((out / "video.mp4").string());
+  // The earlier run's keypoints (only those: checked above) make way for this run's.
+  fs::remove_all(openpose, ec);
+  if (ec) throw OutputError(openpose.string(), "cannot remove the keypoints of an earlier run: " + ec.message());
+  fs::rename(openpose_part, openpose, ec);
+  if (ec) throw OutputError(openpose.string(), "cannot rename " + openpose_part.string() + " to it: " + ec.message());
+  rollback.undo = nullptr;
   std::printf("synth: %zu frames at %.1f fps from %s -> %s (video.mp4, openpose/, truth_3d.csv, camera.json)\n", poses.size(), fps,
               a.bvh.c_str(), a.out.c_str());
   return kExitOk;

@@ -3,6 +3,7 @@
 #include "io/manifest.h"
 #include "io/model_file.h"
 #include "util/error.h"
+#include "util/file.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -102,10 +103,9 @@ int RunTrain(const TrainCommandArgs& args) {
   if (!args.options.Check(&why)) throw OptionError("train", why);
   if (!args.selection.Check(&why)) throw OptionError("train", why);
   const std::vector<DatasetSource> sources = DatasetSources(args.data, args.manifest);
-  // Fail on an unwritable output before the long work, not after.
-  const fs::path out_dir = fs::absolute(args.out).parent_path();
-  if (!fs::is_directory(out_dir)) throw OutputError(args.out, "its folder does not exist");
-  if (::access(out_dir.c_str(), W_OK) != 0) throw OutputError(args.out, "its folder is not writable");
+  // Fail on an unwritable output (a directory, a missing or read-only
+  // folder) before the long work, not after.
+  CheckOutputFile(args.out);
 
   const bool tty = !args.quiet && ::isatty(fileno(stderr));
   ProgressFn progress;
