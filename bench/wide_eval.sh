@@ -11,7 +11,7 @@ max="${MAX:-1000}"          # loso: per round (4 Human3.6M subjects: 4 x max pos
 cross=$((max * 4))          # cross: one round, as many test poses as the four loso rounds
 methods="${METHODS:-plcr_hybrid,sparse_hybrid}"
 # How the bundled models are trained (README "Bundled models"): each round's model here the same way.
-DEFAULT_TRAIN="--proportion-jitter 0.2"
+DEFAULT_TRAIN="--proportion-jitter 0.2 --max-depth 6 --max-bases 6"
 RESEARCH_TRAIN="--skeleton-per-rig true --pose-rate 10"
 CMU_MAIN="--data $D/cmu-bvh/bvh --role main"
 CMU_ALL="--data $D/cmu-bvh/bvh --data $D/cmu-bvh-wide/bvh"
