@@ -32,6 +32,11 @@ struct TrainCommandArgs {
   TrainOptions options;
   bool quiet = false;
 };
+// --pose-rate and --stride (io/dataset.h's DatasetSelection), for train, eval and bench alike.
+void AddPoseRateOptions(CLI::App& app, double* pose_rate, int* stride);
+// The body-proportion training options (--proportion-jitter, --skeleton-per-rig).
+void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options);
+
 // The datasets of --data (and --manifest with a single --data).
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest);
 // The license a model trained on these trials carries.

@@ -94,12 +94,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--test-categories", args->test_categories, "test set's categories (default: all)")->delimiter(',');
   app.add_option("--folds", o.folds, "loso: folds of the trials of a category with a single subject")
       ->capture_default_str();
-  app.add_option("--pose-rate", o.pose_rate, "poses per second of motion read from every file (30 = every 4th "
-                                             "frame of the 120 fps CMU main set)")
-      ->capture_default_str();
-  app.add_option("--stride", o.stride, "keep every N-th frame of every file instead of --pose-rate (0 = by the "
-                                       "pose rate)")
-      ->capture_default_str();
+  AddPoseRateOptions(app, &o.pose_rate, &o.stride);
   app.add_option("--seed", o.seed, "seed of the random cameras and the noise")->capture_default_str();
   app.add_option("--methods", o.methods, "methods, comma separated (default: plcr_lambda_<v> per --lambdas, sparse, "
                                          "ramakrishna, ramakrishna_2cam, sparse_prior, sparse_multi, plcr_prior, plcr_multi, sparse_hybrid, default)")
@@ -129,12 +124,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--max-bases", o.train.max_bases_per_node, "training: PCs per node, at most this many")
       ->capture_default_str();
-  app.add_option("--proportion-jitter", o.train.proportion_jitter, "training: each pose's body groups scaled by "
-                                                                   "exp(N(0, J^2))")
-      ->capture_default_str();
-  app.add_option("--skeleton-per-rig", o.train.skeleton_per_rig, "training: each rig's poses to its own mean "
-                                                                 "skeleton")
-      ->capture_default_str();
+  AddBodyTrainingOptions(app, &o.train);
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");

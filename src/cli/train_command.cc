@@ -30,13 +30,7 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--categories", args->selection.categories, "train on these manifest categories, comma separated "
                                                              "(default: every category)")
       ->delimiter(',');
-  app.add_option("--pose-rate", args->selection.pose_rate, "poses per second of motion kept from every file (Hz): a "
-                                                           "file at R Hz keeps every round(R / rate)-th frame, a "
-                                                           "slower file every frame")
-      ->capture_default_str();
-  app.add_option("--stride", args->selection.stride, "keep every N-th frame of every file instead of --pose-rate "
-                                                     "(0 = by the pose rate)")
-      ->capture_default_str();
+  AddPoseRateOptions(app, &args->selection.pose_rate, &args->selection.stride);
   app.add_option("--license", args->license, "license text stored in the model (default: from the data: Human3.6M "
                                               "trials make it research-only)");
   app.add_option("--name", args->name, "a name stored in the model (shown by plcr model info)");
@@ -60,16 +54,29 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--category-explained-variance", o.category_explained_variance,
                  "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")->capture_default_str();
   app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")->capture_default_str();
-  app.add_option("--proportion-jitter", o.proportion_jitter, "give every training pose a body of its own: each "
-                                                             "body group's bones scaled by exp(N(0, J^2)) (0 = off)")
-      ->capture_default_str();
-  app.add_option("--skeleton-per-rig", o.skeleton_per_rig, "normalize each rig's poses to its own mean skeleton "
-                                                           "(the blocks keep the bodies' proportions)")
-      ->capture_default_str();
+  AddBodyTrainingOptions(app, &o);
   app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   return [args] { return RunTrain(*args); };
+}
+
+void AddPoseRateOptions(CLI::App& app, double* pose_rate, int* stride) {
+  app.add_option("--pose-rate", *pose_rate, "poses per second of motion kept from every file (Hz): a file at R Hz "
+                                            "keeps every round(R / rate)-th frame, a slower file every frame")
+      ->capture_default_str();
+  app.add_option("--stride", *stride, "keep every N-th frame of every file instead of --pose-rate (0 = by the pose rate)")
+      ->capture_default_str();
+}
+
+void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options) {
+  app.add_option("--proportion-jitter", options->proportion_jitter, "training: give every pose a body of its own, "
+                                                                    "each body group's bones scaled by exp(N(0, J^2)) "
+                                                                    "(0 = off)")
+      ->capture_default_str();
+  app.add_option("--skeleton-per-rig", options->skeleton_per_rig, "training: normalize each rig's poses to its own "
+                                                                   "mean skeleton (the blocks keep the bodies' proportions)")
+      ->capture_default_str();
 }
 
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {

@@ -1225,17 +1225,17 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
   std::string why;
   if (!options.Check(&why)) throw OptionError("reconstruct options", why);
   if (!ReconstructOnce(options, model, observation, result, warm_start)) return false;
-  BodyScales body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
   for (int pass = 0; pass < options.body_passes; ++pass) {
+    const BodyScales body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
     ReconstructResult again;
     const Observation moved = ToModelBody(observation, result->joints_in_model, result->camera, body);
     if (!ReconstructOnce(options, model, moved, &again, warm_start)) break;  // keep the last good one
     *result = std::move(again);
-    body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
   }
   // The person's proportions, the camera's translation refitted to them.
   Eigen::Vector2d waist_in_image;
-  body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body, &waist_in_image);
+  const BodyScales body =
+      FitBodyScales(result->joints_in_model, result->camera, observation, options.body, &waist_in_image);
   result->joints_in_model = ScaleBones(result->joints_in_model, BoneScales(body));
   result->camera.translation = waist_in_image - result->camera.Projection() * result->joints_in_model.col(kWaist);
   result->body_scales = body;
