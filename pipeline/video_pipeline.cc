@@ -49,6 +49,9 @@ struct TrackResult {
 struct FrameJob {
   int ordinal = 0;  // 0, 1, 2, ... in processing order (the sequencer's key)
   int frame = 0;    // frame index of the video / keypoints
+  // Presentation time, seconds: the video frame's timestamp from the first
+  // frame's (variable frame rates kept), or frame / fps without a video.
+  double time_s = 0;
   Image image;
   std::vector<Detection> people;
   std::vector<TrackResult> results;
@@ -63,7 +66,7 @@ struct TrackState {
   WarmStart warm;
   int last_reconstructed_frame = -1000;
   std::array<OneEuroFilter, kPoseDim> filters;
-  int last_smoothed_frame = -1000;
+  double last_smoothed_time = -1e9;
 };
 
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
@@ -223,8 +226,8 @@ bool VideoOptions::Check(std::string* error) const {
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
   if (threads < 0) return fail("--threads must be >= 0");
   ReconstructOptions r;
-  if (!ReconstructOptionsForMethod(method, &r)) return fail("--method: unknown method '" + method + "'");
   std::string why;
+  if (!ReconstructOptionsForMethod(method, &r, &why)) return fail("--method: " + why);
   if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why)) return fail(why);
   if (!(one_euro.min_cutoff > 0) || !(one_euro.beta >= 0)) return fail("One Euro parameters must be positive");
   return true;
@@ -238,6 +241,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   // Before any work: no input is an output, and no other run writes into the
   // folder (a folder that does not exist yet is locked once it is made).
   CheckInputsAreNotOutputs(options);
+  CheckOutputFolder(options.out_dir);
   std::unique_ptr<FolderLock> lock;
   std::error_code ec;
   if (fs::is_directory(options.out_dir, ec)) lock = std::make_unique<FolderLock>(options.out_dir);
@@ -292,9 +296,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
 
   // Outputs: the folder (locked, the outputs of an earlier run removed),
   // temporary names unique to this process, renamed at the end.
-  fs::create_directories(options.out_dir, ec);
-  if (!fs::is_directory(options.out_dir)) throw OutputError(options.out_dir, "cannot create the output folder");
-  if (::access(options.out_dir.c_str(), W_OK) != 0) throw OutputError(options.out_dir, "the output folder is not writable");
+  CreateOutputFolder(options.out_dir);
   if (!lock) lock = std::make_unique<FolderLock>(options.out_dir);
   const fs::path out(options.out_dir);
   RemoveEarlierOutputs(out);
@@ -362,12 +364,14 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
         return {};
       }
       job->frame = static_cast<int>(reader->frames_read()) - 1;
+      job->time_s = reader->frame_time_seconds();
     } else {
       if (next_frame > last_frame) {
         control.stop();
         return {};
       }
       job->frame = next_frame++;
+      job->time_s = job->frame / fps;
       // Without the overlay a frame without keypoints has nothing to do: on
       // to the next keypoint frame (the writer counts the ones skipped).
       if (!writer) {
@@ -421,12 +425,12 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     for (TrackResult& r : job->results) {
       TrackState& state = states.at(r.track);
       if (r.ok) {
-        const double dt = (job->frame - state.last_smoothed_frame) / fps;
+        const double dt = job->time_s - state.last_smoothed_time;
         for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
       } else {
         for (auto& f : state.filters) f.Reset();
       }
-      state.last_smoothed_frame = job->frame;
+      state.last_smoothed_time = job->time_s;
     }
     return job;
   });
@@ -445,7 +449,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                                                  centre.y() - r.scale * r.joints_in_view(1, l));
       drawings.push_back(d);
     }
-    renderer.Render(job->image, drawings, job->frame, job->frame / fps, &job->rendered);
+    renderer.Render(job->image, drawings, job->frame, job->time_s, &job->rendered);
     return job;
   });
   tbb::flow::sequencer_node<JobPtr> sequencer(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
@@ -454,7 +458,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](JobPtr job) {
     if (writer) {
       try {
-        writer->Write(job->rendered);
+        if (reader) writer->Write(job->rendered, job->time_s);  // the video's own timing
+        else writer->Write(job->rendered);
       } catch (...) {
         overlay_failed = true;
         throw;
@@ -468,7 +473,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     ++summary.frames;
     if (reader) ++summary.video_frames;
     if (job->people.empty()) ++summary.frames_without_keypoints;
-    const double t = job->frame / fps;
+    const double t = job->time_s;
     rows.clear();
     for (const TrackResult& r : job->results) {
       TrackSummary& ts = summary.tracks[r.track];
@@ -568,11 +573,36 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     csv.reset();
   }
   const bool failed = !failures.empty();
+  const bool keypoints_outside_frame =
+      !sequence.extent.isEmpty() &&
+      (sequence.extent.max().x() > width * 1.05 || sequence.extent.max().y() > height * 1.05 ||
+       sequence.extent.min().x() < -0.05 * width || sequence.extent.min().y() < -0.05 * height);
   if (reader && !failed) {
     summary.video_truncated = reader->truncated();
+    int first_beyond = -1;
     for (const KeypointFrame& f : sequence.frames)
-      if (f.frame >= summary.video_frames) ++summary.keypoint_frames_beyond_video;
+      if (f.frame >= summary.video_frames) {
+        if (first_beyond < 0) first_beyond = f.frame;
+        ++summary.keypoint_frames_beyond_video;
+      }
+    if (summary.video_truncated)
+      summary.warnings.push_back(fmt::format("{}: the video ends early (the file is cut short?): {} frames read",
+                                             options.video, summary.video_frames));
+    if (summary.video_frames == 1 && summary.keypoint_frames > 1)
+      summary.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {} frames",
+                                             options.video, summary.keypoint_frames));
+    if (summary.keypoint_frames_beyond_video > 0)
+      summary.warnings.push_back(fmt::format("{}: {} keypoint frames (from frame {}) are beyond the video's last "
+                                             "frame ({}): ignored",
+                                             options.keypoints, summary.keypoint_frames_beyond_video, first_beyond,
+                                             summary.video_frames - 1));
+    for (const std::string& w : reader->warnings()) summary.warnings.push_back(w);
   }
+  if (reader && keypoints_outside_frame)
+    summary.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
+                                           "the {}x{} video: are they from a video of another size?",
+                                           options.keypoints, sequence.extent.min().x(), sequence.extent.min().y(),
+                                           sequence.extent.max().x(), sequence.extent.max().y(), width, height));
   for (const auto& [track, frames] : bvh_frames) {
     const std::string name = fmt::format("track_{}.bvh", track);
     try {
@@ -597,6 +627,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
     j["error"] = error;
   }
   if (!summary.notes.empty()) j["notes"] = summary.notes;
+  if (!summary.warnings.empty()) j["warnings"] = summary.warnings;
   j["model"] = {{"path", model_path}, {"id", summary.model_id}};
   j["options"] = {{"keypoints", options.keypoints},
                   {"format", std::string(KeypointFormatName(sequence.format))},
@@ -618,10 +649,9 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                 {"frames_without_keypoints", summary.frames_without_keypoints},
                 {"keypoint_frames_beyond_video", summary.keypoint_frames_beyond_video},
                 {"video_truncated", summary.video_truncated},
-                {"keypoints_outside_frame", !sequence.extent.isEmpty() &&
-                                                (sequence.extent.max().x() > width * 1.05 ||
-                                                 sequence.extent.max().y() > height * 1.05)},
+                {"keypoints_outside_frame", keypoints_outside_frame},
                 {"width", width}, {"height", height},
+                {"rotation_degrees", reader ? reader->info().rotation_degrees : 0},
                 {"fps", fps}};
   j["tracking"] = {{"tracks", summary.tracking.tracks}, {"births", summary.tracking.births}, {"deaths", summary.tracking.deaths}};
   nlohmann::json tracks = nlohmann::json::object();

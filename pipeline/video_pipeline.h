@@ -75,6 +75,11 @@ struct VideoSummary {
   std::string model_id;
   std::vector<std::string> outputs;  // the files written (and only those), in --out
   std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")
+  // Mismatches between the inputs, and what the video decoder met, one line
+  // each (the CLI prints them on stderr): keypoint frames beyond the video, a
+  // video cut short or of one frame, keypoints outside the picture, a change
+  // of resolution, decoder errors.
+  std::vector<std::string> warnings;
 };
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;

@@ -50,9 +50,10 @@ bool BenchArgs::Check(std::string* error) const {
   if (poses < 1) return fail("--poses must be >= 1");
   if (repeats < 1) return fail("--repeats must be >= 1");
   ReconstructOptions options;
+  std::string why;
   for (const std::string& m : methods)
-    if (!ReconstructOptionsForMethod(m, &options)) return fail("--methods: unknown method '" + m + "'");
-  if (!ReconstructOptionsForMethod(method, &options)) return fail("--method: unknown method '" + method + "'");
+    if (!ReconstructOptionsForMethod(m, &options, &why)) return fail("--methods: " + why);
+  if (!ReconstructOptionsForMethod(method, &options, &why)) return fail("--method: " + why);
   if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
   if (max_frames < 3) return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
   return true;
@@ -89,7 +90,8 @@ DatasetSelection DatasetSelectionOf(const BenchArgs& args) {
 // each, with 2D noise; cold vs warm start vs warm + One Euro smoothing.
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
   ReconstructOptions options;
-  if (!ReconstructOptionsForMethod(args.method, &options)) throw OptionError("--method", "unknown method '" + args.method + "'");
+  std::string why;
+  if (!ReconstructOptionsForMethod(args.method, &options, &why)) throw OptionError("--method", why);
   struct Variant {
     const char* name;
     bool warm;
@@ -172,9 +174,10 @@ int RunBench(const BenchArgs& args) {
   std::string why;
   if (!args.Check(&why)) throw OptionError("bench", why);
   std::vector<ReconstructOptions> options(args.methods.size());
-  for (size_t m = 0; m < args.methods.size(); ++m)
-    if (!ReconstructOptionsForMethod(args.methods[m], &options[m]))
-      throw OptionError("--methods", "unknown method '" + args.methods[m] + "'");
+  for (size_t m = 0; m < args.methods.size(); ++m) {
+    std::string why;
+    if (!ReconstructOptionsForMethod(args.methods[m], &options[m], &why)) throw OptionError("--methods", why);
+  }
   const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
   const DatasetSelection selection = DatasetSelectionOf(args);

@@ -1,6 +1,7 @@
 // plcr lift: the long 2D keypoint CSV in, one 3D pose per (frame, track) out.
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
+#include "cli/progress.h"
 #include "io/keypoints_csv.h"
 #include "io/model_file.h"
 #include "reconstruct/reconstruct.h"
@@ -32,14 +33,18 @@ struct LiftArgs {
   bool warm_start = false;
   int threads = 0;
   bool quiet = false;
+  double progress_interval = 5;
 };
 
 int RunLift(const LiftArgs& args) {
   ReconstructOptions options;
-  if (!ReconstructOptionsForMethod(args.method, &options))
-    throw OptionError("--method", fmt::format("unknown method '{}' (known: {})", args.method, fmt::join(KnownMethodNames(), ", ")));
-  if (!(args.min_confidence >= 0)) throw OptionError("--min-confidence", "must be >= 0");
+  std::string why;
+  if (!ReconstructOptionsForMethod(args.method, &options, &why)) throw OptionError("--method", why);
+  if (!(args.min_confidence >= 0 && args.min_confidence <= 1))
+    throw OptionError("--min-confidence", fmt::format("must be in [0, 1] (a detector's confidence), got {}", args.min_confidence));
   if (args.threads < 0) throw OptionError("--threads", "must be >= 0 (0 = all cores)");
+  if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
+    throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
   // Before the work: the output can be written and is not the input.
   if (SamePath(args.input, args.output))
     throw OptionError("--output", fmt::format("{} is the --input {}: it would be overwritten; write to another file",
@@ -63,11 +68,14 @@ int RunLift(const LiftArgs& args) {
   Timer timer;
   const int threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  ProgressLine line("lift", "frames", args.quiet, args.progress_interval);
+  const int64_t total = static_cast<int64_t>(frames.size());
   tbb::parallel_for(size_t(0), tracks.size(), [&](size_t t) {
     const WarmStart* warm = nullptr;
     WarmStart previous;
     for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
       const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
+      line.Add(total);
       if (ok && args.warm_start) {
         previous.anchor_node = results[i].anchor_node;
         previous.camera = results[i].camera;
@@ -77,6 +85,7 @@ int RunLift(const LiftArgs& args) {
       }
     }
   });
+  line.Finish();
   std::string out = "frame,track,joint,x,y,z,reprojection_error,anchor,status\n";
   int failed = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -112,9 +121,13 @@ CommandRunner AddLiftCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--min-confidence", args->min_confidence, "joints below this confidence count as missing")
       ->capture_default_str();
-  app.add_flag("--warm-start", args->warm_start, "start each frame from the previous frame's anchor and camera");
+  app.add_flag("--warm-start", args->warm_start,
+               "start each frame from its track's previous anchor and camera (as in video; --warm-start=false: off)");
   app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_flag("--quiet,-q", args->quiet, "no summary on stderr");
+  app.add_option("--progress-interval", args->progress_interval,
+                 "seconds between two progress lines when stderr is not a terminal (a log)")
+      ->capture_default_str();
+  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr");
   return [args] { return RunLift(*args); };
 }
 

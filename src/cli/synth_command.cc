@@ -154,8 +154,7 @@ int RunSynth(const SynthArgs& a) {
 
   // Everything goes to temporary names (openpose.part-<pid>/, video.mp4's
   // .part) and into place at the end; a failure removes what this run made.
-  fs::create_directories(out, ec);
-  if (!fs::is_directory(out)) throw OutputError(a.out, "cannot create the output folder");
+  CreateOutputFolder(a.out);
   const FolderLock lock(a.out);
   const fs::path openpose_part = PartPath(openpose.string());
   fs::remove_all(openpose_part, ec);

@@ -1,6 +1,7 @@
 // plcr video: the main job (README "Video").
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
+#include "cli/progress.h"
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
 #include "util/limits.h"
@@ -24,6 +25,7 @@ struct VideoArgs {
   bool no_video = false;
   bool cold = false;
   bool quiet = false;
+  double progress_interval = 5;
 };
 
 int RunVideo(VideoArgs args) {
@@ -40,16 +42,10 @@ int RunVideo(VideoArgs args) {
   if (args.cold) o.warm_start = false;
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
-  const bool tty = !args.quiet && ::isatty(fileno(stderr));
-  VideoProgress progress;
-  if (tty)
-    progress = [](int done, int total, double elapsed) {
-      if (done % 5 != 0 && done != total) return;
-      const double rate = done / std::max(elapsed, 1e-9);
-      const std::string eta = total > 0 && rate > 0 ? fmt::format(", ETA {:.0f} s", (total - done) / rate) : "";
-      std::fprintf(stderr, "\r\33[2Kvideo: frame %d/%d, %.1f frames/s%s", done, total, rate, eta.c_str());
-      std::fflush(stderr);
-    };
+  if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
+    throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
+  ProgressLine line("video", "frames", args.quiet, args.progress_interval);
+  const VideoProgress progress = [&line](int done, int total, double) { line.Update(done, total); };
   // SIGINT / SIGTERM: finish the frames in flight, close the outputs, exit 5.
   struct sigaction action {};
   action.sa_handler = OnStopSignal;
@@ -57,7 +53,9 @@ int RunVideo(VideoArgs args) {
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
   const VideoSummary s = RunVideoPipeline(o, progress);
-  if (tty) std::fputc('\n', stderr);
+  line.Finish();
+  // Mismatches are printed even with --quiet: the outputs are complete, but perhaps not what was meant.
+  for (const std::string& w : s.warnings) std::fprintf(stderr, "plcr: warning: %s\n", w.c_str());
   if (!args.quiet) {
     int failed = 0;
     for (const auto& [track, ts] : s.tracks) failed += ts.failed_frames;
@@ -107,10 +105,9 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
-  app.add_option("--warm-start", o.warm_start,
-                 "start each frame from its track's previous anchor and camera: about half the reconstruction time, "
-                 "somewhat less accurate, frames one at a time")
-      ->capture_default_str();
+  app.add_flag("--warm-start", o.warm_start,
+               "start each frame from its track's previous anchor and camera: about half the reconstruction time, "
+               "somewhat less accurate, frames one at a time (as in lift; --warm-start=false or --cold: off)");
   app.add_flag("--cold", args->cold, "every frame from scratch (the default; overrides --warm-start)");
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
@@ -125,7 +122,10 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();
   app.add_option("--track-max-gap", o.tracking.max_gap, "frames a track survives unseen")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr");
+  app.add_option("--progress-interval", args->progress_interval,
+                 "seconds between two progress lines when stderr is not a terminal (a log)")
+      ->capture_default_str();
+  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr (warnings are still printed)");
   return [args] { return RunVideo(*args); };
 }
 

@@ -64,12 +64,13 @@ bool EvalOptions::Check(std::string* error) const {
   if (!(subject_height_px > 0)) return fail("subject_height_px must be > 0");
   for (const std::string& m : EffectiveMethods()) {
     ReconstructOptions o;
-    if (!ReconstructOptionsForMethod(m, &o))
-      return fail(fmt::format("--methods: unknown method '{}' (known: {})", m, fmt::join(KnownMethodNames(), ", ")));
+    std::string why;
+    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail("--methods: " + why);
   }
   for (const std::string& m : EffectiveNoiseMethods()) {
     ReconstructOptions o;
-    if (!ReconstructOptionsForMethod(m, &o)) return fail(fmt::format("--noise-methods: unknown method '{}'", m));
+    std::string why;
+    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail("--noise-methods: " + why);
   }
   std::string train_error;
   if (!train.Check(&train_error)) return fail("training options: " + train_error);

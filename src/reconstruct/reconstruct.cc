@@ -770,63 +770,126 @@ std::string DefaultMethodName() { return "plcr_hybrid"; }
 namespace {
 
 // "key=value" overrides after the preset name: "plcr_prior:E=12:sigma=2".
-bool ApplyOverride(const std::string& item, ReconstructOptions* o) {
+// One "key=value" of a method spec; false with *error saying why.
+bool ApplyOverride(const std::string& item, ReconstructOptions* o, std::string* error) {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
   const size_t eq = item.find('=');
-  if (eq == std::string::npos) return false;
+  if (eq == std::string::npos) return fail(fmt::format("'{}' is not key=value", item));
   const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
   char* end = nullptr;
   const double number = std::strtod(value.c_str(), &end);
-  const bool numeric = !value.empty() && *end == '\0';
-  if (key == "E" && numeric) o->max_bases = static_cast<int>(number);
-  else if (key == "lambda" && numeric) o->locality_weight = number;
-  else if (key == "sigma" && numeric) o->locality_sigma = number;
-  else if (key == "widen" && numeric) o->locality_widen = number;
-  else if (key == "dM" && numeric) o->locality_max_distance = static_cast<int>(number);
-  else if (key == "tau" && numeric) o->tolerance = number;
-  else if (key == "inner" && numeric) o->inner_iterations = static_cast<int>(number);
-  else if (key == "inner_tol" && numeric) o->inner_tolerance = number;
-  else if (key == "beta" && numeric) o->prior_weight = number;
-  else if (key == "cams" && numeric) o->two_candidate_camera = number >= 2;
-  else if (key == "freeze_scale" && numeric) o->freeze_scale = number != 0;
-  else if (key == "limb" && numeric) o->limb_constraint = number != 0;
-  else if (key == "min_joints" && numeric) o->min_observed_joints = static_cast<int>(number);
-  else if (key == "anchors" && numeric) o->anchor_candidates = static_cast<int>(number);
-  else if (key == "starts" && numeric) o->sparse_starts = static_cast<int>(number);
-  else if (key == "free" && numeric) o->free_starts = static_cast<int>(number);
-  else if (key == "joint" && numeric) o->joint_anchors = number != 0;
-  else if (key == "refine" && numeric) o->anchor_refine = static_cast<int>(number);
-  else if (key == "refine_nodes" && numeric) o->anchor_refine_nodes = static_cast<int>(number);
-  else if (key == "select" && (value == "objective" || value == "plausible"))
-    o->run_selection = value == "plausible" ? RunSelection::kPlausible : RunSelection::kObjective;
-  else if (key == "bone_w" && numeric) o->bone_weight = number;
-  else if (key == "density_w" && numeric) o->density_weight = number;
-  else if (key == "hypotheses" && numeric) o->max_hypotheses = static_cast<int>(number);
-  else if (key == "body" && numeric) o->body_passes = static_cast<int>(number);
-  else if (key == "body_prior" && numeric) o->body.prior = number;
-  else if (key == "anchor" && (value == "topdown" || value == "all"))
-    o->anchor_search = value == "all" ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
-  else if (key == "score" && (value == "reprojection" || value == "ml"))
-    o->anchor_score = value == "ml" ? AnchorScore::kMarginalLikelihood : AnchorScore::kReprojection;
-  else
-    return false;
-  return true;
+  const bool numeric = !value.empty() && *end == '\0' && std::isfinite(number);
+  // Integer keys take whole numbers only (E=2.7 is refused, not cut to 2).
+  auto integer = [&](int* field) {
+    if (!numeric || number != std::floor(number) || std::abs(number) > 1e6)
+      return fail(fmt::format("{}={}: expected a whole number", key, value));
+    *field = static_cast<int>(number);
+    return true;
+  };
+  auto real = [&](double* field) {
+    if (!numeric) return fail(fmt::format("{}={}: expected a number", key, value));
+    *field = number;
+    return true;
+  };
+  auto flag = [&](bool* field) {
+    if (!numeric || (number != 0 && number != 1)) return fail(fmt::format("{}={}: expected 0 or 1", key, value));
+    *field = number != 0;
+    return true;
+  };
+  auto choice = [&](const char* a, const char* b) -> int {
+    if (value == a) return 0;
+    if (value == b) return 1;
+    fail(fmt::format("{}={}: expected {} or {}", key, value, a, b));
+    return -1;
+  };
+  if (key == "E") return integer(&o->max_bases);
+  if (key == "lambda") return real(&o->locality_weight);
+  if (key == "sigma") return real(&o->locality_sigma);
+  if (key == "widen") return real(&o->locality_widen);
+  if (key == "dM") return integer(&o->locality_max_distance);
+  if (key == "tau") return real(&o->tolerance);
+  if (key == "inner") return integer(&o->inner_iterations);
+  if (key == "inner_tol") return real(&o->inner_tolerance);
+  if (key == "beta") return real(&o->prior_weight);
+  if (key == "cams") {
+    int cams = 0;
+    if (!integer(&cams)) return false;
+    if (cams != 1 && cams != 2) return fail(fmt::format("cams={}: expected 1 or 2", value));
+    o->two_candidate_camera = cams == 2;
+    return true;
+  }
+  if (key == "freeze_scale") return flag(&o->freeze_scale);
+  if (key == "limb") return flag(&o->limb_constraint);
+  if (key == "min_joints") return integer(&o->min_observed_joints);
+  if (key == "anchors") return integer(&o->anchor_candidates);
+  if (key == "starts") return integer(&o->sparse_starts);
+  if (key == "free") return integer(&o->free_starts);
+  if (key == "joint") return flag(&o->joint_anchors);
+  if (key == "refine") return integer(&o->anchor_refine);
+  if (key == "refine_nodes") return integer(&o->anchor_refine_nodes);
+  if (key == "bone_w") return real(&o->bone_weight);
+  if (key == "density_w") return real(&o->density_weight);
+  if (key == "hypotheses") return integer(&o->max_hypotheses);
+  if (key == "body") return integer(&o->body_passes);
+  if (key == "body_prior") return real(&o->body.prior);
+  if (key == "select") {
+    const int c = choice("objective", "plausible");
+    if (c < 0) return false;
+    o->run_selection = c == 1 ? RunSelection::kPlausible : RunSelection::kObjective;
+    return true;
+  }
+  if (key == "anchor") {
+    const int c = choice("topdown", "all");
+    if (c < 0) return false;
+    o->anchor_search = c == 1 ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
+    return true;
+  }
+  if (key == "score") {
+    const int c = choice("reprojection", "ml");
+    if (c < 0) return false;
+    o->anchor_score = c == 1 ? AnchorScore::kMarginalLikelihood : AnchorScore::kReprojection;
+    return true;
+  }
+  return fail(fmt::format("unknown key '{}' (keys: E, lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, "
+                          "freeze_scale, limb, min_joints, anchors, starts, free, refine, refine_nodes, joint, anchor, "
+                          "score, select, bone_w, density_w, hypotheses, body, body_prior)",
+                          key));
 }
 
 bool PresetOptions(const std::string& name, ReconstructOptions* o);
 
 }  // namespace
 
-bool ReconstructOptionsForMethod(const std::string& spec, ReconstructOptions* o) {
+bool ReconstructOptionsForMethod(const std::string& spec, ReconstructOptions* o, std::string* error) {
   const size_t colon = spec.find(':');
-  if (!PresetOptions(spec.substr(0, colon), o)) return false;
+  const std::string name = spec.substr(0, colon);
+  if (!PresetOptions(name, o)) {
+    if (error) {
+      std::string known;
+      for (const std::string& m : KnownMethodNames()) known += (known.empty() ? "" : ", ") + m;
+      *error = fmt::format("unknown method '{}' (methods: {})", name, known);
+    }
+    return false;
+  }
   size_t at = colon;
   while (at != std::string::npos) {
     const size_t next = spec.find(':', at + 1);
-    if (!ApplyOverride(spec.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1), o))
+    std::string why;
+    if (!ApplyOverride(spec.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1), o, &why)) {
+      if (error) *error = fmt::format("'{}': {}", spec, why);
       return false;
+    }
     at = next;
   }
-  return o->Check(nullptr);
+  std::string why;
+  if (!o->Check(&why)) {
+    if (error) *error = fmt::format("'{}': {}", spec, why);
+    return false;
+  }
+  return true;
 }
 
 namespace {

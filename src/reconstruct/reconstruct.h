@@ -94,8 +94,9 @@ struct ReconstructOptions {
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
 // bone_w, density_w, hypotheses, body, body_prior). Returns false for an unknown name or key,
-// or options that fail Check().
-bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
+// a value of the wrong kind (integer keys take whole numbers: E=2.7 is refused), or options
+// that fail Check(); *error (when given) then says which and why.
+bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options, std::string* error = nullptr);
 std::vector<std::string> KnownMethodNames();
 // The product's default method name.
 std::string DefaultMethodName();

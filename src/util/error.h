@@ -9,11 +9,17 @@
 
 namespace plcr {
 
+// text with every byte that is not printable UTF-8 (invalid UTF-8, C0
+// controls but tab, DEL, C1 controls) written as \xNN: what an input's bytes
+// may put into a message stays one line a terminal shows and valid for JSON.
+std::string PrintableText(const std::string& text);
+
 // A problem with something the user gave us: a file, an option, a value.
 class InputError : public std::runtime_error {
  public:
   // where: "file.bvh:12" or "model.plcr: byte 1024" or "--stride"; what: the
-  // message. The full text is "where: what".
+  // message. The full text is "where: what", through PrintableText (a file's
+  // bytes quoted in a message never reach the terminal or summary.json raw).
   InputError(std::string where, const std::string& what);
   const std::string& where() const { return where_; }
 

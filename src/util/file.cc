@@ -127,6 +127,39 @@ void CheckOutputFile(const std::string& path) {
   if (::access(dir.c_str(), W_OK) != 0) throw OutputError(path, "its folder is not writable");
 }
 
+void CheckOutputFolder(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) throw OutputError(dir, "an empty folder name");
+  std::error_code ec;
+  const fs::file_status status = fs::status(dir, ec);
+  if (fs::exists(status) && !fs::is_directory(status))
+    throw OutputError(dir, "exists and is not a folder (give a folder name)");
+  if (fs::exists(status)) {
+    if (::access(dir.c_str(), W_OK) != 0)
+      throw OutputError(dir, std::string("the output folder is not writable (") + std::strerror(errno) + ")");
+    return;
+  }
+  // It will be made: the nearest existing ancestor must be a writable folder.
+  fs::path parent = fs::absolute(dir, ec).parent_path();
+  while (!parent.empty() && !fs::exists(parent, ec) && parent != parent.parent_path()) parent = parent.parent_path();
+  if (fs::exists(parent, ec) && !fs::is_directory(parent, ec))
+    throw OutputError(dir, "cannot create the output folder: " + parent.string() + " is a file, not a folder");
+  if (fs::is_directory(parent, ec) && ::access(parent.c_str(), W_OK) != 0)
+    throw OutputError(dir, "cannot create the output folder: " + parent.string() + " is not writable (" +
+                               std::strerror(errno) + ")");
+}
+
+void CreateOutputFolder(const std::string& dir) {
+  namespace fs = std::filesystem;
+  CheckOutputFolder(dir);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir))
+      throw OutputError(dir, "cannot create the output folder: " + (ec ? ec.message() : std::string("unknown reason")));
+  }
+}
+
 bool SamePath(const std::string& a, const std::string& b) {
   namespace fs = std::filesystem;
   std::error_code ec_a, ec_b;

@@ -52,6 +52,13 @@ void CheckOutputFile(const std::string& path);
 
 // True when a and b are the same path once ".", ".." and symbolic links are
 // resolved (the parts that do not exist yet compared as written).
+// Makes the output folder dir (and its parents) unless it exists; throws
+// OutputError naming dir and the cause: a file of that name, a parent that
+// is a file or not writable, the system's reason, a folder not writable.
+void CreateOutputFolder(const std::string& dir);
+// The same checks without making anything: before the work starts.
+void CheckOutputFolder(const std::string& dir);
+
 bool SamePath(const std::string& a, const std::string& b);
 
 // Holds an exclusive lock on an output folder while it lives: flock on

@@ -9,6 +9,7 @@ extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #include <libavutil/dict.h>
+#include <libavutil/display.h>
 #include <libavutil/error.h>
 #include <libavutil/imgutils.h>
 #include <libavutil/log.h>
@@ -23,7 +24,9 @@ extern "C" {
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdarg>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
@@ -41,12 +44,109 @@ std::string AvError(int code) {
 }
 
 // libav logs to stderr at AV_LOG_INFO by default (x264's banner and
-// statistics, probing warnings); our problems are reported as exceptions.
+// statistics, probing warnings, the decoder's "error while decoding MB"
+// lines, all before our own messages). Ours are exceptions; libav's error
+// lines are kept here instead (numbered, the last 64), and a VideoReader
+// reports the ones logged while it was reading as warnings().
+struct LibavLog {
+  std::mutex mutex;
+  int64_t count = 0;                                // error lines logged so far
+  std::deque<std::pair<int64_t, std::string>> last;  // (number, text)
+};
+
+LibavLog& TheLibavLog() {
+  static LibavLog log;
+  return log;
+}
+
+extern "C" void KeepLibavErrors(void* context, int level, const char* format, va_list args) {
+  if (level > AV_LOG_ERROR) return;
+  char line[512];
+  int print_prefix = 1;
+  av_log_format_line2(context, level, format, args, line, sizeof line, &print_prefix);
+  std::string text(line);
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  // "[h264 @ 0x55d1c0a2b3c0] error while decoding MB 3 4" -> "[h264] error while decoding MB 3 4".
+  const size_t at = text.find(" @ 0x");
+  if (!text.empty() && text[0] == '[' && at != std::string::npos) {
+    const size_t close = text.find(']', at);
+    if (close != std::string::npos) text.erase(at, close - at);
+  }
+  if (text.empty()) return;
+  LibavLog& log = TheLibavLog();
+  std::lock_guard<std::mutex> lock(log.mutex);
+  log.last.emplace_back(++log.count, std::move(text));
+  if (log.last.size() > 64) log.last.pop_front();
+}
+
+// The text of the first error line libav logged after line number `after`, or "".
+std::string FirstLibavErrorAfter(int64_t after) {
+  LibavLog& log = TheLibavLog();
+  std::lock_guard<std::mutex> lock(log.mutex);
+  for (const auto& [number, text] : log.last)
+    if (number > after) return text;
+  return "";
+}
+
+int64_t LibavErrorCount() {
+  LibavLog& log = TheLibavLog();
+  std::lock_guard<std::mutex> lock(log.mutex);
+  return log.count;
+}
+
 void QuietLibavOnce() {
   static std::once_flag once;
   std::call_once(once, [] {
+    av_log_set_callback(KeepLibavErrors);
     if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
   });
+}
+
+// The clockwise turn the stream's display matrix asks for: 0, 90, 180, 270.
+// Throws (via fail) for a mirrored, skewed or odd-angle matrix.
+template <typename Fail>
+int DisplayRotation(const AVStream* stream, const Fail& fail) {
+  size_t size = 0;
+  const uint8_t* data = av_stream_get_side_data(stream, AV_PKT_DATA_DISPLAYMATRIX, &size);
+  if (data == nullptr || size < 9 * sizeof(int32_t)) return 0;
+  int32_t matrix[9];
+  std::memcpy(matrix, data, sizeof matrix);
+  const double determinant = static_cast<double>(matrix[0]) * matrix[4] - static_cast<double>(matrix[1]) * matrix[3];
+  if (determinant < 0)
+    fail("its display matrix mirrors the picture, which plcr does not apply: remove it (ffmpeg -i IN -c copy "
+         "-metadata:s:v:0 rotate=0 OUT) and give keypoints of the stored picture");
+  const double counterclockwise = av_display_rotation_get(matrix);
+  if (!std::isfinite(counterclockwise)) fail("its display matrix is degenerate");
+  double clockwise = std::fmod(-counterclockwise, 360.0);
+  if (clockwise < 0) clockwise += 360;
+  const int turn = static_cast<int>(std::lround(clockwise / 90)) * 90 % 360;
+  const double off = std::abs(std::remainder(clockwise - turn, 360.0));
+  if (off > 1)
+    fail(fmt::format("its display matrix turns the picture by {:.1f} degrees; plcr applies multiples of 90 only",
+                     clockwise));
+  return turn;
+}
+
+// out = in turned clockwise by degrees (90, 180 or 270).
+void TurnImage(const Image& in, int degrees, Image* out) {
+  const int w = in.width, h = in.height;
+  const bool swap = degrees != 180;
+  out->width = swap ? h : w;
+  out->height = swap ? w : h;
+  out->bgr.resize(in.bgr.size());
+  for (int yo = 0; yo < out->height; ++yo) {
+    uint8_t* dst = out->row(yo);
+    for (int xo = 0; xo < out->width; ++xo) {
+      int x = 0, y = 0;
+      if (degrees == 90) x = yo, y = h - 1 - xo;
+      else if (degrees == 180) x = w - 1 - xo, y = h - 1 - yo;
+      else x = w - 1 - yo, y = xo;
+      const uint8_t* src = in.row(y) + 3 * x;
+      dst[3 * xo] = src[0];
+      dst[3 * xo + 1] = src[1];
+      dst[3 * xo + 2] = src[2];
+    }
+  }
 }
 
 // yuvj* formats are full range even when the frame does not say so.
@@ -88,6 +188,9 @@ struct VideoReader::Impl {
   AVCodecContext* decoder = nullptr;
   SwsContext* sws = nullptr;
   AVPacket* packet = nullptr;
+  AVPacket* lookahead = nullptr;  // the packet after a damaged one
+  bool have_lookahead = false;
+  int64_t damaged_packets = 0;    // marked corrupt by the demuxer, decoded all the same
   AVFrame* frame = nullptr;
   int stream_index = -1;
   VideoInfo info;
@@ -98,16 +201,70 @@ struct VideoReader::Impl {
   // What sws was set up for.
   int sws_width = 0, sws_height = 0, sws_format = -1, sws_full_range = -1;
   std::vector<uint8_t> staging;  // BGR rows with an aligned stride, for widths not a multiple of 16
+  Image unturned;                // the coded picture, before the display matrix's turn
+  // Timestamps (stream time base): the first frame's, and the last frame's time.
+  int64_t first_timestamp = AV_NOPTS_VALUE;
+  double time_seconds = 0;
+  int64_t timestamps_backwards = 0;
+  // The first frame of another coded size (a resolution change), and how many there were.
+  int64_t resized_frames = 0, first_resized_frame = -1;
+  int first_resized_width = 0, first_resized_height = 0;
+  int64_t libav_errors_at_open = 0;
 
   ~Impl() {
     sws_freeContext(sws);
     av_frame_free(&frame);
     av_packet_free(&packet);
+    av_packet_free(&lookahead);
     avcodec_free_context(&decoder);
     avformat_close_input(&format);
   }
 
-  [[noreturn]] void Fail(const std::string& what) const { throw InputError(path, what); }
+  // The next packet of our stream into p: 0, or the demuxer's error / AVERROR_EOF.
+  int ReadStreamPacket(AVPacket* p) {
+    while (true) {
+      const int r = av_read_frame(format, p);
+      if (r < 0) return r;
+      if (p->stream_index == stream_index) return 0;
+      av_packet_unref(p);
+    }
+  }
+
+  // The next packet to decode into `packet`; false at the end (truncated set
+  // when the file ends in a read error or a damaged last packet). A damaged
+  // packet (the demuxer's corrupt flag: a cut file's last packet, or a spliced
+  // transport stream's discontinuity) is decoded like ffmpeg does, unless it
+  // is the last one.
+  bool NextPacket() {
+    if (have_lookahead) {
+      av_packet_move_ref(packet, lookahead);
+      have_lookahead = false;
+    } else {
+      const int r = ReadStreamPacket(packet);
+      if (r < 0) {
+        // AVERROR_EOF is the normal end; anything else (I/O error, a cut file) ends early.
+        if (r != AVERROR_EOF) truncated = true;
+        return false;
+      }
+    }
+    if (packet->flags & AV_PKT_FLAG_CORRUPT) {
+      if (ReadStreamPacket(lookahead) < 0) {
+        // The demuxer could read only part of the last packet: the file was cut short.
+        av_packet_unref(packet);
+        truncated = true;
+        return false;
+      }
+      have_lookahead = true;
+      ++damaged_packets;
+    }
+    return true;
+  }
+
+  // The decoder's own first error line (if it logged one since Open) is added: it says what was wrong.
+  [[noreturn]] void Fail(const std::string& what) const {
+    const std::string libav = FirstLibavErrorAfter(libav_errors_at_open);
+    throw InputError(path, libav.empty() ? what : what + " (" + libav + ")");
+  }
 
   void StartFlush() {
     flushing = true;
@@ -115,12 +272,50 @@ struct VideoReader::Impl {
     if (r < 0 && r != AVERROR_EOF) Fail(fmt::format("flushing the decoder after frame {}: {}", frames_read, AvError(r)));
   }
 
+  // The frame's presentation time, from its timestamp where it has one.
+  void UpdateTime() {
+    const int64_t ts = frame->best_effort_timestamp != AV_NOPTS_VALUE ? frame->best_effort_timestamp : frame->pts;
+    const double step = info.fps > 0 ? 1 / info.fps : 0;
+    if (ts == AV_NOPTS_VALUE) {
+      time_seconds = frames_read == 0 ? 0 : time_seconds + step;
+      return;
+    }
+    if (first_timestamp == AV_NOPTS_VALUE) first_timestamp = ts;
+    const double t = static_cast<double>(ts - first_timestamp) * av_q2d(format->streams[stream_index]->time_base);
+    if (frames_read > 0 && !(t > time_seconds)) {
+      ++timestamps_backwards;
+      time_seconds += step;
+      return;
+    }
+    time_seconds = t;
+  }
+
+  // The decoded frame as BGR24 at the first frame's coded size, turned by
+  // the display matrix, in *out.
   void Convert(Image* out) {
+    if (info.rotation_degrees == 0) {
+      ConvertCoded(out);
+    } else {
+      ConvertCoded(&unturned);
+      TurnImage(unturned, info.rotation_degrees, out);
+    }
+  }
+
+  void ConvertCoded(Image* out) {
     const int w = frame->width, h = frame->height;
+    // A stream whose resolution changes is scaled to the size it started with.
+    const int ow = info.coded_width, oh = info.coded_height;
+    if (w != ow || h != oh) {
+      if (resized_frames++ == 0) {
+        first_resized_frame = frames_read;
+        first_resized_width = w;
+        first_resized_height = h;
+      }
+    }
     const int full_range = IsFullRange(frame) ? 1 : 0;
     if (sws == nullptr || w != sws_width || h != sws_height || frame->format != sws_format ||
         full_range != sws_full_range) {
-      sws = sws_getCachedContext(sws, w, h, static_cast<AVPixelFormat>(frame->format), w, h, AV_PIX_FMT_BGR24,
+      sws = sws_getCachedContext(sws, w, h, static_cast<AVPixelFormat>(frame->format), ow, oh, AV_PIX_FMT_BGR24,
                                  SWS_BILINEAR, nullptr, nullptr, nullptr);
       if (sws == nullptr) {
         const char* name = av_get_pix_fmt_name(static_cast<AVPixelFormat>(frame->format));
@@ -136,23 +331,23 @@ struct VideoReader::Impl {
       sws_format = frame->format;
       sws_full_range = full_range;
     }
-    out->width = w;
-    out->height = h;
-    out->bgr.resize(static_cast<size_t>(w) * h * 3);
+    out->width = ow;
+    out->height = oh;
+    out->bgr.resize(static_cast<size_t>(ow) * oh * 3);
     // swscale's x86 YUV -> RGB code converts a multiple of 8 pixels per row
     // and, when the stride leaves no room to round up, skips the last
     // (w % 8) pixels. A packed Image has no room, so such widths go through a
     // staging buffer with an aligned stride and are copied row by row.
-    const bool staged = w % 16 != 0;
-    const int stride = staged ? FFALIGN(3 * FFALIGN(w, 16), 64) : 3 * w;
-    if (staged) staging.resize(static_cast<size_t>(stride) * h);
+    const bool staged = ow % 16 != 0;
+    const int stride = staged ? FFALIGN(3 * FFALIGN(ow, 16), 64) : 3 * ow;
+    if (staged) staging.resize(static_cast<size_t>(stride) * oh);
     uint8_t* dst[4] = {staged ? staging.data() : out->bgr.data(), nullptr, nullptr, nullptr};
     int dst_stride[4] = {stride, 0, 0, 0};
     const int rows = sws_scale(sws, frame->data, frame->linesize, 0, h, dst, dst_stride);
-    if (rows != h) Fail(fmt::format("frame {}: pixel conversion produced {} of {} rows", frames_read, rows, h));
+    if (rows != oh) Fail(fmt::format("frame {}: pixel conversion produced {} of {} rows", frames_read, rows, oh));
     if (staged) {
-      for (int y = 0; y < h; ++y)
-        std::memcpy(out->row(y), staging.data() + static_cast<size_t>(y) * stride, static_cast<size_t>(3) * w);
+      for (int y = 0; y < oh; ++y)
+        std::memcpy(out->row(y), staging.data() + static_cast<size_t>(y) * stride, static_cast<size_t>(3) * ow);
     }
   }
 };
@@ -165,6 +360,7 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   std::unique_ptr<VideoReader> reader(new VideoReader());
   Impl& m = *reader->impl_;
   m.path = path;
+  m.libav_errors_at_open = LibavErrorCount();
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
@@ -206,12 +402,17 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
                        stream->codecpar->height));
 
   m.packet = av_packet_alloc();
+  m.lookahead = av_packet_alloc();
   m.frame = av_frame_alloc();
-  if (m.packet == nullptr || m.frame == nullptr) throw std::bad_alloc();
+  if (m.packet == nullptr || m.lookahead == nullptr || m.frame == nullptr) throw std::bad_alloc();
 
   VideoInfo& info = m.info;
-  info.width = stream->codecpar->width;
-  info.height = stream->codecpar->height;
+  info.coded_width = stream->codecpar->width;
+  info.coded_height = stream->codecpar->height;
+  info.rotation_degrees = DisplayRotation(stream, [&](const std::string& why) { m.Fail(why); });
+  const bool turned = info.rotation_degrees == 90 || info.rotation_degrees == 270;
+  info.width = turned ? info.coded_height : info.coded_width;
+  info.height = turned ? info.coded_width : info.coded_height;
   AVRational rate = stream->avg_frame_rate;
   if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
   info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
@@ -228,6 +429,30 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
 const VideoInfo& VideoReader::info() const { return impl_->info; }
 int64_t VideoReader::frames_read() const { return impl_->frames_read; }
 bool VideoReader::truncated() const { return impl_->truncated; }
+double VideoReader::frame_time_seconds() const { return impl_->time_seconds; }
+
+std::vector<std::string> VideoReader::warnings() const {
+  const Impl& m = *impl_;
+  std::vector<std::string> out;
+  if (m.resized_frames > 0)
+    out.push_back(fmt::format("{}: the picture size changes at frame {} ({}x{} to {}x{}): {} frames scaled to the "
+                              "first size",
+                              m.path, m.first_resized_frame, m.info.coded_width, m.info.coded_height,
+                              m.first_resized_width, m.first_resized_height, m.resized_frames));
+  if (m.damaged_packets > 0)
+    out.push_back(fmt::format("{}: damaged packets in the video stream (spliced or corrupt), decoded as they are: {}",
+                              m.path, m.damaged_packets));
+  if (m.timestamps_backwards > 0)
+    out.push_back(fmt::format("{}: {} frames have a timestamp not after the previous frame's: put 1/fps after it",
+                              m.path, m.timestamps_backwards));
+  const int64_t errors = LibavErrorCount() - m.libav_errors_at_open;
+  if (errors > 0) {
+    const std::string first = FirstLibavErrorAfter(m.libav_errors_at_open);
+    out.push_back(PrintableText(fmt::format("{}: the decoder reported {} error{}{}", m.path, errors, errors == 1 ? "" : "s",
+                                            first.empty() ? "" : " (first: \"" + first + "\")")));
+  }
+  return out;
+}
 
 bool VideoReader::Read(Image* out) {
   Impl& m = *impl_;
@@ -236,6 +461,7 @@ bool VideoReader::Read(Image* out) {
     int r = avcodec_receive_frame(m.decoder, m.frame);
     if (r == 0) {
       m.Convert(out);
+      m.UpdateTime();
       av_frame_unref(m.frame);
       ++m.frames_read;
       return true;
@@ -250,21 +476,7 @@ bool VideoReader::Read(Image* out) {
       return false;
     }
     // The decoder wants input: the next packet of our stream.
-    r = av_read_frame(m.format, m.packet);
-    if (r < 0) {
-      // AVERROR_EOF is the normal end; anything else (I/O error, a cut file) ends early.
-      if (r != AVERROR_EOF) m.truncated = true;
-      m.StartFlush();
-      continue;
-    }
-    if (m.packet->stream_index != m.stream_index) {
-      av_packet_unref(m.packet);
-      continue;
-    }
-    if (m.packet->flags & AV_PKT_FLAG_CORRUPT) {
-      // The demuxer could read only part of the packet: the file was cut short.
-      av_packet_unref(m.packet);
-      m.truncated = true;
+    if (!m.NextPacket()) {
       m.StartFlush();
       continue;
     }
@@ -294,6 +506,10 @@ bool EncoderOptions::Check(std::string* error) const {
 // ---------------------------------------------------------------------------
 // VideoWriter
 
+// The encoder's time base is 1/(kTicksPerFrame fps): a frame of a
+// variable-frame-rate source keeps its own time to a thousandth of a frame.
+constexpr int kTicksPerFrame = 1000;
+
 struct VideoWriter::Impl {
   std::string path;
   std::string part_path;
@@ -313,6 +529,7 @@ struct VideoWriter::Impl {
   int staging_stride = 0;
   std::vector<uint8_t> staging;
   int64_t frames_written = 0;
+  int64_t last_pts = -1;
   bool file_open = false;   // oc->pb is open
   bool closed = false;
   bool failed = false;      // a write failed: the file cannot be finished
@@ -349,9 +566,10 @@ struct VideoWriter::Impl {
       int r = avcodec_receive_packet(encoder, packet);
       if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return;
       if (r < 0) Fail("encoding failed: " + AvError(r));
-      // One frame per tick of the codec time base (1/fps): without a duration
-      // the last frame has none and the frame rate reads back wrong.
-      if (packet->duration <= 0) packet->duration = 1;
+      // A frame lasts 1/fps (kTicksPerFrame ticks) unless the next one comes
+      // sooner or later (the muxer takes the timestamps' differences); without
+      // a duration the last frame has none and the frame rate reads back wrong.
+      if (packet->duration <= 0) packet->duration = kTicksPerFrame;
       av_packet_rescale_ts(packet, encoder->time_base, stream->time_base);
       packet->stream_index = stream->index;
       r = av_interleaved_write_frame(format, packet);  // takes the packet's reference
@@ -441,7 +659,7 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   enc->width = m.width;
   enc->height = m.height;
   enc->pix_fmt = AV_PIX_FMT_YUV420P;
-  enc->time_base = av_inv_q(m.fps);
+  enc->time_base = av_inv_q(av_mul_q(m.fps, AVRational{kTicksPerFrame, 1}));
   enc->framerate = m.fps;
   enc->sample_aspect_ratio = AVRational{1, 1};
   enc->thread_count = 0;  // x264's own threads, as the ffmpeg CLI does (libavcodec's default is 1)
@@ -501,7 +719,9 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   return writer;
 }
 
-void VideoWriter::Write(const Image& frame) {
+void VideoWriter::Write(const Image& frame) { Write(frame, -1); }
+
+void VideoWriter::Write(const Image& frame, double time_seconds) {
   Impl& m = *impl_;
   if (m.closed) throw std::logic_error("VideoWriter::Write after Close (" + m.path + ")");
   if (frame.width != m.input_width || frame.height != m.input_height ||
@@ -531,7 +751,12 @@ void VideoWriter::Write(const Image& frame) {
   const uint8_t* src_planes[4] = {source, nullptr, nullptr, nullptr};
   const int src_stride[4] = {source_stride, 0, 0, 0};
   sws_scale(m.sws, src_planes, src_stride, 0, m.height, m.yuv->data, m.yuv->linesize);
-  m.yuv->pts = m.frames_written;
+  int64_t pts = m.frames_written * kTicksPerFrame;
+  if (time_seconds >= 0 && std::isfinite(time_seconds))
+    pts = std::llround(time_seconds * av_q2d(av_inv_q(m.encoder->time_base)));
+  if (pts <= m.last_pts) pts = m.last_pts + 1;
+  m.last_pts = pts;
+  m.yuv->pts = pts;
   r = avcodec_send_frame(m.encoder, m.yuv);
   if (r < 0) m.Fail(fmt::format("encoding frame {} failed: {}", m.frames_written, AvError(r)));
   m.DrainPackets();

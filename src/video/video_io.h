@@ -9,9 +9,10 @@
 // Neither keeps a queue of frames: memory is bounded by the codec's own
 // buffers (x264's lookahead, the decoder's reference frames).
 //
-// Side effect: the first Open of either class lowers libav's global log level
-// to AV_LOG_ERROR (x264's banner and statistics, and the demuxers' warnings,
-// would otherwise go to stderr); problems reach the caller as exceptions.
+// Side effect: the first Open of either class routes libav's log away from
+// stderr (x264's banner, the demuxers' warnings, "[h264 @ 0x...] error while
+// decoding MB" lines): problems reach the caller as exceptions, and the
+// decoder's own error lines as VideoReader::warnings().
 #pragma once
 
 #include "video/image.h"
@@ -19,12 +20,20 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace plcr {
 
 struct VideoInfo {
-  int width = 0;                  // coded picture size of the stream
+  // The picture as displayed, and so as Read returns it: the coded size,
+  // turned by rotation_degrees (a portrait phone video is taller than wide).
+  int width = 0;
   int height = 0;
+  int coded_width = 0;            // the stream's coded picture size (its first frame's)
+  int coded_height = 0;
+  // Clockwise turn of every decoded frame, from the stream's display matrix
+  // (a phone's "rotate" tag): 0, 90, 180 or 270; as ffmpeg and OpenCV show it.
+  int rotation_degrees = 0;
   double fps = 0;                 // average frame rate (0 when the container does not say)
   int64_t frame_count = -1;       // from the container, -1 unknown
   double duration_seconds = 0;    // from the container, 0 unknown
@@ -34,23 +43,35 @@ struct VideoInfo {
 class VideoReader {
  public:
   // Throws InputError naming the file: missing, a directory, not a video, no
-  // video stream, unsupported codec.
+  // video stream, unsupported codec, a display matrix that is not a turn by
+  // a multiple of 90 degrees (mirrored or skewed).
   static std::unique_ptr<VideoReader> Open(const std::string& path);
   ~VideoReader();
   VideoReader(const VideoReader&) = delete;
   VideoReader& operator=(const VideoReader&) = delete;
 
   const VideoInfo& info() const;
-  // Next frame as BGR24 in *frame (resized as needed; the buffer is reused);
-  // false at the end of the stream. A decode error in the middle of the stream
-  // throws InputError naming the file and the frame index. A truncated file
-  // ends early: Read returns false, frames_read() says how many frames came.
+  // Next frame as BGR24 in *frame, info().width x info().height (turned by
+  // the display matrix; the buffer is reused); false at the end of the
+  // stream. A frame of another coded size (a stream whose resolution changes)
+  // is scaled to the first frame's size, and warnings() says so. A decode
+  // error in the middle of the stream throws InputError naming the file and
+  // the frame index. A truncated file ends early: Read returns false,
+  // frames_read() says how many frames came.
   bool Read(Image* frame);
   // Frames returned by Read so far.
   int64_t frames_read() const;
+  // Presentation time of the frame Read returned last, in seconds from the
+  // first frame's (its timestamp: right for variable-frame-rate video; a
+  // frame without one is put 1/fps after the previous frame).
+  double frame_time_seconds() const;
   // True when the stream ended because the file was cut short (the demuxer
   // failed to read, or a packet was marked corrupt) rather than at its end.
   bool truncated() const;
+  // What the reading met that a user should hear about, one line each: the
+  // resolution changed (and from which frame), the decoder reported errors
+  // (how many, the first one's text), the timestamps went backwards.
+  std::vector<std::string> warnings() const;
 
  private:
   struct Impl;
@@ -73,7 +94,8 @@ class VideoWriter {
   // pts, dts and duration. yuv420p needs an even size: an odd width or height
   // is padded by one column/row that repeats the last one; Write still takes
   // frames of the size given here (input_width() x input_height()), and the
-  // file has width() x height(). Writes to path + ".part-<pid>" (PartPath) and
+  // file has width() x height(). Timestamps are in 1/(1000 fps) ticks, so a
+  // frame may carry its own time (variable frame rate). Writes to path + ".part-<pid>" (PartPath) and
   // renames it to path in Close(). Throws OutputError naming the path (unwritable folder,
   // invalid fps or size, encoder unavailable), OptionError for bad options.
   static std::unique_ptr<VideoWriter> Open(const std::string& path, int width, int height, double fps,
@@ -88,6 +110,10 @@ class VideoWriter {
   // (a bug in the caller). Throws OutputError when encoding or writing fails.
   // Calling Write after Close is a bug too (std::logic_error).
   void Write(const Image& frame);
+  // The same, shown at time_seconds from the start (the source frame's
+  // presentation time): a variable-frame-rate video keeps its timing. Times
+  // must increase; one that does not is put one tick after the previous frame.
+  void Write(const Image& frame, double time_seconds);
   // Flush the encoder, write the trailer (moves moov to the front), rename
   // .part to the final path. Idempotent. Throws OutputError naming the path,
   // also when a Write failed before (the .part is then removed, no file made).

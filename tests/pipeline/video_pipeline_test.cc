@@ -236,7 +236,7 @@ TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {
   }
   EXPECT_EQ(compared, 24 * kPoseDim);
   // The warm start still runs (frames one at a time) and says so.
-  const auto warm = run("warm", "--warm-start true");
+  const auto warm = run("warm", "--warm-start");
   EXPECT_EQ(warm.size(), one.size());
   std::ifstream in(dir / "warm/summary.json");
   const auto summary = nlohmann::json::parse(in);

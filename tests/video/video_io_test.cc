@@ -8,7 +8,10 @@
 #include "util/file.h"
 #include "util/timer.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <array>
 
 #include <cmath>
 #include <cstdint>
@@ -482,6 +485,152 @@ TEST(VideoIoShared, ReencodeRealClip1080pSpeed) {
   auto check = VideoReader::Open(out);
   EXPECT_EQ(check->info().frame_count, kFrames);
   EXPECT_NEAR(check->info().fps, 25.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace plcr
+
+namespace plcr {
+namespace {
+
+// The fixtures of tests/data/video (made by its make.sh from synthetic pictures).
+std::string VideoFixture(const std::string& name) { return test::TestData("video/" + name); }
+
+std::array<int, 3> Pixel(const Image& image, int x, int y) {
+  const uint8_t* p = image.row(y) + 3 * x;
+  return {p[0], p[1], p[2]};  // B, G, R
+}
+
+bool IsRed(const std::array<int, 3>& bgr) { return bgr[2] > 150 && bgr[0] < 80 && bgr[1] < 80; }
+bool IsBlue(const std::array<int, 3>& bgr) { return bgr[0] > 150 && bgr[1] < 80 && bgr[2] < 80; }
+bool IsDark(const std::array<int, 3>& bgr) { return bgr[0] < 60 && bgr[1] < 60 && bgr[2] < 60; }
+
+// A 64x48 picture with a red box top-left, display matrix "rotate=90": shown
+// (as ffmpeg shows it) 48x64 with the box bottom-left.
+TEST(VideoIo, DisplayMatrixTurnsTheFrames) {
+  auto reader = VideoReader::Open(VideoFixture("rotate90_64x48.mp4"));
+  const VideoInfo& info = reader->info();
+  EXPECT_EQ(info.coded_width, 64);
+  EXPECT_EQ(info.coded_height, 48);
+  EXPECT_EQ(info.rotation_degrees, 270);
+  EXPECT_EQ(info.width, 48);
+  EXPECT_EQ(info.height, 64);
+  Image frame;
+  int n = 0;
+  while (reader->Read(&frame)) {
+    ASSERT_EQ(frame.width, 48);
+    ASSERT_EQ(frame.height, 64);
+    EXPECT_TRUE(IsRed(Pixel(frame, 3, 60))) << "bottom-left, frame " << n;
+    EXPECT_TRUE(IsDark(Pixel(frame, 3, 3))) << "top-left, frame " << n;
+    EXPECT_TRUE(IsDark(Pixel(frame, 44, 3))) << "top-right, frame " << n;
+    EXPECT_TRUE(IsDark(Pixel(frame, 44, 60))) << "bottom-right, frame " << n;
+    ++n;
+  }
+  EXPECT_EQ(n, 10);
+  EXPECT_TRUE(reader->warnings().empty());
+}
+
+// The first 15 frames 1/30 s apart, the other 15 1/10 s apart: each frame's
+// own time, not frame / average rate.
+TEST(VideoIo, VariableFrameRateKeepsEachFramesTime) {
+  auto reader = VideoReader::Open(VideoFixture("vfr_30frames.mp4"));
+  EXPECT_LT(reader->info().fps, 20) << "the average rate (29 intervals in 1.9 s)";
+  Image frame;
+  std::vector<double> times;
+  while (reader->Read(&frame)) times.push_back(reader->frame_time_seconds());
+  ASSERT_EQ(times.size(), 30u);
+  for (int n = 0; n < 30; ++n) {
+    const double expected = n < 15 ? n / 30.0 : 0.5 + (n - 15) * 0.1;
+    EXPECT_NEAR(times[n], expected, 1e-3) << "frame " << n;
+  }
+
+  // Written with those times, the overlay keeps them.
+  test::TempDir dir;
+  const std::string path = dir / "vfr_out.mp4";
+  {
+    auto writer = VideoWriter::Open(path, 64, 48, reader->info().fps);
+    for (int n = 0; n < 30; ++n) writer->Write(Pattern(64, 48, n), times[n]);
+    writer->Close();
+  }
+  auto back = VideoReader::Open(path);
+  std::vector<double> back_times;
+  while (back->Read(&frame)) back_times.push_back(back->frame_time_seconds());
+  ASSERT_EQ(back_times.size(), 30u);
+  for (int n = 0; n < 30; ++n) EXPECT_NEAR(back_times[n], times[n], 2e-3) << "frame " << n;
+}
+
+// Red 64x48, then blue 96x72 in the same stream: every frame comes at the
+// first size, the blue ones scaled, and a warning says from which frame.
+TEST(VideoIo, ResolutionChangeIsScaledToTheFirstSizeWithAWarning) {
+  const std::string path = VideoFixture("size_change_64x48_96x72.ts");
+  auto reader = VideoReader::Open(path);
+  EXPECT_EQ(reader->info().width, 64);
+  EXPECT_EQ(reader->info().height, 48);
+  Image frame;
+  int red = 0, blue = 0, first_blue = -1, n = 0;
+  while (reader->Read(&frame)) {
+    ASSERT_EQ(frame.width, 64);
+    ASSERT_EQ(frame.height, 48);
+    for (const auto& [x, y] : {std::pair{2, 2}, std::pair{61, 45}, std::pair{32, 24}}) {
+      if (IsBlue(Pixel(frame, x, y)) && first_blue < 0) first_blue = n;
+    }
+    if (IsRed(Pixel(frame, 32, 24))) ++red;
+    if (IsBlue(Pixel(frame, 32, 24)) && IsBlue(Pixel(frame, 61, 45))) ++blue;
+    ++n;
+  }
+  EXPECT_GE(red, 3);
+  EXPECT_GE(blue, 3);
+  EXPECT_EQ(red + blue, n);
+  // (The splice also leaves a damaged packet, which is decoded and reported too.)
+  int size_warnings = 0;
+  for (const std::string& w : reader->warnings()) {
+    if (w.find("picture size") == std::string::npos) continue;
+    ++size_warnings;
+    EXPECT_EQ(w.rfind(path, 0), 0u) << w;
+    EXPECT_NE(w.find(fmt::format("changes at frame {} (64x48 to 96x72)", first_blue)), std::string::npos) << w;
+  }
+  EXPECT_EQ(size_warnings, 1);
+}
+
+// The decoder's own error lines never reach stderr: a damaged stream that
+// decodes (with concealment) reports them as a warning instead.
+TEST(VideoIo, DecoderErrorsBecomeAWarningNotStderrLines) {
+  test::TempDir dir;
+  const std::string path = std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30/video.mp4";
+  const auto size = fs::file_size(path);
+  int warned = 0, decoded = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const std::string bad = dir / ("bad" + std::to_string(trial) + ".mp4");
+    fs::copy_file(path, bad, fs::copy_options::overwrite_existing);
+    {
+      std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(static_cast<std::streamoff>(size * (0.3 + 0.1 * trial)));
+      std::mt19937 rng(100 + trial);
+      for (int i = 0; i < 400; ++i) f.put(static_cast<char>(rng() & 0xff));
+    }
+    testing::internal::CaptureStderr();
+    std::vector<std::string> warnings;
+    try {
+      auto reader = VideoReader::Open(bad);
+      Image frame;
+      while (reader->Read(&frame)) {
+      }
+      warnings = reader->warnings();
+      ++decoded;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).find(" @ 0x"), std::string::npos) << e.what();
+    }
+    const std::string stderr_text = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(stderr_text, "") << "trial " << trial;
+    for (const std::string& w : warnings)
+      if (w.find("the decoder reported") != std::string::npos) {
+        ++warned;
+        EXPECT_EQ(w.find(" @ 0x"), std::string::npos) << w;
+        if (warned == 1) std::cout << "[ info ] " << w << "\n";
+      }
+  }
+  EXPECT_GE(decoded, 1);
+  EXPECT_GE(warned, 1);
 }
 
 }  // namespace
