@@ -19,12 +19,15 @@ std::string Text(const uint8_t* data, size_t size) {
 }
 
 // Runs parse() and swallows InputError only; everything else escapes to the
-// fuzzer (or the test), which reports it.
+// fuzzer (or the test), which reports it. The message must be printable (no
+// raw input bytes reach a terminal or summary.json): else the process aborts.
 template <typename Fn>
 void SwallowInputError(const Fn& parse) {
   try {
     parse();
-  } catch (const InputError&) {
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (PrintableText(what) != what) __builtin_trap();
   }
 }
 
