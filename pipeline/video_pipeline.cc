@@ -1,5 +1,7 @@
 #include "pipeline/video_pipeline.h"
 
+#include "io/mapping_file.h"
+
 #include "io/bvh_writer.h"
 #include "io/model_file.h"
 #include "util/error.h"
@@ -254,6 +256,8 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   ReconstructOptionsForMethod(options.method, &reconstruct_options);
   Timer read_timer;
   KeypointSequence sequence = ReadKeypoints(options.keypoints, options.format, options.read);
+  reconstruct_options.keypoint_offsets =
+      ResolveKeypointMapping(options.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary.mapping_path);
   summary.tracking = AssignTracks(&sequence, options.tracking);
   summary.keypoint_frames = static_cast<int>(sequence.frames.size());
   std::map<int, const KeypointFrame*> by_frame;
@@ -634,6 +638,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                   {"layout", std::string(KeypointLayoutName(sequence.layout))},
                   {"video", options.video},
                   {"method", options.method},
+                  {"mapping", summary.mapping_path.empty() ? std::string("none") : summary.mapping_path},
                   {"min_confidence", options.read.min_confidence},
                   {"warm_start", options.warm_start},
                   {"smoothing", options.smoothing},

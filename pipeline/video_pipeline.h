@@ -31,6 +31,10 @@ struct VideoOptions {
   std::string out_dir;
   std::string model;               // "" = the bundled model
   std::string method = "default";
+  // Detector keypoint offsets (io/mapping_file.h): "auto" = the bundled
+  // mapping of the keypoints' layout (models/mapping-<layout>.json) if there
+  // is one, "none", or a mapping file.
+  std::string mapping = "auto";
   KeypointReadOptions read;
   TrackingOptions tracking;
   // Each frame starts from its track's previous anchor and camera: half the
@@ -73,6 +77,7 @@ struct VideoSummary {
   double read_seconds = 0, total_seconds = 0;
   double reconstruct_seconds = 0;  // summed over frames (all tracks)
   std::string model_id;
+  std::string mapping_path;          // the keypoint mapping used ("" = none)
   std::vector<std::string> outputs;  // the files written (and only those), in --out
   std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")
   // Mismatches between the inputs, and what the video decoder met, one line

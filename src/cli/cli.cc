@@ -27,6 +27,7 @@ int RunCli(int argc, char** argv) {
   add(AddLiftCommand, "lift", "2D keypoints (long CSV) to 3D poses, one per frame and track");
   add(AddSynthCommand, "synth", "make a sample clip with ground truth from a BVH trial");
   add(AddBenchCommand, "bench", "single-thread reconstruction time per method on held-out poses");
+  add(AddMappingCommand, "mapping", "learn where a detector's keypoints sit relative to the model's joints");
   add(AddEvalCommand, "eval", "the paper's evaluation protocol on CMU mocap: Tables 2-5 and Fig. 3a");
   try {
     app.parse(argc, argv);

@@ -5,6 +5,7 @@
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
 #include "io/bvh.h"
+#include "io/mapping_file.h"
 #include "reconstruct/camera.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -37,6 +38,7 @@ struct SynthArgs {
   double drop = 0.03;
   uint64_t seed = 1;
   int crf = 23;
+  std::string mapping = "auto";
   bool Check(std::string* error) const;
 };
 
@@ -73,8 +75,12 @@ bool IsSynthKeypointFile(const std::string& name) {
 }
 
 // BODY_25 keypoints of a pose (world, cm): the 18 joints plus eyes, ears and
-// nose placed on the head; feet are left missing.
-std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, std::array<bool, 25>* present) {
+// nose placed on the head, so that the layout table gives back the joints;
+// then the torso and head keypoints moved where a detector puts them (the
+// offsets of a keypoint mapping, in the pose's canonical frame; none: where
+// the joints are). Feet are left missing.
+std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, const KeypointOffsets& offsets,
+                                       std::array<bool, 25>* present) {
   std::array<Eigen::Vector3d, 25> k;
   present->fill(true);
   const Eigen::Vector3d left = (j.col(kLShoulder) - j.col(kRShoulder)).normalized();
@@ -102,6 +108,21 @@ std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, std::array<bool,
     k[i].setZero();
     (*present)[i] = false;
   }
+  if (!offsets.IsZero()) {
+    Eigen::Matrix3d canonical_from_world;
+    ToCanonicalFrame(j, &canonical_from_world);
+    auto shift = [&](int joint) -> Eigen::Vector3d { return canonical_from_world.transpose() * offsets.offset_in_model[joint]; };
+    k[8] += shift(kWaist);
+    k[1] += shift(kNeck);
+    k[17] += shift(kHead);
+    k[18] += shift(kHead);
+    k[15] += shift(kHeadTop);
+    k[16] += shift(kHeadTop);
+    k[2] += shift(kRShoulder);
+    k[5] += shift(kLShoulder);
+    k[9] += shift(kRHip);
+    k[12] += shift(kLHip);
+  }
   return k;
 }
 
@@ -126,6 +147,9 @@ int RunSynth(const SynthArgs& a) {
                                                          "or empty the folder",
                                                          e.path().filename().string()));
   }
+  std::string mapping_path;
+  const std::optional<KeypointOffsets> mapping = ResolveKeypointMapping(a.mapping, "body25", &mapping_path);
+  const KeypointOffsets detector_offsets = mapping ? *mapping : KeypointOffsets();
   const MotionClip clip = LoadMotionClip(a.bvh);
   std::vector<JointPositions> poses;
   for (int f = a.start; f < static_cast<int>(clip.joints_in_world.size()) && static_cast<int>(poses.size()) < a.frames; f += a.stride)
@@ -190,7 +214,7 @@ int RunSynth(const SynthArgs& a) {
       truth += fmt::format("{},{:.4f},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", f, f / fps, JointName(l), p(0, l), p(1, l),
                            p(2, l), uv(0, l), uv(1, l));
     std::array<bool, 25> present;
-    const auto keypoints = Body25(p, &present);
+    const auto keypoints = Body25(p, detector_offsets, &present);
     nlohmann::json flat = nlohmann::json::array();
     for (int k = 0; k < 25; ++k) {
       if (!present[k] || unit(rng) < a.drop) {
@@ -212,6 +236,7 @@ int RunSynth(const SynthArgs& a) {
                         {"rotation_camera_from_world", {{right.x(), right.y(), right.z()}, {down.x(), down.y(), down.z()}, {forward.x(), forward.y(), forward.z()}}},
                         {"translation_px", {camera.translation.x(), camera.translation.y()}},
                         {"fps", fps}, {"frames", poses.size()}, {"width", a.width}, {"height", a.height},
+                        {"keypoint_mapping", mapping_path.empty() ? std::string("none") : fs::path(mapping_path).filename().string()},
                         {"source", {{"bvh", fs::path(a.bvh).filename().string()}, {"rig", clip.rig}, {"start_frame", a.start}, {"stride", a.stride}}},
                         {"noise_px", a.noise_px}, {"drop_probability", a.drop}, {"seed", a.seed},
                         {"command", fmt::format("plcr synth --bvh {} --start {} --frames {} --stride {} --width {} --height {} "
@@ -250,6 +275,10 @@ CommandRunner AddSynthCommand(CLI::App& app) {
   app.add_option("--drop", a->drop, "probability that a keypoint is missing (0,0,0)")->capture_default_str();
   app.add_option("--seed", a->seed, "seed of the noise")->capture_default_str();
   app.add_option("--crf", a->crf, "x264 CRF of video.mp4")->capture_default_str();
+  app.add_option("--mapping", a->mapping,
+                 "where the BODY_25 keypoints sit: auto (as a detector puts them: the bundled "
+                 "models/mapping-body25.json, which plcr video then undoes), none (on the joints), or a mapping file")
+      ->capture_default_str();
   return [a] { return RunSynth(*a); };
 }
 

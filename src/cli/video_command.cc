@@ -103,6 +103,10 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--model", o.model, "model file or bundled model name (default, wide-research; default: default)");
   app.add_option("--format", args->format, "keypoint format: auto, openpose, coco, csv")->capture_default_str();
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
+  app.add_option("--mapping", o.mapping,
+                 "detector keypoint offsets: auto (the bundled mapping of the keypoints' layout, "
+                 "models/mapping-<layout>.json, if any), none, or a file made by plcr mapping")
+      ->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
   app.add_flag("--warm-start", o.warm_start,

@@ -1282,8 +1282,10 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
 
 }  // namespace
 
-bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
-                 ReconstructResult* result, const WarmStart* warm_start) {
+namespace {
+
+bool ReconstructWithBody(const ReconstructOptions& options, const ReconstructionModel& model,
+                         const Observation& observation, ReconstructResult* result, const WarmStart* warm_start) {
   if (options.body_passes == 0) return ReconstructOnce(options, model, observation, result, warm_start);
   std::string why;
   if (!options.Check(&why)) throw OptionError("reconstruct options", why);
@@ -1310,6 +1312,25 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
     if (result->reprojection_rmse > 0) result->relative_error *= rmse / result->reprojection_rmse;
     result->reprojection_rmse = rmse;
   }
+  return true;
+}
+
+}  // namespace
+
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
+                 ReconstructResult* result, const WarmStart* warm_start) {
+  if (!options.keypoint_offsets || options.keypoint_offsets->IsZero())
+    return ReconstructWithBody(options, model, observation, result, warm_start);
+  // First pass: the camera. Then the detector's points moved to the model's joints.
+  if (!ReconstructOnce(options, model, observation, result, warm_start)) return false;
+  const Observation moved = ToModelJoints(observation, result->camera, *options.keypoint_offsets);
+  WarmStart first;
+  first.anchor_node = result->anchor_node;
+  first.camera = result->camera;
+  ReconstructResult again;
+  if (!ReconstructWithBody(options, model, moved, &again, &first))
+    return true;  // keep the first pass
+  *result = std::move(again);
   return true;
 }
 

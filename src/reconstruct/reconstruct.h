@@ -9,10 +9,12 @@
 #include "model/pose_model.h"
 #include "reconstruct/body.h"
 #include "reconstruct/camera.h"
+#include "reconstruct/detector_mapping.h"
 
 #include <Eigen/Core>
 
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,6 +86,12 @@ struct ReconstructOptions {
   // the fitted proportions. 0 = the model's body.
   int body_passes = 0;
   BodyFitOptions body;
+  // Where the detector's keypoints sit relative to the model's joints
+  // (detector_mapping.h): with offsets, a first pass gives the camera, the
+  // observation is moved to the model's joints, and a second pass, warm
+  // started from the first, gives the result (its reprojection error is then
+  // against the detector's points through the mapping). None: one pass.
+  std::optional<KeypointOffsets> keypoint_offsets;
 
   bool Check(std::string* error) const;
 };

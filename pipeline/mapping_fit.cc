@@ -1,0 +1,124 @@
+#include "pipeline/mapping_fit.h"
+
+#include "io/model_file.h"
+#include "reconstruct/reconstruct.h"
+#include "util/error.h"
+#include "util/timer.h"
+
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+namespace plcr {
+
+bool MappingFitOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (keypoints.empty()) return fail("--keypoints is required (one or more)");
+  if (rounds < 1 || rounds > 20) return fail(fmt::format("--rounds must be in [1, 20], got {}", rounds));
+  if (max_detections < 0) return fail(fmt::format("--max-detections must be >= 0, got {}", max_detections));
+  if (min_observed_joints < 6 || min_observed_joints > kNumJoints)
+    return fail(fmt::format("--min-joints must be in [6, {}], got {}", kNumJoints, min_observed_joints));
+  ReconstructOptions r;
+  std::string why;
+  if (!ReconstructOptionsForMethod(method, &r, &why)) return fail("--method: " + why);
+  if (!fit.Check(&why) || !read.Check(&why)) return fail(why);
+  return true;
+}
+
+MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const MappingFitProgress& progress) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("mapping", why);
+  Timer timer;
+  const std::string model_path = ResolveModelPath(options.model);
+  const ReconstructionModel model(ReadModel(model_path));
+  ReconstructOptions method;
+  ReconstructOptionsForMethod(options.method, &method);
+
+  // The detections used: well observed ones, evenly spread over each input.
+  MappingFitSummary summary;
+  std::vector<Observation> detections;
+  std::vector<double> boxes;
+  nlohmann::json sources = nlohmann::json::array();
+  for (const std::string& path : options.keypoints) {
+    const KeypointSequence sequence = ReadKeypoints(path, KeypointFormat::kAuto, options.read);
+    const std::string layout(KeypointLayoutName(sequence.layout));
+    if (summary.layout.empty()) summary.layout = layout;
+    if (layout != summary.layout)
+      throw InputError(path, fmt::format("has {} keypoints, the first input {}: a mapping is of one layout", layout,
+                                         summary.layout));
+    std::vector<const Detection*> usable;
+    for (const KeypointFrame& f : sequence.frames)
+      for (const Detection& d : f.people)
+        if (d.observation.NumObserved() >= options.min_observed_joints && !d.box.isEmpty() && d.box.sizes().y() > 0)
+          usable.push_back(&d);
+    const size_t n = options.max_detections > 0 ? std::min<size_t>(usable.size(), options.max_detections) : usable.size();
+    for (size_t i = 0; i < n; ++i) {
+      const Detection* d = usable[i * usable.size() / std::max<size_t>(n, 1)];
+      detections.push_back(d->observation);
+      boxes.push_back(d->box.sizes().y());
+    }
+    sources.push_back({{"keypoints", path}, {"detections", n}, {"usable", usable.size()}});
+  }
+  if (detections.empty())
+    throw InputError(options.keypoints.front(), fmt::format("no detection has {} or more observed joints",
+                                                            options.min_observed_joints));
+  summary.detections = static_cast<int>(detections.size());
+
+  KeypointOffsets offsets;
+  offsets.layout = summary.layout;
+  const int total = static_cast<int>(detections.size());
+  for (int round = 0; round <= options.rounds; ++round) {
+    ReconstructOptions o = method;
+    if (!offsets.IsZero()) o.keypoint_offsets = offsets;
+    std::vector<ReconstructResult> results(detections.size());
+    std::vector<char> ok(detections.size(), 0);
+    std::atomic<int> done{0};
+    std::mutex progress_mutex;
+    tbb::parallel_for(size_t(0), detections.size(), [&](size_t i) {
+      ok[i] = Reconstruct(o, model, detections[i], &results[i]) ? 1 : 0;
+      const int d = ++done;
+      if (progress && (d % 50 == 0 || d == total)) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(round, d, total);
+      }
+    });
+    MappingFitRound r;
+    KeypointOffsetFitter fitter;
+    for (size_t i = 0; i < detections.size(); ++i) {
+      if (!ok[i] || !std::isfinite(results[i].reprojection_rmse)) continue;
+      r.mean_reprojection_px += results[i].reprojection_rmse;
+      r.mean_reprojection_per_box += results[i].reprojection_rmse / boxes[i];
+      ++r.detections;
+      fitter.Add(results[i].joints_in_model, results[i].camera, detections[i]);
+    }
+    if (r.detections > 0) {
+      r.mean_reprojection_px /= r.detections;
+      r.mean_reprojection_per_box /= r.detections;
+    }
+    r.offsets = round < options.rounds ? fitter.Solve(options.fit) : offsets;
+    r.offsets.layout = summary.layout;
+    summary.rounds.push_back(r);
+    offsets = r.offsets;
+  }
+  summary.mapping.offsets = offsets;
+  nlohmann::json rounds = nlohmann::json::array();
+  for (const MappingFitRound& r : summary.rounds)
+    rounds.push_back({{"mean_reprojection_px", std::round(r.mean_reprojection_px * 100) / 100},
+                      {"mean_reprojection_per_box", std::round(r.mean_reprojection_per_box * 1e4) / 1e4},
+                      {"detections", r.detections}});
+  summary.seconds = timer.Seconds();
+  summary.mapping.fit = {{"model", ModelId(model.model())}, {"model_name", options.model.empty() ? std::string("default") : options.model}, {"method", options.method},
+                         {"rounds", options.rounds}, {"ridge", options.fit.ridge},
+                         {"min_observed_joints", options.min_observed_joints}, {"sources", sources},
+                         {"per_round", rounds}};
+  return summary;
+}
+
+}  // namespace plcr

@@ -1,0 +1,101 @@
+#include "io/mapping_file.h"
+
+#include "io/model_file.h"
+#include "util/error.h"
+#include "util/file.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+
+namespace plcr {
+namespace {
+
+using Json = nlohmann::json;
+constexpr const char* kFormat = "plcr keypoint mapping";
+constexpr const char* kUnits = "cm, model frame: +y up, +x from the right hip to the left, facing +z";
+
+}  // namespace
+
+KeypointMappingFile ParseKeypointMapping(const std::string& text, const std::string& path) {
+  Json root;
+  try {
+    root = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    throw InputError(fmt::format("{}: byte {}", path, e.byte), "invalid JSON");
+  }
+  if (!root.is_object()) throw InputError(path, "expected a JSON object (a plcr keypoint mapping)");
+  if (root.value("format", std::string()) != kFormat)
+    throw InputError(path, fmt::format("format: expected \"{}\"", kFormat));
+  if (!root.contains("version") || !root["version"].is_number_integer() || root["version"].get<int>() != 1)
+    throw InputError(path, "version: expected 1");
+  if (!root.contains("layout") || !root["layout"].is_string()) throw InputError(path, "layout: expected a string");
+  KeypointMappingFile out;
+  out.offsets.layout = root["layout"].get<std::string>();
+  if (!root.contains("offsets") || !root["offsets"].is_object()) throw InputError(path, "offsets: expected an object");
+  for (const auto& [name, value] : root["offsets"].items()) {
+    const std::optional<int> joint = JointFromName(name);
+    if (!joint) throw InputError(path, fmt::format("offsets.{}: not a joint name", name));
+    if (!HasKeypointOffset(*joint))
+      throw InputError(path, fmt::format("offsets.{}: this joint has no offset (only the torso and head joints do)", name));
+    if (!value.is_array() || value.size() != 3) throw InputError(path, fmt::format("offsets.{}: expected [x, y, z]", name));
+    for (int k = 0; k < 3; ++k) {
+      if (!value[k].is_number() || !std::isfinite(value[k].get<double>()) || std::abs(value[k].get<double>()) > 100)
+        throw InputError(path, fmt::format("offsets.{}[{}]: expected a number of cm in [-100, 100]", name, k));
+      out.offsets.offset_in_model[*joint][k] = value[k].get<double>();
+    }
+  }
+  if (root.contains("fit")) out.fit = root["fit"];
+  return out;
+}
+
+KeypointMappingFile ReadKeypointMapping(const std::string& path) {
+  return ParseKeypointMapping(ReadFileToString(path, 1 << 20), path);
+}
+
+std::string SerializeKeypointMapping(const KeypointMappingFile& mapping) {
+  Json offsets = Json::object();
+  for (int l = 0; l < kNumJoints; ++l) {
+    if (!HasKeypointOffset(l)) continue;
+    const Eigen::Vector3d& o = mapping.offsets.offset_in_model[l];
+    // Two decimals (0.1 mm): the file stays readable and round trips at that precision.
+    auto round = [](double v) { return std::round(v * 100) / 100; };
+    offsets[std::string(JointName(l))] = {round(o.x()), round(o.y()), round(o.z())};
+  }
+  Json root = {{"format", kFormat}, {"version", 1}, {"layout", mapping.offsets.layout}, {"units", kUnits},
+               {"offsets", offsets}, {"fit", mapping.fit}};
+  return root.dump(2) + "\n";
+}
+
+void WriteKeypointMapping(const std::string& path, const KeypointMappingFile& mapping) {
+  WriteFileAtomically(path, SerializeKeypointMapping(mapping));
+}
+
+std::string BundledMappingPath(const std::string& layout) {
+  const std::filesystem::path p = std::filesystem::path(BundledModelDir()) / ("mapping-" + layout + ".json");
+  std::error_code ec;
+  return std::filesystem::is_regular_file(p, ec) ? p.string() : std::string();
+}
+
+std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, const std::string& layout,
+                                                      std::string* path) {
+  if (path) path->clear();
+  if (value == "none") return std::nullopt;
+  std::string file = value;
+  if (value == "auto" || value.empty()) {
+    file = BundledMappingPath(layout);
+    if (file.empty()) return std::nullopt;
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw OptionError("--mapping", fmt::format("'{}' is not auto, none or an existing mapping file", value));
+  KeypointMappingFile m = ReadKeypointMapping(file);
+  if (!m.offsets.layout.empty() && m.offsets.layout != layout)
+    throw OptionError("--mapping", fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file,
+                                               m.offsets.layout, layout));
+  if (path) *path = file;
+  return m.offsets;
+}
+
+}  // namespace plcr
