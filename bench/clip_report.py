@@ -3,17 +3,23 @@
 box height, the box being the median over frames and people of the detected
 2D keypoints' vertical extent in the OpenPose folder) and bone-length variation
 (per bone, the coefficient of variation of its 3D length over the frames,
-averaged over bones). Usage: bench/clip_report.py OPENPOSE_DIR OUT_DIR [OUT_DIR...]"""
+averaged over bones). With many tracks, also one line over all of them (weighted by frames).
+Usage: bench/clip_report.py OPENPOSE_DIR|COCO_RESULTS.json OUT_DIR [OUT_DIR...]"""
 import csv, glob, json, math, statistics, sys
 from collections import defaultdict
 
 heights = []
-for path in sorted(glob.glob(sys.argv[1] + "/*_keypoints.json")):
-    for person in json.load(open(path))["people"]:
-        k = person["pose_keypoints_2d"]
-        ys = [k[i + 1] for i in range(0, len(k), 3) if k[i + 2] > 0]
-        if len(ys) > 1:
-            heights.append(max(ys) - min(ys))
+def add_height(k):
+    ys = [k[i + 1] for i in range(0, len(k), 3) if k[i + 2] > 0]
+    if len(ys) > 1:
+        heights.append(max(ys) - min(ys))
+if sys.argv[1].endswith(".json"):  # a COCO results JSON (AlphaPose, MMPose)
+    for result in json.load(open(sys.argv[1])):
+        add_height(result["keypoints"])
+else:
+    for path in sorted(glob.glob(sys.argv[1] + "/*_keypoints.json")):
+        for person in json.load(open(path))["people"]:
+            add_height(person["pose_keypoints_2d"])
 box = statistics.median(heights)
 
 BONES = [("waist", "spine"), ("spine", "chest"), ("chest", "neck"), ("neck", "head"), ("head", "head_top"),
@@ -33,7 +39,16 @@ for out in sys.argv[2:]:
         lengths = [math.dist(j[a], j[b]) for j in joints.values() if a in j and b in j]
         if len(lengths) > 1 and statistics.mean(lengths) > 0:
             cvs.append(statistics.pstdev(lengths) / statistics.mean(lengths))
-    for track, t in summary["tracks"].items():
+    tracks = summary["tracks"]
+    if len(tracks) > 3:
+        good = [(t["frames"] - t["failed_frames"], t["mean_reprojection_error_px"]) for t in tracks.values()
+                if t["mean_reprojection_error_px"] is not None]
+        n = sum(g for g, _ in good)
+        px = sum(g * e for g, e in good) / n
+        print(f"{out}: {len(tracks)} tracks, {n} detections: reprojection {px:.1f} px = {100 * px / box:.1f}% of the "
+              f"{box:.0f} px box, bone-length variation {100 * statistics.mean(cvs):.1f}% (mean over bones of std/mean)")
+        continue
+    for track, t in tracks.items():
         px = t["mean_reprojection_error_px"]
         print(f"{out}: track {track}: {t['frames']} frames, reprojection {px:.1f} px = {100 * px / box:.1f}% of the "
               f"{box:.0f} px box, "
