@@ -1,6 +1,7 @@
 #include "pipeline/video_pipeline.h"
 
 #include "io/mapping_file.h"
+#include "reconstruct/body.h"
 
 #include "io/bvh_writer.h"
 #include "io/model_file.h"
@@ -45,6 +46,10 @@ struct TrackResult {
   double reprojection_error = kNaN;
   int anchor = -1;
   Observation observed;
+  // What the reconstruction fitted (the observation moved by the keypoint
+  // mapping), the bone scales that best explain it with this frame's pose.
+  Observation fitted;
+  BodyScales body = UnitBodyScales();
   double seconds = 0;
 };
 
@@ -69,6 +74,9 @@ struct TrackState {
   int last_reconstructed_frame = -1000;
   std::array<OneEuroFilter, kPoseDim> filters;
   double last_smoothed_time = -1e9;
+  // The track's body: the running geometric mean of its frames' bone scales.
+  std::array<double, kNumBodyGroups> log_body_sum{};
+  int body_frames = 0;
 };
 
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
@@ -213,6 +221,32 @@ JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPers
     view.col(l) = Eigen::Vector3d(c.x() + offset.x(), -c.y() - offset.y(), -c.z());
   }
   return view;
+}
+
+// joints with every bone at the model's mean length times its body group's scale (directions kept).
+JointPositions WithBoneLengths(const JointPositions& joints, const std::array<double, kNumBones>& mean_length,
+                               const BodyScales& body) {
+  const std::array<double, kNumBones> group_scale = BoneScales(body);
+  std::array<double, kNumBones> scale;
+  for (int b = 0; b < kNumBones; ++b) {
+    const double length = (joints.col(b + 1) - joints.col(JointParent(b + 1))).norm();
+    scale[b] = length > 1e-9 ? mean_length[b] * group_scale[b] / length : 1.0;
+  }
+  return ScaleBones(joints, scale);
+}
+
+// RMS pixel error of view-frame joints against an observation (image = centre + s (x, -y)).
+double ViewReprojectionError(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
+                             const Observation& observation) {
+  double sum = 0, weight = 0;
+  for (int l = 0; l < kNumJoints; ++l) {
+    const double w = observation.weights[l];
+    if (!(w > 0)) continue;
+    const Eigen::Vector2d p(centre.x() + scale * joints_in_view(0, l), centre.y() - scale * joints_in_view(1, l));
+    sum += w * (p - observation.keypoints_in_image.col(l)).squaredNorm();
+    weight += w;
+  }
+  return weight > 0 ? std::sqrt(sum / weight) : kNaN;
 }
 
 bool VideoOptions::Check(std::string* error) const {
@@ -412,6 +446,12 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
         r.scale = result.camera.scale;
         r.reprojection_error = result.reprojection_rmse;
         r.anchor = result.anchor_node;
+        if (options.track_body) {
+          r.fitted = reconstruct_options.keypoint_offsets
+                         ? ToModelJoints(d.observation, result.camera, *reconstruct_options.keypoint_offsets)
+                         : d.observation;
+          r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
+        }
       }
       if (state) {
         state->have_warm = r.ok;
@@ -425,6 +465,19 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   // Back in frame order for the smoothing.
   tbb::flow::sequencer_node<JobPtr> reorder(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
   tbb::flow::function_node<JobPtr, JobPtr> smooth(g, tbb::flow::serial, [&](JobPtr job) {
+    // One body per track: every frame's bones get the model's lengths times
+    // the track's scales so far (a running geometric mean, in frame order).
+    if (options.track_body)
+      for (TrackResult& r : job->results) {
+        if (!r.ok) continue;
+        TrackState& state = states.at(r.track);
+        for (int g = 0; g < kNumBodyGroups; ++g) state.log_body_sum[g] += std::log(r.body[g]);
+        ++state.body_frames;
+        BodyScales body;
+        for (int g = 0; g < kNumBodyGroups; ++g) body[g] = std::exp(state.log_body_sum[g] / state.body_frames);
+        r.joints_in_view = WithBoneLengths(r.joints_in_view, model.model().skeleton.mean_bone_length(), body);
+        r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, centre, r.fitted);
+      }
     if (!options.smoothing) return job;
     for (TrackResult& r : job->results) {
       TrackState& state = states.at(r.track);
@@ -642,6 +695,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                   {"min_confidence", options.read.min_confidence},
                   {"warm_start", options.warm_start},
                   {"smoothing", options.smoothing},
+                  {"track_body", options.track_body},
                   {"one_euro_min_cutoff", options.one_euro.min_cutoff},
                   {"one_euro_beta", options.one_euro.beta},
                   {"crf", options.encoder.crf},

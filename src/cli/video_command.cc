@@ -114,6 +114,10 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                "somewhat less accurate, frames one at a time (as in lift; --warm-start=false or --cold: off)");
   app.add_flag("--cold", args->cold, "every frame from scratch (the default; overrides --warm-start)");
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
+  app.add_option("--track-body", o.track_body,
+                 "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
+                 "bone scales); for animation, at a cost in 2D fit (docs/wide-prior.md)")
+      ->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
   app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one)")
