@@ -76,5 +76,43 @@ TEST(MappingPipeline, TheMappingBringsDetectorLikeKeypointsBackToTheJoints) {
   EXPECT_NEAR(learnt.offsets.offset_in_model[kNeck].y(), truth_y, 0.5 * std::abs(truth_y));
 }
 
+// Mean over bones of the std/mean of its length over frames from `from` on.
+double BoneLengthVariation(const std::map<int, JointPositions>& frames, int from) {
+  double sum = 0;
+  for (const Bone& b : Bones()) {
+    double s = 0, s2 = 0;
+    int n = 0;
+    for (const auto& [frame, j] : frames) {
+      if (frame < from || !j.allFinite()) continue;
+      const double length = (j.col(b.child) - j.col(b.parent)).norm();
+      s += length;
+      s2 += length * length;
+      ++n;
+    }
+    const double mean = s / n;
+    sum += std::sqrt(std::max(s2 / n - mean * mean, 0.0)) / mean;
+  }
+  return sum / kNumBones;
+}
+
+TEST(MappingPipeline, OneBodyPerTrackKeepsTheBoneLengths) {
+  test::TempDir dir;
+  auto r = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 --out " +
+                         (dir / "s"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  double variation[2];
+  for (int on = 0; on < 2; ++on) {
+    const std::string out = dir / ("v" + std::to_string(on));
+    r = test::RunPlcr("video -q --no-video --smooth false -k " + (dir / "s/openpose") + " --track-body " +
+                      (on ? "true" : "false") + " --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    variation[on] = BoneLengthVariation(ReadJoints(out + "/trajectories.csv", 3, 4), 10);
+  }
+  std::cout << "[ info ] bone-length variation after frame 10: " << variation[0] << " without, " << variation[1]
+            << " with one body per track\n";
+  EXPECT_LT(variation[1], 0.01);
+  EXPECT_LT(variation[1], 0.5 * variation[0]);
+}
+
 }  // namespace
 }  // namespace plcr
