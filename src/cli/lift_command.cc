@@ -3,6 +3,7 @@
 #include "cli/exit_codes.h"
 #include "cli/progress.h"
 #include "io/keypoints_csv.h"
+#include "io/mapping_file.h"
 #include "io/model_file.h"
 #include "reconstruct/reconstruct.h"
 #include "util/error.h"
@@ -29,6 +30,7 @@ struct LiftArgs {
   std::string input;
   std::string output;
   std::string method = "default";
+  std::string mapping = "none";
   double min_confidence = 0.0;
   bool warm_start = false;
   int threads = 0;
@@ -50,6 +52,13 @@ int RunLift(const LiftArgs& args) {
     throw OptionError("--output", fmt::format("{} is the --input {}: it would be overwritten; write to another file",
                                               args.output, args.input));
   CheckOutputFile(args.output);
+  // The CSV's joints are plcr's own; a mapping file says where a detector's sat (e.g. models/mapping-body25.json).
+  if (args.mapping != "none") {
+    if (args.mapping == "auto")
+      throw OptionError("--mapping", "lift reads plcr's 18 joints, not a detector's layout: give none or a mapping file");
+    KeypointMappingFile m = ReadKeypointMapping(args.mapping);
+    options.keypoint_offsets = m.offsets;
+  }
   const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
   std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input);
@@ -118,6 +127,10 @@ CommandRunner AddLiftCommand(CLI::App& app) {
       ->required();
   app.add_option("--method", args->method, "reconstruction method (plcr, sparse, ramakrishna, ..., default); "
                                            "overrides as name:key=value")
+      ->capture_default_str();
+  app.add_option("--mapping", args->mapping,
+                 "none, or a keypoint mapping file (plcr mapping; models/mapping-<layout>.json) when the joints are "
+                 "a detector's keypoints renamed")
       ->capture_default_str();
   app.add_option("--min-confidence", args->min_confidence, "joints below this confidence count as missing")
       ->capture_default_str();
