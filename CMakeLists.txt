@@ -70,7 +70,7 @@ endif()
 # with ASan + UBSan and libFuzzer's coverage instrumentation, and one plcr_fuzz_<name> per target.
 # fuzz/fuzz_targets.cc also goes into plcr_tests, which replays fuzz/corpus and fuzz/crashes.
 option(PLCR_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; ASan + UBSan)" OFF)
-set(PLCR_FUZZ_TARGETS bvh manifest keypoints_csv openpose coco model model_payload)
+set(PLCR_FUZZ_TARGETS bvh manifest keypoints_csv openpose coco model model_payload mapping)
 if(PLCR_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PLCR_FUZZ=ON needs clang (libFuzzer), but CMAKE_CXX_COMPILER is "

@@ -4,6 +4,7 @@
 #include "io/keypoints.h"
 #include "io/keypoints_csv.h"
 #include "io/manifest.h"
+#include "io/mapping_file.h"
 #include "io/model_file.h"
 #include "util/error.h"
 
@@ -94,6 +95,14 @@ void FuzzModelPayload(const uint8_t* data, size_t size) {
   SwallowInputError([&] { Query(DeserializeModel(bytes, "fuzz.plcr")); });
 }
 
+void FuzzMapping(const uint8_t* data, size_t size) {
+  SwallowInputError([&] {
+    const KeypointMappingFile m = ParseKeypointMapping(Text(data, size), "mapping.json");
+    // What was read writes and reads back.
+    ParseKeypointMapping(SerializeKeypointMapping(m), "again.json");
+  });
+}
+
 const std::vector<FuzzTarget>& FuzzTargets() {
   static const std::vector<FuzzTarget> kTargets = {
       {"bvh", "bvh", FuzzBvh},
@@ -103,6 +112,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"coco", "coco", FuzzCoco},
       {"model", "model", FuzzModel},
       {"model_payload", "model", FuzzModelPayload},
+      {"mapping", "mapping", FuzzMapping},
   };
   return kTargets;
 }

@@ -26,6 +26,8 @@ void FuzzKeypointsCsv(const uint8_t* data, size_t size);
 void FuzzOpenPose(const uint8_t* data, size_t size);
 // ParseCocoResults: a COCO results JSON array.
 void FuzzCoco(const uint8_t* data, size_t size);
+// ParseKeypointMapping (a `--mapping` file), then its serialization.
+void FuzzMapping(const uint8_t* data, size_t size);
 // DeserializeModel on the bytes as they are (mostly exercises the header
 // and the CRC check), then the tree queries (leaves, depth, paths) and
 // ModelId on a model that loads.

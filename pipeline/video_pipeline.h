@@ -38,8 +38,8 @@ struct VideoOptions {
   KeypointReadOptions read;
   TrackingOptions tracking;
   // Each frame starts from its track's previous anchor and camera: half the
-  // time per frame, but less accurate with the default method (README "Warm
-  // start and smoothing, measured"), and frames are then reconstructed one at a time.
+  // time per frame, but less accurate with the default method (docs/results.md
+  // "Warm start and smoothing, measured"), and frames are then reconstructed one at a time.
   bool warm_start = false;
   // One body per track: each frame's bone scales (reconstruct/body.h) fitted
   // to its 2D joints, their running mean over the track's frames so far, and
@@ -47,7 +47,7 @@ struct VideoOptions {
   // bone lengths once the estimate settles; the reprojection error reported is then of these joints).
   // Off by default: it trades 2D fit for constant bones (docs/wide-prior.md, "One body per track").
   bool track_body = false;
-  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (README).
+  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (docs/results.md).
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool write_video = true;         // false: --no-video

@@ -57,7 +57,7 @@ struct RigTable {
   bool leading_tpose = true;
 };
 
-// The built-in tables (README "Rigs").
+// The built-in tables (docs/method.md "Rigs").
 const std::vector<RigTable>& BuiltinRigs();
 // The first built-in rig whose every source exists in the motion; throws
 // InputError listing the missing joints of the closest rig otherwise.

@@ -2,7 +2,7 @@
 // per-frame JSON files (BODY_25 or COCO-18), a COCO results file
 // (AlphaPose, MMPose; COCO-17) and the long keypoint CSV of `plcr lift`.
 // Every detector's keypoints are mapped to the 18 plcr joints (README
-// "Skeleton") through one table per layout (keypoints.cc); joints a detector
+// "Skeleton, frames and units") through one table per layout (keypoints.cc); joints a detector
 // lacks (spine, chest) stay unobserved. Throws InputError naming the file,
 // the byte offset or the field, and what is wrong. Every reader keeps to the
 // limits of util/limits.h: frame numbers 0 to kMaxFrameNumber, values up to

@@ -1,6 +1,6 @@
 // The long keypoint CSV of `plcr lift` (and `plcr video --format csv`):
 //   frame,track,joint,x,y,confidence
-// one row per observed joint; joint = a plcr joint name (README "Skeleton");
+// one row per observed joint; joint = a plcr joint name (README "Skeleton, frames and units");
 // a missing row = a missing joint. Columns are found by name in the header.
 #pragma once
 

@@ -21,7 +21,7 @@ struct TrainOptions {
   int min_node_size = 40;     // nodes with fewer poses are not split
   int min_child_size = 10;    // a split making a smaller child is refused
   // Stop when LRR's subspace estimate is < K. Off by default: on the CMU main set the
-  // estimate is ~1 at every node (README "Training"), so the rule would keep only the root.
+  // estimate is ~1 at every node (docs/method.md "Training: clustering, stopping, blocks"), so the rule would keep only the root.
   bool use_subspace_count = false;
   double subspace_tau = 0.1;  // tau of that estimate
   // Subspace clustering.

@@ -938,7 +938,7 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
     return true;
   }
   // plcr_multi's anchored runs and as many anchor-free ones, the result
-  // picked by plausibility (README "Reconstruction").
+  // picked by plausibility (docs/method.md "Reconstruction methods").
   if (name == "plcr_hybrid") {
     PresetOptions("plcr_multi", o);
     o->free_starts = 8;

@@ -1,4 +1,4 @@
-// The 18-joint skeleton of plcr (see README "Skeleton"), poses as 54-vectors,
+// The 18-joint skeleton of plcr (README "Skeleton, frames and units"), poses as 54-vectors,
 // the canonical frame and the bone-length normalization of the paper (Sec. 3.2).
 // Eigen only.
 #pragma once

@@ -1,4 +1,4 @@
-// Errors in tiers (see README "Errors"): PLCR_CHECK for bugs; InputError for
+// Errors in tiers (README "Exit codes"): PLCR_CHECK for bugs; InputError for
 // bad files and options, naming the file, the line (or byte offset) and what
 // was expected. Exit codes are decided only at the CLI.
 #pragma once

@@ -16,7 +16,7 @@ namespace plcr {
 struct TrackDrawing {
   int track = 0;
   bool reconstructed = false;
-  JointPositions joints_in_view = JointPositions::Zero();  // view frame (README "Video outputs"), cm
+  JointPositions joints_in_view = JointPositions::Zero();  // view frame (README "Video"), cm
   Keypoints2D reprojected = Keypoints2D::Zero();           // camera.Project(pose), image pixels
   Observation observed;                                    // the detector's 2D joints
 };

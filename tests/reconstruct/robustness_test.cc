@@ -1,4 +1,4 @@
-// Numerical robustness sweep (README "Bad inputs"): every method on
+// Numerical robustness sweep (docs/development.md "Numerical robustness"): every method on
 // degenerate and extreme observations. The invariant: Reconstruct never
 // throws on data, and either succeeds with a finite pose, camera and error,
 // or fails with a NaN pose and a stated reason; no NaN or inf escapes into a
