@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <set>
+#include <tuple>
 
 namespace plcr {
 
@@ -21,6 +23,10 @@ bool TrackingOptions::Check(std::string* error) const {
   if (max_gap < 0) return fail(fmt::format("max_gap must be >= 0, got {}", max_gap));
   if (min_common_joints < 1 || min_common_joints > kNumJoints)
     return fail(fmt::format("min_common_joints must be in [1, {}], got {}", kNumJoints, min_common_joints));
+  if (stitch_max_gap < 0) return fail(fmt::format("--track-stitch-gap must be >= 0, got {}", stitch_max_gap));
+  if (!(stitch_max_cost > 0 && std::isfinite(stitch_max_cost)))
+    return fail(fmt::format("stitch_max_cost must be > 0 and finite, got {}", stitch_max_cost));
+  if (min_track_frames < 1) return fail(fmt::format("--min-track-frames must be >= 1, got {}", min_track_frames));
   return true;
 }
 
@@ -169,6 +175,99 @@ TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& 
   }
   summary.tracks = next_id;
   return summary;
+}
+
+void CleanTracks(KeypointSequence* sequence, const TrackingOptions& options, TrackingSummary* summary) {
+  PLCR_CHECK(sequence != nullptr && summary != nullptr);
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("tracking options", why);
+  if (sequence->tracked) return;
+  struct Span {
+    int first_frame = 0, last_frame = 0, detections = 0;
+    const Detection* first = nullptr;
+    const Detection* last = nullptr;
+  };
+  std::map<int, Span> spans;
+  for (const KeypointFrame& f : sequence->frames)
+    for (const Detection& d : f.people) {
+      auto [it, inserted] = spans.try_emplace(d.track);
+      Span& s = it->second;
+      if (inserted) {
+        s.first_frame = f.frame;
+        s.first = &d;
+      }
+      s.last_frame = f.frame;
+      s.last = &d;
+      ++s.detections;
+    }
+  // Stitching: candidate (earlier, later) pairs, cheapest first; each track
+  // gets at most one successor and one predecessor.
+  std::map<int, int> successor, predecessor;
+  if (options.stitch_max_gap > 0) {
+    struct Candidate {
+      double cost;
+      int from, to;
+    };
+    std::vector<Candidate> candidates;
+    for (const auto& [a, sa] : spans)
+      for (const auto& [b, sb] : spans) {
+        const int64_t gap = int64_t{sb.first_frame} - sa.last_frame - 1;
+        if (a == b || gap < 0 || gap > options.stitch_max_gap) continue;
+        const double ha = sa.last->box.sizes().y(), hb = sb.first->box.sizes().y();
+        if (!(ha > 0 && hb > 0) || std::max(ha, hb) > 1.5 * std::min(ha, hb)) continue;
+        const double cost = TrackMatchCost(*sa.last, *sb.first, options.min_common_joints);
+        if (cost < options.stitch_max_cost) candidates.push_back({cost, a, b});
+      }
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+      return x.cost != y.cost ? x.cost < y.cost : std::tie(x.from, x.to) < std::tie(y.from, y.to);
+    });
+    for (const Candidate& c : candidates) {
+      if (successor.count(c.from) || predecessor.count(c.to)) continue;
+      successor[c.from] = c.to;
+      predecessor[c.to] = c.from;
+      ++summary->stitched;
+    }
+  }
+  // Chains: every track to the first of its chain; a chain's length.
+  std::map<int, int> head;
+  std::map<int, int> chain_detections;
+  for (const auto& [id, s] : spans) {
+    if (predecessor.count(id)) continue;
+    for (int t = id;;) {
+      head[t] = id;
+      chain_detections[id] += spans[t].detections;
+      const auto next = successor.find(t);
+      if (next == successor.end()) break;
+      t = next->second;
+    }
+  }
+  const int min_frames =
+      std::min<int>(options.min_track_frames, std::max<int>(1, static_cast<int>(sequence->frames.size())));
+  // New ids in order of the chains' first frames (spans is ordered by id = birth order).
+  std::map<int, int> new_id;
+  std::vector<std::pair<int, int>> order;  // (first frame, head)
+  for (const auto& [h, n] : chain_detections) {
+    if (n < min_frames) {
+      ++summary->dropped_tracks;
+      summary->dropped_detections += n;
+      continue;
+    }
+    order.emplace_back(spans[h].first_frame, h);
+  }
+  std::sort(order.begin(), order.end());
+  for (size_t i = 0; i < order.size(); ++i) new_id[order[i].second] = static_cast<int>(i);
+  for (KeypointFrame& f : sequence->frames) {
+    std::vector<Detection> kept;
+    kept.reserve(f.people.size());
+    for (Detection& d : f.people) {
+      const auto id = new_id.find(head.at(d.track));
+      if (id == new_id.end()) continue;
+      d.track = id->second;
+      kept.push_back(std::move(d));
+    }
+    f.people = std::move(kept);
+  }
+  summary->tracks = static_cast<int>(order.size());
 }
 
 }  // namespace plcr

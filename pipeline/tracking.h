@@ -18,6 +18,15 @@ struct TrackingOptions {
   double max_cost = 0.5;      // a match's cost (mean joint distance / body size) must be below this
   int max_gap = 10;           // frame indices a track survives unseen; unseen for more, it dies
   int min_common_joints = 3;  // a match needs at least this many joints observed in both detections
+  // CleanTracks: a track that ends is continued by one that starts at most
+  // stitch_max_gap frame indices later where its first detection matches the
+  // other's last (cost below stitch_max_cost, box heights within 1.5x of each
+  // other); 0 = no stitching.
+  int stitch_max_gap = 50;
+  double stitch_max_cost = 0.75;
+  // Then tracks of fewer detections than this are dropped (never all of a
+  // short sequence: the bound is at most the number of keypoint frames).
+  int min_track_frames = 5;
   bool Check(std::string* error) const;
 };
 
@@ -25,6 +34,9 @@ struct TrackingSummary {
   int tracks = 0;  // distinct track ids in the sequence
   int births = 0;  // tracks started by AssignTracks (0 for an already tracked sequence)
   int deaths = 0;  // tracks that died (unseen for more than max_gap frame indices) before the end
+  int stitched = 0;            // CleanTracks: tracks joined to an earlier one
+  int dropped_tracks = 0;      // CleanTracks: tracks shorter than min_track_frames, removed
+  int dropped_detections = 0;  // their detections
 };
 
 // Assigns Detection::track for every detection of every frame, in frame
@@ -37,6 +49,13 @@ struct TrackingSummary {
 // summary then only counts its ids. sequence->tracked is not changed.
 // Throws OptionError when options.Check fails.
 TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& options);
+
+// After AssignTracks (untracked input only; ids from the file are left
+// alone): stitches tracks across gaps longer than max_gap, drops the short
+// ones (their detections are removed from the frames), and renumbers the
+// tracks 0, 1, ... in order of their first frame. Updates summary->tracks,
+// stitched, dropped_tracks, dropped_detections.
+void CleanTracks(KeypointSequence* sequence, const TrackingOptions& options, TrackingSummary* summary);
 
 // The matching cost AssignTracks uses, or +infinity when the two share fewer
 // than min_common_joints observed joints.

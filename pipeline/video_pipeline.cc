@@ -293,6 +293,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
   reconstruct_options.keypoint_offsets =
       ResolveKeypointMapping(options.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary.mapping_path);
   summary.tracking = AssignTracks(&sequence, options.tracking);
+  CleanTracks(&sequence, options.tracking, &summary.tracking);
   summary.keypoint_frames = static_cast<int>(sequence.frames.size());
   std::map<int, const KeypointFrame*> by_frame;
   for (const KeypointFrame& f : sequence.frames) {
@@ -712,7 +713,10 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                 {"width", width}, {"height", height},
                 {"rotation_degrees", reader ? reader->info().rotation_degrees : 0},
                 {"fps", fps}};
-  j["tracking"] = {{"tracks", summary.tracking.tracks}, {"births", summary.tracking.births}, {"deaths", summary.tracking.deaths}};
+  j["tracking"] = {{"tracks", summary.tracking.tracks},           {"births", summary.tracking.births},
+                   {"deaths", summary.tracking.deaths},           {"stitched", summary.tracking.stitched},
+                   {"dropped_tracks", summary.tracking.dropped_tracks},
+                   {"dropped_detections", summary.tracking.dropped_detections}};
   nlohmann::json tracks = nlohmann::json::object();
   for (const auto& [track, ts] : summary.tracks)
     tracks[std::to_string(track)] = {{"frames", ts.frames}, {"failed_frames", ts.failed_frames},

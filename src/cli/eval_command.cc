@@ -126,7 +126,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   AddBodyTrainingOptions(app, &o.train);
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_option("--json", args->json_path, "also write the figures as JSON (its rounds: docs/results.md, "The paper's protocol: the full tables")");
+  app.add_option("--json", args->json_path, "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the full tables\")");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   return [args] { return RunEval(*args); };

@@ -108,7 +108,12 @@ TEST_F(BadInput, AllConfidencesZeroFailFramesButTheRunGoesOn) {
   const std::string folder = Dir("zero");
   fs::create_directories(folder);
   for (int i = 0; i < 5; ++i) std::ofstream(folder + "/z_00000000000" + std::to_string(i) + "_keypoints.json") << zero;
-  const auto r = test::RunPlcr("video --keypoints " + folder + " --out " + Dir("o9") + " --quiet");
+  // By default each is a one-detection track, dropped as too short (and counted).
+  const auto dropped = test::RunPlcr("video --keypoints " + folder + " --out " + Dir("o9d") + " --quiet");
+  ASSERT_EQ(dropped.exit_code, 0) << dropped.output;
+  EXPECT_EQ(Summary(Dir("o9d"))["tracking"]["dropped_detections"], 5);
+  EXPECT_EQ(Summary(Dir("o9d"))["tracks"].size(), 0u);
+  const auto r = test::RunPlcr("video --keypoints " + folder + " --out " + Dir("o9") + " --quiet --min-track-frames 1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = Summary(Dir("o9"));
   EXPECT_EQ(j["status"], "complete");

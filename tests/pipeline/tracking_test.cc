@@ -286,3 +286,99 @@ TEST(Tracking, RealAlphaPoseFileGetsDistinctIdsPerFrame) {
 
 }  // namespace
 }  // namespace plcr
+
+namespace plcr {
+namespace {
+
+// Frames 0..last; in each, the walkers whose (first, last) frame span covers it, at (x, y).
+struct Appearance {
+  int first, last;
+  double x, y, scale;
+};
+KeypointSequence Scene(const std::vector<Appearance>& people, int last) {
+  KeypointSequence s;
+  for (int f = 0; f <= last; ++f) {
+    KeypointFrame frame;
+    frame.frame = f;
+    for (const Appearance& a : people)
+      if (f >= a.first && f <= a.last) frame.people.push_back(Walker(a.x + 0.5 * (f - a.first), a.y, a.scale));
+    s.frames.push_back(frame);
+  }
+  return s;
+}
+
+std::set<int> TracksIn(const KeypointSequence& s, int from, int to) {
+  std::set<int> ids;
+  for (const KeypointFrame& f : s.frames)
+    if (f.frame >= from && f.frame <= to)
+      for (const Detection& d : f.people) ids.insert(d.track);
+  return ids;
+}
+
+// A person hidden for 30 frames (more than max_gap) comes back where they
+// left: one track again. Another, far away, and a two-frame blip are not
+// joined to it; the blip is dropped.
+TEST(CleanTracks, StitchesAcrossLongGapsAndDropsBlips) {
+  TrackingOptions options;  // max_gap 10, stitch gap 50, min 5 frames
+  KeypointSequence s = Scene({{0, 39, 100, 200, 1.0},     // person A, first part
+                              {70, 99, 120, 200, 1.0},    // A again (moved 20 px while hidden)
+                              {0, 99, 600, 200, 1.0},     // person B, all along, far away
+                              {50, 51, 400, 500, 0.5}},   // a blip
+                             99);
+  TrackingSummary summary = AssignTracks(&s, options);
+  EXPECT_EQ(summary.tracks, 4);
+  CleanTracks(&s, options, &summary);
+  EXPECT_EQ(summary.stitched, 1);
+  EXPECT_EQ(summary.dropped_tracks, 1);
+  EXPECT_EQ(summary.dropped_detections, 2);
+  EXPECT_EQ(summary.tracks, 2);
+  // Renumbered 0, 1 by first frame (A was born first in frame 0's order).
+  EXPECT_EQ(TracksIn(s, 0, 99), (std::set<int>{0, 1}));
+  for (const KeypointFrame& f : s.frames) {
+    EXPECT_LE(f.people.size(), 2u) << "frame " << f.frame;
+    for (const Detection& d : f.people) {
+      const bool is_b = d.observation.keypoints_in_image(0, kWaist) > 500;
+      EXPECT_EQ(d.track, is_b ? 1 : 0) << "frame " << f.frame;
+    }
+  }
+}
+
+TEST(CleanTracks, NotAcrossMoreThanTheStitchGapNorBetweenSizes) {
+  TrackingOptions options;
+  options.stitch_max_gap = 20;
+  KeypointSequence s = Scene({{0, 39, 100, 200, 1.0}, {70, 99, 100, 200, 1.0}}, 99);  // 30 frames apart
+  TrackingSummary summary = AssignTracks(&s, options);
+  CleanTracks(&s, options, &summary);
+  EXPECT_EQ(summary.stitched, 0);
+  EXPECT_EQ(summary.tracks, 2);
+  // The same place, twice the size: another person (nearer the camera).
+  options.stitch_max_gap = 50;
+  s = Scene({{0, 39, 100, 200, 1.0}, {70, 99, 100, 200, 2.0}}, 99);
+  summary = AssignTracks(&s, options);
+  CleanTracks(&s, options, &summary);
+  EXPECT_EQ(summary.stitched, 0);
+  EXPECT_EQ(summary.tracks, 2);
+}
+
+// A clip of 3 frames keeps its 3-frame track; ids from the file are left alone.
+TEST(CleanTracks, ShortSequencesAndTrackedInputKeepTheirTracks) {
+  TrackingOptions options;
+  KeypointSequence s = Scene({{0, 2, 100, 200, 1.0}}, 2);
+  TrackingSummary summary = AssignTracks(&s, options);
+  CleanTracks(&s, options, &summary);
+  EXPECT_EQ(summary.tracks, 1);
+  EXPECT_EQ(summary.dropped_tracks, 0);
+  s = Scene({{0, 1, 100, 200, 1.0}, {0, 39, 500, 200, 1.0}}, 39);
+  for (KeypointFrame& f : s.frames)
+    for (size_t k = 0; k < f.people.size(); ++k) f.people[k].track = static_cast<int>(7 + k);
+  s.tracked = true;
+  summary = TrackingSummary{};
+  CleanTracks(&s, options, &summary);
+  EXPECT_EQ(summary.dropped_tracks, 0);
+  EXPECT_EQ(TracksIn(s, 0, 0), (std::set<int>{7, 8}));
+  options.min_track_frames = 0;
+  EXPECT_THROW(CleanTracks(&s, options, &summary), OptionError);
+}
+
+}  // namespace
+}  // namespace plcr
