@@ -2,6 +2,7 @@
 
 #include "io/bvh_writer.h"
 #include "io/model_file.h"
+#include "pipeline/fingerprint.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
@@ -636,6 +637,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
                  {"reconstruct_cpu_seconds", summary.reconstruct_seconds}, {"frames", summary.frames},
                  {"frames_per_second", summary.frames / std::max(summary.total_seconds, 1e-9)}};
   j["outputs"] = summary.outputs;
+  j["fingerprint"] = VideoFingerprint(options, model_path);  // what plcr batch compares to resume
   try {
     WriteFileAtomically((out / "summary.json").string(), j.dump(2) + "\n");
     summary.outputs.push_back("summary.json");

@@ -22,6 +22,7 @@ int RunCli(int argc, char** argv) {
     commands.emplace_back(sub, make(*sub));
   };
   add(AddVideoCommand, "video", "keypoint tracks (+ video) to an overlay video, 3D trajectories (CSV) and BVH");
+  add(AddBatchCommand, "batch", "many clips: plcr video on each, N at a time or as a Slurm array job, resumable");
   add(AddTrainCommand, "train", "train a model (pose tree + block dictionary) from BVH motion capture");
   add(AddModelCommand, "model", "inspect a model file");
   add(AddLiftCommand, "lift", "2D keypoints (long CSV) to 3D poses, one per frame and track");

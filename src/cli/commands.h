@@ -21,6 +21,7 @@ CommandRunner AddBenchCommand(CLI::App& app);
 CommandRunner AddLiftCommand(CLI::App& app);
 CommandRunner AddVideoCommand(CLI::App& app);
 CommandRunner AddSynthCommand(CLI::App& app);
+CommandRunner AddBatchCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::vector<std::string> data;  // DIR or DIR:MANIFEST, one per set

@@ -11,6 +11,7 @@ enum ExitCode : int {
   kExitBadOption = 3,     // an option value is invalid
   kExitOutputError = 4,   // an output could not be written
   kExitInterrupted = 5,   // stopped by SIGINT/SIGTERM (outputs closed cleanly)
+  kExitClipsFailed = 6,   // plcr batch: some clips failed (batch_summary lists them)
 };
 
 }  // namespace plcr

@@ -57,6 +57,8 @@ bool EvalOptions::Check(std::string* error) const {
     return fail(fmt::format("--pose-rate must be in (0, 1000] Hz, got {}", pose_rate));
   if (max_poses_per_round < 0) return fail("--max-poses-per-round must be >= 0");
   if (threads < 0) return fail("--threads must be >= 0");
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
+    return fail(fmt::format("--shard must be I/N with 0 <= I < N, got {}/{}", shard_index, shard_count));
   for (double k : noise)
     if (!(k >= 0 && k <= 1)) return fail(fmt::format("--noise levels must be in [0, 1], got {}", k));
   for (double l : lambdas)
@@ -387,8 +389,11 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
       if (k > 0) report.noise_by_round[m][NoiseKey(k)].assign(report.cells.size(), ErrorSums{});
   std::mutex merge_mutex;
 
+  report.planned_rounds = static_cast<int>(plans.size());
   for (size_t r = 0; r < plans.size(); ++r) {
+    if (static_cast<int>(r) % options.shard_count != options.shard_index) continue;  // another shard's
     EvalRound round = plans[r].info;
+    round.index = static_cast<int>(r);
     std::vector<JointPositions> train, test;
     std::vector<std::string> train_categories;
     std::vector<int> test_cell;  // per test pose

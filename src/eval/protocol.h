@@ -53,6 +53,10 @@ struct EvalOptions {
   double subject_height_px = 300;  // camera scale: the skeleton's standing height in pixels
   double threshold = 0.3;          // rec_rate threshold on the normalized max joint error
   TrainOptions train;              // how each round's model is trained
+  // Shard shard_index of shard_count: only the rounds r with r % shard_count ==
+  // shard_index are run (eval/shard.h merges the shards' JSON).
+  int shard_index = 0;
+  int shard_count = 1;
 
   bool Check(std::string* error) const;
   std::vector<std::string> EffectiveMethods() const;
@@ -68,6 +72,7 @@ struct EvalRound {
   std::string category;  // paper and fold rounds: the category tested; "" when the round tests several
   std::string subject;   // "" for the climbing round (all climbing), fold and cross rounds
   std::string name;      // "walking 02", "S1", "dance fold 2/4", "cross"
+  int index = 0;         // its place among the protocol's rounds (also in a shard)
   int train_poses = 0;
   int test_poses = 0;
   double train_seconds = 0;
@@ -101,6 +106,7 @@ struct EvalReport {
   EvalOptions options;
   std::vector<std::string> methods, noise_methods;
   std::vector<EvalRound> rounds;
+  int planned_rounds = 0;  // rounds of the protocol (rounds has fewer in a shard)
   // The table's rows: the paper's five, or the test set's categories.
   std::vector<std::string> categories;
   // A cell is the test poses of one category in one round (the paper's rounds
