@@ -1,6 +1,7 @@
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
 #include "eval/protocol.h"
+#include "eval/shard.h"
 #include "io/dataset.h"
 #include "io/manifest.h"
 #include "util/error.h"
@@ -21,14 +22,52 @@ struct EvalCommandArgs {
   std::vector<std::string> roles, test_roles, categories, test_categories;
   std::string json_path;
   std::string markdown_path;
+  std::string shard;               // "I/N"
+  std::vector<std::string> merge;  // shard JSON files
   EvalOptions options;
   bool quiet = false;
 };
 
 namespace {
 
+// "I/N" -> options.shard_index, shard_count.
+void ParseShard(const std::string& text, EvalOptions* o) {
+  const size_t slash = text.find('/');
+  size_t a = 0, b = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument(text);
+    o->shard_index = std::stoi(text.substr(0, slash), &a);
+    o->shard_count = std::stoi(text.substr(slash + 1), &b);
+  } catch (const std::exception&) {
+    throw OptionError("--shard", fmt::format("expected I/N (e.g. 0/4), got '{}'", text));
+  }
+  if (a != slash || b != text.size() - slash - 1)
+    throw OptionError("--shard", fmt::format("expected I/N (e.g. 0/4), got '{}'", text));
+}
 
-int RunEval(const EvalCommandArgs& args) {
+int RunMerge(const EvalCommandArgs& args) {
+  for (const std::string& path : {args.json_path, args.markdown_path})
+    if (!path.empty()) CheckOutputFile(path);
+  std::vector<nlohmann::json> shards;
+  for (const std::string& path : args.merge) {
+    try {
+      shards.push_back(nlohmann::json::parse(ReadFileToString(path)));
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(path, std::string("not JSON: ") + e.what());
+    }
+  }
+  const MergedEval merged = MergeShards(shards, args.merge);
+  const std::string markdown = FormatMarkdown(merged.report);
+  std::fputs(markdown.c_str(), stdout);
+  if (!args.json_path.empty()) WriteFileAtomically(args.json_path, merged.ToJson().dump(2) + "\n");
+  if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
+  return kExitOk;
+}
+
+int RunEval(EvalCommandArgs args) {
+  if (!args.merge.empty()) return RunMerge(args);
+  if (args.data.empty()) throw OptionError("--data", "required (or --merge SHARD.json...)");
+  if (!args.shard.empty()) ParseShard(args.shard, &args.options);
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("eval", why);
   for (const std::string& path : {args.json_path, args.markdown_path})
@@ -65,7 +104,9 @@ int RunEval(const EvalCommandArgs& args) {
   const EvalReport report = RunEvaluation(train, paper ? train : test, args.options, progress);
   const std::string markdown = FormatMarkdown(report);
   std::fputs(markdown.c_str(), stdout);
-  if (!args.json_path.empty()) WriteFileAtomically(args.json_path, ToJson(report).dump(2) + "\n");
+  if (!args.json_path.empty())
+    WriteFileAtomically(args.json_path,
+                        (args.shard.empty() ? ToJson(report) : ShardToJson(report)).dump(2) + "\n");
   if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
   return kExitOk;
 }
@@ -81,8 +122,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
                                            "cross: train on --data, test on --test-data")
       ->capture_default_str();
   app.add_option("--data", args->data, "training set: DIR or DIR:MANIFEST (as plcr train); repeatable; the paper "
-                                       "protocol also tests on it")
-      ->required();
+                                       "protocol also tests on it (required but with --merge)");
   app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
   app.add_option("--test-data", args->test_data, "loso, cross: the set tested on, DIR or DIR:MANIFEST; repeatable");
   app.add_option("--role", args->roles, "training sets' manifest roles, comma separated (default: main for the "
@@ -128,6 +168,12 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");
+  app.add_option("--shard", args->shard, "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
+                                         "each); --json then also keeps the exact sums for --merge");
+  app.add_option("--merge", args->merge, "the --json files of shards 0..N-1 of one run: print (and --json, "
+                                         "--markdown) the tables of the whole protocol, as an unsharded run but for "
+                                         "the timings; no --data needed")
+      ->expected(1, -1);
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   return [args] { return RunEval(*args); };
 }
