@@ -64,6 +64,11 @@ if(PLCR_BUILD_TESTS)
   add_dependencies(plcr_tests plcr)
   include(GoogleTest)
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60)
+  # plcr batch on a one-node Slurm started by the script (root and the Slurm
+  # packages, .ci/packages-slurm; skipped with exit 77 otherwise).
+  add_test(NAME slurm.array_job
+           COMMAND sh ${CMAKE_SOURCE_DIR}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:plcr> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(slurm.array_job PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
 
 # libFuzzer harnesses (fuzz/, run by scripts/fuzz). PLCR_FUZZ needs clang: everything is built
