@@ -15,7 +15,9 @@
 # apt-get install slurmctld slurmd slurm-client; .ci/packages-slurm).
 # PLCR_SLURM_CLIPS (default 4) short clips besides the long one;
 # PLCR_SLURM_KEEP=1 keeps the temp dir; PLCR_SLURM_VIDEO_ARGS replaces the
-# plcr video options of every clip (default --no-video).
+# plcr video options of every clip (default --no-video); PLCR_SLURM_MANIFEST
+# runs the clips of that manifest instead (no cancelled clip then: one
+# submission; docs/batch.md measures 20 clips so).
 set -eu
 
 plcr=${1:?usage: run_slurm_test.sh PLCR_BINARY [SOURCE_DIR]}
@@ -108,6 +110,14 @@ done
 echo "slurm: one-node cluster '$node' ($cpus CPUs) up after $(elapsed) s"
 
 # --- the clips ----------------------------------------------------------------
+if [ -n "${PLCR_SLURM_MANIFEST:-}" ]; then
+  manifest=$PLCR_SLURM_MANIFEST
+  total=$(grep -cv '^[[:space:]]*\(#\|$\)' "$manifest")
+  total=$((total - 1))
+  cancel=""
+else
+manifest=$work/clips.csv
+cancel=long
 bvh=$src/tests/data/cmu_02_01_head.bvh
 printf 'keypoints,video,out\n' > "$work/clips.csv"
 n=0
@@ -124,10 +134,11 @@ awk -F, 'NR == 1 { next } { n++; frame[n] = $1; row[n] = ",0," $3 "," $7 "," $8 
 }' "$src/samples/cmu_13_30/truth_3d.csv" > "$work/long.csv"
 printf 'long.csv,,long\n' >> "$work/clips.csv"
 total=$((clips + 1))
+fi
 
 # --- through Slurm -------------------------------------------------------------
 # shellcheck disable=SC2086  # video_args: several options
-"$plcr" batch --manifest "$work/clips.csv" --out "$work/array" --slurm-script "$work/job.sh" \
+"$plcr" batch --manifest "$manifest" --out "$work/array" --slurm-script "$work/job.sh" \
   --cpus-per-task 1 --mem 200M --time 00:10:00 --array-limit "$cpus" -- $video_args || fail "--slurm-script failed"
 grep -q "^#SBATCH --array=0-$((total - 1))%$cpus\$" "$work/job.sh" || fail "job.sh has no --array=0-$((total - 1))%$cpus"
 
@@ -143,6 +154,7 @@ submitted=$(date +%s)
 job=$(sbatch --parsable "$work/job.sh") || fail "sbatch failed"
 job=${job%%;*}
 echo "slurm: submitted array job $job ($total tasks)"
+if [ -n "$cancel" ]; then
 # Cancel the long clip's task once it is well into its clip.
 k=0
 until [ -e "$work/array/long/log.txt" ] || [ $k -gt 600 ]; do sleep 0.1; k=$((k + 1)); done
@@ -172,18 +184,24 @@ ls -l --time-style=full-iso "$work"/array/clip*/trajectories.csv > "$work/after.
 cmp -s "$work/before.txt" "$work/after.txt" || fail "the second submission rewrote finished clips: $(diff "$work/before.txt" "$work/after.txt")"
 skipped=$(cat "$work"/array/slurm/"${job2}"_*.out | grep -c ': skipped (' || true)
 [ "$skipped" -eq "$clips" ] || fail "the second submission skipped $skipped clips, expected $clips: $(cat "$work"/array/slurm/"${job2}"_*.out)"
+else
+  wait_job "$job" 900
+  echo "slurm: the array job's $total tasks done in $(( $(date +%s) - submitted )) s after sbatch"
+fi
 "$plcr" batch --merge "$work/array" >/dev/null || fail "plcr batch --merge: not every clip complete: $(cat "$work/array/batch_summary.csv")"
 
 # --- the same clips on this machine ------------------------------------------------
 # shellcheck disable=SC2086
-"$plcr" batch --manifest "$work/clips.csv" --out "$work/local" --jobs 2 --quiet -- $video_args >/dev/null ||
+"$plcr" batch --manifest "$manifest" --out "$work/local" --jobs 2 --quiet -- $video_args >/dev/null ||
   fail "the local batch failed"
 
 # --- equal ------------------------------------------------------------------------
 without_timing() { sed '/"timing": {/,/}/d' "$1"; }
+compared=0
 for dir in "$work"/local/*/; do
   c=$(basename "$dir")
   [ -f "$dir/summary.json" ] || continue
+  compared=$((compared + 1))
   for f in "$dir"*.csv "$dir"*.bvh; do
     cmp -s "$f" "$work/array/$c/$(basename "$f")" || fail "$c/$(basename "$f") differs between Slurm and local"
   done
@@ -191,6 +209,7 @@ for dir in "$work"/local/*/; do
   without_timing "$work/array/$c/summary.json" > "$work/b.json"
   cmp -s "$work/a.json" "$work/b.json" || fail "$c/summary.json differs beyond its timing: $(diff "$work/a.json" "$work/b.json")"
 done
+[ "$compared" -eq "$total" ] || fail "compared $compared clip folders, expected $total"
 cut -d, -f1-5 "$work/local/batch_summary.csv" > "$work/a.csv"
 cut -d, -f1-5 "$work/array/batch_summary.csv" > "$work/b.csv"
 cmp -s "$work/a.csv" "$work/b.csv" || fail "batch summaries differ: $(diff "$work/a.csv" "$work/b.csv")"
