@@ -23,7 +23,7 @@ set -eu
 plcr=${1:?usage: run_slurm_test.sh PLCR_BINARY [SOURCE_DIR]}
 src=${2:-$(cd "$(dirname "$0")/../.." && pwd)}
 clips=${PLCR_SLURM_CLIPS:-4}
-video_args=${PLCR_SLURM_VIDEO_ARGS:---no-video}
+video_args=${PLCR_SLURM_VIDEO_ARGS---no-video}
 
 skip() { echo "SKIP: $*" >&2; exit 77; }
 [ "$(id -u)" -eq 0 ] || skip "needs root to start slurmctld and slurmd"
