@@ -299,6 +299,16 @@ class BatchRunner {
     const fs::path dir = fs::path(options_.out_dir) / clip.name;
     std::error_code ec;
     fs::create_directories(dir, ec);
+    // Another run on this clip (an array submitted twice): leave its folder alone.
+    try {
+      FolderLock probe(dir.string());
+    } catch (const OutputError& e) {
+      r.status = ClipStatus::kFailed;
+      r.error = e.what();
+      r.attempts = c->attempts;
+      Finished(r);
+      return false;
+    }
     fs::remove(dir / kRecordFile, ec);  // a stale record must not vouch for a new summary
     const std::string log = (dir / kLogFile).string();
     ++c->attempts;

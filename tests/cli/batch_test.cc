@@ -201,6 +201,20 @@ TEST_F(Batch, ResumeSkipsCompleteClipsAndRedoesChangedOnes) {
     EXPECT_NE(r.output.find("in use by another plcr run"), std::string::npos) << r.output;
     ::close(fd);
   }
+  // A clip's folder in use by another run (an array submitted twice): failed, its files left alone.
+  {
+    const std::string log_before = Read(out + "/clip0/log.txt");
+    const int fd = ::open((out + "/clip0/.plcr.lock").c_str(), O_RDWR);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+    r = test::RunPlcr("batch --manifest " + Q(manifest) + " --out " + Q(out) + " --task-index 0 -- --no-video");
+    EXPECT_EQ(r.exit_code, 6) << r.output;
+    EXPECT_NE(r.output.find("clip0: failed"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("in use by another plcr run"), std::string::npos) << r.output;
+    EXPECT_EQ(Read(out + "/clip0/log.txt"), log_before);
+    EXPECT_TRUE(fs::exists(out + "/clip0/batch.json"));
+    ::close(fd);
+  }
 }
 
 TEST_F(Batch, AFailedClipIsTriedTwiceAndListed) {
