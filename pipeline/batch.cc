@@ -43,7 +43,7 @@ constexpr const char* kPlanFile = "batch_plan.json";
 bool SplitCsvLine(const std::string& line, std::vector<std::string>* fields) {
   fields->clear();
   std::string field;
-  bool quoted = false, was_quoted = false;
+  bool quoted = false;
   for (size_t i = 0; i < line.size(); ++i) {
     const char c = line[i];
     if (quoted) {
@@ -57,18 +57,16 @@ bool SplitCsvLine(const std::string& line, std::vector<std::string>* fields) {
       }
     } else if (c == '"' && field.find_first_not_of(" \t") == std::string::npos) {
       field.clear();
-      quoted = was_quoted = true;
+      quoted = true;
     } else if (c == ',') {
       fields->push_back(field);
       field.clear();
-      was_quoted = false;
     } else {
       field += c;
     }
   }
   if (quoted) return false;
   fields->push_back(field);
-  (void)was_quoted;
   return true;
 }
 
