@@ -30,7 +30,8 @@ struct BatchArgs {
 // A plcr video argument list checked by plcr video's own parser: "" = fine.
 std::string CheckVideoArguments(const std::vector<std::string>& arguments) {
   CLI::App app;
-  AddVideoCommand(app);
+  // The runner owns the variables the options write into: keep it while parsing.
+  const CommandRunner owner = AddVideoCommand(app);
   std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());  // CLI11 parses from the back
   try {
     app.parse(reversed);
