@@ -61,7 +61,7 @@ std::string StatusOf(const std::string& out, const std::string& clip) {
 fs::file_time_type Mtime(const std::string& path) { return fs::last_write_time(path); }
 
 // Clips made once for the whole suite: three 10-frame synthetic clips with a
-// video (plcr synth), and a long keypoint CSV (1200 frames) for the stop test.
+// video (plcr synth), and a long keypoint CSV (600 frames) for the stop test.
 class Batch : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -85,7 +85,7 @@ class Batch : public ::testing::Test {
       rows.push_back(f);
     }
     std::string csv = "frame,track,joint,x,y,confidence\n";
-    for (int frame = 0; frame < 1200; ++frame)
+    for (int frame = 0; frame < 600; ++frame)
       for (const auto& f : rows)
         if (std::stoi(f[0]) == frame % 150) csv += std::to_string(frame) + ",0," + f[2] + "," + f[6] + "," + f[7] + ",1\n";
     Write(*dir_ / "long.csv", csv);
@@ -246,12 +246,19 @@ TEST_F(Batch, AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips) {
             "--threads-per-clip", "1", "--", "--no-video", static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  // Wait until the first clip is done and the long one has started, then stop the batch.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (!(fs::exists(out + "/first/batch.json") && fs::exists(out + "/long/log.txt")) &&
-         std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  // Wait until the first clip is done and the long one is writing its outputs (its temporary
+  // trajectories.csv.tmp-<pid>: past start-up, so it stops cleanly), then stop the batch.
+  auto long_is_writing = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out + "/long", ec))
+      if (e.path().filename().string().rfind("trajectories.csv.tmp-", 0) == 0) return true;
+    return false;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!(fs::exists(out + "/first/batch.json") && long_is_writing()) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(long_is_writing()) << Read(log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
@@ -260,9 +267,10 @@ TEST_F(Batch, AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips) {
   EXPECT_EQ(StatusOf(out, "first"), "complete") << Read(log);
   EXPECT_EQ(StatusOf(out, "long"), "interrupted") << Read(log);
   EXPECT_EQ(StatusOf(out, "last"), "interrupted") << Read(log);
+  ASSERT_TRUE(fs::exists(out + "/long/summary.json")) << Read(log);
   EXPECT_EQ(Json(out + "/long/summary.json")["status"], "interrupted");  // the clip itself stopped cleanly
   const int partial = Json(out + "/long/summary.json")["timing"]["frames"];
-  EXPECT_LT(partial, 1200);
+  EXPECT_LT(partial, 600);
   const auto first_made = Mtime(out + "/first/trajectories.csv");
 
   const auto r = test::RunPlcr("batch --manifest " + Q(manifest) + " --out " + Q(out) + " -- --no-video");
@@ -270,7 +278,7 @@ TEST_F(Batch, AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips) {
   EXPECT_EQ(StatusOf(out, "first"), "skipped");
   EXPECT_EQ(StatusOf(out, "long"), "complete");
   EXPECT_EQ(StatusOf(out, "last"), "complete");
-  EXPECT_EQ(Json(out + "/long/summary.json")["timing"]["frames"], 1200);
+  EXPECT_EQ(Json(out + "/long/summary.json")["timing"]["frames"], 600);
   EXPECT_EQ(Mtime(out + "/first/trajectories.csv"), first_made);
 }
 

@@ -155,10 +155,12 @@ job=$(sbatch --parsable "$work/job.sh") || fail "sbatch failed"
 job=${job%%;*}
 echo "slurm: submitted array job $job ($total tasks)"
 if [ -n "$cancel" ]; then
-# Cancel the long clip's task once it is well into its clip.
+# Cancel the long clip's task once it is writing its outputs (its temporary
+# trajectories.csv.tmp-<pid>: past start-up).
+writing() { ls "$work/array/long/" 2>/dev/null | grep -q '^trajectories\.csv\.tmp-'; }
 k=0
-until [ -e "$work/array/long/log.txt" ] || [ $k -gt 600 ]; do sleep 0.1; k=$((k + 1)); done
-[ -e "$work/array/long/log.txt" ] || fail "the long clip never started"
+until writing || [ $k -gt 1200 ]; do sleep 0.05; k=$((k + 1)); done
+writing || fail "the long clip never started writing"
 sleep 1
 scancel "${job}_$((total - 1))" || fail "scancel failed"
 wait_job "$job" 300
