@@ -4,6 +4,7 @@
 #include "io/keypoints.h"
 #include "io/keypoints_csv.h"
 #include "io/manifest.h"
+#include "io/mapping_file.h"
 #include "io/model_file.h"
 #include "util/error.h"
 
@@ -19,12 +20,15 @@ std::string Text(const uint8_t* data, size_t size) {
 }
 
 // Runs parse() and swallows InputError only; everything else escapes to the
-// fuzzer (or the test), which reports it.
+// fuzzer (or the test), which reports it. The message must be printable (no
+// raw input bytes reach a terminal or summary.json): else the process aborts.
 template <typename Fn>
 void SwallowInputError(const Fn& parse) {
   try {
     parse();
-  } catch (const InputError&) {
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (PrintableText(what) != what) __builtin_trap();
   }
 }
 
@@ -91,6 +95,14 @@ void FuzzModelPayload(const uint8_t* data, size_t size) {
   SwallowInputError([&] { Query(DeserializeModel(bytes, "fuzz.plcr")); });
 }
 
+void FuzzMapping(const uint8_t* data, size_t size) {
+  SwallowInputError([&] {
+    const KeypointMappingFile m = ParseKeypointMapping(Text(data, size), "mapping.json");
+    // What was read writes and reads back.
+    ParseKeypointMapping(SerializeKeypointMapping(m), "again.json");
+  });
+}
+
 const std::vector<FuzzTarget>& FuzzTargets() {
   static const std::vector<FuzzTarget> kTargets = {
       {"bvh", "bvh", FuzzBvh},
@@ -100,6 +112,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"coco", "coco", FuzzCoco},
       {"model", "model", FuzzModel},
       {"model_payload", "model", FuzzModelPayload},
+      {"mapping", "mapping", FuzzMapping},
   };
   return kTargets;
 }

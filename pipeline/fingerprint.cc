@@ -53,11 +53,16 @@ std::string VideoOptionsText(const VideoOptions& o) {
   auto num = [](double v) { return fmt::format("{:.17g}", v); };
   add("format", std::string(KeypointFormatName(o.format)));
   add("method", o.method);
+  add("mapping", o.mapping);
   add("min_confidence", num(o.read.min_confidence));
   add("tracking.max_cost", num(o.tracking.max_cost));
   add("tracking.max_gap", std::to_string(o.tracking.max_gap));
   add("tracking.min_common_joints", std::to_string(o.tracking.min_common_joints));
+  add("tracking.stitch_max_gap", std::to_string(o.tracking.stitch_max_gap));
+  add("tracking.stitch_max_cost", num(o.tracking.stitch_max_cost));
+  add("tracking.min_track_frames", std::to_string(o.tracking.min_track_frames));
   add("warm_start", o.warm_start ? "true" : "false");
+  add("track_body", o.track_body ? "true" : "false");
   add("smoothing", o.smoothing ? "true" : "false");
   add("one_euro.min_cutoff", num(o.one_euro.min_cutoff));
   add("one_euro.beta", num(o.one_euro.beta));

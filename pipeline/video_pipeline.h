@@ -31,13 +31,23 @@ struct VideoOptions {
   std::string out_dir;
   std::string model;               // "" = the bundled model
   std::string method = "default";
+  // Detector keypoint offsets (io/mapping_file.h): "auto" = the bundled
+  // mapping of the keypoints' layout (models/mapping-<layout>.json) if there
+  // is one, "none", or a mapping file.
+  std::string mapping = "auto";
   KeypointReadOptions read;
   TrackingOptions tracking;
   // Each frame starts from its track's previous anchor and camera: half the
-  // time per frame, but less accurate with the default method (README "Warm
-  // start and smoothing, measured"), and frames are then reconstructed one at a time.
+  // time per frame, but less accurate with the default method (docs/results.md
+  // "Warm start and smoothing, measured"), and frames are then reconstructed one at a time.
   bool warm_start = false;
-  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (README).
+  // One body per track: each frame's bone scales (reconstruct/body.h) fitted
+  // to its 2D joints, their running mean over the track's frames so far, and
+  // every output pose's bones set to the model's lengths times them (constant
+  // bone lengths once the estimate settles; the reprojection error reported is then of these joints).
+  // Off by default: it trades 2D fit for constant bones (docs/wide-prior.md, "One body per track").
+  bool track_body = false;
+  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (docs/results.md).
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool write_video = true;         // false: --no-video
@@ -73,8 +83,14 @@ struct VideoSummary {
   double read_seconds = 0, total_seconds = 0;
   double reconstruct_seconds = 0;  // summed over frames (all tracks)
   std::string model_id;
+  std::string mapping_path;          // the keypoint mapping used ("" = none)
   std::vector<std::string> outputs;  // the files written (and only those), in --out
   std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")
+  // Mismatches between the inputs, and what the video decoder met, one line
+  // each (the CLI prints them on stderr): keypoint frames beyond the video, a
+  // video cut short or of one frame, keypoints outside the picture, a change
+  // of resolution, decoder errors.
+  std::vector<std::string> warnings;
 };
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;

@@ -21,6 +21,7 @@ CommandRunner AddBenchCommand(CLI::App& app);
 CommandRunner AddLiftCommand(CLI::App& app);
 CommandRunner AddVideoCommand(CLI::App& app);
 CommandRunner AddSynthCommand(CLI::App& app);
+CommandRunner AddMappingCommand(CLI::App& app);
 CommandRunner AddBatchCommand(CLI::App& app);
 
 struct TrainCommandArgs {

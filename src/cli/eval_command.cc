@@ -166,7 +166,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   AddBodyTrainingOptions(app, &o.train);
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_option("--json", args->json_path, "also write the figures as JSON (README 'eval JSON')");
+  app.add_option("--json", args->json_path, "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the full tables\")");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");
   app.add_option("--shard", args->shard, "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
                                          "each); --json then also keeps the exact sums for --merge");

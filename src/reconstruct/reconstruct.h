@@ -9,10 +9,12 @@
 #include "model/pose_model.h"
 #include "reconstruct/body.h"
 #include "reconstruct/camera.h"
+#include "reconstruct/detector_mapping.h"
 
 #include <Eigen/Core>
 
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -84,6 +86,12 @@ struct ReconstructOptions {
   // the fitted proportions. 0 = the model's body.
   int body_passes = 0;
   BodyFitOptions body;
+  // Where the detector's keypoints sit relative to the model's joints
+  // (detector_mapping.h): with offsets, a first pass gives the camera, the
+  // observation is moved to the model's joints, and a second pass, warm
+  // started from the first, gives the result (its reprojection error is then
+  // against the detector's points through the mapping). None: one pass.
+  std::optional<KeypointOffsets> keypoint_offsets;
 
   bool Check(std::string* error) const;
 };
@@ -94,8 +102,9 @@ struct ReconstructOptions {
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
 // bone_w, density_w, hypotheses, body, body_prior). Returns false for an unknown name or key,
-// or options that fail Check().
-bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options);
+// a value of the wrong kind (integer keys take whole numbers: E=2.7 is refused), or options
+// that fail Check(); *error (when given) then says which and why.
+bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options, std::string* error = nullptr);
 std::vector<std::string> KnownMethodNames();
 // The product's default method name.
 std::string DefaultMethodName();
