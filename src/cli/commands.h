@@ -22,6 +22,7 @@ CommandRunner AddLiftCommand(CLI::App& app);
 CommandRunner AddVideoCommand(CLI::App& app);
 CommandRunner AddSynthCommand(CLI::App& app);
 CommandRunner AddMappingCommand(CLI::App& app);
+CommandRunner AddBatchCommand(CLI::App& app);
 
 struct TrainCommandArgs {
   std::vector<std::string> data;  // DIR or DIR:MANIFEST, one per set
