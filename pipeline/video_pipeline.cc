@@ -236,15 +236,19 @@ JointPositions WithBoneLengths(const JointPositions& joints, const std::array<do
   return ScaleBones(joints, scale);
 }
 
-// RMS pixel error of view-frame joints against an observation (image = centre + s (x, -y)).
+// Where view-frame joint l falls in the image: centre + s (x, -y).
+Eigen::Vector2d ViewToImage(const JointPositions& joints_in_view, int l, double scale, const Eigen::Vector2d& centre) {
+  return {centre.x() + scale * joints_in_view(0, l), centre.y() - scale * joints_in_view(1, l)};
+}
+
+// RMS pixel error of view-frame joints against an observation.
 double ViewReprojectionError(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
                              const Observation& observation) {
   double sum = 0, weight = 0;
   for (int l = 0; l < kNumJoints; ++l) {
     const double w = observation.weights[l];
     if (!(w > 0)) continue;
-    const Eigen::Vector2d p(centre.x() + scale * joints_in_view(0, l), centre.y() - scale * joints_in_view(1, l));
-    sum += w * (p - observation.keypoints_in_image.col(l)).squaredNorm();
+    sum += w * (ViewToImage(joints_in_view, l, scale, centre) - observation.keypoints_in_image.col(l)).squaredNorm();
     weight += w;
   }
   return weight > 0 ? std::sqrt(sum / weight) : kNaN;
@@ -504,8 +508,7 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
       d.joints_in_view = r.joints_in_view;
       if (r.ok)
         for (int l = 0; l < kNumJoints; ++l)
-          d.reprojected.col(l) = Eigen::Vector2d(centre.x() + r.scale * r.joints_in_view(0, l),
-                                                 centre.y() - r.scale * r.joints_in_view(1, l));
+          d.reprojected.col(l) = ViewToImage(r.joints_in_view, l, r.scale, centre);
       drawings.push_back(d);
     }
     renderer.Render(job->image, drawings, job->frame, job->time_s, &job->rendered);
