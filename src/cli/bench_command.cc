@@ -37,6 +37,9 @@ struct BenchArgs {
   std::string method = "default";
   double noise_px = 2.0;
   int max_frames = 300;  // per trial, sequence mode
+  // Sequence mode: extra variants, each "METHOD" reconstructed with the warm
+  // start and smoothed (e.g. "default:warm_fallback=0.5").
+  std::vector<std::string> warm_methods;
   bool Check(std::string* error) const;
 };
 
@@ -54,6 +57,8 @@ bool BenchArgs::Check(std::string* error) const {
   for (const std::string& m : methods)
     if (!ReconstructOptionsForMethod(m, &options, &why)) return fail("--methods: " + why);
   if (!ReconstructOptionsForMethod(method, &options, &why)) return fail("--method: " + why);
+  for (const std::string& m : warm_methods)
+    if (!ReconstructOptionsForMethod(m, &options, &why)) return fail("--warm-method: " + why);
   if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
   if (max_frames < 3) return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
   return true;
@@ -87,36 +92,46 @@ DatasetSelection DatasetSelectionOf(const BenchArgs& args) {
 }
 
 // Sequence mode: held-out trials as 30 fps sequences under one fixed camera
-// each, with 2D noise; cold vs warm start vs warm + One Euro smoothing.
+// each, with 2D noise; cold vs warm start vs One Euro smoothing, and the
+// --warm-method variants (warm start + smoothing).
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
-  ReconstructOptions options;
-  std::string why;
-  if (!ReconstructOptionsForMethod(args.method, &options, &why)) throw OptionError("--method", why);
   struct Variant {
-    const char* name;
+    std::string name;
+    ReconstructOptions options;
     bool warm;
     bool smooth;
     OneEuroParameters p;
   };
-  const std::vector<Variant> variants = {{"cold", false, false, {}},
-                                         {"warm", true, false, {}},
-                                         {"warm + One Euro (1.0 Hz, beta 0.01)", true, true, {1.0, 0.01, 1.0}},
-                                         {"warm + One Euro (3.0 Hz, beta 0.05)", true, true, {3.0, 0.05, 1.0}},
-                                         {"cold + One Euro (3.0 Hz, beta 0.05)", false, true, {3.0, 0.05, 1.0}}};
+  ReconstructOptions base;
+  std::string why;
+  if (!ReconstructOptionsForMethod(args.method, &base, &why)) throw OptionError("--method", why);
+  std::vector<Variant> variants = {{"cold", base, false, false, {}},
+                                   {"warm", base, true, false, {}},
+                                   {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
+                                   {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
+                                   {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
+  for (const std::string& spec : args.warm_methods) {
+    ReconstructOptions o;
+    if (!ReconstructOptionsForMethod(spec, &o, &why)) throw OptionError("--warm-method", why);
+    variants.push_back({"warm " + spec + " + One Euro (3.0 Hz, beta 0.05)", o, true, true, {3.0, 0.05, 1.0}});
+  }
   std::printf("plcr bench --mode sequence: %zu held-out trials (%s), at most %d frames each, "
-              "one camera per trial, 2D noise %.1f px, method %s, 1 thread\n\n",
-              dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px, args.method.c_str());
-  std::printf("| variant | rec_rate | rec_error | median us/frame | jitter (cm/frame^2) | truth jitter |\n|---|---|---|---|---|---|\n");
+              "one camera per trial, 2D noise %.1f px, method %s, 1 thread (times: the thread's CPU time)\n\n",
+              dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px,
+              args.method.c_str());
+  std::printf("| variant | rec_rate | rec_error | median CPU us/frame | mean CPU us/frame | jitter (cm/frame^2) | truth jitter "
+              "| cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|\n");
   const Eigen::Vector2d centre(320, 240);
   for (const Variant& v : variants) {
-    int hits = 0, frames = 0;
+    int hits = 0, frames = 0, cold_searches = 0, anchor_changes = 0, anchor_pairs = 0;
     double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
     std::vector<double> times;
     for (size_t t = 0; t < dataset.trials.size(); ++t) {
       const auto& all = dataset.trials[t].clip.joints_in_world;
       const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(args.max_frames));
       if (n < 3) continue;
-      WeakPerspectiveCamera camera = ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / StandingHeight(model.model().skeleton));
+      WeakPerspectiveCamera camera =
+          ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / StandingHeight(model.model().skeleton));
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
       camera.translation = centre - camera.Projection() * (mean / n);
@@ -128,41 +143,53 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
       for (auto& f : filters) f = OneEuroFilter(v.p);
       WarmStart warm;
       bool have_warm = false;
+      int previous_anchor = -1;
       for (size_t f = 0; f < n; ++f) {
         Observation o;
         o.keypoints_in_image = camera.Project(all[f]);
         for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
         ReconstructResult r;
-        const auto start = std::chrono::steady_clock::now();
-        const bool ok = Reconstruct(options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
-        times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count());
+        const double start = ThreadCpuSeconds();
+        const bool ok = Reconstruct(v.options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
+        times.push_back(1e6 * (ThreadCpuSeconds() - start));
         truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
+        ++frames;
+        if (r.search != SearchKind::kWarm) ++cold_searches;
         if (!ok) {
           have_warm = false;
+          previous_anchor = -1;
           for (auto& fl : filters) fl.Reset();
           error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
-          ++frames;
           continue;
         }
+        if (previous_anchor >= 0) {
+          ++anchor_pairs;
+          anchor_changes += r.anchor_node != previous_anchor ? 1 : 0;
+        }
+        previous_anchor = r.anchor_node;
         have_warm = true;
         warm.anchor_node = r.anchor_node;
         warm.camera = r.camera;
+        warm.score = r.score;
         JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
         if (v.smooth)
-          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], 4.0 / 120.0);
+          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], 1.0 / 30.0);
         estimate[f] = view;
         valid[f] = 1;
         const PoseError e = EvaluatePose(view, truth[f]);
         error_sum += e.max_joint;
         hits += e.max_joint < 0.3 ? 1 : 0;
-        ++frames;
       }
       jitter_sum += MeanAcceleration(estimate, valid) * n;
       truth_jitter_sum += MeanAcceleration(truth, std::vector<char>(n, 1)) * n;
     }
-    std::printf("| %s | %.1f%% | %.3f | %.0f | %.2f | %.2f |\n", v.name, 100.0 * hits / std::max(frames, 1),
-                error_sum / std::max(frames, 1), Quantile(times, 0.5), jitter_sum / std::max(frames, 1),
-                truth_jitter_sum / std::max(frames, 1));
+    double time_sum = 0;
+    for (double us : times) time_sum += us;
+    const double per = 1.0 / std::max(frames, 1);
+    std::printf("| %s | %.1f%% | %.3f | %.0f | %.0f | %.2f | %.2f | %.1f%% | %.1f%% |\n", v.name.c_str(), 100.0 * hits * per,
+                error_sum * per, Quantile(times, 0.5), time_sum * per, jitter_sum * per, truth_jitter_sum * per,
+                100.0 * cold_searches * per, 100.0 * anchor_changes / std::max(anchor_pairs, 1));
+    std::fflush(stdout);
   }
   return kExitOk;
 }
@@ -244,6 +271,9 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--method", args->method, "sequence mode: the method")->capture_default_str();
   app.add_option("--noise", args->noise_px, "sequence mode: 2D noise std in pixels")->capture_default_str();
   app.add_option("--max-frames", args->max_frames, "sequence mode: frames per trial at most")->capture_default_str();
+  app.add_option("--warm-method", args->warm_methods,
+                 "sequence mode: also this method with the warm start and One Euro smoothing (3 Hz, 0.05); repeatable, "
+                 "e.g. default:warm_fallback=0.5");
   return [args] { return RunBench(*args); };
 }
 

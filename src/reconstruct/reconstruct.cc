@@ -755,6 +755,14 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (body_passes < 0 || body_passes > 5) return fail(fmt::format("body_passes must be in [0, 5], got {}", body_passes));
   if (!body.Check(error)) return false;
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
+  if (warm_anchor_candidates < 0)
+    return fail(fmt::format("warm_anchor_candidates must be >= 0 (0 = as anchor_candidates), got {}", warm_anchor_candidates));
+  if (warm_free_starts < -1)
+    return fail(fmt::format("warm_free_starts must be >= -1 (-1 = as free_starts), got {}", warm_free_starts));
+  if (std::isnan(warm_fallback)) return fail("warm_fallback must be a number or infinity");
+  if (warm_other_anchors < 0 || warm_other_free < 0)
+    return fail(fmt::format("warm_other_anchors and warm_other_free must be >= 0, got {} and {}", warm_other_anchors,
+                            warm_other_free));
   if (min_observed_joints < 3 || min_observed_joints > kNumJoints)
     return fail(fmt::format("min_observed_joints must be in [3, {}], got {}", kNumJoints, min_observed_joints));
   return true;
@@ -835,6 +843,18 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o, std::string* 
   if (key == "hypotheses") return integer(&o->max_hypotheses);
   if (key == "body") return integer(&o->body_passes);
   if (key == "body_prior") return real(&o->body.prior);
+  if (key == "warm_anchors") return integer(&o->warm_anchor_candidates);
+  if (key == "warm_free") return integer(&o->warm_free_starts);
+  if (key == "warm_other_anchors") return integer(&o->warm_other_anchors);
+  if (key == "warm_other_free") return integer(&o->warm_other_free);
+  if (key == "warm_both") return flag(&o->warm_both_torso_cameras);
+  if (key == "warm_fallback") {
+    if (value == "inf") {
+      o->warm_fallback = std::numeric_limits<double>::infinity();
+      return true;
+    }
+    return real(&o->warm_fallback);
+  }
   if (key == "select") {
     const int c = choice("objective", "plausible");
     if (c < 0) return false;
@@ -855,7 +875,8 @@ bool ApplyOverride(const std::string& item, ReconstructOptions* o, std::string* 
   }
   return fail(fmt::format("unknown key '{}' (keys: E, lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, "
                           "freeze_scale, limb, min_joints, anchors, starts, free, refine, refine_nodes, joint, anchor, "
-                          "score, select, bone_w, density_w, hypotheses, body, body_prior)",
+                          "score, select, bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, "
+                          "warm_fallback, warm_other_anchors, warm_other_free, warm_both)",
                           key));
 }
 
@@ -1159,7 +1180,17 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     // that is not refined (a known camera) is kept as given.
     WeakPerspectiveCamera warm = warm_start->camera;
     if (!cameras.empty() && options.refine_camera) warm.scale = cameras.front().scale;
+    // The other reading: the torso camera farthest from the previous rotation.
+    std::vector<WeakPerspectiveCamera> others;
+    if (options.warm_other_anchors + options.warm_other_free > 0 && cameras.size() == 2) {
+      auto angle = [&](const WeakPerspectiveCamera& c) { return (c.rotation.transpose() * warm.rotation).trace(); };
+      if (options.warm_both_torso_cameras)
+        others = cameras;
+      else
+        others.push_back(angle(cameras[0]) < angle(cameras[1]) ? cameras[0] : cameras[1]);
+    }
     cameras.assign(1, warm);
+    cameras.insert(cameras.end(), others.begin(), others.end());
   }
   if (cameras.empty()) {
     Fail(result, "no_camera");
@@ -1179,14 +1210,20 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
   auto prior_scale2_of = [&](size_t k) { return options.prior_weight * cameras[k].scale * cameras[k].scale; };
   for (size_t k = 0; k < cameras.size(); ++k) {
     solver.prior_scale2 = prior_scale2_of(k);
+    // With a warm start, cameras 1 (and 2) are the other readings (warm_other_*).
+    const bool other = warm_start && k >= 1;
     if (options.method != ReconstructMethod::kPlcr) {
-      for (int start = 0; start < options.sparse_starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}});
+      const int starts = other ? std::max(1, options.warm_other_free) : options.sparse_starts;
+      for (int start = 0; start < starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}});
       continue;
     }
+    const int anchor_candidates = other ? options.warm_other_anchors : options.anchor_candidates;
+    const int free_starts = other ? options.warm_other_free : options.free_starts;
     const Eigen::Matrix<double, 2, 3> m = cameras[k].Projection();
     const TargetVector y = frame.target - ProjectCentred(frame, m, model.model().global_mean);
     std::vector<int> path;
-    const auto scored = solver.ScoreAnchors(m, y, warm_start, &path);
+    const auto scored = anchor_candidates > 0 ? solver.ScoreAnchors(m, y, other ? nullptr : warm_start, &path)
+                                              : std::vector<std::pair<double, int>>{};
     std::vector<Task> anchored;
     if (options.anchor_refine > 0 && options.refine_camera) {
       // Rescore the best nodes, each at a camera fitted to its own block,
@@ -1202,13 +1239,13 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
       for (const auto& [score, node] : scored) anchored.push_back({k, node, cameras[k], {}, score});
     }
     // Joint pooling keeps every scored anchor for the ranking below.
-    if (!options.joint_anchors && static_cast<int>(anchored.size()) > options.anchor_candidates)
-      anchored.resize(options.anchor_candidates);
+    if (!options.joint_anchors && static_cast<int>(anchored.size()) > anchor_candidates)
+      anchored.resize(anchor_candidates);
     for (size_t a = 0; a < anchored.size(); ++a)
       anchored[a].path = a == 0 && options.anchor_refine == 0 ? path : model.model().PathFromRoot(anchored[a].anchor);
     tasks.insert(tasks.end(), anchored.begin(), anchored.end());
     // Anchor-free runs competing with the anchored ones on the objective.
-    for (int start = 0; start < options.free_starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}, -kInf});
+    for (int start = 0; start < free_starts; ++start) tasks.push_back({k, -1 - start, cameras[k], {}, -kInf});
   }
   if (options.method == ReconstructMethod::kPlcr && options.joint_anchors) {
     // The best anchor_candidates x (number of cameras) (camera, anchor)
@@ -1268,6 +1305,8 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
   Solver::Run best = runs.empty() ? Solver::Run{} : std::move(runs[order.front()]);
   *result = std::move(best.result);
   result->hypotheses = std::move(hypotheses);
+  result->score = runs.empty() ? kInf : scores[order.front()];
+  result->search = warm_start ? SearchKind::kWarm : SearchKind::kCold;
   result->camera.scale *= unit;
   result->camera.translation *= unit;
   result->reprojection_rmse *= unit;
@@ -1315,10 +1354,11 @@ bool ReconstructWithBody(const ReconstructOptions& options, const Reconstruction
   return true;
 }
 
-}  // namespace
-
-bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
-                 ReconstructResult* result, const WarmStart* warm_start) {
+// Every pass of one search: with keypoint offsets, a first pass for the
+// camera, the detector's points moved to the model's joints and a second pass
+// warm started from the first; then the body passes (ReconstructWithBody).
+bool ReconstructPasses(const ReconstructOptions& options, const ReconstructionModel& model,
+                       const Observation& observation, ReconstructResult* result, const WarmStart* warm_start) {
   if (!options.keypoint_offsets || options.keypoint_offsets->IsZero())
     return ReconstructWithBody(options, model, observation, result, warm_start);
   // First pass: the camera. Then the detector's points moved to the model's joints.
@@ -1327,10 +1367,51 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
   WarmStart first;
   first.anchor_node = result->anchor_node;
   first.camera = result->camera;
+  const SearchKind search = result->search;
   ReconstructResult again;
   if (!ReconstructWithBody(options, model, moved, &again, &first))
     return true;  // keep the first pass
   *result = std::move(again);
+  result->search = search;
+  return true;
+}
+
+}  // namespace
+
+bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
+                 ReconstructResult* result, const WarmStart* warm_start) {
+  if (!warm_start) return ReconstructPasses(options, model, observation, result, nullptr);
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("reconstruct options", why);
+  ReconstructOptions warm_options = options;
+  if (options.warm_anchor_candidates > 0) warm_options.anchor_candidates = options.warm_anchor_candidates;
+  if (options.warm_free_starts >= 0) warm_options.free_starts = options.warm_free_starts;
+  ReconstructResult warm;
+  bool warm_ok;
+  if (options.keypoint_offsets && !options.keypoint_offsets->IsZero()) {
+    // The previous frame's camera moves the detector's points: one pass.
+    const Observation moved = ToModelJoints(observation, warm_start->camera, *options.keypoint_offsets);
+    warm_ok = ReconstructWithBody(warm_options, model, moved, &warm, warm_start);
+  } else {
+    warm_ok = ReconstructWithBody(warm_options, model, observation, &warm, warm_start);
+  }
+  warm.search = SearchKind::kWarm;
+  const bool bounded = std::isfinite(warm_start->score) && !std::isinf(options.warm_fallback);
+  if (warm_ok && !(bounded && warm.score > warm_start->score + options.warm_fallback)) {
+    *result = std::move(warm);
+    return true;
+  }
+  ReconstructResult cold;
+  const bool cold_ok = ReconstructPasses(options, model, observation, &cold, nullptr);
+  if (cold_ok && (!warm_ok || !(warm.score <= cold.score))) {
+    *result = std::move(cold);
+  } else if (warm_ok) {
+    *result = std::move(warm);
+  } else {
+    *result = std::move(cold);
+    return false;
+  }
+  result->search = SearchKind::kWarmThenCold;
   return true;
 }
 

@@ -92,6 +92,24 @@ struct ReconstructOptions {
   // started from the first, gives the result (its reprojection error is then
   // against the detector's points through the mapping). None: one pass.
   std::optional<KeypointOffsets> keypoint_offsets;
+  // With a warm start (the previous frame of a track, WarmStart): the warm
+  // search starts from the previous camera only (with this frame's scale),
+  // with warm_anchor_candidates anchors near the previous anchor and
+  // warm_free_starts anchor-free runs (0 / -1 = as anchor_candidates /
+  // free_starts); with keypoint_offsets, the previous camera moves the
+  // detector's points, so the warm search is one pass. When the warm result's
+  // score is higher than the previous frame's by more than warm_fallback, the
+  // cold search runs too and the lower score wins (infinity: never).
+  int warm_anchor_candidates = 0;
+  int warm_free_starts = -1;
+  // The warm search also runs from the frame's torso camera whose rotation is
+  // farthest from the previous one (the other reading of a mirror ambiguity,
+  // two_candidate_camera), with this many anchors (over all nodes) and
+  // anchor-free runs; 0 and 0 = the previous camera only.
+  int warm_other_anchors = 0;
+  int warm_other_free = 0;
+  bool warm_both_torso_cameras = false;  // both torso cameras instead of the farthest
+  double warm_fallback = std::numeric_limits<double>::infinity();
 
   bool Check(std::string* error) const;
 };
@@ -101,7 +119,7 @@ struct ReconstructOptions {
 // lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
-// bone_w, density_w, hypotheses, body, body_prior). Returns false for an unknown name or key,
+// bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, warm_fallback). Returns false for an unknown name or key,
 // a value of the wrong kind (integer keys take whole numbers: E=2.7 is refused), or options
 // that fail Check(); *error (when given) then says which and why.
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options, std::string* error = nullptr);
@@ -111,10 +129,19 @@ std::string DefaultMethodName();
 
 // Warm start from the previous frame of a track: its camera's rotation and
 // translation (the scale is refitted per frame unless refine_camera is false)
-// and the anchor search restricted to nodes within d_M of its anchor.
+// and the anchor search restricted to nodes within d_M of its anchor; its
+// score bounds the warm search (ReconstructOptions::warm_fallback).
 struct WarmStart {
   int anchor_node = -1;
   WeakPerspectiveCamera camera;
+  double score = std::numeric_limits<double>::quiet_NaN();  // the previous ReconstructResult::score; NaN = no bound
+};
+
+// How a frame was searched.
+enum class SearchKind {
+  kCold,          // from the torso cameras, every anchor
+  kWarm,          // from the previous frame's camera and near its anchor
+  kWarmThenCold,  // the warm search, then the cold one (warm_fallback); the lower score won
 };
 
 // One PMP run's reading of the frame (ReconstructOptions::max_hypotheses).
@@ -150,6 +177,10 @@ struct ReconstructResult {
   int camera_candidate = 0;         // which initial camera won
   std::vector<PoseHypothesis> hypotheses;  // best first; empty unless options.max_hypotheses > 0
   BodyScales body_scales = UnitBodyScales();  // per body group; all 1 unless options.body_passes > 0
+  // The winning run's score (options.run_selection; lower is better): a
+  // WarmStart's bound for the next frame.
+  double score = std::numeric_limits<double>::quiet_NaN();
+  SearchKind search = SearchKind::kCold;
 };
 
 // A dictionary: bases as columns, with the node (or category) of each.

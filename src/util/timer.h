@@ -1,4 +1,4 @@
-// Wall-clock timer and the process's peak memory.
+// Wall-clock timer, the thread's CPU time and the process's peak memory.
 #pragma once
 
 #include <chrono>
@@ -17,6 +17,10 @@ class Timer {
  private:
   std::chrono::steady_clock::time_point start_;
 };
+
+// CPU time of the calling thread, seconds (CLOCK_THREAD_CPUTIME_ID): for
+// benchmarks on a shared machine, where wall time counts the other processes too.
+double ThreadCpuSeconds();
 
 // Peak resident set size of this process so far, in bytes (getrusage).
 int64_t PeakMemoryBytes();
