@@ -40,6 +40,7 @@ struct BenchArgs {
   // Sequence mode: extra variants, each "METHOD" reconstructed with the warm
   // start and smoothed (e.g. "default:warm_fallback=0.5").
   std::vector<std::string> warm_methods;
+  bool all_variants = true;  // false: of the fixed variants only "cold + One Euro" (the reference)
   bool Check(std::string* error) const;
 };
 
@@ -91,7 +92,7 @@ DatasetSelection DatasetSelectionOf(const BenchArgs& args) {
   return selection;
 }
 
-// Sequence mode: held-out trials as 30 fps sequences under one fixed camera
+// Sequence mode: held-out trials as sequences (at their pose rate) under one fixed camera
 // each, with 2D noise; cold vs warm start vs One Euro smoothing, and the
 // --warm-method variants (warm start + smoothing).
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
@@ -110,6 +111,7 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
                                    {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
                                    {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
                                    {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
+  if (!args.all_variants) variants.erase(variants.begin(), variants.end() - 1);
   for (const std::string& spec : args.warm_methods) {
     ReconstructOptions o;
     if (!ReconstructOptionsForMethod(spec, &o, &why)) throw OptionError("--warm-method", why);
@@ -120,10 +122,11 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
               dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px,
               args.method.c_str());
   std::printf("| variant | rec_rate | rec_error | median CPU us/frame | mean CPU us/frame | jitter (cm/frame^2) | truth jitter "
-              "| cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|\n");
+              "| PMP runs/frame | cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|---|\n");
   const Eigen::Vector2d centre(320, 240);
   for (const Variant& v : variants) {
     int hits = 0, frames = 0, cold_searches = 0, anchor_changes = 0, anchor_pairs = 0;
+    long pmp_runs = 0;
     double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
     std::vector<double> times;
     for (size_t t = 0; t < dataset.trials.size(); ++t) {
@@ -135,6 +138,8 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
       camera.translation = centre - camera.Projection() * (mean / n);
+      // The filter runs at the clip's pose rate (30 Hz for CMU, 10 Hz for Human3.6M).
+      const double dt = dataset.trials[t].clip.frame_time > 0 ? dataset.trials[t].clip.frame_time : 1.0 / 30;
       std::mt19937_64 rng(args.seed * 7919 + t);
       std::normal_distribution<double> noise(0.0, args.noise_px);
       std::vector<JointPositions> estimate(n), truth(n);
@@ -154,6 +159,7 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
         times.push_back(1e6 * (ThreadCpuSeconds() - start));
         truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
         ++frames;
+        pmp_runs += r.pmp_runs;
         if (r.search != SearchKind::kWarm) ++cold_searches;
         if (!ok) {
           have_warm = false;
@@ -173,7 +179,7 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
         warm.score = r.score;
         JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
         if (v.smooth)
-          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], 1.0 / 30.0);
+          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], dt);
         estimate[f] = view;
         valid[f] = 1;
         const PoseError e = EvaluatePose(view, truth[f]);
@@ -186,9 +192,10 @@ int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, co
     double time_sum = 0;
     for (double us : times) time_sum += us;
     const double per = 1.0 / std::max(frames, 1);
-    std::printf("| %s | %.1f%% | %.3f | %.0f | %.0f | %.2f | %.2f | %.1f%% | %.1f%% |\n", v.name.c_str(), 100.0 * hits * per,
-                error_sum * per, Quantile(times, 0.5), time_sum * per, jitter_sum * per, truth_jitter_sum * per,
-                100.0 * cold_searches * per, 100.0 * anchor_changes / std::max(anchor_pairs, 1));
+    std::printf("| %s | %.1f%% | %.3f | %.0f | %.0f | %.2f | %.2f | %.1f | %.1f%% | %.1f%% |\n", v.name.c_str(),
+                100.0 * hits * per, error_sum * per, Quantile(times, 0.5), time_sum * per, jitter_sum * per,
+                truth_jitter_sum * per, static_cast<double>(pmp_runs) * per, 100.0 * cold_searches * per,
+                100.0 * anchor_changes / std::max(anchor_pairs, 1));
     std::fflush(stdout);
   }
   return kExitOk;
@@ -274,6 +281,8 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--warm-method", args->warm_methods,
                  "sequence mode: also this method with the warm start and One Euro smoothing (3 Hz, 0.05); repeatable, "
                  "e.g. default:warm_fallback=0.5");
+  app.add_option("--all-variants", args->all_variants,
+                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")->capture_default_str();
   return [args] { return RunBench(*args); };
 }
 

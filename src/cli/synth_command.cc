@@ -39,6 +39,14 @@ struct SynthArgs {
   uint64_t seed = 1;
   int crf = 23;
   std::string mapping = "auto";
+  // perspective: a pinhole camera --camera-height-m above the floor (the
+  // clip's y = 0), pitched down by --elevation, the figure on --path.
+  std::string camera = "weak";
+  double focal_px = 0;  // 0 = from --fov-deg
+  double fov_deg = 60;
+  std::string path = "towards";  // towards | across | none (perspective)
+  double near_m = 2, far_m = 8;
+  double camera_height_m = 1.5;
   bool Check(std::string* error) const;
 };
 
@@ -60,7 +68,74 @@ bool SynthArgs::Check(std::string* error) const {
   if (!(drop >= 0 && drop <= 1)) return fail(fmt::format("--drop must be in [0, 1], got {}", drop));
   std::string why;
   if (!EncoderOptions{crf, "medium"}.Check(&why)) return fail("--crf: " + why);
+  if (camera != "weak" && camera != "perspective") return fail("--camera: expected weak or perspective, got '" + camera + "'");
+  if (path != "towards" && path != "across" && path != "none")
+    return fail("--path: expected towards, across or none, got '" + path + "'");
+  if (!(focal_px >= 0 && std::isfinite(focal_px))) return fail(fmt::format("--focal-px must be >= 0, got {}", focal_px));
+  if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179), got {}", fov_deg));
+  if (!(near_m >= 0.5 && far_m >= near_m && far_m <= 1000))
+    return fail(fmt::format("--near-m and --far-m: expected 0.5 <= near <= far <= 1000, got {} and {}", near_m, far_m));
+  if (!(camera_height_m >= 0 && camera_height_m <= 100))
+    return fail(fmt::format("--camera-height-m must be in [0, 100], got {}", camera_height_m));
   return true;
+}
+
+// The perspective scene: the camera at (0, height, 0) looking along -z,
+// pitched down by `elevation`; camera_from_world rows: right, down, forward.
+struct PinholeScene {
+  Eigen::Matrix3d camera_from_world;
+  Eigen::Vector3d camera_in_world;  // cm
+  double focal_px;
+  Eigen::Vector2d principal_point;
+  // Pixels and depth (cm) of world points (cm).
+  Eigen::Vector2d Project(const Eigen::Vector3d& p_world, double* depth = nullptr) const {
+    const Eigen::Vector3d c = camera_from_world * (p_world - camera_in_world);
+    if (depth) *depth = c.z();
+    return focal_px * c.head<2>() / c.z() + principal_point;
+  }
+};
+
+// The clip's poses put on the path of --path (perspective): the horizontal
+// root motion removed, each pose turned so that the clip's travel direction
+// (first to last waist; the first frame's facing when it moves less than
+// 0.5 m) points along the path, then moved along it from --far-m to
+// --near-m in front of the camera (towards) or from 2.5 m left to right at
+// the middle distance (across); none keeps the clip's motion, centred at the
+// middle distance. The vertical motion is kept.
+std::vector<JointPositions> PlaceOnPath(const std::vector<JointPositions>& poses, const SynthArgs& a) {
+  const Eigen::Vector3d first = poses.front().col(kWaist), last = poses.back().col(kWaist);
+  Eigen::Vector2d travel(last.x() - first.x(), last.z() - first.z());
+  if (travel.norm() < 50) {
+    const Eigen::Vector3d hips = poses.front().col(kLHip) - poses.front().col(kRHip);
+    travel = Eigen::Vector2d(-hips.z(), hips.x());  // the facing: +z when l_hip - r_hip is +x
+  }
+  const double mid = 0.5 * (a.near_m + a.far_m) * 100;
+  Eigen::Vector2d direction(0, 1);  // towards the camera: +z
+  if (a.path == "across") direction = Eigen::Vector2d(1, 0);
+  const double turn = a.path == "none" ? 0.0 : std::atan2(direction.x(), direction.y()) - std::atan2(travel.x(), travel.y());
+  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(turn + a.azimuth * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const JointPositions& p : poses) centre += p.col(kWaist);
+  centre /= static_cast<double>(poses.size());
+  std::vector<JointPositions> out;
+  const size_t n = poses.size();
+  for (size_t f = 0; f < n; ++f) {
+    const double t = n > 1 ? static_cast<double>(f) / static_cast<double>(n - 1) : 0.0;
+    const Eigen::Vector3d waist = poses[f].col(kWaist);
+    Eigen::Vector3d root;
+    if (a.path == "towards") {
+      root = Eigen::Vector3d(30, waist.y(), -(a.far_m * 100 + t * (a.near_m - a.far_m) * 100));
+    } else if (a.path == "across") {
+      root = Eigen::Vector3d(-250 + 500 * t, waist.y(), -mid);
+    } else {
+      root = rotation * (waist - Eigen::Vector3d(centre.x(), 0, centre.z())) + Eigen::Vector3d(0, 0, -mid);
+      root.y() = waist.y();
+    }
+    JointPositions p;
+    for (int l = 0; l < kNumJoints; ++l) p.col(l) = root + rotation * (poses[f].col(l) - waist);
+    out.push_back(p);
+  }
+  return out;
 }
 
 // What plcr synth writes into --out.
@@ -156,6 +231,20 @@ int RunSynth(const SynthArgs& a) {
     poses.push_back(clip.joints_in_world[f]);
   if (poses.empty()) throw OptionError("--start", fmt::format("is beyond the clip's {} frames", clip.joints_in_world.size()));
   const double fps = 1.0 / (clip.frame_time * a.stride);
+  const bool perspective = a.camera == "perspective";
+  if (perspective) poses = PlaceOnPath(poses, a);
+  PinholeScene scene;
+  if (perspective) {
+    const double pitch = a.elevation * M_PI / 180;
+    const Eigen::Vector3d forward(0, -std::sin(pitch), -std::cos(pitch));
+    const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();
+    scene.camera_from_world.row(0) = right;
+    scene.camera_from_world.row(1) = forward.cross(right);
+    scene.camera_from_world.row(2) = forward;
+    scene.camera_in_world = Eigen::Vector3d(0, a.camera_height_m * 100, 0);
+    scene.focal_px = a.focal_px > 0 ? a.focal_px : 0.5 * a.width / std::tan(0.5 * a.fov_deg * M_PI / 180);
+    scene.principal_point = Eigen::Vector2d(a.width / 2.0, a.height / 2.0);
+  }
 
   // A fixed camera looking at the figure; scale and centre fit its motion to 70% of the height.
   const double az = a.azimuth * M_PI / 180, el = a.elevation * M_PI / 180;
@@ -175,6 +264,12 @@ int RunSynth(const SynthArgs& a) {
   camera.scale = 0.7 * a.height / std::max(box.sizes().y(), 1e-9);
   camera.scale = std::min(camera.scale, 0.8 * a.width / std::max(box.sizes().x(), 1e-9));
   camera.translation = Eigen::Vector2d(a.width / 2.0, a.height / 2.0) - camera.scale * box.center();
+  // Pixels of a world point (cm), and its depth along the camera's axis (cm).
+  auto project = [&](const Eigen::Vector3d& p, double* depth) -> Eigen::Vector2d {
+    if (perspective) return scene.Project(p, depth);
+    *depth = camera.rotation.row(2).dot(p);
+    return camera.Projection() * p + camera.translation;
+  };
 
   // Everything goes to temporary names (openpose.part-<pid>/, video.mp4's
   // .part) and into place at the end; a failure removes what this run made.
@@ -204,11 +299,17 @@ int RunSynth(const SynthArgs& a) {
   Image image(a.width, a.height);
   for (size_t f = 0; f < poses.size(); ++f) {
     const JointPositions& p = poses[f];
-    const Keypoints2D uv = camera.Project(p);
+    Keypoints2D uv;
     Eigen::Matrix<double, 3, kNumJoints> in_image;
-    in_image.topRows<2>() = uv;
-    in_image.row(2) = (camera.rotation.row(2) * p) * camera.scale;
-    RenderFigure(in_image, camera.scale, &image);
+    for (int l = 0; l < kNumJoints; ++l) {
+      double depth = 0;
+      uv.col(l) = project(p.col(l), &depth);
+      in_image.col(l) << uv.col(l), depth;
+    }
+    // Pixels per cm at the waist (the limbs' thickness).
+    const double pixels_per_cm = perspective ? scene.focal_px / std::max(in_image(2, kWaist), 1.0) : camera.scale;
+    if (!perspective) in_image.row(2) *= camera.scale;
+    RenderFigure(in_image, pixels_per_cm, &image);
     writer->Write(image);
     for (int l = 0; l < kNumJoints; ++l)
       truth += fmt::format("{},{:.4f},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", f, f / fps, JointName(l), p(0, l), p(1, l),
@@ -221,7 +322,8 @@ int RunSynth(const SynthArgs& a) {
         flat.insert(flat.end(), {0, 0, 0});
         continue;
       }
-      const Eigen::Vector2d q = camera.Projection() * keypoints[k] + camera.translation;
+      double depth = 0;
+      const Eigen::Vector2d q = project(keypoints[k], &depth);
       flat.insert(flat.end(), {std::round((q.x() + noise(rng)) * 1000) / 1000, std::round((q.y() + noise(rng)) * 1000) / 1000,
                                std::round((0.6 + 0.35 * unit(rng)) * 1000) / 1000});
     }
@@ -232,9 +334,22 @@ int RunSynth(const SynthArgs& a) {
   }
   WriteFileAtomically((out / "truth_3d.csv").string(), truth);
   committed.push_back((out / "truth_3d.csv").string());
-  nlohmann::json cam = {{"scale_px_per_cm", camera.scale},
-                        {"rotation_camera_from_world", {{right.x(), right.y(), right.z()}, {down.x(), down.y(), down.z()}, {forward.x(), forward.y(), forward.z()}}},
-                        {"translation_px", {camera.translation.x(), camera.translation.y()}},
+  auto rows = [](const Eigen::Matrix3d& r) {
+    return nlohmann::json{{r(0, 0), r(0, 1), r(0, 2)}, {r(1, 0), r(1, 1), r(1, 2)}, {r(2, 0), r(2, 1), r(2, 2)}};
+  };
+  nlohmann::json cam =
+      perspective ? nlohmann::json{{"camera", "perspective"},
+                                   {"focal_px", scene.focal_px},
+                                   {"principal_point_px", {scene.principal_point.x(), scene.principal_point.y()}},
+                                   {"rotation_camera_from_world", rows(scene.camera_from_world)},
+                                   {"camera_in_world_cm", {0, a.camera_height_m * 100, 0}},
+                                   {"world", "the clip's: y up, the floor at y = 0, cm; the camera looks along -z"},
+                                   {"path", a.path}, {"near_m", a.near_m}, {"far_m", a.far_m}}
+                  : nlohmann::json{{"camera", "weak"},
+                                   {"scale_px_per_cm", camera.scale},
+                                   {"rotation_camera_from_world", rows(camera.rotation)},
+                                   {"translation_px", {camera.translation.x(), camera.translation.y()}}};
+  cam.update(nlohmann::json{
                         {"fps", fps}, {"frames", poses.size()}, {"width", a.width}, {"height", a.height},
                         {"keypoint_mapping", mapping_path.empty() ? std::string("none") : fs::path(mapping_path).filename().string()},
                         {"source", {{"bvh", fs::path(a.bvh).filename().string()}, {"rig", clip.rig}, {"start_frame", a.start}, {"stride", a.stride}}},
@@ -242,7 +357,11 @@ int RunSynth(const SynthArgs& a) {
                         {"command", fmt::format("plcr synth --bvh {} --start {} --frames {} --stride {} --width {} --height {} "
                                                 "--azimuth {} --elevation {} --noise {} --drop {} --seed {} --out {}",
                                                 fs::path(a.bvh).filename().string(), a.start, a.frames, a.stride, a.width, a.height,
-                                                a.azimuth, a.elevation, a.noise_px, a.drop, a.seed, a.out)}};
+                                                a.azimuth, a.elevation, a.noise_px, a.drop, a.seed, a.out) +
+                                        (perspective ? fmt::format(" --camera perspective --focal-px {} --path {} --near-m {} "
+                                                                   "--far-m {} --camera-height-m {}",
+                                                                   scene.focal_px, a.path, a.near_m, a.far_m, a.camera_height_m)
+                                                     : std::string())}});
   WriteFileAtomically((out / "camera.json").string(), cam.dump(2) + "\n");
   committed.push_back((out / "camera.json").string());
   writer->Close();
@@ -278,6 +397,18 @@ CommandRunner AddSynthCommand(CLI::App& app) {
   app.add_option("--mapping", a->mapping,
                  "where the BODY_25 keypoints sit: auto (as a detector puts them: the bundled "
                  "models/mapping-body25.json, which plcr video then undoes), none (on the joints), or a mapping file")
+      ->capture_default_str();
+  app.add_option("--camera", a->camera,
+                 "weak: a weak-perspective camera fitted to the motion; perspective: a pinhole camera in a room, "
+                 "the figure on --path")->capture_default_str();
+  app.add_option("--focal-px", a->focal_px, "perspective: focal length, pixels (0 = from --fov-deg)")->capture_default_str();
+  app.add_option("--fov-deg", a->fov_deg, "perspective: horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--path", a->path,
+                 "perspective: towards (from --far-m to --near-m, 0.3 m right of the axis), across (5 m left to right at "
+                 "the middle distance) or none (the clip's own motion at the middle distance)")->capture_default_str();
+  app.add_option("--near-m", a->near_m, "perspective: nearest distance, metres")->capture_default_str();
+  app.add_option("--far-m", a->far_m, "perspective: farthest distance, metres")->capture_default_str();
+  app.add_option("--camera-height-m", a->camera_height_m, "perspective: camera height above the floor, metres (--elevation pitches it down)")
       ->capture_default_str();
   return [a] { return RunSynth(*a); };
 }

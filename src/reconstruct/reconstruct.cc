@@ -1306,6 +1306,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
   *result = std::move(best.result);
   result->hypotheses = std::move(hypotheses);
   result->score = runs.empty() ? kInf : scores[order.front()];
+  result->pmp_runs = static_cast<int>(tasks.size());
   result->search = warm_start ? SearchKind::kWarm : SearchKind::kCold;
   result->camera.scale *= unit;
   result->camera.translation *= unit;
@@ -1333,7 +1334,11 @@ bool ReconstructWithBody(const ReconstructOptions& options, const Reconstruction
     const BodyScales body = FitBodyScales(result->joints_in_model, result->camera, observation, options.body);
     ReconstructResult again;
     const Observation moved = ToModelBody(observation, result->joints_in_model, result->camera, body);
-    if (!ReconstructOnce(options, model, moved, &again, warm_start)) break;  // keep the last good one
+    if (!ReconstructOnce(options, model, moved, &again, warm_start)) {
+      result->pmp_runs += again.pmp_runs;
+      break;  // keep the last good one
+    }
+    again.pmp_runs += result->pmp_runs;
     *result = std::move(again);
   }
   // The person's proportions, the camera's translation refitted to them.
@@ -1368,11 +1373,15 @@ bool ReconstructPasses(const ReconstructOptions& options, const ReconstructionMo
   first.anchor_node = result->anchor_node;
   first.camera = result->camera;
   const SearchKind search = result->search;
+  const int first_runs = result->pmp_runs;
   ReconstructResult again;
-  if (!ReconstructWithBody(options, model, moved, &again, &first))
+  if (!ReconstructWithBody(options, model, moved, &again, &first)) {
+    result->pmp_runs += again.pmp_runs;
     return true;  // keep the first pass
+  }
   *result = std::move(again);
   result->search = search;
+  result->pmp_runs += first_runs;
   return true;
 }
 
@@ -1403,15 +1412,18 @@ bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& m
   }
   ReconstructResult cold;
   const bool cold_ok = ReconstructPasses(options, model, observation, &cold, nullptr);
+  const int all_runs = warm.pmp_runs + cold.pmp_runs;
   if (cold_ok && (!warm_ok || !(warm.score <= cold.score))) {
     *result = std::move(cold);
   } else if (warm_ok) {
     *result = std::move(warm);
   } else {
     *result = std::move(cold);
+    result->pmp_runs = all_runs;
     return false;
   }
   result->search = SearchKind::kWarmThenCold;
+  result->pmp_runs = all_runs;
   return true;
 }
 

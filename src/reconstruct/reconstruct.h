@@ -181,6 +181,7 @@ struct ReconstructResult {
   // WarmStart's bound for the next frame.
   double score = std::numeric_limits<double>::quiet_NaN();
   SearchKind search = SearchKind::kCold;
+  int pmp_runs = 0;  // PMP runs made for this result, over all passes and searches (the work done)
 };
 
 // A dictionary: bases as columns, with the node (or category) of each.

@@ -1,0 +1,54 @@
+#include "pipeline/world_trajectory.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace plcr {
+
+const char* OutputFrameName(OutputFrame frame) {
+  switch (frame) {
+    case OutputFrame::kWorld: return "world";
+    case OutputFrame::kCamera: return "camera";
+    case OutputFrame::kView: return "view";
+  }
+  return "world";
+}
+
+std::optional<OutputFrame> OutputFrameFromName(const std::string& name) {
+  for (OutputFrame f : {OutputFrame::kWorld, OutputFrame::kCamera, OutputFrame::kView})
+    if (name == OutputFrameName(f)) return f;
+  return std::nullopt;
+}
+
+bool WorldOptions::Check(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (!(std::isfinite(focal_px) && focal_px >= 0))
+    return fail(fmt::format("--focal-px must be >= 0 pixels (0 = from --fov-deg), got {}", focal_px));
+  if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179) degrees, got {}", fov_deg));
+  if (ground_frames < 1 || ground_frames > 100000)
+    return fail(fmt::format("--ground-frames must be in [1, 100000], got {}", ground_frames));
+  return true;
+}
+
+PinholeIntrinsics IntrinsicsFor(const WorldOptions& options, int width, int height) {
+  PinholeIntrinsics k;
+  k.focal_px = options.focal_px > 0 ? options.focal_px : FocalFromHorizontalFov(options.fov_deg, width);
+  k.principal_point_px = Eigen::Vector2d(width / 2.0, height / 2.0);
+  return k;
+}
+
+PoseInCamera PlaceInCamera(const WorldOptions& options, const PinholeIntrinsics& intrinsics,
+                           const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
+                           const Observation& observation) {
+  const PoseInCamera weak = PoseInCameraFromWeak(joints_in_model, camera, intrinsics);
+  if (!options.perspective) return weak;
+  return FitPerspective(joints_in_model, weak, observation, intrinsics);
+}
+
+WorldFrame LevelCameraFrame() { return MakeWorldFrame(Eigen::Vector3d(0, -1, 0), 0); }
+
+}  // namespace plcr
