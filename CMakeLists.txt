@@ -12,8 +12,29 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 option(PLCR_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PLCR_NATIVE "Compile for this CPU (-march=native)" OFF)
 option(PLCR_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PLCR_WERROR "Treat compiler warnings as errors (.ci/run turns it on)" OFF)
+# libFuzzer harnesses (fuzz/, run by scripts/fuzz). PLCR_FUZZ needs clang: everything is built
+# with ASan + UBSan and libFuzzer's coverage instrumentation, and one plcr_fuzz_<name> per target.
+# fuzz/fuzz_targets.cc also goes into plcr_tests, which replays fuzz/corpus and fuzz/crashes.
+option(PLCR_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; ASan + UBSan)" OFF)
+# Warnings on every target of the project: the layers, the executable, the tests, the fuzzers.
+add_compile_options(-Wall -Wextra)
+if(PLCR_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(PLCR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(PLCR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PLCR_FUZZ=ON needs clang (libFuzzer), but CMAKE_CXX_COMPILER is "
+                        "${CMAKE_CXX_COMPILER} (${CMAKE_CXX_COMPILER_ID}); configure a fresh build "
+                        "directory with CC=clang CXX=clang++ (scripts/fuzz does)")
+  endif()
+  # Every target is instrumented (the harnesses link the libraries with -fsanitize=fuzzer).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -31,63 +52,99 @@ find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
 find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
 find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 
-# Every .cc under src/ except the executable's main goes into the one library.
-file(GLOB_RECURSE PLCR_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cc ${CMAKE_SOURCE_DIR}/pipeline/*.cc)
-list(FILTER PLCR_CORE_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cc$")
-add_library(plcr_core STATIC ${PLCR_CORE_SOURCES})
+# The layers (docs/architecture.md), one static library each, bottom up; each links only the
+# layers below it. A layer's headers are seen through its own include root, a folder in the build
+# tree holding only a link named after the layer (build/include/<layer>/<layer> -> src/<layer>),
+# so `#include "model/train.h"` resolves only in targets that link plcr_model: an include the
+# wrong way up fails to compile.
+set(PLCR_INCLUDE_ROOT ${PROJECT_BINARY_DIR}/include)
+function(plcr_add_layer layer dir)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "PUBLIC;PRIVATE;EXCLUDE")
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${dir}/*.cc)
+  foreach(excluded ${arg_EXCLUDE})
+    list(REMOVE_ITEM sources ${PROJECT_SOURCE_DIR}/${dir}/${excluded})
+  endforeach()
+  file(MAKE_DIRECTORY ${PLCR_INCLUDE_ROOT}/${layer})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir} ${PLCR_INCLUDE_ROOT}/${layer}/${layer} SYMBOLIC)
+  add_library(plcr_${layer} STATIC ${sources})
+  add_library(plcr::${layer} ALIAS plcr_${layer})
+  target_include_directories(plcr_${layer} PUBLIC ${PLCR_INCLUDE_ROOT}/${layer})
+  target_link_libraries(plcr_${layer} PUBLIC ${arg_PUBLIC} PRIVATE ${arg_PRIVATE})
+endfunction()
+
+plcr_add_layer(util src/util PUBLIC fmt::fmt Threads::Threads PRIVATE TBB::tbb)
+plcr_add_layer(skeleton src/skeleton PUBLIC plcr_util Eigen3::Eigen)
+plcr_add_layer(model src/model PUBLIC plcr_skeleton)
+plcr_add_layer(reconstruct src/reconstruct PUBLIC plcr_model)
+plcr_add_layer(io src/io PUBLIC plcr_reconstruct nlohmann_json::nlohmann_json)
+plcr_add_layer(video src/video PUBLIC plcr_skeleton
+               PRIVATE PkgConfig::LIBAV ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY})
+target_include_directories(plcr_video SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
+plcr_add_layer(eval src/eval PUBLIC plcr_io PRIVATE TBB::tbb)
+plcr_add_layer(pipeline pipeline PUBLIC plcr_io plcr_video PRIVATE TBB::tbb)
+plcr_add_layer(cli src/cli EXCLUDE main.cc PUBLIC plcr_pipeline plcr_eval CLI11::CLI11 PRIVATE TBB::tbb)
+target_compile_definitions(plcr_cli PRIVATE PLCR_VERSION="${PROJECT_VERSION}")
+# Everything, for the tests and tools that use several layers.
+add_library(plcr_core INTERFACE)
 add_library(plcr::core ALIAS plcr_core)
-target_include_directories(plcr_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
-target_include_directories(plcr_core SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
-target_link_libraries(plcr_core PUBLIC Eigen3::Eigen CLI11::CLI11 nlohmann_json::nlohmann_json
-                                       fmt::fmt Threads::Threads TBB::tbb)
-target_link_libraries(plcr_core PRIVATE PkgConfig::LIBAV ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY})
-target_compile_options(plcr_core PRIVATE -Wall -Wextra)
-target_compile_definitions(plcr_core PUBLIC PLCR_VERSION="${PROJECT_VERSION}"
-                           PLCR_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(plcr_core INTERFACE plcr_cli)
 if(PLCR_NATIVE)
-  target_compile_options(plcr_core PUBLIC -march=native)
+  target_compile_options(plcr_util PUBLIC -march=native)
 endif()
 
 add_executable(plcr src/cli/main.cc)
-target_link_libraries(plcr PRIVATE plcr::core)
+target_link_libraries(plcr PRIVATE plcr::cli)
+# The bundled models beside the executable in the build tree (io/model_file.cc, BundledModelDir);
+# installed, they are <prefix>/share/plcr/models.
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/models ${PROJECT_BINARY_DIR}/models SYMBOLIC)
+include(GNUInstallDirs)
+install(TARGETS plcr RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/plcr/models)
 
 if(PLCR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cc)
-  add_executable(plcr_tests ${PLCR_TEST_SOURCES})
+  file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cc)
+  add_executable(plcr_tests ${PLCR_TEST_SOURCES} fuzz/fuzz_targets.cc)
   target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
+  # The repository root for "fuzz/fuzz_targets.h" (the tests only, not a layer's include path).
+  target_include_directories(plcr_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(plcr_tests PRIVATE
-      PLCR_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
-      PLCR_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+      PLCR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      PLCR_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+      PLCR_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+      PLCR_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz"
       PLCR_BINARY="$<TARGET_FILE:plcr>")
   add_dependencies(plcr_tests plcr)
   include(GoogleTest)
-  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60)
+  # Labels (ctest -L / -LE): shared-data, the tests that read ../shared (the CMU data and the
+  # real clips; each skips naming the folder when it is absent); slow, those that take 20 s or
+  # more here; unit, all the others (fixtures of tests/ only). GoogleTest filters, one per label.
+  set(PLCR_SHARED_DATA_TESTS "BvhShared.*:KeypointsReal.*:VideoIoShared.*:Manifest.RealFile:Tracking.RealAlphaPoseFileGetsDistinctIdsPerFrame")
+  set(PLCR_SLOW_TESTS "NoSlowTests.None")
+  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
+                       PROPERTIES LABELS unit TIMEOUT 120)
+  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"
+                       PROPERTIES LABELS shared-data TIMEOUT 300)
+  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SLOW_TESTS}"
+                       PROPERTIES LABELS slow TIMEOUT 600)
   # plcr batch on a one-node Slurm started by the script (root and the Slurm
   # packages, .ci/packages-slurm; skipped with exit 77 otherwise).
   add_test(NAME slurm.array_job
-           COMMAND sh ${CMAKE_SOURCE_DIR}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:plcr> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(slurm.array_job PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(slurm.array_job PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "slow")
+  # Installs to a temporary prefix and runs the installed plcr with its bundled model.
+  add_test(NAME install.bundled_model
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/install/run_installed.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install.bundled_model PROPERTIES TIMEOUT 120 LABELS "unit")
 endif()
 
-# libFuzzer harnesses (fuzz/, run by scripts/fuzz). PLCR_FUZZ needs clang: everything is built
-# with ASan + UBSan and libFuzzer's coverage instrumentation, and one plcr_fuzz_<name> per target.
-# fuzz/fuzz_targets.cc also goes into plcr_tests, which replays fuzz/corpus and fuzz/crashes.
-option(PLCR_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang only; ASan + UBSan)" OFF)
 set(PLCR_FUZZ_TARGETS bvh manifest keypoints_csv openpose coco model model_payload mapping)
 if(PLCR_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "PLCR_FUZZ=ON needs clang (libFuzzer), but CMAKE_CXX_COMPILER is "
-                        "${CMAKE_CXX_COMPILER} (${CMAKE_CXX_COMPILER_ID}); configure a fresh build "
-                        "directory with CC=clang CXX=clang++ (scripts/fuzz does)")
-  endif()
-  # PUBLIC: the library, and everything that links it, is instrumented.
-  target_compile_options(plcr_core PUBLIC -fsanitize=fuzzer-no-link,address,undefined
-                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  target_link_options(plcr_core INTERFACE -fsanitize=address,undefined)
   add_library(plcr_fuzz_targets STATIC fuzz/fuzz_targets.cc)
-  target_link_libraries(plcr_fuzz_targets PUBLIC plcr::core)
+  target_include_directories(plcr_fuzz_targets PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(plcr_fuzz_targets PUBLIC plcr::io)
   add_custom_target(plcr_fuzzers)
   foreach(name ${PLCR_FUZZ_TARGETS})
     add_executable(plcr_fuzz_${name} fuzz/${name}_fuzzer.cc)
@@ -98,8 +155,4 @@ if(PLCR_FUZZ)
 endif()
 # Writes the small seed models of fuzz/corpus/model (not built by default).
 add_executable(plcr_fuzz_make_model_seeds EXCLUDE_FROM_ALL fuzz/make_model_seeds.cc)
-target_link_libraries(plcr_fuzz_make_model_seeds PRIVATE plcr::core)
-if(PLCR_BUILD_TESTS)
-  target_sources(plcr_tests PRIVATE fuzz/fuzz_targets.cc)
-  target_compile_definitions(plcr_tests PRIVATE PLCR_FUZZ_DIR="${CMAKE_SOURCE_DIR}/fuzz")
-endif()
+target_link_libraries(plcr_fuzz_make_model_seeds PRIVATE plcr::io)

@@ -9,7 +9,7 @@
 // kMaxAbsKeypointValue, files of at most kMaxKeypointFileBytes (no devices).
 #pragma once
 
-#include "reconstruct/camera.h"
+#include "skeleton/observation.h"
 
 #include <Eigen/Geometry>
 

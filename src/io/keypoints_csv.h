@@ -4,7 +4,7 @@
 // a missing row = a missing joint. Columns are found by name in the header.
 #pragma once
 
-#include "reconstruct/camera.h"
+#include "skeleton/observation.h"
 
 #include <map>
 #include <string>

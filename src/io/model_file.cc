@@ -335,7 +335,13 @@ PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileT
 
 std::string BundledModelDir() {
   if (const char* env = std::getenv("PLCR_MODEL_DIR"); env && *env) return env;
-  return std::string(PLCR_SOURCE_DIR) + "/models";
+  namespace fs = std::filesystem;
+  const fs::path bin = ExecutableDir();
+  // The build tree: <build>/models (CMake links it to the source tree's models/);
+  // installed: <prefix>/bin/plcr and <prefix>/share/plcr/models.
+  const fs::path build_tree = bin / "models", installed = (bin / ".." / "share" / "plcr" / "models").lexically_normal();
+  std::error_code ec;
+  return fs::is_directory(build_tree, ec) ? build_tree.string() : installed.string();
 }
 
 std::vector<std::string> BundledModelNames() {

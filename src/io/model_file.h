@@ -27,7 +27,8 @@ std::string ModelId(const PoseModel& model);
 
 uint32_t Crc32(const void* data, size_t size);
 
-// The folder of the bundled models: $PLCR_MODEL_DIR, else the source tree's models/.
+// The folder of the bundled models: $PLCR_MODEL_DIR, else models/ beside the
+// executable (the build tree), else ../share/plcr/models from it (installed).
 std::string BundledModelDir();
 // Names of the bundled models (the .plcr files there, without the extension).
 std::vector<std::string> BundledModelNames();

@@ -8,8 +8,6 @@
 
 namespace plcr {
 
-int Observation::NumObserved() const { return static_cast<int>((weights.array() > 0).count()); }
-
 Keypoints2D WeakPerspectiveCamera::Project(const JointPositions& joints_in_model) const {
   return (Projection() * joints_in_model).colwise() + translation;
 }

@@ -3,6 +3,7 @@
 // rows). Eigen only.
 #pragma once
 
+#include "skeleton/observation.h"  // Observation, Keypoints2D
 #include "skeleton/skeleton.h"
 
 #include <Eigen/Core>
@@ -10,16 +11,6 @@
 #include <array>
 
 namespace plcr {
-
-using Keypoints2D = Eigen::Matrix<double, 2, kNumJoints>;  // one column per joint, image pixels
-using JointWeights = Eigen::Matrix<double, kNumJoints, 1>;  // 0 = missing
-
-// 2D joints of one frame with a weight each (detector confidence; 0 = missing).
-struct Observation {
-  Keypoints2D keypoints_in_image = Keypoints2D::Zero();
-  JointWeights weights = JointWeights::Ones();
-  int NumObserved() const;
-};
 
 struct WeakPerspectiveCamera {
   double scale = 1.0;                                      // s > 0

@@ -61,6 +61,9 @@ void CheckOutputFolder(const std::string& dir);
 
 bool SamePath(const std::string& a, const std::string& b);
 
+// The folder of the running executable (/proc/self/exe), "." when unknown.
+std::string ExecutableDir();
+
 // Holds an exclusive lock on an output folder while it lives: flock on
 // DIR/.plcr.lock (created when missing and left in place; it holds the pid of
 // the run that has the lock). Another process asking for the same folder gets

@@ -4,7 +4,7 @@
 // in render.cc.
 #pragma once
 
-#include "reconstruct/camera.h"
+#include "skeleton/observation.h"
 #include "video/image.h"
 
 #include <string>

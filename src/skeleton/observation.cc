@@ -1,0 +1,7 @@
+#include "skeleton/observation.h"
+
+namespace plcr {
+
+int Observation::NumObserved() const { return static_cast<int>((weights.array() > 0).count()); }
+
+}  // namespace plcr
