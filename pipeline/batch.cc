@@ -3,6 +3,7 @@
 #include "pipeline/fingerprint.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/parallel.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -226,7 +227,7 @@ class BatchRunner {
  public:
   BatchRunner(const BatchOptions& options, const BatchProgress& progress)
       : options_(options), progress_(progress), executable_(options.executable.empty() ? ThisExecutable() : options.executable) {
-    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int cores = ResolveThreads(0);
     threads_ = options.threads_per_clip > 0 ? options.threads_per_clip : std::max(1, cores / std::max(1, options.jobs));
   }
 

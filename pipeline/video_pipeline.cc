@@ -9,6 +9,7 @@
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
+#include "util/stats.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -84,21 +85,10 @@ std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}"
 
 std::atomic<bool> g_stop_requested{false};
 
-// The q-quantile (linear between the nearest ranks) of v, reordering v.
-double Quantile(std::vector<double>* v, double q) {
-  const double rank = q * static_cast<double>(v->size() - 1);
-  const size_t below = static_cast<size_t>(std::floor(rank));
-  std::nth_element(v->begin(), v->begin() + below, v->end());
-  const double low = (*v)[below];
-  if (below + 1 >= v->size()) return low;
-  const double high = *std::min_element(v->begin() + below + 1, v->end());
-  return low + (rank - below) * (high - low);
-}
-
 // The largest of v that is at most q_hi + kCanvasFence * (q_hi - q_lo)
 // (util/limits.h): the extent of v without the values far beyond all the others.
 double RobustMax(std::vector<double> v) {
-  const double low = Quantile(&v, kCanvasQuantileLow), high = Quantile(&v, kCanvasQuantileHigh);
+  const double low = Quantile(v, kCanvasQuantileLow), high = Quantile(v, kCanvasQuantileHigh);
   const double fence = high + kCanvasFence * (high - low);
   double max = -std::numeric_limits<double>::infinity();
   for (double x : v)

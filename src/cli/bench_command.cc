@@ -9,6 +9,7 @@
 #include "io/model_file.h"
 #include "pipeline/one_euro.h"
 #include "util/error.h"
+#include "util/stats.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -57,12 +58,6 @@ bool BenchArgs::Check(std::string* error) const {
   if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
   if (max_frames < 3) return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
   return true;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
 // Root-relative joints, for jitter: the depth of the root is unobservable.

@@ -9,6 +9,7 @@
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
+#include "util/parallel.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -75,7 +76,7 @@ int RunLift(const LiftArgs& args) {
   }
   std::vector<ReconstructResult> results(frames.size());
   Timer timer;
-  const int threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = ResolveThreads(args.threads);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   ProgressLine line("lift", "frames", args.quiet, args.progress_interval);
   const int64_t total = static_cast<int64_t>(frames.size());

@@ -30,11 +30,9 @@ struct VideoArgs {
 
 int RunVideo(VideoArgs args) {
   VideoOptions& o = args.options;
-  if (args.format == "auto") o.format = KeypointFormat::kAuto;
-  else if (args.format == "openpose") o.format = KeypointFormat::kOpenPose;
-  else if (args.format == "coco") o.format = KeypointFormat::kCoco;
-  else if (args.format == "csv") o.format = KeypointFormat::kCsv;
-  else throw OptionError("--format", "expected auto, openpose, coco or csv, got '" + args.format + "'");
+  const std::optional<KeypointFormat> format = KeypointFormatFromName(args.format);
+  if (!format) throw OptionError("--format", "expected auto, openpose, coco or csv, got '" + args.format + "'");
+  o.format = *format;
   if (args.csv_layout != "long" && args.csv_layout != "wide")
     throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";

@@ -2,6 +2,8 @@
 
 #include "eval/metrics.h"
 #include "util/error.h"
+#include "util/parallel.h"
+#include "util/stats.h"
 #include "util/timer.h"
 
 #include <Eigen/Geometry>
@@ -33,14 +35,6 @@ uint64_t SplitMix(uint64_t x) {
 }
 
 std::string NoiseKey(double k) { return fmt::format("{}", k); }
-
-
-double Median(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t at = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + at, v.end());
-  return v[at];
-}
 
 }  // namespace
 
@@ -378,8 +372,7 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
           break;
         }
 
-  const int threads = options.threads > 0 ? options.threads
-                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = ResolveThreads(options.threads);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   for (const std::string& m : report.methods) {
     report.by_round[m].assign(report.cells.size(), ErrorSums{});
@@ -646,7 +639,7 @@ std::string FormatMarkdown(const EvalReport& report) {
   for (const std::string& m : report.methods) {
     if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
-    s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Median(t, 0.5), Median(t, 0.95));
+    s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Quantile(t, 0.5), Quantile(t, 0.95));
   }
   s += fmt::format("\nEval wall time {:.1f} s.\n", report.total_seconds);
   return s;
@@ -719,7 +712,7 @@ nlohmann::json ToJson(const EvalReport& report) {
       j["per_joint"][m][std::string(JointName(l))] = report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses);
     if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
-    j["timing"][m] = {{"median_us", Median(t, 0.5)}, {"p95_us", Median(t, 0.95)}};
+    j["timing"][m] = {{"median_us", Quantile(t, 0.5)}, {"p95_us", Quantile(t, 0.95)}};
   }
   return j;
 }

@@ -32,13 +32,6 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 // build), and real skeletons are a few dozen levels deep at most.
 constexpr int kMaxJointDepth = 256;
 
-// For messages only (same order as enum Joint; kept here so that this file
-// needs nothing from skeleton.cc).
-constexpr const char* kPlcrJointNames[kNumJoints] = {
-    "waist",      "spine",   "chest",   "neck",       "head",    "head_top",
-    "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist",
-    "r_hip",      "r_knee",  "r_ankle", "l_hip",      "l_knee",  "l_ankle"};
-
 bool IsSpace(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
 }
@@ -700,7 +693,7 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
     if (!missing.empty() || sources[l].empty()) {
       throw InputError(FileLine(motion.path, 0),
                        "expected joint(s) " + JoinNames(missing) + " (rig '" + rig.name + "' maps " +
-                           kPlcrJointNames[l] + " to '" + rig.source[l] + "'), the file has none");
+                           std::string(JointName(l)) + " to '" + rig.source[l] + "'), the file has none");
     }
   }
 
@@ -721,7 +714,7 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
       joints.col(l) = sum * rig.centimetres_per_unit;
       if (!joints.col(l).allFinite())
         throw InputError(motion.path, "frame " + std::to_string(clip.joints_in_world.size()) + ": joint '" +
-                                          kPlcrJointNames[l] +
+                                          std::string(JointName(l)) +
                                           "' is not finite (expected channel values whose transforms stay finite)");
     }
     clip.joints_in_world.push_back(joints);

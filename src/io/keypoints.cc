@@ -140,14 +140,28 @@ std::string StripJsonPrefix(const char* what) {
   return s;
 }
 
-// nlohmann's DOM builder, but a parse error (including a number that
-// overflows a double, which json::parse reports without a position) is kept
-// with its byte offset instead of thrown.
-class PositionedDomParser : public nlohmann::detail::json_sax_dom_parser<Json> {
+// A DOM builder on nlohmann's public SAX interface (json_sax) that keeps a
+// parse error (including a number that overflows a double, which json::parse
+// reports without a position) with its byte offset instead of throwing.
+class PositionedDomParser : public nlohmann::json_sax<Json> {
  public:
-  explicit PositionedDomParser(Json& root) : nlohmann::detail::json_sax_dom_parser<Json>(root, false) {}
-  template <class Exception>
-  bool parse_error(std::size_t byte, const std::string& /*last_token*/, const Exception& ex) {
+  explicit PositionedDomParser(Json& root) : root_(root) {}
+  bool null() override { return Add(nullptr); }
+  bool boolean(bool value) override { return Add(value); }
+  bool number_integer(number_integer_t value) override { return Add(value); }
+  bool number_unsigned(number_unsigned_t value) override { return Add(value); }
+  bool number_float(number_float_t value, const string_t& /*text*/) override { return Add(value); }
+  bool string(string_t& value) override { return Add(std::move(value)); }
+  bool binary(binary_t& value) override { return Add(Json::binary(std::move(value))); }
+  bool start_object(std::size_t /*elements*/) override { return Open(Json::object()); }
+  bool key(string_t& name) override {
+    key_ = std::move(name);
+    return true;
+  }
+  bool end_object() override { return Close(); }
+  bool start_array(std::size_t /*elements*/) override { return Open(Json::array()); }
+  bool end_array() override { return Close(); }
+  bool parse_error(std::size_t byte, const std::string& /*last_token*/, const Json::exception& ex) override {
     failed = true;
     error_byte = byte;
     error_message = StripJsonPrefix(ex.what());
@@ -156,6 +170,39 @@ class PositionedDomParser : public nlohmann::detail::json_sax_dom_parser<Json> {
   bool failed = false;
   std::size_t error_byte = 0;
   std::string error_message;
+
+ private:
+  // The value goes to the root, the open array, or the open object under the last key
+  // (a repeated key keeps the last value, as json::parse does).
+  Json* Place(Json value) {
+    if (open_.empty()) {
+      root_ = std::move(value);
+      return &root_;
+    }
+    Json& parent = *open_.back();
+    if (parent.is_array()) {
+      parent.push_back(std::move(value));
+      return &parent.back();
+    }
+    Json& slot = parent[key_];
+    slot = std::move(value);
+    return &slot;
+  }
+  bool Add(Json value) {
+    Place(std::move(value));
+    return true;
+  }
+  bool Open(Json container) {
+    open_.push_back(Place(std::move(container)));
+    return true;
+  }
+  bool Close() {
+    open_.pop_back();
+    return true;
+  }
+  Json& root_;
+  std::vector<Json*> open_;  // the arrays and objects not closed yet, outermost first
+  std::string key_;
 };
 
 Json ParseJson(const std::string& text, const std::string& path) {

@@ -1,5 +1,6 @@
 #include "io/keypoints_csv.h"
 
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
@@ -15,27 +16,6 @@
 #include <cstdint>
 
 namespace plcr {
-namespace {
-
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
-
-std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> fields;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    fields.push_back(Trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
-
-}  // namespace
 
 std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path) {
   static constexpr std::array<const char*, 6> kColumns = {"frame", "track", "joint", "x", "y", "confidence"};
@@ -43,19 +23,13 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
   column.fill(-1);
   std::map<std::pair<int, int>, TrackFrame> frames;  // (track, frame)
   std::map<std::pair<int, int>, std::bitset<kNumJoints>> seen;
-  size_t pos = 0;
-  int line_number = 0;
   bool header = false;
   size_t num_fields = 0;
-  if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) pos = 3;  // UTF-8 BOM
-  while (pos < text.size()) {
-    const size_t end = text.find('\n', pos);
-    const std::string_view line = Trim(std::string_view(text).substr(pos, end == std::string::npos ? std::string::npos : end - pos));
-    pos = end == std::string::npos ? text.size() : end + 1;
-    ++line_number;
-    if (line.empty()) continue;
-    const std::vector<std::string_view> fields = SplitFields(line);
-    const std::string where = FileLine(path, line_number);
+  CsvReader reader(text, path);  // blank lines skipped, fields trimmed, a BOM skipped
+  CsvRecord record;
+  while (reader.Next(&record)) {
+    const std::vector<std::string>& fields = record.fields;
+    const std::string where = FileLine(path, record.line);
     if (!header) {
       for (size_t f = 0; f < fields.size(); ++f)
         for (size_t c = 0; c < kColumns.size(); ++c)

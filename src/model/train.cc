@@ -1,18 +1,16 @@
 #include "model/train.h"
 
 #include "util/error.h"
+#include "util/parallel.h"
 #include "util/timer.h"
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <filesystem>
-#include <mutex>
 #include <random>
-#include <thread>
 
 namespace plcr {
 
@@ -186,32 +184,6 @@ SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& 
   return out;
 }
 
-// Runs fn(i) for i in [0, count) on up to `threads` threads.
-void ParallelFor(int count, int threads, const std::function<void(int)>& fn) {
-  threads = std::max(1, std::min(threads, count));
-  if (threads == 1) {
-    for (int i = 0; i < count; ++i) fn(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back([&] {
-      for (int i = next++; i < count; i = next++) {
-        try {
-          fn(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(failure_mutex);
-          if (!failure) failure = std::current_exception();
-        }
-      }
-    });
-  for (auto& th : pool) th.join();
-  if (failure) std::rethrow_exception(failure);
-}
-
 }  // namespace
 
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
@@ -262,8 +234,7 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
   model.global_mean = poses.rowwise().mean();
   summary.num_poses = n;
 
-  const int threads = options.threads > 0 ? options.threads
-                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = ResolveThreads(options.threads);
   // Breadth-first: nodes are numbered level by level, parents first.
   std::vector<std::vector<int>> members_of;
   model.nodes.push_back(PoseTreeNode{});

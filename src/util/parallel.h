@@ -1,0 +1,18 @@
+// Threads: the one reading of a --threads value and the one parallel loop
+// (oneTBB, in an arena of that many threads; oneTBB stays in the .cc).
+#pragma once
+
+#include <functional>
+
+namespace plcr {
+
+// A thread count as the options give it: > 0 that many, else (0 = all) the
+// hardware threads, at least 1.
+int ResolveThreads(int requested);
+
+// Runs fn(i) for every i in [0, count) on at most `threads` threads (a
+// tbb::task_arena of that size; serially for 1); the first exception thrown by
+// fn is rethrown once the loop stops.
+void ParallelFor(int count, int threads, const std::function<void(int)>& fn);
+
+}  // namespace plcr
