@@ -118,10 +118,10 @@ if(PLCR_BUILD_TESTS)
   add_dependencies(plcr_tests plcr)
   include(GoogleTest)
   # Labels (ctest -L / -LE): shared-data, the tests that read ../shared (the CMU data and the
-  # real clips; each skips naming the folder when it is absent); slow, those that take 20 s or
-  # more here; unit, all the others (fixtures of tests/ only). GoogleTest filters, one per label.
+  # real clips; each skips naming the folder when it is absent); slow, those that take 10 s or
+  # more here (2 busy cores); unit, all the others (fixtures of tests/ only). GoogleTest filters, one per label.
   set(PLCR_SHARED_DATA_TESTS "BvhShared.*:KeypointsReal.*:VideoIoShared.*:Manifest.RealFile:Tracking.RealAlphaPoseFileGetsDistinctIdsPerFrame")
-  set(PLCR_SLOW_TESTS "NoSlowTests.None")
+  set(PLCR_SLOW_TESTS "BadInput.OversizedAndNonRegularKeypointFiles:Batch.TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch:Batch.AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips:VideoInputs.DecoderLinesDoNotReachStderr:VideoInputs.LiftPrintsProgressIntoALog")
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
                        PROPERTIES LABELS unit TIMEOUT 120)
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"

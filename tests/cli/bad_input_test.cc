@@ -173,7 +173,9 @@ TEST_F(BadInput, CorruptVideoFailsWithASummarySayingSo) {
     EXPECT_EQ(Summary(Dir("o12"))["status"], "complete");
   } else {
     Expect(r, 2, {"corrupt.mp4"});
-    if (fs::exists(Dir("o12/summary.json"))) EXPECT_EQ(Summary(Dir("o12"))["status"], "failed");
+    if (fs::exists(Dir("o12/summary.json"))) {
+      EXPECT_EQ(Summary(Dir("o12"))["status"], "failed");
+    }
   }
 }
 

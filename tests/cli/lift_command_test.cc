@@ -1,10 +1,8 @@
 // plcr lift end to end: synthetic poses projected with known cameras, written
 // as the long CSV, lifted with the bundled-format model trained here.
-#include "io/keypoints_csv.h"
 #include "io/model_file.h"
 #include "model/train.h"
 #include "skeleton/synthetic.h"
-#include "util/error.h"
 #include "../common/test_util.h"
 
 #include <Eigen/Geometry>
@@ -17,51 +15,6 @@
 
 namespace plcr {
 namespace {
-
-TEST(KeypointsCsv, ParsesAndGroupsByTrackAndFrame) {
-  const std::string text =
-      "frame,track,joint,x,y,confidence\r\n"
-      "0,1,waist,10,20,0.9\n"
-      "0,1,l_ankle,11,21,0.5\n"
-      "1,0,head,1.5e2,-3,1\n"
-      "\n";
-  const std::vector<TrackFrame> frames = ParseKeypointsCsv(text, "k.csv");
-  ASSERT_EQ(frames.size(), 2u);
-  EXPECT_EQ(frames[0].track, 0);
-  EXPECT_EQ(frames[0].frame, 1);
-  EXPECT_DOUBLE_EQ(frames[0].observation.keypoints_in_image(0, kHead), 150.0);
-  EXPECT_EQ(frames[0].observation.NumObserved(), 1);
-  EXPECT_DOUBLE_EQ(frames[1].observation.weights[kLAnkle], 0.5);
-  EXPECT_EQ(frames[1].observation.weights[kHead], 0.0);
-}
-
-void ExpectError(const std::string& text, const std::string& part) {
-  try {
-    ParseKeypointsCsv(text, "k.csv");
-    ADD_FAILURE() << "no error for " << text;
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
-
-TEST(KeypointsCsv, ErrorsNameLineAndColumn) {
-  ExpectError("", "empty file");
-  ExpectError("frame,track,joint,x,y\n", "no 'confidence' column");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,elbow,1,2,1\n", "k.csv:2: column 'joint': unknown joint 'elbow'");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,abc,2,1\n", "k.csv:2: column 'x': expected a number");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,nan,2,1\n", "not finite");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2\n", "k.csv:2: 5 fields, expected 6");
-  ExpectError("frame,track,joint,x,y,confidence\n0.5,0,head,1,2,1\n", "column 'frame': expected an integer");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,1\n0,0,head,1,2,1\n", "k.csv:3: joint head of frame 0 track 0 appears twice");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,-1\n", "negative");
-  // Frames 0 to 10,000,000 and values up to 1e7 (util/limits.h).
-  ExpectError("frame,track,joint,x,y,confidence\n-1,0,head,1,2,1\n", "k.csv:2: column 'frame': -1 is negative");
-  ExpectError("frame,track,joint,x,y,confidence\n10000001,0,head,1,2,1\n", "k.csv:2: column 'frame': 10000001 is out of range");
-  ExpectError("frame,track,joint,x,y,confidence\n99999999999999999999,0,head,1,2,1\n", "column 'frame': expected an integer");
-  ExpectError("frame,track,joint,x,y,confidence\n0,3000000000,head,1,2,1\n", "column 'track': 3000000000 is out of range");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,-3e9,1\n", "k.csv:2: column 'y': -3e9 is out of range");
-  EXPECT_EQ(ParseKeypointsCsv("frame,track,joint,x,y,confidence\n10000000,0,head,1e7,-1e7,1\n", "k.csv")[0].frame, 10000000);
-}
 
 TEST(LiftCommand, LiftsSyntheticTracksAndMarksFailedFrames) {
   test::TempDir dir;

@@ -223,7 +223,9 @@ TEST(VideoInputs, DecoderLinesDoNotReachStderr) {
     EXPECT_TRUE(r.output.rfind("plcr: ", 0) == 0 || r.output.rfind("wrote ", 0) == 0) << "our line first: " << r.output;
     if (r.output.find("the decoder reported") != std::string::npos) ++warned;
     // A failed run's summary.json is valid JSON with the error.
-    if (r.exit_code != 0) EXPECT_EQ(Summary(out)["status"], "failed");
+    if (r.exit_code != 0) {
+      EXPECT_EQ(Summary(out)["status"], "failed");
+    }
   }
   EXPECT_GE(warned, 1);
 }
@@ -276,7 +278,7 @@ TEST(VideoInputs, LiftChecksItsOptionsAndTakesWarmStartAsVideoDoes) {
   EXPECT_NE(r.output.find("--min-confidence: must be in [0, 1]"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "3d.csv"));
   // --warm-start is a flag in both commands (and takes =false).
-  for (const std::string& flag : {"--warm-start", "--warm-start=false", "--warm-start=true"}) {
+  for (const std::string flag : {"--warm-start", "--warm-start=false", "--warm-start=true"}) {
     r = test::RunPlcr(base + " -q " + flag);
     EXPECT_EQ(r.exit_code, 0) << flag << ": " << r.output;
     r = test::RunPlcr("video --no-video -q -k " + csv + " --out " + (dir / "o") + " " + flag);

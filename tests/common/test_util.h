@@ -15,13 +15,23 @@ namespace plcr::test {
 
 inline std::string TestData(const std::string& name) { return std::string(PLCR_TEST_DATA_DIR) + "/" + name; }
 
-// ../shared beside the checkout, or $PLCR_SHARED; "" when absent.
-inline std::string SharedDir() {
+// Where the shared data is looked for: $PLCR_SHARED, else ../shared beside the
+// checkout (whether or not it is there).
+inline std::string SharedLocation() {
   if (const char* env = std::getenv("PLCR_SHARED"); env && *env) return env;
   std::error_code ec;
   const std::filesystem::path p = std::filesystem::weakly_canonical(PLCR_SHARED_DIR, ec);
-  return std::filesystem::is_directory(p, ec) ? p.string() : std::string();
+  return ec ? std::string(PLCR_SHARED_DIR) : p.string();
 }
+// SharedLocation() when it is a folder, "" when absent.
+inline std::string SharedDir() {
+  const std::string dir = SharedLocation();
+  std::error_code ec;
+  return std::filesystem::is_directory(dir, ec) ? dir : std::string();
+}
+// A path in the shared data ("data/cmu-bvh/bvh"), under SharedLocation(), so a
+// skip message names the folder that is missing.
+inline std::string SharedPath(const std::string& relative) { return SharedLocation() + "/" + relative; }
 
 // A fresh folder under the system temp dir, removed at destruction.
 class TempDir {

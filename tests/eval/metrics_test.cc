@@ -57,43 +57,5 @@ TEST(Metrics, ErrorIsTheMaxJointOverChestWaist) {
   EXPECT_GT(EvaluatePose(mirrored, truth).max_joint, 0.1);
 }
 
-TEST(Protocol, CamerasAreSeededOrthonormalAndLookAtTheSubject) {
-  const WeakPerspectiveCamera a = ProtocolCamera(1, 2, 3, 1.9), b = ProtocolCamera(1, 2, 3, 1.9);
-  EXPECT_EQ(a.rotation, b.rotation);
-  EXPECT_EQ(a.translation, b.translation);
-  EXPECT_NE(ProtocolCamera(2, 2, 3, 1.9).rotation, a.rotation);
-  double elevation_sum = 0;
-  for (int i = 0; i < 2000; ++i) {
-    const WeakPerspectiveCamera c = ProtocolCamera(7, 0, i, 1.9);
-    EXPECT_LT((c.rotation * c.rotation.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
-    EXPECT_NEAR(c.rotation.determinant(), 1.0, 1e-12);
-    // World up projects upwards in the image (image y grows down) unless the camera is far above.
-    const Eigen::Vector2d up = c.Projection() * Eigen::Vector3d::UnitY();
-    EXPECT_LT(up.y(), 0.0);
-    elevation_sum += std::asin(-c.rotation(2, 1)) * 180 / M_PI;  // forward . up = -sin(elevation)
-  }
-  EXPECT_NEAR(elevation_sum / 2000, 10.0, 1.0);  // N(10, 10) degrees
-}
-
-TEST(Protocol, NearestSubspacePathEndsInALeaf) {
-  std::mt19937_64 rng(3);
-  std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 150, rng);
-  const auto more = SyntheticMotion(SyntheticFamily::kPunch, 150, rng);
-  poses.insert(poses.end(), more.begin(), more.end());
-  TrainOptions options;
-  options.max_depth = 3;
-  TrainSummary summary;
-  const PoseModel model = TrainModel(poses, options, &summary);
-  int same_leaf = 0;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const std::vector<int> path = NearestSubspacePath(model, PrepareTrainingPose(model.skeleton, poses[i]));
-    EXPECT_TRUE(model.nodes[path.back()].children.empty());
-    EXPECT_EQ(path.front(), 0);
-    same_leaf += path.back() == summary.leaf_of_pose[i];
-  }
-  // Nearest subspace mostly agrees with the clustering that built the tree.
-  EXPECT_GT(same_leaf, static_cast<int>(poses.size() / 2));
-}
-
 }  // namespace
 }  // namespace plcr

@@ -21,13 +21,13 @@
 #include <sstream>
 #include <string>
 
+#include "../common/expect_error.h"
 #include "../common/test_util.h"
 
 namespace plcr {
 namespace {
 
 const std::string kDataDir = PLCR_TEST_DATA_DIR;
-const std::string kSharedDir = test::SharedDir();
 constexpr double kC30 = 0.86602540378443865;  // cos 30 degrees
 constexpr double kPi = 3.14159265358979323846;
 
@@ -291,15 +291,7 @@ TEST(BvhLineEndings, AnyWhitespaceBetweenTokens) {
 // Errors: the message names the file, the line and what was expected.
 
 void ExpectError(const std::string& text, const std::string& path, std::initializer_list<std::string> parts) {
-  try {
-    ParseBvh(text, path);
-    ADD_FAILURE() << "no InputError for:\n" << text;
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    for (const std::string& part : parts) {
-      EXPECT_NE(what.find(part), std::string::npos) << "message: " << what << "\nmissing: " << part;
-    }
-  }
+  test::ExpectError([&] { ParseBvh(text, path); }, parts, text);
 }
 
 // A valid two-joint file with 4 channels; lines numbered on the right.
@@ -768,7 +760,7 @@ TEST(BvhTPose, AsfFrameZeroIsKept) {
 // The shared data (skipped when ../shared is absent).
 
 TEST(BvhShared, AllCmuFilesStartWithATPose) {
-  const std::string dir = kSharedDir + "/data/cmu-bvh/bvh";
+  const std::string dir = test::SharedPath("data/cmu-bvh/bvh");
   if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "shared data not found: " << dir;
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
@@ -788,7 +780,7 @@ TEST(BvhShared, AllCmuFilesStartWithATPose) {
 }
 
 TEST(BvhShared, OriginalSkeletonWholeFile) {
-  const std::string path = kSharedDir + "/data/cmu-bvh-original-skeleton/16_01.bvh";
+  const std::string path = test::SharedPath("data/cmu-bvh-original-skeleton/16_01.bvh");
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   const MotionClip clip = LoadMotionClip(path);
   EXPECT_EQ(clip.rig, "cmu-asf");
@@ -797,7 +789,7 @@ TEST(BvhShared, OriginalSkeletonWholeFile) {
 }
 
 TEST(BvhShared, LargeFileParsesCompletely) {
-  const std::string path = kSharedDir + "/data/cmu-bvh/bvh/01_01.bvh";
+  const std::string path = test::SharedPath("data/cmu-bvh/bvh/01_01.bvh");
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   const BvhMotion m = ReadBvh(path);
   EXPECT_EQ(m.frames.size(), 2752u);  // manifest: 2751 frames + the T-pose

@@ -16,6 +16,7 @@
 #include <initializer_list>
 #include <string>
 
+#include "../common/expect_error.h"
 #include "../common/test_util.h"
 
 namespace plcr {
@@ -32,16 +33,7 @@ void WriteText(const std::string& path, const std::string& text) {
 // Runs read() and checks that it throws an InputError whose message contains
 // every part.
 template <typename ReadFn>
-void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) {
-  try {
-    read();
-    ADD_FAILURE() << "no InputError";
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    for (const std::string& part : parts)
-      EXPECT_NE(what.find(part), std::string::npos) << "message: " << what << "\nmissing: " << part;
-  }
-}
+void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) { test::ExpectError(read, parts); }
 
 // An OpenPose file with one person whose pose_keypoints_2d is `pose` (JSON text).
 std::string OpenPoseText(const std::string& pose) {
@@ -454,7 +446,7 @@ TEST(KeypointsErrors, NonFiniteAndHugeValues) {
 // ---------------------------------------------------------------- real files
 
 TEST(KeypointsReal, RagaOnePersonOpenPose) {
-  const std::string dir = kSharedDir + "/data/realclips/raga-1person/output_json";
+  const std::string dir = test::SharedPath("data/realclips/raga-1person/output_json");
   if (kSharedDir.empty() || !std::filesystem::is_directory(dir)) GTEST_SKIP() << "shared data not found: " << dir;
   const KeypointSequence s = ReadKeypoints(dir, KeypointFormat::kAuto, {});
   EXPECT_EQ(s.format, KeypointFormat::kOpenPose);
@@ -489,7 +481,7 @@ TEST(KeypointsReal, RagaOnePersonOpenPose) {
 }
 
 TEST(KeypointsReal, DgsSignLanguageOpenPose) {
-  const std::string dir = kSharedDir + "/data/realclips/dgs-gebaerden/output_json";
+  const std::string dir = test::SharedPath("data/realclips/dgs-gebaerden/output_json");
   if (kSharedDir.empty() || !std::filesystem::is_directory(dir)) GTEST_SKIP() << "shared data not found: " << dir;
   const KeypointSequence s = ReadOpenPoseFolder(dir, {});
   EXPECT_EQ(s.layout, KeypointLayout::kBody25);
@@ -514,7 +506,7 @@ TEST(KeypointsReal, DgsSignLanguageOpenPose) {
 }
 
 TEST(KeypointsReal, AlphaPoseCoco17ResultsReadFast) {
-  const std::string path = kSharedDir + "/data/realclips/alphapose-coco17/results.json";
+  const std::string path = test::SharedPath("data/realclips/alphapose-coco17/results.json");
   if (kSharedDir.empty() || !std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   const auto start = std::chrono::steady_clock::now();
   const KeypointSequence s = ReadKeypoints(path, KeypointFormat::kAuto, {});
@@ -532,7 +524,9 @@ TEST(KeypointsReal, AlphaPoseCoco17ResultsReadFast) {
   EXPECT_EQ(s.frames.back().frame, 612);
   size_t most = 0;
   for (size_t i = 0; i < s.frames.size(); ++i) {
-    if (i > 0) EXPECT_LT(s.frames[i - 1].frame, s.frames[i].frame);
+    if (i > 0) {
+      EXPECT_LT(s.frames[i - 1].frame, s.frames[i].frame);
+    }
     most = std::max(most, s.frames[i].people.size());
     for (const Detection& d : s.frames[i].people) EXPECT_EQ(d.track, -1);
   }

@@ -10,27 +10,18 @@
 #include <initializer_list>
 #include <string>
 
+#include "../common/expect_error.h"
 #include "../common/test_util.h"
 
 namespace plcr {
 namespace {
 
-const std::string kSharedDir = test::SharedDir();
-
 void ExpectError(const std::string& text, std::initializer_list<std::string> parts) {
-  try {
-    ParseManifest(text, "m.csv");
-    ADD_FAILURE() << "no InputError for:\n" << text;
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    for (const std::string& part : parts) {
-      EXPECT_NE(what.find(part), std::string::npos) << "message: " << what << "\nmissing: " << part;
-    }
-  }
+  test::ExpectError([&] { ParseManifest(text, "m.csv"); }, parts, text);
 }
 
 TEST(Manifest, RealFile) {
-  const std::string path = kSharedDir + "/data/cmu-bvh/manifest.csv";
+  const std::string path = test::SharedPath("data/cmu-bvh/manifest.csv");
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   const std::vector<ManifestEntry> entries = ReadManifest(path);
   ASSERT_EQ(entries.size(), 57u);

@@ -1,5 +1,6 @@
 #include "model/lrr.h"
 #include "model/spectral.h"
+#include "../common/clustering.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -11,6 +12,8 @@
 
 namespace plcr {
 namespace {
+
+using test::ClusteringAccuracy;
 
 // n_per points from each of `count` random subspaces of dimension dim in R^54.
 Eigen::MatrixXd UnionOfSubspaces(int count, int dim, int n_per, double noise, std::vector<int>* truth,
@@ -30,19 +33,6 @@ Eigen::MatrixXd UnionOfSubspaces(int count, int dim, int n_per, double noise, st
     }
   }
   return x;
-}
-
-// Best accuracy over all label permutations.
-double ClusteringAccuracy(const std::vector<int>& labels, const std::vector<int>& truth, int k) {
-  std::vector<int> perm(k);
-  std::iota(perm.begin(), perm.end(), 0);
-  double best = 0;
-  do {
-    int hits = 0;
-    for (size_t i = 0; i < labels.size(); ++i) hits += perm[labels[i]] == truth[i];
-    best = std::max(best, static_cast<double>(hits) / labels.size());
-  } while (std::next_permutation(perm.begin(), perm.end()));
-  return best;
 }
 
 TEST(Lrr, ClustersUnionOfSubspacesWithNoise) {
@@ -135,33 +125,6 @@ TEST(Lrr, OptionsCheckNamesTheField) {
   o.rho = 1.0;
   EXPECT_FALSE(o.Check(&why));
   EXPECT_NE(why.find("rho"), std::string::npos);
-}
-
-TEST(Spectral, PackedOuterProductsGiveSquaredDotProducts) {
-  const Eigen::MatrixXd u = Eigen::MatrixXd::Random(6, 4);
-  const Eigen::MatrixXd f = PackedOuterProducts(u);
-  EXPECT_EQ(f.cols(), 10);
-  for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j) EXPECT_NEAR(f.row(i).dot(f.row(j)), std::pow(u.row(i).dot(u.row(j)), 2), 1e-12);
-}
-
-TEST(Spectral, KMeansSeparatesBlobsDeterministically) {
-  std::mt19937_64 rng(1);
-  std::normal_distribution<double> normal(0.0, 0.1);
-  Eigen::MatrixXd points(90, 2);
-  for (int i = 0; i < 90; ++i) points.row(i) << (i / 30) * 3.0 + normal(rng), normal(rng);
-  const std::vector<int> a = KMeans(points, 3, 4, 50, 9), b = KMeans(points, 3, 4, 50, 9);
-  EXPECT_EQ(a, b);
-  std::vector<int> truth(90);
-  for (int i = 0; i < 90; ++i) truth[i] = i / 30;
-  EXPECT_EQ(ClusteringAccuracy(a, truth, 3), 1.0);
-}
-
-TEST(Spectral, SubspaceCountTerm) {
-  EXPECT_DOUBLE_EQ(SubspaceCountTerm(0.0, 0.1), 0.0);
-  EXPECT_DOUBLE_EQ(SubspaceCountTerm(0.1, 0.1), 1.0);
-  EXPECT_DOUBLE_EQ(SubspaceCountTerm(0.5, 0.1), 1.0);
-  EXPECT_NEAR(SubspaceCountTerm(0.05, 0.1), std::log2(1.25), 1e-15);
 }
 
 }  // namespace

@@ -45,7 +45,9 @@ TEST(Train, TreeInvariants) {
       EXPECT_FALSE(node.leaf_reason.empty()) << i;
     }
     for (int c : node.children) EXPECT_GE(model.nodes[c].num_poses, options.min_child_size);
-    if (node.depth == options.max_depth) EXPECT_TRUE(node.children.empty());
+    if (node.depth == options.max_depth) {
+      EXPECT_TRUE(node.children.empty());
+    }
     // Block shapes: 54 rows, at most max_bases PCs plus the mean column (not at the root).
     const NodeBlock& block = model.blocks[i];
     EXPECT_EQ(block.bases.rows(), kPoseDim);
@@ -68,7 +70,9 @@ TEST(Train, TreeInvariants) {
     ++count[leaf];
   }
   for (int i = 0; i < model.NumNodes(); ++i)
-    if (model.nodes[i].children.empty()) EXPECT_EQ(count[i], model.nodes[i].num_poses);
+    if (model.nodes[i].children.empty()) {
+      EXPECT_EQ(count[i], model.nodes[i].num_poses);
+    }
 }
 
 TEST(Train, DeterministicForASeed) {

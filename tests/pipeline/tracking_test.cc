@@ -259,7 +259,7 @@ TEST(Tracking, TrackedSequenceIsLeftAloneAndOptionsAreChecked) {
 }
 
 TEST(Tracking, RealAlphaPoseFileGetsDistinctIdsPerFrame) {
-  const std::string path = kSharedDir + "/data/realclips/alphapose-coco17/results.json";
+  const std::string path = test::SharedPath("data/realclips/alphapose-coco17/results.json");
   if (kSharedDir.empty() || !std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   KeypointSequence s = ReadCocoResults(path, {});
   ASSERT_FALSE(s.tracked);

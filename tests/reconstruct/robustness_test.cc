@@ -185,14 +185,18 @@ TEST(ReconstructRobustness, RefusalsNameTheirReason) {
     for (const Case& c : SweepCases()) {
       ReconstructResult r;
       Reconstruct(options, model, c.observation, &r);
-      if (c.name.rfind("identical", 0) == 0 || c.name.rfind("collinear", 0) == 0 || c.name == "two distinct points")
+      if (c.name.rfind("identical", 0) == 0 || c.name.rfind("collinear", 0) == 0 || c.name == "two distinct points") {
         EXPECT_EQ(r.termination, "degenerate_points") << method << ", " << c.name;
-      if (c.name.find("in an observed joint") != std::string::npos)
+      }
+      if (c.name.find("in an observed joint") != std::string::npos) {
         EXPECT_EQ(r.termination, "non_finite_input") << method << ", " << c.name;
-      if (c.name.find("observed joints") != std::string::npos && c.name[0] < '5')
+      }
+      if (c.name.find("observed joints") != std::string::npos && c.name[0] < '5') {
         EXPECT_EQ(r.termination, "too_few_joints") << method << ", " << c.name;
-      if (c.name.find("in an unobserved joint") != std::string::npos)
+      }
+      if (c.name.find("in an unobserved joint") != std::string::npos) {
         EXPECT_TRUE(r.success) << method << ", " << c.name << ": " << r.termination;
+      }
     }
   }
 }

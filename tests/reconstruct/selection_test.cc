@@ -98,7 +98,9 @@ TEST(RunSelection, HypothesesAreEveryRunBestFirstAndTheResultIsTheFirst) {
     int anchor_free = 0;
     for (size_t i = 0; i < result.hypotheses.size(); ++i) {
       const PoseHypothesis& h = result.hypotheses[i];
-      if (i > 0) EXPECT_LE(result.hypotheses[i - 1].score, h.score) << method;
+      if (i > 0) {
+        EXPECT_LE(result.hypotheses[i - 1].score, h.score) << method;
+      }
       anchor_free += h.anchor_node < 0 ? 1 : 0;
       // The score is what the options say it is.
       double expected = h.objective;
@@ -106,7 +108,9 @@ TEST(RunSelection, HypothesesAreEveryRunBestFirstAndTheResultIsTheFirst) {
         expected = std::log(std::max(h.objective, 1e-12)) +
                    options.bone_weight * std::log(std::max(model.BoneLengthDeviation(h.joints_in_model), 1e-9)) +
                    options.density_weight * model.TreeNegLogDensity(ToPoseVector(h.joints_in_model)) / kPoseDim;
-      if (options.run_selection == RunSelection::kPlausible) EXPECT_NEAR(h.score, expected, 1e-9 * std::abs(expected));
+      if (options.run_selection == RunSelection::kPlausible) {
+        EXPECT_NEAR(h.score, expected, 1e-9 * std::abs(expected));
+      }
       EXPECT_TRUE(h.joints_in_model.allFinite());
       EXPECT_GT(h.camera.scale, 0);
     }

@@ -13,7 +13,9 @@ namespace {
 TEST(Skeleton, NamesAndParents) {
   for (int j = 0; j < kNumJoints; ++j) {
     EXPECT_EQ(JointFromName(JointName(j)), j);
-    if (j > 0) EXPECT_LT(JointParent(j), j);
+    if (j > 0) {
+      EXPECT_LT(JointParent(j), j);
+    }
   }
   EXPECT_EQ(JointParent(kWaist), -1);
   EXPECT_EQ(JointParent(kRShoulder), kChest);

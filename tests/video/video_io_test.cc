@@ -434,7 +434,7 @@ TEST(VideoIo, UnwritableOutputFolder) {
 TEST(VideoIoShared, RealClipDecodes) {
   const std::string shared = test::SharedDir();
   if (shared.empty()) GTEST_SKIP() << "../shared is absent: skipping the real clip";
-  const std::string path = shared + "/data/realclips/raga-1person/short_video.mp4";
+  const std::string path = test::SharedPath("data/realclips/raga-1person/short_video.mp4");
   if (!fs::exists(path)) GTEST_SKIP() << path << " is absent";
   Timer timer;
   auto reader = VideoReader::Open(path);
@@ -460,7 +460,7 @@ TEST(VideoIoShared, RealClipDecodes) {
 TEST(VideoIoShared, ReencodeRealClip1080pSpeed) {
   const std::string shared = test::SharedDir();
   if (shared.empty()) GTEST_SKIP() << "../shared is absent: skipping the real clip";
-  const std::string path = shared + "/data/realclips/raga-1person/short_video.mp4";
+  const std::string path = test::SharedPath("data/realclips/raga-1person/short_video.mp4");
   if (!fs::exists(path)) GTEST_SKIP() << path << " is absent";
   test::TempDir dir;
   const std::string out = dir / "reencoded.mp4";

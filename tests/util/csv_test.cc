@@ -1,0 +1,50 @@
+// The one CSV reader (util/csv.h) of the manifest and the keypoint CSV.
+#include "util/csv.h"
+#include "util/error.h"
+#include "../common/expect_error.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace plcr {
+namespace {
+
+std::vector<CsvRecord> ReadAll(const std::string& text) {
+  CsvReader reader(text, "t.csv");
+  std::vector<CsvRecord> records;
+  CsvRecord r;
+  while (reader.Next(&r)) records.push_back(r);
+  return records;
+}
+
+TEST(Csv, QuotesTrimmingBlankLinesAndLineNumbers) {
+  const std::string text =
+      "\xEF\xBB\xBF" "a, b ,c\r\n"
+      "\n"
+      "   \r\n"
+      "\"x, y\",\"say \"\"hi\"\"\", plain \n"
+      "\"two\nlines\",2,3\n"
+      ",,\n";
+  const std::vector<CsvRecord> r = ReadAll(text);
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r[0].fields, (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_EQ(r[0].line, 1);
+  EXPECT_EQ(r[1].fields, (std::vector<std::string>{"x, y", "say \"hi\"", "plain"}));
+  EXPECT_EQ(r[1].line, 4);
+  EXPECT_EQ(r[2].fields, (std::vector<std::string>{"two\nlines", "2", "3"}));
+  EXPECT_EQ(r[2].line, 5);
+  EXPECT_EQ(r[3].fields, (std::vector<std::string>{"", "", ""}));
+  EXPECT_EQ(r[3].line, 7);
+  EXPECT_TRUE(ReadAll("").empty());
+  EXPECT_TRUE(ReadAll("\n \n\t\n").empty());
+}
+
+TEST(Csv, ErrorsNameFileAndLine) {
+  test::ExpectError([] { ReadAll("a,b\n\"open,c\n"); }, {"t.csv:2", "closing '\"'"});
+  test::ExpectError([] { ReadAll("a,b\n\"q\"x,c\n"); }, {"t.csv:2", "after a closing '\"', got 'x'"});
+}
+
+}  // namespace
+}  // namespace plcr

@@ -1,0 +1,95 @@
+// The overlay renderer and the synthetic figure of plcr synth (video/render.h).
+#include "video/render.h"
+#include "skeleton/synthetic.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace plcr {
+namespace {
+
+// Pixels that differ between two images of the same size.
+int ChangedPixels(const Image& a, const Image& b) {
+  int changed = 0;
+  for (size_t i = 0; i + 2 < a.bgr.size(); i += 3)
+    changed += a.bgr[i] != b.bgr[i] || a.bgr[i + 1] != b.bgr[i + 1] || a.bgr[i + 2] != b.bgr[i + 2];
+  return changed;
+}
+
+// A standing pose drawn in the middle of a width x height frame.
+TrackDrawing StandingTrack(int width, int height) {
+  TrackDrawing t;
+  t.track = 3;
+  t.reconstructed = true;
+  const JointPositions pose = SyntheticPose(SyntheticPoseAngles{});
+  t.joints_in_view = pose.colwise() - pose.col(kWaist);
+  for (int l = 0; l < kNumJoints; ++l) {
+    t.reprojected(0, l) = width / 2.0 + 0.8 * t.joints_in_view(0, l);
+    t.reprojected(1, l) = height / 2.0 - 0.8 * t.joints_in_view(1, l);
+  }
+  t.observed.keypoints_in_image = t.reprojected;
+  return t;
+}
+
+TEST(OverlayRenderer, OutputSizesOfInsetAndSidePanels) {
+  OverlayOptions inset;
+  const OverlayRenderer a(320, 240, inset);
+  EXPECT_EQ(a.output_width(), 320);
+  EXPECT_EQ(a.output_height(), 240);
+  OverlayOptions side;
+  side.panel = "side";
+  const OverlayRenderer b(320, 240, side);
+  EXPECT_GT(b.output_width(), 320);
+  EXPECT_EQ(b.output_width() % 2, 0);
+  EXPECT_EQ(b.output_height(), 240);
+  std::string why;
+  OverlayOptions bad;
+  bad.panel = "corner";
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("corner"), std::string::npos) << why;
+}
+
+TEST(OverlayRenderer, DrawsTheTracksOnTheFrameDeterministically) {
+  const int w = 320, h = 240;
+  const OverlayRenderer renderer(w, h, OverlayOptions{});
+  const Image frame(w, h, 40);
+  Image empty_out, drawn, again;
+  renderer.Render(frame, {}, 0, 0.0, &empty_out);
+  ASSERT_EQ(empty_out.width, w);
+  ASSERT_EQ(empty_out.height, h);
+  ASSERT_EQ(empty_out.bgr.size(), static_cast<size_t>(w) * h * 3);
+  const std::vector<TrackDrawing> tracks = {StandingTrack(w, h)};
+  renderer.Render(frame, tracks, 0, 0.0, &drawn);
+  renderer.Render(frame, tracks, 0, 0.0, &again);
+  EXPECT_EQ(drawn.bgr, again.bgr);
+  // The skeleton adds lines over the frame beyond what the empty overlay has.
+  EXPECT_GT(ChangedPixels(empty_out, drawn), 200);
+}
+
+TEST(OverlayRenderer, NoVideoGivesADarkCanvasOfTheFrameSize) {
+  const OverlayRenderer renderer(160, 120, OverlayOptions{});
+  Image out;
+  renderer.Render(Image(), {StandingTrack(160, 120)}, 5, 0.2, &out);
+  EXPECT_EQ(out.width, 160);
+  EXPECT_EQ(out.height, 120);
+  EXPECT_EQ(out.bgr.size(), static_cast<size_t>(160) * 120 * 3);
+}
+
+TEST(RenderFigure, DrawsTheFigureOverTheBackdrop) {
+  Image blank(200, 300), figure(200, 300);
+  const JointPositions pose = SyntheticPose(SyntheticPoseAngles{});
+  Eigen::Matrix<double, 3, kNumJoints> in_image;
+  for (int l = 0; l < kNumJoints; ++l) in_image.col(l) << 100 + pose(0, l), 280 - 1.5 * pose(1, l), 500 - pose(2, l);
+  Eigen::Matrix<double, 3, kNumJoints> far = in_image;
+  far.row(0).array() += 10000;  // every joint off the image: only the backdrop
+  RenderFigure(far, 1.5, &blank);
+  RenderFigure(in_image, 1.5, &figure);
+  ASSERT_EQ(figure.bgr.size(), blank.bgr.size());
+  EXPECT_GT(ChangedPixels(blank, figure), 500);
+}
+
+}  // namespace
+}  // namespace plcr
