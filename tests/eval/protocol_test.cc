@@ -2,6 +2,7 @@
 // synthetic) RunEvaluation and its Markdown and JSON reports.
 #include "eval/protocol.h"
 #include "skeleton/synthetic.h"
+#include "../common/synthetic_eval.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -53,42 +54,9 @@ TEST(Protocol, NearestSubspacePathEndsInALeaf) {
   EXPECT_GT(same_leaf, static_cast<int>(poses.size() / 2));
 }
 
-// Three subjects, each walking and jumping (40 synthetic poses a trial): a
-// dataset in memory, as LoadDatasets would return it.
-Dataset TinyDataset() {
-  Dataset dataset;
-  dataset.sources.push_back(DatasetSource{"synthetic", ""});
-  std::mt19937_64 rng(5);
-  int line = 2;
-  for (const std::string subject : {"01", "02", "03"})
-    for (const auto& [family, category] : {std::pair{SyntheticFamily::kWalk, "walking"}, std::pair{SyntheticFamily::kJump, "jumping"}}) {
-      DatasetTrial trial;
-      trial.entry = ManifestEntry{category, "main", subject, subject + "_" + category, line++};
-      trial.clip.path = trial.entry.trial + ".bvh";
-      trial.clip.rig = "synthetic";
-      trial.clip.frame_time = 1.0 / 30;
-      trial.clip.joints_in_world = SyntheticMotion(family, 40, rng);
-      dataset.trials.push_back(std::move(trial));
-    }
-  return dataset;
-}
-
-EvalOptions TinyOptions() {
-  EvalOptions o;
-  o.protocol = "loso";
-  o.methods = {"plcr", "sparse"};
-  o.noise = {0, 0.05};
-  o.noise_methods = {"plcr"};
-  o.max_poses_per_round = 6;
-  o.threads = 2;
-  o.train.max_depth = 2;
-  o.train.threads = 1;
-  return o;
-}
-
 TEST(RunEvaluation, TinySyntheticLeaveOneSubjectOut) {
-  const Dataset dataset = TinyDataset();
-  const EvalOptions options = TinyOptions();
+  const Dataset dataset = test::SyntheticEvalSet();
+  const EvalOptions options = test::SmallEvalOptions();
   std::string why;
   ASSERT_TRUE(options.Check(&why)) << why;
   const EvalReport report = RunEvaluation(dataset, options);
@@ -108,7 +76,7 @@ TEST(RunEvaluation, TinySyntheticLeaveOneSubjectOut) {
     EXPECT_TRUE(std::isfinite(pooled.rec_error)) << m;
     EXPECT_GE(pooled.rec_rate, 0.0) << m;
     EXPECT_LE(pooled.rec_rate, 1.0) << m;
-    for (const std::string c : {"walking", "jumping"}) EXPECT_GT(report.Figures(m, c).poses, 0) << m << " " << c;
+    for (const std::string c : {"walking", "jumping", "boxing"}) EXPECT_GT(report.Figures(m, c).poses, 0) << m << " " << c;
   }
   // The same seed gives the same figures.
   const EvalReport again = RunEvaluation(dataset, options);
@@ -117,9 +85,9 @@ TEST(RunEvaluation, TinySyntheticLeaveOneSubjectOut) {
 }
 
 TEST(EvalReports, MarkdownAndJsonOfATinyRun) {
-  const EvalReport report = RunEvaluation(TinyDataset(), TinyOptions());
+  const EvalReport report = RunEvaluation(test::SyntheticEvalSet(), test::SmallEvalOptions());
   const std::string md = FormatMarkdown(report);
-  for (const std::string part : {"| plcr |", "| sparse |", "walking", "jumping", "Table 5: anchor depth",
+  for (const std::string part : {"| default |", "| sparse |", "walking", "jumping", "boxing", "Table 5: anchor depth",
                                   "Fig. 3a: mean normalized error per joint", "| l_ankle |", "Eval wall time"})
     EXPECT_NE(md.find(part), std::string::npos) << "missing '" << part << "' in:\n" << md;
 
@@ -127,12 +95,12 @@ TEST(EvalReports, MarkdownAndJsonOfATinyRun) {
   EXPECT_EQ(j["protocol"]["name"], "loso");
   EXPECT_EQ(j["protocol"]["rounds"].size(), 3u);
   EXPECT_EQ(j["protocol"]["test_poses"], report.test_poses);
-  EXPECT_EQ(j["methods"]["plcr"]["pooled"]["poses"], report.test_poses);
+  EXPECT_EQ(j["methods"]["default"]["pooled"]["poses"], report.test_poses);
   EXPECT_DOUBLE_EQ(j["methods"]["sparse"]["all"]["rec_error"].get<double>(), report.Figures("sparse", "all").rec_error);
-  EXPECT_EQ(j["rounds"]["plcr"].size(), report.cells.size());
-  EXPECT_EQ(j["per_joint"]["plcr"].size(), static_cast<size_t>(kNumJoints));
-  EXPECT_TRUE(j["noise"]["plcr"].contains("0.05"));
-  EXPECT_TRUE(j["timing"]["plcr"].contains("median_us"));
+  EXPECT_EQ(j["rounds"]["default"].size(), report.cells.size());
+  EXPECT_EQ(j["per_joint"]["default"].size(), static_cast<size_t>(kNumJoints));
+  EXPECT_TRUE(j["noise"]["sparse"].contains("0.05"));
+  EXPECT_TRUE(j["timing"]["default"].contains("median_us"));
   // The JSON text parses back to the same document.
   EXPECT_EQ(nlohmann::json::parse(j.dump()), j);
 }

@@ -4,6 +4,7 @@
 #include "eval/shard.h"
 #include "skeleton/synthetic.h"
 #include "util/error.h"
+#include "../common/synthetic_eval.h"
 
 #include <gtest/gtest.h>
 
@@ -12,37 +13,6 @@
 
 namespace plcr {
 namespace {
-
-// Three subjects, each walking, jumping and boxing: 3 leave-one-subject-out rounds.
-Dataset SyntheticSet() {
-  Dataset d;
-  std::mt19937_64 rng(5);
-  int trial = 0;
-  for (const char* subject : {"01", "02", "03"})
-    for (auto [family, category] : {std::pair{SyntheticFamily::kWalk, "walking"},
-                                    std::pair{SyntheticFamily::kJump, "jumping"},
-                                    std::pair{SyntheticFamily::kPunch, "boxing"}}) {
-      DatasetTrial t;
-      t.entry = {category, "main", subject, std::string(subject) + "_" + std::to_string(++trial), trial};
-      t.clip.rig = "daz";
-      t.clip.frame_time = 1.0 / 30;
-      t.clip.joints_in_world = SyntheticMotion(family, 40, rng);
-      d.trials.push_back(t);
-    }
-  return d;
-}
-
-EvalOptions SmallOptions() {
-  EvalOptions o;
-  o.protocol = "loso";
-  o.methods = {"default", "sparse"};
-  o.noise = {0, 0.05};
-  o.noise_methods = {"sparse"};
-  o.max_poses_per_round = 12;
-  o.train.max_depth = 3;
-  o.threads = 2;
-  return o;
-}
 
 // The Markdown without its timing lines (median/p95 and wall time).
 std::string WithoutTimings(const std::string& markdown) {
@@ -58,13 +28,13 @@ std::string WithoutTimings(const std::string& markdown) {
 }
 
 TEST(EvalShard, MergedShardsEqualTheUnshardedRun) {
-  const Dataset data = SyntheticSet();
-  const EvalReport full = RunEvaluation(data, data, SmallOptions());
+  const Dataset data = test::SyntheticEvalSet();
+  const EvalReport full = RunEvaluation(data, data, test::SmallEvalOptions());
   ASSERT_EQ(full.rounds.size(), 3u);
   std::vector<nlohmann::json> shards;
   std::vector<std::string> names;
   for (int i = 0; i < 2; ++i) {
-    EvalOptions o = SmallOptions();
+    EvalOptions o = test::SmallEvalOptions();
     o.shard_index = i;
     o.shard_count = 2;
     const EvalReport part = RunEvaluation(data, data, o);
@@ -100,8 +70,8 @@ TEST(EvalShard, MergedShardsEqualTheUnshardedRun) {
 }
 
 TEST(EvalShard, AMissingOrRepeatedShardIsRefused) {
-  const Dataset data = SyntheticSet();
-  EvalOptions o = SmallOptions();
+  const Dataset data = test::SyntheticEvalSet();
+  EvalOptions o = test::SmallEvalOptions();
   o.methods = {"sparse"};
   o.noise = {0};
   o.shard_count = 2;
@@ -127,7 +97,7 @@ TEST(EvalShard, AMissingOrRepeatedShardIsRefused) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("b.json: field 'options'"), std::string::npos) << e.what();
   }
-  EvalOptions bad = SmallOptions();
+  EvalOptions bad = test::SmallEvalOptions();
   bad.shard_index = 2;
   bad.shard_count = 2;
   std::string why;
