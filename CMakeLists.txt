@@ -96,10 +96,12 @@ add_executable(plcr src/cli/main.cc)
 target_link_libraries(plcr PRIVATE plcr::cli)
 # The bundled models beside the executable in the build tree (io/model_file.cc, BundledModelDir);
 # installed, they are <prefix>/share/plcr/models.
-file(CREATE_LINK ${PROJECT_SOURCE_DIR}/models ${PROJECT_BINARY_DIR}/models SYMBOLIC)
-include(GNUInstallDirs)
-install(TARGETS plcr RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/plcr/models)
+if(NOT PROJECT_BINARY_DIR STREQUAL PROJECT_SOURCE_DIR)  # in the source tree they are there already
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/models ${PROJECT_BINARY_DIR}/models SYMBOLIC)
+endif()
+# Fixed folders: BundledModelDir looks for ../share/plcr/models from the executable.
+install(TARGETS plcr RUNTIME DESTINATION bin)
+install(DIRECTORY models/ DESTINATION share/plcr/models)
 
 if(PLCR_BUILD_TESTS)
   enable_testing()
