@@ -1,7 +1,8 @@
 // The long keypoint CSV of `plcr lift` (and `plcr video --format csv`):
 //   frame,track,joint,x,y,confidence
 // one row per observed joint; joint = a plcr joint name (README "Skeleton, frames and units");
-// a missing row = a missing joint. Columns are found by name in the header.
+// a missing row = a missing joint. Columns are found by name in the header. Read with
+// util/csv.h (the manifest's reader: double-quoted fields, blanks trimmed, blank lines skipped).
 #pragma once
 
 #include "skeleton/observation.h"
