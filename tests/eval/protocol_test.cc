@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <string>
 #include <utility>
 #include <random>
@@ -70,18 +71,25 @@ TEST(RunEvaluation, TinySyntheticLeaveOneSubjectOut) {
   }
   EXPECT_EQ(report.test_poses, test_poses);
   EXPECT_EQ(report.methods, options.methods);
+  std::map<std::string, double> pooled_error;
   for (const std::string& m : report.methods) {
     const CategoryFigures pooled = report.Figures(m, "pooled");
+    pooled_error[m] = pooled.rec_error;
     EXPECT_EQ(pooled.poses, test_poses) << m;
     EXPECT_TRUE(std::isfinite(pooled.rec_error)) << m;
     EXPECT_GE(pooled.rec_rate, 0.0) << m;
     EXPECT_LE(pooled.rec_rate, 1.0) << m;
     for (const std::string c : {"walking", "jumping", "boxing"}) EXPECT_GT(report.Figures(m, c).poses, 0) << m << " " << c;
   }
-  // The same seed gives the same figures.
-  const EvalReport again = RunEvaluation(dataset, options);
-  for (const std::string& m : report.methods)
-    EXPECT_EQ(ToJson(report)["methods"][m], ToJson(again)["methods"][m]) << m;
+  // The same seed gives the same figures (on one thread: with more, the sums of
+  // the blocks of poses are added in the order they finish).
+  EvalOptions one_thread = options;
+  one_thread.threads = 1;
+  const EvalReport first = RunEvaluation(dataset, one_thread), again = RunEvaluation(dataset, one_thread);
+  for (const std::string& m : report.methods) {
+    EXPECT_EQ(ToJson(first)["methods"][m], ToJson(again)["methods"][m]) << m;
+    EXPECT_NEAR(first.Figures(m, "pooled").rec_error, pooled_error[m], 1e-9) << m;
+  }
 }
 
 TEST(EvalReports, MarkdownAndJsonOfATinyRun) {
