@@ -2,6 +2,7 @@
 
 #include "reconstruct/constrained_lsq.h"
 #include "util/error.h"
+#include "util/parallel.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
@@ -267,6 +268,10 @@ struct Solver {
   mutable Eigen::Matrix<double, 6, Eigen::Dynamic> gram = Eigen::Matrix<double, 6, Eigen::Dynamic>(6, dictionary.bases.cols());
   mutable std::vector<Eigen::Vector3d> centroid = std::vector<Eigen::Vector3d>(dictionary.bases.cols());
   mutable std::vector<char> gram_ready = std::vector<char>(dictionary.NumGroups(), 0);
+
+  void EnsureAllGrams() const {
+    for (int group = 0; group < dictionary.NumGroups(); ++group) EnsureGram(group);
+  }
 
   void EnsureGram(int group) const {
     if (gram_ready[group]) return;
@@ -964,6 +969,15 @@ bool PresetOptions(const std::string& name, ReconstructOptions* o) {
     PresetOptions("plcr_multi", o);
     o->free_starts = 8;
     o->run_selection = RunSelection::kPlausible;
+    // Its warm search (docs/results.md "Warm start and smoothing, measured"):
+    // the previous camera with 3 + 3 runs and each torso camera with 2 + 2,
+    // the cold search too when the score rises by more than 1.
+    o->warm_anchor_candidates = 3;
+    o->warm_free_starts = 3;
+    o->warm_other_anchors = 2;
+    o->warm_other_free = 2;
+    o->warm_both_torso_cameras = true;
+    o->warm_fallback = 1;
     return true;
   }
   if (name == "sparse_hybrid") {  // plcr_hybrid without locality: as many runs, all anchor-free, the same selection
@@ -1255,14 +1269,35 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
                         static_cast<size_t>(options.free_starts) * cameras.size();
     if (tasks.size() > keep) tasks.resize(keep);
   }
+  // Every task's run, in the task order (so the result does not depend on how
+  // they were scheduled); with parallel_runs, in the caller's TBB arena, each
+  // camera's runs from a solver of their own (its prior scale), the Gram cache
+  // filled before so that the runs only read it.
+  std::vector<Solver::Run> task_runs(tasks.size());
+  auto run_task = [&](const Solver& s, size_t i) {
+    const Task& task = tasks[i];
+    task_runs[i] = task.anchor >= 0 ? s.Solve(task.start, task.anchor, task.path)
+                                    : s.Solve(task.start, -1, task.path, -1 - task.anchor);
+  };
+  if (options.parallel_runs && tasks.size() > 1) {
+    solver.EnsureAllGrams();
+    std::vector<Solver> solvers(cameras.size(), solver);
+    for (size_t k = 0; k < cameras.size(); ++k) solvers[k].prior_scale2 = prior_scale2_of(k);
+    ParallelForInCurrentArena(static_cast<int>(tasks.size()),
+                              [&](int i) { run_task(solvers[tasks[i].camera_index], static_cast<size_t>(i)); });
+  } else {
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      solver.prior_scale2 = prior_scale2_of(tasks[i].camera_index);
+      run_task(solver, i);
+    }
+  }
   std::vector<Solver::Run> runs;
   std::vector<int> run_of;  // per run: its place among its camera's tasks
   std::vector<int> tasks_per_camera(cameras.size(), 0);
-  for (const Task& task : tasks) {
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const Task& task = tasks[i];
     const int place = tasks_per_camera[task.camera_index]++;
-    solver.prior_scale2 = prior_scale2_of(task.camera_index);
-    Solver::Run run = task.anchor >= 0 ? solver.Solve(task.start, task.anchor, task.path)
-                                       : solver.Solve(task.start, -1, task.path, -1 - task.anchor);
+    Solver::Run& run = task_runs[i];
     if (task.anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
     run.result.camera_candidate = static_cast<int>(task.camera_index);
     runs.push_back(std::move(run));

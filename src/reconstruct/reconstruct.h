@@ -110,6 +110,10 @@ struct ReconstructOptions {
   int warm_other_free = 0;
   bool warm_both_torso_cameras = false;  // both torso cameras instead of the farthest
   double warm_fallback = std::numeric_limits<double>::infinity();
+  // Run a frame's PMP runs in parallel (in the caller's TBB arena); the result
+  // is the same as without. For callers that reconstruct one frame at a time
+  // (the video's warm start, plcr lift of one frame); not a method parameter.
+  bool parallel_runs = false;
 
   bool Check(std::string* error) const;
 };

@@ -22,4 +22,13 @@ void ParallelFor(int count, int threads, const std::function<void(int)>& fn) {
   arena.execute([&] { tbb::parallel_for(0, count, [&](int i) { fn(i); }); });
 }
 
+void ParallelForInCurrentArena(int count, const std::function<void(int)>& fn) {
+  tbb::parallel_for(0, count, [&](int i) { fn(i); });
+}
+
+void RunInArena(int threads, const std::function<void()>& fn) {
+  tbb::task_arena arena(std::max(1, threads));
+  arena.execute(fn);
+}
+
 }  // namespace plcr

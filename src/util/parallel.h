@@ -15,4 +15,11 @@ int ResolveThreads(int requested);
 // fn is rethrown once the loop stops.
 void ParallelFor(int count, int threads, const std::function<void(int)>& fn);
 
+// Runs fn(i) for every i in [0, count) in the calling thread's arena (as many
+// threads as it allows: a caller's task_arena or thread limit holds).
+void ParallelForInCurrentArena(int count, const std::function<void(int)>& fn);
+
+// Runs fn in an arena of `threads` threads (so that parallel loops inside it use at most that many).
+void RunInArena(int threads, const std::function<void()>& fn);
+
 }  // namespace plcr

@@ -31,7 +31,7 @@ TEST(CameraSpace, WeakPerspectiveScaleGivesTheDepth) {
   a.r_elbow_flex = 1.0;
   const JointPositions pose = SyntheticPose(a, Eigen::Vector3d::Zero());  // model frame: waist at 0, cm
   const Eigen::Matrix3d rotation = CameraFromWorld(0.2);
-  for (const Eigen::Vector3d waist : {Eigen::Vector3d(0.5, 0.3, 2.0), Eigen::Vector3d(-1.0, 0.8, 7.5)}) {
+  for (const Eigen::Vector3d& waist : {Eigen::Vector3d(0.5, 0.3, 2.0), Eigen::Vector3d(-1.0, 0.8, 7.5)}) {
     WeakPerspectiveCamera weak;
     weak.rotation = rotation;
     weak.scale = kMetresPerModelUnit * kFocal / waist.z();  // pixels per cm at the waist's depth

@@ -101,7 +101,7 @@ TEST(ConstrainedLsq, SphereMatchesBruteForce) {
     const ConstrainedLsqResult r = LeastSquaresOnSphere(a, b, radius);
     EXPECT_NEAR(r.x.norm(), radius, 1e-10);
     double best = 1e300;
-    Eigen::Vector2d best_x;
+    Eigen::Vector2d best_x = Eigen::Vector2d::Zero();
     for (int k = 0; k < 200000; ++k) {
       const double t = 2 * M_PI * k / 200000.0;
       const Eigen::Vector2d x(radius * std::cos(t), radius * std::sin(t));

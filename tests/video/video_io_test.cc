@@ -422,7 +422,7 @@ TEST(VideoIo, UnwritableOutputFolder) {
   const std::string file = dir / "plain.txt";
   std::ofstream(file) << "not a folder\n";
   // A path under a regular file cannot be created, even by root.
-  for (const std::string path : {file + "/out.mp4", dir / "missing/sub/out.mp4"}) {
+  for (const std::string& path : {file + "/out.mp4", dir / "missing/sub/out.mp4"}) {
     const std::string message = InputErrorMessage([&] { VideoWriter::Open(path, 64, 48, 25.0); });
     EXPECT_NE(message.find("OutputError: " + path), std::string::npos) << message;
   }
