@@ -36,9 +36,23 @@ int Even(int v) { return v + (v & 1); }
 
 }  // namespace
 
+const std::array<Bone, kNumBones>& DrawnBones() {
+  static const std::array<Bone, kNumBones> bones = [] {
+    std::array<Bone, kNumBones> b = Bones();
+    for (Bone& bone : b)
+      if (bone.child == kRShoulder || bone.child == kLShoulder) bone.parent = kNeck;
+    return b;
+  }();
+  return bones;
+}
+
 bool OverlayOptions::Check(std::string* error) const {
   if (panel != "inset" && panel != "side") {
     if (error) *error = "--panel must be inset or side, got '" + panel + "'";
+    return false;
+  }
+  if (!(panel_scale >= 1 && panel_scale <= 3)) {
+    if (error) *error = fmt::format("--panel-scale must be in [1, 3], got {}", panel_scale);
     return false;
   }
   if (panel_width < 0) {
@@ -52,15 +66,18 @@ OverlayRenderer::OverlayRenderer(int frame_width, int frame_height, const Overla
     : frame_width_(frame_width), frame_height_(frame_height), options_(options) {
   inset_ = options.panel != "side";
   output_height_ = Even(frame_height_);
+  const double k = options.panel_scale;
   if (inset_) {
-    panel_width_ = options.panel_width > 0 ? std::min(options.panel_width, frame_width_)
-                                           : std::min(frame_width_ / 2, static_cast<int>(0.45 * frame_height));
-    panel_height_ = std::min(frame_height_, static_cast<int>(0.45 * frame_height));
+    panel_width_ = options.panel_width > 0
+                       ? std::min(options.panel_width, frame_width_)
+                       : std::min(static_cast<int>(k * 0.5 * frame_width_), static_cast<int>(k * 0.45 * frame_height));
+    panel_width_ = std::min(panel_width_, frame_width_);
+    panel_height_ = std::min(frame_height_, static_cast<int>(k * 0.45 * frame_height));
     output_width_ = Even(frame_width_);
     panel_x_ = std::max(0, frame_width_ - panel_width_ - 8);
     panel_y_ = std::max(0, frame_height_ - panel_height_ - 8);
   } else {
-    panel_width_ = options.panel_width > 0 ? options.panel_width : static_cast<int>(0.6 * frame_height);
+    panel_width_ = options.panel_width > 0 ? options.panel_width : static_cast<int>(k * 0.6 * frame_height);
     panel_height_ = output_height_;
     output_width_ = Even(frame_width_ + panel_width_);
     panel_x_ = frame_width_;
@@ -91,7 +108,7 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
           cv::circle(left, ToPoint(t.observed.keypoints_in_image(0, l), t.observed.keypoints_in_image(1, l)),
                      thickness * 16, cv::Scalar(200, 200, 200), -1, cv::LINE_AA, 4);
     if (!t.reconstructed) continue;
-    for (const Bone& b : Bones())
+    for (const Bone& b : DrawnBones())
       Line(left, t.reprojected(0, b.parent), t.reprojected(1, b.parent), t.reprojected(0, b.child),
            t.reprojected(1, b.child), BoneColour(b), thickness);
     const Eigen::Vector2d label = t.reprojected.col(kHeadTop) + Eigen::Vector2d(6, -12);
@@ -111,40 +128,62 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
   const double pw = panel.cols, ph = panel.rows;
   // Fit: 260 cm of height in the panel, the ground a fifth from the bottom.
   const double scale = ph / 260.0;
-  double centre_x = 0;
+  // Centred on the people (x; in the world frame also z, where they stand).
+  double centre_x = 0, centre_z = 0;
   int centred = 0;
   for (const TrackDrawing& t : tracks)
     if (t.reconstructed) {
       centre_x += t.joints_in_view(0, kWaist);
+      if (t.in_world) centre_z += t.joints_in_view(2, kWaist);
       ++centred;
     }
-  if (centred) centre_x /= centred;
+  if (centred) {
+    centre_x /= centred;
+    centre_z /= centred;
+  }
   auto project = [&](const Eigen::Vector3d& p, double ground) {
-    const double x = p.x() - centre_x, y = p.y() - ground, z = p.z();
+    const double x = p.x() - centre_x, y = p.y() - ground, z = p.z() - centre_z;
     const double xr = std::cos(az) * x + std::sin(az) * z, zr = -std::sin(az) * x + std::cos(az) * z;
     const double yr = std::cos(el) * y - std::sin(el) * zr;
     return Eigen::Vector2d(pw / 2 + scale * xr, ph * 0.8 - scale * yr);
   };
+  // The floor: y = 0 in the world frame, else under the lowest joint.
   double ground = 0;
-  bool have_ground = false;
+  bool have_ground = false, world = false;
   for (const TrackDrawing& t : tracks)
     if (t.reconstructed) {
+      world = world || t.in_world;
       const double lowest = t.joints_in_view.row(1).minCoeff();
       ground = have_ground ? std::min(ground, lowest) : lowest;
       have_ground = true;
     }
+  if (world) ground = 0;
+  // A 50 cm grid, 4 m wide (in the world frame on 50 cm lines of the floor).
+  const double grid_x = world ? 50.0 * std::round(centre_x / 50) : centre_x;
+  const double grid_z = world ? 50.0 * std::round(centre_z / 50) : 0.0;
   for (int k = -4; k <= 4; ++k) {
     const double v = 50.0 * k;
-    Eigen::Vector2d a = project(Eigen::Vector3d(centre_x + v, ground, -200), ground),
-                    b = project(Eigen::Vector3d(centre_x + v, ground, 200), ground);
+    Eigen::Vector2d a = project(Eigen::Vector3d(grid_x + v, ground, grid_z - 200), ground),
+                    b = project(Eigen::Vector3d(grid_x + v, ground, grid_z + 200), ground);
     Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
-    a = project(Eigen::Vector3d(centre_x - 200, ground, v), ground);
-    b = project(Eigen::Vector3d(centre_x + 200, ground, v), ground);
+    a = project(Eigen::Vector3d(grid_x - 200, ground, grid_z + v), ground);
+    b = project(Eigen::Vector3d(grid_x + 200, ground, grid_z + v), ground);
     Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
+  }
+  // Where each person went: the waist's path on the floor.
+  for (const TrackDrawing& t : tracks) {
+    if (!t.reconstructed || !t.in_world) continue;
+    for (size_t i = 1; i < t.path_on_floor.size(); ++i) {
+      const Eigen::Vector2d& p0 = t.path_on_floor[i - 1];
+      const Eigen::Vector2d& p1 = t.path_on_floor[i];
+      const Eigen::Vector2d a = project(Eigen::Vector3d(p0.x(), 0, p0.y()), ground);
+      const Eigen::Vector2d b = project(Eigen::Vector3d(p1.x(), 0, p1.y()), ground);
+      Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(60, 200, 230), std::max(1, thickness / 2));
+    }
   }
   for (const TrackDrawing& t : tracks) {
     if (!t.reconstructed) continue;
-    for (const Bone& b : Bones()) {
+    for (const Bone& b : DrawnBones()) {
       const Eigen::Vector2d p = project(t.joints_in_view.col(b.parent), ground);
       const Eigen::Vector2d c = project(t.joints_in_view.col(b.child), ground);
       Line(panel, p.x(), p.y(), c.x(), c.y(), BoneColour(b), std::max(2, thickness));

@@ -7,6 +7,7 @@
 #include "skeleton/observation.h"
 #include "video/image.h"
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -19,13 +20,25 @@ struct TrackDrawing {
   JointPositions joints_in_view = JointPositions::Zero();  // view frame (README "Video"), cm
   Keypoints2D reprojected = Keypoints2D::Zero();           // camera.Project(pose), image pixels
   Observation observed;                                    // the detector's 2D joints
+  // joints_in_view are in the world frame (x right, y up, z towards the
+  // camera, cm, the floor at y = 0: plcr video --frame world): the panel's
+  // grid is then the floor, centred on the people, with their paths on it.
+  bool in_world = false;
+  std::vector<Eigen::Vector2d> path_on_floor;  // in_world: the waist's recent (x, z), cm, oldest first
 };
+
+// The lines the overlay draws: the skeleton's bones, but the shoulders joined
+// to the neck (as detectors draw them) instead of the model's chest-to-shoulder bones.
+const std::array<Bone, kNumBones>& DrawnBones();
 
 struct OverlayOptions {
   // Where the 3D panel goes: "inset" = over the frame's bottom-right corner (the
   // output has the input's size), "side" = beside the frame (a wider output).
   std::string panel = "inset";
   int panel_width = 0;          // 3D panel width in pixels; 0 = 60% (side) or 45% (inset) of the frame height
+  // The panel's size relative to its default (1 to 3): "side" panels grow in
+  // width (the output is wider), "inset" ones in both (at most the frame).
+  double panel_scale = 1.0;
   bool draw_detections = true;  // the detector's joints as small grey dots
   bool Check(std::string* error) const;
 };

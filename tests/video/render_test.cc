@@ -78,6 +78,68 @@ TEST(OverlayRenderer, NoVideoGivesADarkCanvasOfTheFrameSize) {
   EXPECT_EQ(out.bgr.size(), static_cast<size_t>(160) * 120 * 3);
 }
 
+TEST(OverlayRenderer, ShouldersAreDrawnFromTheNeck) {
+  int from_neck = 0;
+  for (const Bone& b : DrawnBones()) {
+    if (b.child == kRShoulder || b.child == kLShoulder) {
+      EXPECT_EQ(b.parent, kNeck);
+      ++from_neck;
+    } else {
+      EXPECT_EQ(b.parent, JointParent(b.child));
+    }
+  }
+  EXPECT_EQ(from_neck, 2);
+  // On the frame: a pixel on the neck-shoulder line is drawn, one on the chest-shoulder diagonal is not.
+  const int w = 320, h = 240;
+  OverlayOptions options;
+  options.draw_detections = false;
+  const OverlayRenderer renderer(w, h, options);
+  TrackDrawing t = StandingTrack(w, h);
+  t.reprojected.col(kChest) = Eigen::Vector2d(160, 140);
+  t.reprojected.col(kNeck) = Eigen::Vector2d(160, 60);
+  t.reprojected.col(kRShoulder) = Eigen::Vector2d(100, 60);
+  t.reprojected.col(kLShoulder) = Eigen::Vector2d(220, 60);
+  t.reprojected.col(kRElbow) = t.reprojected.col(kRWrist) = t.reprojected.col(kRShoulder);
+  t.reprojected.col(kLElbow) = t.reprojected.col(kLWrist) = t.reprojected.col(kLShoulder);
+  Image out;
+  renderer.Render(Image(w, h, 0), {t}, 0, 0.0, &out);
+  auto pixel_sum = [&](int x, int y) {
+    const size_t i = (static_cast<size_t>(y) * w + x) * 3;
+    return out.bgr[i] + out.bgr[i + 1] + out.bgr[i + 2];
+  };
+  EXPECT_GT(pixel_sum(130, 60), 100);  // on the neck - r_shoulder line
+  EXPECT_EQ(pixel_sum(130, 100), 0);   // on the chest - r_shoulder diagonal
+}
+
+TEST(OverlayRenderer, WorldFramePanelDrawsThePathOnTheFloor) {
+  const int w = 320, h = 240;
+  OverlayOptions options;
+  options.panel = "side";
+  const OverlayRenderer renderer(w, h, options);
+  TrackDrawing t = StandingTrack(w, h);
+  t.in_world = true;
+  t.joints_in_view.row(1).array() -= t.joints_in_view.row(1).minCoeff();  // feet on the floor
+  t.joints_in_view.row(2).array() -= 500;                                 // 5 m in front of the camera
+  Image without_path, with_path;
+  renderer.Render(Image(w, h, 0), {t}, 0, 0.0, &without_path);
+  for (int i = 0; i < 20; ++i) t.path_on_floor.emplace_back(-150 + 10 * i, -600 + 5 * i);
+  renderer.Render(Image(w, h, 0), {t}, 0, 0.0, &with_path);
+  EXPECT_GT(ChangedPixels(without_path, with_path), 50);
+}
+
+TEST(OverlayRenderer, PanelScaleMakesTheSidePanelWider) {
+  OverlayOptions side;
+  side.panel = "side";
+  const OverlayRenderer normal(320, 240, side);
+  side.panel_scale = 2;
+  const OverlayRenderer large(320, 240, side);
+  EXPECT_GT(large.output_width(), normal.output_width());
+  std::string why;
+  side.panel_scale = 5;
+  EXPECT_FALSE(side.Check(&why));
+  EXPECT_NE(why.find("panel-scale"), std::string::npos) << why;
+}
+
 TEST(RenderFigure, DrawsTheFigureOverTheBackdrop) {
   Image blank(200, 300), figure(200, 300);
   const JointPositions pose = SyntheticPose(SyntheticPoseAngles{});
