@@ -8,6 +8,7 @@
 #include "io/manifest.h"
 #include "io/model_file.h"
 #include "pipeline/one_euro.h"
+#include "reconstruct/methods.h"
 #include "util/error.h"
 #include "util/stats.h"
 #include "util/timer.h"
@@ -29,8 +30,13 @@ struct BenchArgs {
   std::vector<std::string> data;
   std::string manifest;
   std::vector<std::string> roles = {"opt"};
-  std::vector<std::string> methods = {"plcr",       "sparse",     "ramakrishna",   "sparse_prior",
-                                      "sparse_multi", "plcr_prior", "plcr_multi", "sparse_hybrid", "plcr_hybrid"};
+  // plcr and the compared methods (reconstruct/methods.h).
+  std::vector<std::string> methods = [] {
+    std::vector<std::string> m = {"plcr"};
+    for (const std::string& name : ComparedMethodNames())
+      if (name != "ramakrishna_2cam") m.push_back(name);
+    return m;
+  }();
   int poses = 300;
   int repeats = 3;
   uint64_t seed = 1;

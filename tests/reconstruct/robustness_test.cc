@@ -3,6 +3,7 @@
 // throws on data, and either succeeds with a finite pose, camera and error,
 // or fails with a NaN pose and a stated reason; no NaN or inf escapes into a
 // pose that is not marked failed.
+#include "reconstruct/methods.h"
 #include "reconstruct/reconstruct.h"
 #include "../common/synthetic_model.h"
 #include "skeleton/synthetic.h"
@@ -146,8 +147,9 @@ TEST(ReconstructRobustness, EveryMethodOnDegenerateAndExtremeInputs) {
   const ReconstructionModel& model = SyntheticModel();
   const std::vector<Case> cases = SweepCases();
   int successes = 0, failures = 0;
-  for (const std::string method : {"plcr", "sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi",
-                                   "plcr_prior", "plcr_multi", "sparse_hybrid", "plcr_hybrid", "plcr_lambda_0.1"}) {
+  std::vector<std::string> methods = {"plcr_lambda_0.1", "default"};
+  for (const MethodPreset& m : MethodPresets()) methods.push_back(m.name);
+  for (const std::string& method : methods) {
     ReconstructOptions options;
     ASSERT_TRUE(ReconstructOptionsForMethod(method, &options)) << method;
     for (const Case& c : cases) {
