@@ -75,6 +75,11 @@ std::string VideoOptionsText(const VideoOptions& o) {
   add("panel_width", std::to_string(o.overlay.panel_width));
   add("draw_detections", o.overlay.draw_detections ? "true" : "false");
   add("csv_layout", o.csv_wide ? "wide" : "long");
+  // Options added with the streams: only when not their default, so that the
+  // fingerprints of earlier runs still match.
+  if (o.canvas_width > 0) add("canvas", fmt::format("{}x{}", o.canvas_width, o.canvas_height));
+  if (!o.write_bvh) add("bvh", "false");
+  if (o.encoder.fragmented) add("fragmented_mp4", "true");
   return s;
 }
 

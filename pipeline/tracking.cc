@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <tuple>
 
 namespace plcr {
@@ -122,59 +123,63 @@ TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& 
     summary.tracks = static_cast<int>(ids.size());
     return summary;
   }
-  struct LiveTrack {
-    int id;
-    int last_frame;
-    const Detection* last;  // points into sequence->frames, which does not move during the loop
-  };
-  std::vector<LiveTrack> live;
-  int next_id = 0;
-  for (KeypointFrame& frame : sequence->frames) {
-    // Tracks unseen for more than max_gap frame indices die.
-    const auto dead = std::remove_if(live.begin(), live.end(), [&](const LiveTrack& t) {
-      return static_cast<int64_t>(frame.frame) - t.last_frame - 1 > options.max_gap;
-    });
-    summary.deaths += static_cast<int>(live.end() - dead);
-    live.erase(dead, live.end());
+  OnlineTracker tracker(options);
+  for (KeypointFrame& frame : sequence->frames) tracker.Assign(&frame);
+  return tracker.summary();
+}
 
-    const int num_tracks = static_cast<int>(live.size());
-    const int num_people = static_cast<int>(frame.people.size());
-    std::vector<char> matched(num_people, 0);
-    if (num_tracks > 0 && num_people > 0) {
-      // Pairs that may not match cost max_cost, which is never accepted: the
-      // assignment then minimizes (matched costs) + max_cost * (unmatched).
-      Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(num_tracks, num_people, options.max_cost);
-      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed =
-          Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(num_tracks, num_people, false);
-      for (int t = 0; t < num_tracks; ++t) {
-        for (int d = 0; d < num_people; ++d) {
-          const double c = TrackMatchCost(*live[t].last, frame.people[d], options.min_common_joints);
-          if (c < options.max_cost) {
-            cost(t, d) = c;
-            allowed(t, d) = true;
-          }
+OnlineTracker::OnlineTracker(const TrackingOptions& options) : options_(options) {
+  std::string why;
+  if (!options.Check(&why)) throw OptionError("tracking options", why);
+}
+
+void OnlineTracker::Assign(KeypointFrame* frame) {
+  PLCR_CHECK(frame != nullptr);
+  if (frame->frame <= last_frame_)
+    throw std::invalid_argument(fmt::format("OnlineTracker: frame {} after frame {}", frame->frame, last_frame_));
+  last_frame_ = frame->frame;
+  // Tracks unseen for more than max_gap frame indices die.
+  const auto dead = std::remove_if(live_.begin(), live_.end(), [&](const LiveTrack& t) {
+    return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.max_gap;
+  });
+  summary_.deaths += static_cast<int>(live_.end() - dead);
+  live_.erase(dead, live_.end());
+
+  const int num_tracks = static_cast<int>(live_.size());
+  const int num_people = static_cast<int>(frame->people.size());
+  std::vector<char> matched(num_people, 0);
+  if (num_tracks > 0 && num_people > 0) {
+    // Pairs that may not match cost max_cost, which is never accepted: the
+    // assignment then minimizes (matched costs) + max_cost * (unmatched).
+    Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(num_tracks, num_people, options_.max_cost);
+    Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> allowed =
+        Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(num_tracks, num_people, false);
+    for (int t = 0; t < num_tracks; ++t) {
+      for (int d = 0; d < num_people; ++d) {
+        const double c = TrackMatchCost(live_[t].last, frame->people[d], options_.min_common_joints);
+        if (c < options_.max_cost) {
+          cost(t, d) = c;
+          allowed(t, d) = true;
         }
       }
-      const std::vector<int> assignment = HungarianAssign(cost);
-      for (int t = 0; t < num_tracks; ++t) {
-        const int d = assignment[t];
-        if (d < 0 || !allowed(t, d)) continue;
-        frame.people[d].track = live[t].id;
-        live[t].last = &frame.people[d];
-        live[t].last_frame = frame.frame;
-        matched[d] = 1;
-      }
     }
-    for (int d = 0; d < num_people; ++d) {
-      if (matched[d]) continue;
-      frame.people[d].track = next_id;
-      live.push_back({next_id, frame.frame, &frame.people[d]});
-      ++next_id;
-      ++summary.births;
+    const std::vector<int> assignment = HungarianAssign(cost);
+    for (int t = 0; t < num_tracks; ++t) {
+      const int d = assignment[t];
+      if (d < 0 || !allowed(t, d)) continue;
+      frame->people[d].track = live_[t].id;
+      live_[t].last = frame->people[d];
+      live_[t].last_frame = frame->frame;
+      matched[d] = 1;
     }
   }
-  summary.tracks = next_id;
-  return summary;
+  for (int d = 0; d < num_people; ++d) {
+    if (matched[d]) continue;
+    frame->people[d].track = summary_.tracks;
+    live_.push_back({summary_.tracks, frame->frame, frame->people[d]});
+    ++summary_.tracks;
+    ++summary_.births;
+  }
 }
 
 void CleanTracks(KeypointSequence* sequence, const TrackingOptions& options, TrackingSummary* summary) {

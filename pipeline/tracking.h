@@ -50,6 +50,32 @@ struct TrackingSummary {
 // Throws OptionError when options.Check fails.
 TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& options);
 
+// AssignTracks one frame at a time, as the frames arrive (a stream): it keeps
+// only the live tracks, each by a copy of its last detection, so memory does
+// not grow with the stream. AssignTracks runs on it, so the ids are the same
+// as over the whole sequence. Throws OptionError when options.Check fails.
+class OnlineTracker {
+ public:
+  explicit OnlineTracker(const TrackingOptions& options);
+  // Sets frame->people[*].track. Frame numbers must increase from one call to
+  // the next (a bug otherwise: std::invalid_argument).
+  void Assign(KeypointFrame* frame);
+  // births, deaths and tracks (the ids given so far) up to the last frame.
+  const TrackingSummary& summary() const { return summary_; }
+  int live_tracks() const { return static_cast<int>(live_.size()); }
+
+ private:
+  struct LiveTrack {
+    int id = 0;
+    int last_frame = 0;
+    Detection last;
+  };
+  TrackingOptions options_;
+  std::vector<LiveTrack> live_;
+  int last_frame_ = -1;
+  TrackingSummary summary_;
+};
+
 // After AssignTracks (untracked input only; ids from the file are left
 // alone): stitches tracks across gaps longer than max_gap, drops the short
 // ones (their detections are removed from the frames), and renumbers the

@@ -4,6 +4,7 @@
 #include "reconstruct/body.h"
 
 #include "io/bvh_writer.h"
+#include "io/keypoint_stream.h"
 #include "io/model_file.h"
 #include "pipeline/fingerprint.h"
 #include "util/error.h"
@@ -14,8 +15,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <tbb/flow_graph.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -26,6 +27,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <tuple>
 #include <unistd.h>
@@ -54,6 +56,8 @@ struct TrackResult {
   double seconds = 0;
 };
 
+struct TrackState;
+
 struct FrameJob {
   int ordinal = 0;  // 0, 1, 2, ... in processing order (the sequencer's key)
   int frame = 0;    // frame index of the video / keypoints
@@ -62,6 +66,7 @@ struct FrameJob {
   double time_s = 0;
   Image image;
   std::vector<Detection> people;
+  std::vector<TrackState*> states;  // people[k]'s track (pointers into VideoRun::states_)
   std::vector<TrackResult> results;
   Image rendered;
 };
@@ -82,7 +87,10 @@ struct TrackState {
 
 std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
 
-std::atomic<bool> g_stop_requested{false};
+// The token of RequestVideoStop(): made before main, so the signal handler
+// only stores to its (lock-free) flag.
+const CancelToken g_process_stop;
+std::atomic<bool>* const g_process_stop_flag = g_process_stop.flag();
 
 // The q-quantile (linear between the nearest ranks) of v, reordering v.
 double Quantile(std::vector<double>* v, double q) {
@@ -209,8 +217,9 @@ void RemoveEarlierOutputs(const fs::path& out) {
 
 }  // namespace
 
-void RequestVideoStop() { g_stop_requested.store(true); }
-bool VideoStopRequested() { return g_stop_requested.load(); }
+void RequestVideoStop() { g_process_stop_flag->store(true, std::memory_order_relaxed); }
+bool VideoStopRequested() { return g_process_stop.cancelled(); }
+CancelToken ProcessVideoStopToken() { return g_process_stop; }
 
 JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
                            const Eigen::Vector2d& image_centre) {
@@ -265,228 +274,491 @@ bool VideoOptions::Check(std::string* error) const {
   if (!(fps == 0 || (fps >= 1.0 / 3600 && fps <= 1000)))
     return fail(fmt::format("--fps must be 0 (the video's rate, or 25) or in [1/3600, 1000], got {}", fps));
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
+  if (follow && keypoints == "-") return fail("--follow reads a folder as it is written, not stdin (--keypoints -)");
+  const bool stream_input = follow || keypoints == "-";
+  if (stream_input && format != KeypointFormat::kAuto && format != KeypointFormat::kOpenPose)
+    return fail(fmt::format("--format {}: a keypoint stream (--keypoints - or --follow) is OpenPose JSON",
+                            KeypointFormatName(format)));
+  if ((canvas_width == 0) != (canvas_height == 0) || canvas_width < 0 || canvas_height < 0 ||
+      canvas_width > kMaxCanvasWidth || canvas_height > kMaxCanvasHeight)
+    return fail(fmt::format("--canvas must be WxH with 1 <= W <= {} and 1 <= H <= {}, got {}x{}", kMaxCanvasWidth,
+                            kMaxCanvasHeight, canvas_width, canvas_height));
+  if (stream_input && video.empty() && canvas_width == 0)
+    return fail("a keypoint stream (--keypoints - or --follow) without --video needs --canvas WxH, the size of the "
+                "images the keypoints are in (the outputs' origin is the image centre)");
   if (threads < 0) return fail("--threads must be >= 0");
   ReconstructOptions r;
   std::string why;
   if (!ReconstructOptionsForMethod(method, &r, &why)) return fail("--method: " + why);
-  if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why)) return fail(why);
+  if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why) ||
+      !stream.Check(&why))
+    return fail(why);
   if (!(one_euro.min_cutoff > 0) || !(one_euro.beta >= 0)) return fail("One Euro parameters must be positive");
   return true;
 }
 
-VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress) {
-  std::string why;
-  if (!options.Check(&why)) throw OptionError("video", why);
-  Timer total_timer;
-  VideoSummary summary;
+namespace {
+
+// The keypoint frames in frame order: a file read whole (tracked, stitched
+// and cleaned over the whole sequence, as CleanTracks needs), or a stream
+// (tracked online, frame by frame, as the frames arrive).
+class KeypointFeed {
+ public:
+  explicit KeypointFeed(KeypointSequence sequence) : sequence_(std::move(sequence)) {
+    frames_read_ = static_cast<int>(sequence_.frames.size());
+    detections_ = sequence_.NumDetections();
+    extent_ = sequence_.extent;
+  }
+  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking)
+      : stream_(std::move(stream)), tracker_(std::in_place, tracking) {
+    extent_.setEmpty();
+  }
+  bool streaming() const { return stream_ != nullptr; }
+  const KeypointSequence& sequence() const { return sequence_; }
+  const KeypointStream* stream() const { return stream_.get(); }
+
+  // The next frame (nullptr at the end); on a stream, waits for it.
+  KeypointFrame* Peek() {
+    if (!stream_) return next_ < sequence_.frames.size() ? &sequence_.frames[next_] : nullptr;
+    if (!peeked_ && !ended_) {
+      peeked_ = stream_->Next();
+      if (!peeked_) {
+        ended_ = true;
+        return nullptr;
+      }
+      tracker_->Assign(&*peeked_);
+      ++frames_read_;
+      detections_ += static_cast<int>(peeked_->people.size());
+      for (const Detection& d : peeked_->people)
+        if (!d.box.isEmpty()) extent_.extend(d.box);
+    }
+    return peeked_ ? &*peeked_ : nullptr;
+  }
+  void Pop() {
+    if (!stream_) ++next_;
+    else peeked_.reset();
+  }
+  // Keypoint frames at or after first: on a file, all of them (also those
+  // already visited); on a stream, the rest of it (read to its end).
+  int CountFramesFrom(int first, int* first_beyond) {
+    int n = 0;
+    *first_beyond = -1;
+    auto count = [&](const KeypointFrame& f) {
+      if (f.frame < first) return;
+      if (*first_beyond < 0) *first_beyond = f.frame;
+      ++n;
+    };
+    if (!stream_) {
+      for (const KeypointFrame& f : sequence_.frames) count(f);
+      return n;
+    }
+    for (KeypointFrame* f = Peek(); f; Pop(), f = Peek()) count(*f);
+    return n;
+  }
+  KeypointLayout layout() const {
+    return stream_ ? stream_->layout().value_or(KeypointLayout::kBody25) : sequence_.layout;
+  }
+  int frames_read() const { return frames_read_; }
+  int detections() const { return detections_; }
+  const Eigen::AlignedBox2d& extent() const { return extent_; }
+  // The online tracker's counts (a stream), else those of AssignTracks + CleanTracks.
+  TrackingSummary tracking(const TrackingSummary& offline) const { return tracker_ ? tracker_->summary() : offline; }
+
+ private:
+  KeypointSequence sequence_;
+  size_t next_ = 0;
+  std::unique_ptr<KeypointStream> stream_;
+  std::optional<OnlineTracker> tracker_;
+  std::optional<KeypointFrame> peeked_;
+  bool ended_ = false;
+  int frames_read_ = 0, detections_ = 0;
+  Eigen::AlignedBox2d extent_;
+};
+
+// Every error of a run, the first (it stopped the run) first.
+struct Failures {
+  std::vector<std::exception_ptr> errors;
+  std::vector<std::string> messages;
+  void Remember(const std::exception& e) {
+    errors.push_back(std::current_exception());
+    messages.push_back(e.what());
+  }
+  bool any() const { return !errors.empty(); }
+};
+
+// The files of a run in --out, written under temporary names and renamed
+// into place by Close(); destroyed without Close() (an exception), nothing
+// complete-looking is left: the temporaries are removed.
+class VideoOutputs {
+ public:
+  VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer)
+      : out_(out), csv_(std::make_unique<AtomicFileWriter>((out / "trajectories.csv").string())) {
+    csv_->Write(options.csv_wide ? [] {
+      std::string h = "frame,time_s,track,status,reprojection_error";
+      for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_confidence", JointName(l));
+      return h + "\n";
+    }()
+                                 : std::string("frame,time_s,track,joint,x,y,z,confidence,reprojection_error\n"));
+    csv_->Flush();
+    write_bvh_ = options.write_bvh;
+    if (options.write_video)
+      video_ = VideoWriter::Open((out / "overlay.mp4").string(), renderer.output_width(), renderer.output_height(), fps,
+                                 options.encoder);
+  }
+  ~VideoOutputs() {
+    if (video_ && !closed_) video_->Discard();
+  }
+  VideoOutputs(const VideoOutputs&) = delete;
+  VideoOutputs& operator=(const VideoOutputs&) = delete;
+
+  bool has_video() const { return video_ != nullptr; }
+  // The overlay frame, at time_s (the video's own timing) or at the next 1/fps.
+  void WriteVideoFrame(const Image& rendered, const double* time_s) {
+    try {
+      if (time_s) video_->Write(rendered, *time_s);
+      else video_->Write(rendered);
+    } catch (...) {
+      video_failed_ = true;
+      throw;
+    }
+  }
+  // A frame's rows, flushed: a reader of the temporary file sees them at once.
+  void WriteCsvRows(const std::string& rows) {
+    try {
+      csv_->Write(rows);
+      csv_->Flush();
+    } catch (...) {
+      csv_failed_ = true;
+      throw;
+    }
+  }
+  void AddBvhFrame(int track, int frame, const JointPositions& joints_in_view) {
+    if (!write_bvh_) return;
+    auto [first, inserted] = bvh_first_.try_emplace(track, frame);
+    std::vector<BvhFrame>& frames = bvh_frames_[track];
+    const int index = frame - first->second;
+    if (!frames.empty() && frames.back().index == index) frames.back().joints = joints_in_view;
+    else frames.push_back({index, joints_in_view});
+  }
+
+  // The overlay and the CSV renamed into place (a failed one's temporary
+  // removed first: on a full disk that makes room for the others).
+  void CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
+    closed_ = true;
+    if (video_) {
+      try {
+        if (video_->frames_written() == 0) {
+          // No frame: an MP4 without a video stream does not play.
+          video_->Discard();
+          summary->notes.push_back("no frames, so no overlay.mp4");
+        } else {
+          video_->Close();
+          summary->outputs.push_back("overlay.mp4");
+        }
+      } catch (const std::exception& e) {
+        if (!video_failed_) failures->Remember(e);  // else its Write error is already kept
+      }
+    }
+    if (!csv_failed_) {
+      try {
+        csv_->Commit();
+        summary->outputs.push_back("trajectories.csv");
+      } catch (const std::exception& e) {
+        failures->Remember(e);
+      }
+    }
+    csv_.reset();  // a failed one's temporary file is removed (AtomicFileWriter)
+  }
+  void WriteBvhFiles(const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options,
+                     VideoSummary* summary, Failures* failures) {
+    for (const auto& [track, frames] : bvh_frames_) {
+      const std::string name = fmt::format("track_{}.bvh", track);
+      try {
+        WriteBvh((out_ / name).string(), frames, frames.back().index + 1, bone_lengths, bvh_options);
+        summary->outputs.push_back(name);
+      } catch (const std::exception& e) {
+        failures->Remember(e);
+      }
+    }
+    if (!write_bvh_) summary->notes.push_back("--no-bvh, so no track_<id>.bvh");
+  }
+
+ private:
+  fs::path out_;
+  std::unique_ptr<AtomicFileWriter> csv_;
+  std::unique_ptr<VideoWriter> video_;
+  bool video_failed_ = false, csv_failed_ = false;  // a write to it failed: it is not claimed
+  bool closed_ = false;
+  bool write_bvh_ = true;
+  // Per track, its frames (the index from its first frame): a gap costs nothing.
+  std::map<int, std::vector<BvhFrame>> bvh_frames_;
+  std::map<int, int> bvh_first_;
+};
+
+// One run of plcr video, phase by phase: OpenInputs, OpenOutputs, Process
+// (the flow graph, whose node bodies are the *Frame members), CloseOutputs,
+// WriteSummary.
+class VideoRun {
+ public:
+  VideoRun(const VideoOptions& options, const VideoProgress& progress) : options_(options), progress_(progress) {}
+
+  VideoSummary Run() {
+    std::string why;
+    if (!options_.Check(&why)) throw OptionError("video", why);
+    LockOutputFolder();
+    OpenInputs();
+    OpenOutputs();
+    Process();
+    CloseOutputs();
+    WriteSummary();
+    if (failures_.any()) ThrowFailures(failures_.errors, failures_.messages);
+    return summary_;
+  }
+
+ private:
+  bool streaming() const { return options_.keypoints == "-" || options_.follow; }
+
   // Before any work: no input is an output, and no other run writes into the
   // folder (a folder that does not exist yet is locked once it is made).
-  CheckInputsAreNotOutputs(options);
-  CheckOutputFolder(options.out_dir);
-  std::unique_ptr<FolderLock> lock;
-  std::error_code ec;
-  if (fs::is_directory(options.out_dir, ec)) lock = std::make_unique<FolderLock>(options.out_dir);
+  void LockOutputFolder() {
+    CheckInputsAreNotOutputs(options_);
+    CheckOutputFolder(options_.out_dir);
+    std::error_code ec;
+    if (fs::is_directory(options_.out_dir, ec)) lock_ = std::make_unique<FolderLock>(options_.out_dir);
+  }
 
   // Inputs first: every problem with them is reported before anything is written.
-  const std::string model_path = ResolveModelPath(options.model);
-  const ReconstructionModel model(ReadModel(model_path));
-  summary.model_id = ModelId(model.model());
-  ReconstructOptions reconstruct_options;
-  ReconstructOptionsForMethod(options.method, &reconstruct_options);
-  Timer read_timer;
-  KeypointSequence sequence = ReadKeypoints(options.keypoints, options.format, options.read);
-  reconstruct_options.keypoint_offsets =
-      ResolveKeypointMapping(options.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary.mapping_path);
-  summary.tracking = AssignTracks(&sequence, options.tracking);
-  CleanTracks(&sequence, options.tracking, &summary.tracking);
-  summary.keypoint_frames = static_cast<int>(sequence.frames.size());
-  std::map<int, const KeypointFrame*> by_frame;
-  for (const KeypointFrame& f : sequence.frames) {
-    by_frame[f.frame] = &f;
-    summary.detections += static_cast<int>(f.people.size());
-  }
-  std::unique_ptr<VideoReader> reader;
-  if (!options.video.empty()) reader = VideoReader::Open(options.video);
-  summary.read_seconds = read_timer.Seconds();
+  void OpenInputs() {
+    model_path_ = ResolveModelPath(options_.model);
+    model_ = std::make_unique<ReconstructionModel>(ReadModel(model_path_));
+    summary_.model_id = ModelId(model_->model());
+    ReconstructOptionsForMethod(options_.method, &reconstruct_options_);
+    Timer read_timer;
+    if (streaming()) {
+      std::unique_ptr<KeypointStream> stream =
+          options_.follow ? FollowOpenPoseFolder(options_.keypoints, options_.read, options_.stream, options_.cancel)
+                          : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, options_.stream,
+                                                   options_.cancel);
+      feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking);
+    } else {
+      KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
+      reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
+          options_.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary_.mapping_path);
+      offline_tracking_ = AssignTracks(&sequence, options_.tracking);
+      CleanTracks(&sequence, options_.tracking, &offline_tracking_);
+      feed_ = std::make_unique<KeypointFeed>(std::move(sequence));
+    }
+    if (!options_.video.empty()) reader_ = VideoReader::Open(options_.video);
+    summary_.read_seconds = read_timer.Seconds();
 
-  int width = 0, height = 0;
-  double fps = options.fps > 0 ? options.fps : 25.0;
-  if (reader) {
-    width = reader->info().width;
-    height = reader->info().height;
-    if (options.fps <= 0 && reader->info().fps > 0) fps = reader->info().fps;
-  } else {
-    std::tie(width, height) = CanvasSize(sequence);
+    fps_ = options_.fps > 0 ? options_.fps : 25.0;
+    if (reader_) {
+      width_ = reader_->info().width;
+      height_ = reader_->info().height;
+      if (options_.fps <= 0 && reader_->info().fps > 0) fps_ = reader_->info().fps;
+    } else if (options_.canvas_width > 0) {
+      width_ = options_.canvas_width;
+      height_ = options_.canvas_height;
+    } else {
+      std::tie(width_, height_) = CanvasSize(feed_->sequence());
+    }
+    // Without a video every frame from the first keypoint frame to the last is
+    // visited (and drawn), and a track's BVH has every frame of its span.
+    const KeypointSequence& sequence = feed_->sequence();
+    if (!reader_ && !sequence.frames.empty()) {
+      const int first = sequence.frames.front().frame, last = sequence.frames.back().frame;
+      CheckFrameSpan(first, last);
+    }
+    bvh_options_.frame_time = 1.0 / fps_;
+    std::string why;
+    if (!bvh_options_.Check(&why))
+      throw InputError(options_.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give --fps", fps_));
+    summary_.width = width_;
+    summary_.height = height_;
+    summary_.fps = fps_;
+    centre_ = Eigen::Vector2d(width_ / 2.0, height_ / 2.0);
+    if (!sequence.frames.empty()) {
+      first_frame_ = reader_ ? 0 : sequence.frames.front().frame;
+      last_frame_ = sequence.frames.back().frame;
+    }
+    total_ = reader_ && reader_->info().frame_count > 0 ? static_cast<int>(reader_->info().frame_count)
+             : streaming()                               ? 0
+                                                         : last_frame_ - first_frame_ + 1;
   }
-  // Without a video every frame from the first keypoint frame to the last is
-  // visited (and drawn), and a track's BVH has every frame of its span.
-  if (!reader && !sequence.frames.empty()) {
-    const int first = sequence.frames.front().frame, last = sequence.frames.back().frame;
+
+  void CheckFrameSpan(int first, int last) const {
     const int64_t span = int64_t{last} - first + 1;
     if (span > kMaxFrameSpan)
-      throw InputError(options.keypoints,
+      throw InputError(options_.keypoints,
                        fmt::format("the keypoint frames {} to {} span {} frames, more than the {} a clip may span "
                                    "without --video ({:.1f} h at {:g} fps): give the video, or split the keypoints",
-                                   first, last, span, kMaxFrameSpan, kMaxFrameSpan / fps / 3600, fps));
+                                   first, last, span, kMaxFrameSpan, kMaxFrameSpan / fps_ / 3600, fps_));
   }
-  BvhWriteOptions bvh_options;
-  bvh_options.frame_time = 1.0 / fps;
-  if (!bvh_options.Check(&why))
-    throw InputError(options.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give --fps", fps));
-  summary.width = width;
-  summary.height = height;
-  summary.fps = fps;
-  const Eigen::Vector2d centre(width / 2.0, height / 2.0);
 
-  // Outputs: the folder (locked, the outputs of an earlier run removed),
-  // temporary names unique to this process, renamed at the end.
-  CreateOutputFolder(options.out_dir);
-  if (!lock) lock = std::make_unique<FolderLock>(options.out_dir);
-  const fs::path out(options.out_dir);
-  RemoveEarlierOutputs(out);
-  const std::string csv_path = (out / "trajectories.csv").string();
-  auto csv = std::make_unique<AtomicFileWriter>(csv_path);
-  csv->Write(options.csv_wide ? [] {
-    std::string h = "frame,time_s,track,status,reprojection_error";
-    for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_confidence", JointName(l));
-    return h + "\n";
-  }()
-                           : std::string("frame,time_s,track,joint,x,y,z,confidence,reprojection_error\n"));
-  bool overlay_failed = false, csv_failed = false;  // a write to it failed: it is not claimed
-  std::unique_ptr<VideoWriter> writer;
-  OverlayRenderer renderer(width, height, options.overlay);
-  if (options.write_video)
-    writer = VideoWriter::Open((out / "overlay.mp4").string(), renderer.output_width(), renderer.output_height(), fps,
-                               options.encoder);
-
-  // Frame order: the video's frames, or the keypoints' frame indices from the first to the last.
-  int first_frame = 0, last_frame = -1;
-  if (!sequence.frames.empty()) {
-    first_frame = reader ? 0 : sequence.frames.front().frame;
-    last_frame = sequence.frames.back().frame;
+  // The folder (locked, the outputs of an earlier run removed), temporary
+  // names unique to this process, renamed at the end.
+  void OpenOutputs() {
+    CreateOutputFolder(options_.out_dir);
+    if (!lock_) lock_ = std::make_unique<FolderLock>(options_.out_dir);
+    const fs::path out(options_.out_dir);
+    RemoveEarlierOutputs(out);
+    renderer_ = std::make_unique<OverlayRenderer>(width_, height_, options_.overlay);
+    outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_);
   }
-  const int total = reader && reader->info().frame_count > 0 ? static_cast<int>(reader->info().frame_count)
-                                                             : last_frame - first_frame + 1;
 
-  std::map<int, TrackState> states;
-  // Per track, its frames (the index from its first frame): a gap costs nothing.
-  std::map<int, std::vector<BvhFrame>> bvh_frames;
-  std::map<int, int> bvh_first;
-  std::map<int, double> reprojection_sum;
-  std::atomic<bool> stop{false};
-  int next_frame = first_frame;
-  int ordinal = 0;
-  const int threads = options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  Timer run_timer;
+  // A stream's keypoint mapping, once its layout is known (the first person):
+  // in the source, before the frame goes on to be reconstructed.
+  void ResolveStreamMapping(const KeypointFrame& frame) {
+    if (mapping_resolved_ || frame.people.empty()) return;
+    mapping_resolved_ = true;
+    reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
+        options_.mapping, std::string(KeypointLayoutName(feed_->layout())), &summary_.mapping_path);
+  }
 
-  // Finished jobs go back to a pool, so the frame buffers are reused instead
-  // of allocated (and zeroed) for every frame.
-  std::vector<JobPtr> pool;
-  std::mutex pool_mutex;
-  tbb::flow::graph g;
-  tbb::flow::input_node<JobPtr> source(g, [&](tbb::flow_control& control) -> JobPtr {
-    if (stop || g_stop_requested.load()) {
-      summary.interrupted = g_stop_requested.load();
-      control.stop();
-      return {};
+  // Moves the next keypoint frame's people into job if it is frame `frame`.
+  void AttachPeople(int frame, FrameJob* job) {
+    KeypointFrame* next = feed_->Peek();
+    while (next && next->frame < frame) {  // not in a sorted file or a stream; kept for safety
+      feed_->Pop();
+      next = feed_->Peek();
     }
+    if (!next || next->frame != frame) return;
+    if (streaming()) ResolveStreamMapping(*next);
+    job->people = std::move(next->people);
+    feed_->Pop();
+  }
+
+  // The per-track state of every detection of the job (made here, in the
+  // serial source, so that the later stages only follow the pointers).
+  void AttachStates(FrameJob* job) {
+    job->states.clear();
+    for (const Detection& d : job->people) {
+      auto [it, inserted] = states_.try_emplace(d.track);
+      if (inserted)
+        for (auto& filter : it->second.filters) filter = OneEuroFilter(options_.one_euro);
+      job->states.push_back(&it->second);
+    }
+  }
+
+  JobPtr TakeJob() {
     JobPtr job;
     {
-      std::lock_guard<std::mutex> lock(pool_mutex);
-      if (!pool.empty()) {
-        job = std::move(pool.back());
-        pool.pop_back();
+      std::lock_guard<std::mutex> lock(pool_mutex_);
+      if (!pool_.empty()) {
+        job = std::move(pool_.back());
+        pool_.pop_back();
       }
     }
     if (!job) job = std::make_shared<FrameJob>();
     job->people.clear();
     job->results.clear();
-    if (reader) {
-      if (!reader->Read(&job->image)) {
+    return job;
+  }
+
+  // Source (serial): the next video frame with its detections, or the next
+  // keypoint frame index.
+  JobPtr NextFrame(tbb::flow_control& control) {
+    if (options_.cancel.cancelled()) {
+      summary_.interrupted = true;
+      control.stop();
+      return {};
+    }
+    JobPtr job = TakeJob();
+    if (reader_) {
+      if (!reader_->Read(&job->image)) {
         control.stop();
         return {};
       }
-      job->frame = static_cast<int>(reader->frames_read()) - 1;
-      job->time_s = reader->frame_time_seconds();
+      job->frame = static_cast<int>(reader_->frames_read()) - 1;
+      job->time_s = reader_->frame_time_seconds();
+      AttachPeople(job->frame, job.get());
     } else {
-      if (next_frame > last_frame) {
+      const KeypointFrame* next = feed_->Peek();
+      if (options_.cancel.cancelled()) {  // the stream ended because of the cancel
+        summary_.interrupted = true;
         control.stop();
         return {};
       }
-      job->frame = next_frame++;
-      job->time_s = job->frame / fps;
+      if (!next) {
+        control.stop();
+        return {};
+      }
+      if (job_count_ == 0) {
+        first_frame_ = next->frame;
+        next_frame_ = next->frame;
+      }
+      if (streaming()) CheckFrameSpan(first_frame_, next->frame);
       // Without the overlay a frame without keypoints has nothing to do: on
       // to the next keypoint frame (the writer counts the ones skipped).
-      if (!writer) {
-        const auto next = by_frame.upper_bound(job->frame);
-        next_frame = next == by_frame.end() ? last_frame + 1 : next->first;
+      job->frame = outputs_->has_video() ? next_frame_++ : next->frame;
+      job->time_s = job->frame / fps_;
+      AttachPeople(job->frame, job.get());
+    }
+    AttachStates(job.get());
+    job->ordinal = job_count_++;
+    return job;
+  }
+
+  // Reconstruct (frames in parallel, or one at a time with the warm start;
+  // a frame's tracks in parallel).
+  JobPtr ReconstructFrame(JobPtr job) {
+    job->results.resize(job->people.size());
+    tbb::parallel_for(size_t(0), job->people.size(), [&](size_t k) { ReconstructTrack(*job, k); });
+    return job;
+  }
+
+  void ReconstructTrack(FrameJob& job, size_t k) {
+    const Detection& d = job.people[k];
+    TrackResult& r = job.results[k];
+    r.track = d.track;
+    r.observed = d.observation;
+    TrackState* state = options_.warm_start ? job.states[k] : nullptr;
+    const bool warm = state && state->have_warm && job.frame - state->last_reconstructed_frame <= 2;
+    ReconstructResult result;
+    const auto start = std::chrono::steady_clock::now();
+    r.ok = Reconstruct(reconstruct_options_, *model_, d.observation, &result, warm ? &state->warm : nullptr);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    r.status = r.ok ? "ok" : result.termination;
+    if (r.ok) {
+      r.joints_in_view = ToViewFrame(result.joints_in_model, result.camera, centre_);
+      r.scale = result.camera.scale;
+      r.reprojection_error = result.reprojection_rmse;
+      r.anchor = result.anchor_node;
+      if (options_.track_body) {
+        r.fitted = reconstruct_options_.keypoint_offsets
+                       ? ToModelJoints(d.observation, result.camera, *reconstruct_options_.keypoint_offsets)
+                       : d.observation;
+        r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
       }
     }
-    job->ordinal = ordinal++;
-    auto it = by_frame.find(job->frame);
-    if (it != by_frame.end()) job->people = it->second->people;
-    return job;
-  });
-  tbb::flow::limiter_node<JobPtr> limiter(g, static_cast<size_t>(options.max_frames_in_flight));
-  // Frames are independent without the warm start, so reconstruction runs
-  // on as many frames at once as the limiter lets through; with it, each
-  // track continues from its own previous frame, one frame at a time.
-  const size_t reconstruct_concurrency = options.warm_start ? tbb::flow::serial : tbb::flow::unlimited;
-  tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, reconstruct_concurrency, [&](JobPtr job) {
-    job->results.resize(job->people.size());
-    tbb::parallel_for(size_t(0), job->people.size(), [&](size_t k) {
-      const Detection& d = job->people[k];
-      TrackResult& r = job->results[k];
-      r.track = d.track;
-      r.observed = d.observation;
-      TrackState* state = options.warm_start ? &states.at(d.track) : nullptr;
-      const bool warm = state && state->have_warm && job->frame - state->last_reconstructed_frame <= 2;
-      ReconstructResult result;
-      const auto start = std::chrono::steady_clock::now();
-      r.ok = Reconstruct(reconstruct_options, model, d.observation, &result, warm ? &state->warm : nullptr);
-      r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      r.status = r.ok ? "ok" : result.termination;
-      if (r.ok) {
-        r.joints_in_view = ToViewFrame(result.joints_in_model, result.camera, centre);
-        r.scale = result.camera.scale;
-        r.reprojection_error = result.reprojection_rmse;
-        r.anchor = result.anchor_node;
-        if (options.track_body) {
-          r.fitted = reconstruct_options.keypoint_offsets
-                         ? ToModelJoints(d.observation, result.camera, *reconstruct_options.keypoint_offsets)
-                         : d.observation;
-          r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
-        }
-      }
-      if (state) {
-        state->have_warm = r.ok;
-        state->warm.anchor_node = result.anchor_node;
-        state->warm.camera = result.camera;
-        state->last_reconstructed_frame = job->frame;
-      }
-    });
-    return job;
-  });
-  // Back in frame order for the smoothing.
-  tbb::flow::sequencer_node<JobPtr> reorder(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
-  tbb::flow::function_node<JobPtr, JobPtr> smooth(g, tbb::flow::serial, [&](JobPtr job) {
+    if (state) {
+      state->have_warm = r.ok;
+      state->warm.anchor_node = result.anchor_node;
+      state->warm.camera = result.camera;
+      state->last_reconstructed_frame = job.frame;
+    }
+  }
+
+  // Smooth (serial, in frame order): one body per track, then One Euro.
+  JobPtr SmoothFrame(JobPtr job) {
     // One body per track: every frame's bones get the model's lengths times
     // the track's scales so far (a running geometric mean, in frame order).
-    if (options.track_body)
-      for (TrackResult& r : job->results) {
+    if (options_.track_body)
+      for (size_t k = 0; k < job->results.size(); ++k) {
+        TrackResult& r = job->results[k];
         if (!r.ok) continue;
-        TrackState& state = states.at(r.track);
+        TrackState& state = *job->states[k];
         for (int g = 0; g < kNumBodyGroups; ++g) state.log_body_sum[g] += std::log(r.body[g]);
         ++state.body_frames;
         BodyScales body;
         for (int g = 0; g < kNumBodyGroups; ++g) body[g] = std::exp(state.log_body_sum[g] / state.body_frames);
-        r.joints_in_view = WithBoneLengths(r.joints_in_view, model.model().skeleton.mean_bone_length(), body);
-        r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, centre, r.fitted);
+        r.joints_in_view = WithBoneLengths(r.joints_in_view, model_->model().skeleton.mean_bone_length(), body);
+        r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, centre_, r.fitted);
       }
-    if (!options.smoothing) return job;
-    for (TrackResult& r : job->results) {
-      TrackState& state = states.at(r.track);
+    if (!options_.smoothing) return job;
+    for (size_t k = 0; k < job->results.size(); ++k) {
+      TrackResult& r = job->results[k];
+      TrackState& state = *job->states[k];
       if (r.ok) {
         const double dt = job->time_s - state.last_smoothed_time;
         for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
@@ -496,9 +768,11 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
       state.last_smoothed_time = job->time_s;
     }
     return job;
-  });
-  tbb::flow::function_node<JobPtr, JobPtr> render(g, tbb::flow::unlimited, [&](JobPtr job) {
-    if (!writer) return job;
+  }
+
+  // Render (parallel): the overlay frame.
+  JobPtr RenderFrame(JobPtr job) {
+    if (!outputs_->has_video()) return job;
     std::vector<TrackDrawing> drawings;
     for (const TrackResult& r : job->results) {
       TrackDrawing d;
@@ -507,241 +781,288 @@ VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& 
       d.observed = r.observed;
       d.joints_in_view = r.joints_in_view;
       if (r.ok)
-        for (int l = 0; l < kNumJoints; ++l)
-          d.reprojected.col(l) = ViewToImage(r.joints_in_view, l, r.scale, centre);
+        for (int l = 0; l < kNumJoints; ++l) d.reprojected.col(l) = ViewToImage(r.joints_in_view, l, r.scale, centre_);
       drawings.push_back(d);
     }
-    renderer.Render(job->image, drawings, job->frame, job->time_s, &job->rendered);
+    renderer_->Render(job->image, drawings, job->frame, job->time_s, &job->rendered);
     return job;
-  });
-  tbb::flow::sequencer_node<JobPtr> sequencer(g, [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); });
-  std::string rows;
-  int last_written_frame = first_frame - 1;
-  tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(g, tbb::flow::serial, [&](JobPtr job) {
-    if (writer) {
-      try {
-        if (reader) writer->Write(job->rendered, job->time_s);  // the video's own timing
-        else writer->Write(job->rendered);
-      } catch (...) {
-        overlay_failed = true;
-        throw;
-      }
+  }
+
+  // Write (serial, in frame order): video frame, CSV rows, BVH frames, the
+  // counts; the frame's buffers back to the pool.
+  tbb::flow::continue_msg WriteFrame(JobPtr job) {
+    if (outputs_->has_video()) outputs_->WriteVideoFrame(job->rendered, reader_ ? &job->time_s : nullptr);
+    if (!reader_) {  // the frames without keypoints the source skipped
+      if (summary_.frames == 0) last_written_frame_ = first_frame_ - 1;
+      summary_.frames += job->frame - last_written_frame_ - 1;
+      summary_.frames_without_keypoints += job->frame - last_written_frame_ - 1;
+      last_written_frame_ = job->frame;
     }
-    if (!reader) {  // the frames without keypoints the source skipped
-      summary.frames += job->frame - last_written_frame - 1;
-      summary.frames_without_keypoints += job->frame - last_written_frame - 1;
-      last_written_frame = job->frame;
-    }
-    ++summary.frames;
-    if (reader) ++summary.video_frames;
-    if (job->people.empty()) ++summary.frames_without_keypoints;
+    ++summary_.frames;
+    if (reader_) ++summary_.video_frames;
+    if (job->people.empty()) ++summary_.frames_without_keypoints;
     const double t = job->time_s;
-    rows.clear();
+    rows_.clear();
     for (const TrackResult& r : job->results) {
-      TrackSummary& ts = summary.tracks[r.track];
+      TrackSummary& ts = summary_.tracks[r.track];
       if (ts.frames == 0) ts.first_frame = job->frame;
       ts.last_frame = job->frame;
       ++ts.frames;
       if (!r.ok) ++ts.failed_frames;
-      else reprojection_sum[r.track] += r.reprojection_error;
-      summary.reconstruct_seconds += r.seconds;
-      if (options.csv_wide) {
-        rows += fmt::format("{},{:.4f},{},{},{}", job->frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
-        for (int l = 0; l < kNumJoints; ++l)
-          rows += fmt::format(",{},{},{},{:.3f}", CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
-                              CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l]);
-        rows += "\n";
-      } else {
-        for (int l = 0; l < kNumJoints; ++l)
-          rows += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", job->frame, t, r.track, JointName(l),
-                              CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
-                              CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l], CsvNumber(r.reprojection_error));
-      }
-      auto [first, inserted] = bvh_first.try_emplace(r.track, job->frame);
-      std::vector<BvhFrame>& frames = bvh_frames[r.track];
-      const int index = job->frame - first->second;
-      if (!frames.empty() && frames.back().index == index) frames.back().joints = r.joints_in_view;
-      else frames.push_back({index, r.joints_in_view});
+      else reprojection_sum_[r.track] += r.reprojection_error;
+      summary_.reconstruct_seconds += r.seconds;
+      AppendCsvRows(*job, r, t);
+      outputs_->AddBvhFrame(r.track, job->frame, r.joints_in_view);
     }
-    try {
-      csv->Write(rows);
-    } catch (...) {
-      csv_failed = true;
-      throw;
-    }
-    if (progress) progress(summary.frames, total, run_timer.Seconds());
+    outputs_->WriteCsvRows(rows_);
+    if (progress_) progress_(summary_.frames, total_, run_timer_.Seconds());
     {
-      std::lock_guard<std::mutex> lock(pool_mutex);
-      pool.push_back(std::move(job));
+      std::lock_guard<std::mutex> lock(pool_mutex_);
+      pool_.push_back(std::move(job));
     }
     return tbb::flow::continue_msg();
-  });
-  tbb::flow::make_edge(source, limiter);
-  tbb::flow::make_edge(limiter, reconstruct);
-  tbb::flow::make_edge(reconstruct, reorder);
-  tbb::flow::make_edge(reorder, smooth);
-  tbb::flow::make_edge(smooth, render);
-  tbb::flow::make_edge(render, sequencer);
-  tbb::flow::make_edge(sequencer, write);
-  tbb::flow::make_edge(write, limiter.decrementer());
-  for (const KeypointFrame& f : sequence.frames)
-    for (const Detection& d : f.people) {
-      auto [it, inserted] = states.try_emplace(d.track);
-      if (inserted)
-        for (auto& filter : it->second.filters) filter = OneEuroFilter(options.one_euro);
+  }
+
+  void AppendCsvRows(const FrameJob& job, const TrackResult& r, double t) {
+    if (options_.csv_wide) {
+      rows_ += fmt::format("{},{:.4f},{},{},{}", job.frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
+      for (int l = 0; l < kNumJoints; ++l)
+        rows_ += fmt::format(",{},{},{},{:.3f}", CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
+                             CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l]);
+      rows_ += "\n";
+      return;
     }
+    for (int l = 0; l < kNumJoints; ++l)
+      rows_ += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", job.frame, t, r.track, JointName(l),
+                           CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
+                           CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l], CsvNumber(r.reprojection_error));
+  }
+
+  // The flow graph, in a task arena of --threads slots:
+  //   source -> limiter -> reconstruct -> sequencer -> smooth -> render -> sequencer -> write.
   // A failure in any stage (a corrupt video frame, a full disk) cancels the
-  // graph; the outputs are still closed up to the last frame written and
-  // summary.json says "failed" with the reason, then the error goes on up.
-  // Every error is kept (the first stopped the run), one per output.
-  std::vector<std::exception_ptr> failures;
-  std::vector<std::string> failure_messages;
-  auto remember = [&](const std::exception& e) {
-    failures.push_back(std::current_exception());
-    failure_messages.push_back(e.what());
-  };
-  try {
+  // graph; the outputs are still closed up to the last frame written.
+  void Process() {
+    int threads = options_.threads > 0 ? options_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    // A stream's source waits for the next frame in one slot: one more for the work.
+    if (streaming()) threads = std::max(threads, 2);
+    tbb::task_arena arena(threads);
+    run_timer_.Restart();
+    try {
+      arena.execute([&] { RunGraph(); });
+    } catch (const std::exception& e) {
+      failures_.Remember(e);
+    }
+  }
+
+  void RunGraph() {
+    tbb::flow::graph g;
+    tbb::flow::input_node<JobPtr> source(g, [this](tbb::flow_control& control) { return NextFrame(control); });
+    tbb::flow::limiter_node<JobPtr> limiter(g, static_cast<size_t>(options_.max_frames_in_flight));
+    // Frames are independent without the warm start, so reconstruction runs
+    // on as many frames at once as the limiter lets through; with it, each
+    // track continues from its own previous frame, one frame at a time.
+    const size_t reconstruct_concurrency = options_.warm_start ? tbb::flow::serial : tbb::flow::unlimited;
+    tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, reconstruct_concurrency,
+                                                         [this](JobPtr job) { return ReconstructFrame(std::move(job)); });
+    auto by_ordinal = [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); };
+    tbb::flow::sequencer_node<JobPtr> reorder(g, by_ordinal);  // back in frame order for the smoothing
+    tbb::flow::function_node<JobPtr, JobPtr> smooth(g, tbb::flow::serial,
+                                                    [this](JobPtr job) { return SmoothFrame(std::move(job)); });
+    tbb::flow::function_node<JobPtr, JobPtr> render(g, tbb::flow::unlimited,
+                                                    [this](JobPtr job) { return RenderFrame(std::move(job)); });
+    tbb::flow::sequencer_node<JobPtr> sequencer(g, by_ordinal);
+    tbb::flow::function_node<JobPtr, tbb::flow::continue_msg> write(
+        g, tbb::flow::serial, [this](JobPtr job) { return WriteFrame(std::move(job)); });
+    tbb::flow::make_edge(source, limiter);
+    tbb::flow::make_edge(limiter, reconstruct);
+    tbb::flow::make_edge(reconstruct, reorder);
+    tbb::flow::make_edge(reorder, smooth);
+    tbb::flow::make_edge(smooth, render);
+    tbb::flow::make_edge(render, sequencer);
+    tbb::flow::make_edge(sequencer, write);
+    tbb::flow::make_edge(write, limiter.decrementer());
     source.activate();
     g.wait_for_all();
-  } catch (const std::exception& e) {
-    remember(e);
   }
 
-  // Close everything; rename into place. A failed output's temporary file is
-  // removed first (on a full disk that makes room for the others).
-  if (writer) {
-    try {
-      if (writer->frames_written() == 0) {
-        // No frame: an MP4 without a video stream does not play.
-        writer->Discard();
-        summary.notes.push_back("no frames, so no overlay.mp4");
-      } else {
-        writer->Close();
-        summary.outputs.push_back("overlay.mp4");
-      }
-    } catch (const std::exception& e) {
-      if (!overlay_failed) remember(e);  // else its Write error is already kept
+  // Close everything; rename into place; the warnings about the inputs.
+  void CloseOutputs() {
+    outputs_->CloseVideoAndCsv(&summary_, &failures_);
+    const bool failed = failures_.any();
+    const Eigen::AlignedBox2d& extent = feed_->extent();
+    keypoints_outside_frame_ =
+        !extent.isEmpty() && (extent.max().x() > width_ * 1.05 || extent.max().y() > height_ * 1.05 ||
+                              extent.min().x() < -0.05 * width_ || extent.min().y() < -0.05 * height_);
+    if (reader_ && !failed && !(feed_->streaming() && summary_.interrupted)) {
+      summary_.video_truncated = reader_->truncated();
+      int first_beyond = -1;
+      summary_.keypoint_frames_beyond_video = feed_->CountFramesFrom(summary_.video_frames, &first_beyond);
+      if (summary_.video_truncated)
+        summary_.warnings.push_back(fmt::format("{}: the video ends early (the file is cut short?): {} frames read",
+                                                options_.video, summary_.video_frames));
+      if (summary_.video_frames == 1 && feed_->frames_read() > 1)
+        summary_.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {} frames",
+                                                options_.video, feed_->frames_read()));
+      if (summary_.keypoint_frames_beyond_video > 0)
+        summary_.warnings.push_back(fmt::format("{}: {} keypoint frames (from frame {}) are beyond the video's last "
+                                                "frame ({}): ignored",
+                                                options_.keypoints, summary_.keypoint_frames_beyond_video, first_beyond,
+                                                summary_.video_frames - 1));
+      for (const std::string& w : reader_->warnings()) summary_.warnings.push_back(w);
     }
-  }
-  if (csv_failed) {
-    csv.reset();  // removes the temporary file (AtomicFileWriter already did)
-  } else {
-    try {
-      csv->Commit();
-      summary.outputs.push_back("trajectories.csv");
-    } catch (const std::exception& e) {
-      remember(e);
+    if (reader_ && keypoints_outside_frame_)
+      summary_.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
+                                              "the {}x{} video: are they from a video of another size?",
+                                              options_.keypoints, extent.min().x(), extent.min().y(), extent.max().x(),
+                                              extent.max().y(), width_, height_));
+    if (const KeypointStream* stream = feed_->stream()) {
+      const KeypointStreamStats& st = stream->stats();
+      if (st.skipped > 0)
+        summary_.warnings.push_back(fmt::format("{}: {} of {} {} skipped (first: {})", stream->source(), st.skipped,
+                                                st.lines, options_.follow ? "files" : "lines", st.skips.front()));
+      if (st.idle_timeout)
+        summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s (--idle-timeout): the stream was ended "
+                                                "there",
+                                                stream->source(), options_.stream.idle_timeout_seconds));
+      summary_.notes.push_back("tracking online (a stream): no stitching and no --min-track-frames");
     }
-    csv.reset();
-  }
-  const bool failed = !failures.empty();
-  const bool keypoints_outside_frame =
-      !sequence.extent.isEmpty() &&
-      (sequence.extent.max().x() > width * 1.05 || sequence.extent.max().y() > height * 1.05 ||
-       sequence.extent.min().x() < -0.05 * width || sequence.extent.min().y() < -0.05 * height);
-  if (reader && !failed) {
-    summary.video_truncated = reader->truncated();
-    int first_beyond = -1;
-    for (const KeypointFrame& f : sequence.frames)
-      if (f.frame >= summary.video_frames) {
-        if (first_beyond < 0) first_beyond = f.frame;
-        ++summary.keypoint_frames_beyond_video;
-      }
-    if (summary.video_truncated)
-      summary.warnings.push_back(fmt::format("{}: the video ends early (the file is cut short?): {} frames read",
-                                             options.video, summary.video_frames));
-    if (summary.video_frames == 1 && summary.keypoint_frames > 1)
-      summary.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {} frames",
-                                             options.video, summary.keypoint_frames));
-    if (summary.keypoint_frames_beyond_video > 0)
-      summary.warnings.push_back(fmt::format("{}: {} keypoint frames (from frame {}) are beyond the video's last "
-                                             "frame ({}): ignored",
-                                             options.keypoints, summary.keypoint_frames_beyond_video, first_beyond,
-                                             summary.video_frames - 1));
-    for (const std::string& w : reader->warnings()) summary.warnings.push_back(w);
-  }
-  if (reader && keypoints_outside_frame)
-    summary.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
-                                           "the {}x{} video: are they from a video of another size?",
-                                           options.keypoints, sequence.extent.min().x(), sequence.extent.min().y(),
-                                           sequence.extent.max().x(), sequence.extent.max().y(), width, height));
-  for (const auto& [track, frames] : bvh_frames) {
-    const std::string name = fmt::format("track_{}.bvh", track);
-    try {
-      WriteBvh((out / name).string(), frames, frames.back().index + 1, model.model().skeleton.mean_bone_length(),
-               bvh_options);
-      summary.outputs.push_back(name);
-    } catch (const std::exception& e) {
-      remember(e);
+    summary_.keypoint_frames = feed_->frames_read();
+    summary_.detections = feed_->detections();
+    summary_.tracking = feed_->tracking(offline_tracking_);
+    outputs_->WriteBvhFiles(model_->model().skeleton.mean_bone_length(), bvh_options_, &summary_, &failures_);
+    for (auto& [track, ts] : summary_.tracks) {
+      const int good = ts.frames - ts.failed_frames;
+      ts.mean_reprojection_error = good > 0 ? reprojection_sum_[track] / good : kNaN;
     }
+    outputs_.reset();
+    summary_.total_seconds = total_timer_.Seconds();
   }
-  for (auto& [track, ts] : summary.tracks) {
-    const int good = ts.frames - ts.failed_frames;
-    ts.mean_reprojection_error = good > 0 ? reprojection_sum[track] / good : kNaN;
-  }
-  summary.total_seconds = total_timer.Seconds();
 
-  nlohmann::json j;
-  j["status"] = failed ? "failed" : summary.interrupted ? "interrupted" : "complete";
-  if (failed) {
-    std::string error = failure_messages[0];
-    for (size_t i = 1; i < failure_messages.size(); ++i) error += "; also " + failure_messages[i];
-    j["error"] = error;
+  void WriteSummary() {
+    const bool failed = failures_.any();
+    nlohmann::json j;
+    j["status"] = failed ? "failed" : summary_.interrupted ? "interrupted" : "complete";
+    if (failed) {
+      std::string error = failures_.messages[0];
+      for (size_t i = 1; i < failures_.messages.size(); ++i) error += "; also " + failures_.messages[i];
+      j["error"] = error;
+    }
+    if (!summary_.notes.empty()) j["notes"] = summary_.notes;
+    if (!summary_.warnings.empty()) j["warnings"] = summary_.warnings;
+    j["model"] = {{"path", model_path_}, {"id", summary_.model_id}};
+    const KeypointFormat format = feed_->streaming() ? KeypointFormat::kOpenPose : feed_->sequence().format;
+    j["options"] = {{"keypoints", options_.keypoints},
+                    {"format", std::string(KeypointFormatName(format))},
+                    {"layout", std::string(KeypointLayoutName(feed_->layout()))},
+                    {"video", options_.video},
+                    {"method", options_.method},
+                    {"mapping", summary_.mapping_path.empty() ? std::string("none") : summary_.mapping_path},
+                    {"min_confidence", options_.read.min_confidence},
+                    {"warm_start", options_.warm_start},
+                    {"smoothing", options_.smoothing},
+                    {"track_body", options_.track_body},
+                    {"one_euro_min_cutoff", options_.one_euro.min_cutoff},
+                    {"one_euro_beta", options_.one_euro.beta},
+                    {"crf", options_.encoder.crf},
+                    {"preset", options_.encoder.preset},
+                    {"csv_layout", options_.csv_wide ? "wide" : "long"},
+                    {"panel", options_.overlay.panel},
+                    {"max_frames_in_flight", options_.max_frames_in_flight}};
+    if (feed_->streaming()) {
+      j["options"]["follow"] = options_.follow;
+      j["options"]["idle_timeout_seconds"] = options_.stream.idle_timeout_seconds;
+    }
+    if (options_.encoder.fragmented) j["options"]["fragmented_mp4"] = true;
+    if (!options_.write_bvh) j["options"]["bvh"] = false;
+    j["input"] = {{"keypoint_frames", summary_.keypoint_frames}, {"detections", summary_.detections},
+                  {"tracked_in_file", !feed_->streaming() && feed_->sequence().tracked},
+                  {"video_frames", summary_.video_frames},
+                  {"frames_without_keypoints", summary_.frames_without_keypoints},
+                  {"keypoint_frames_beyond_video", summary_.keypoint_frames_beyond_video},
+                  {"video_truncated", summary_.video_truncated},
+                  {"keypoints_outside_frame", keypoints_outside_frame_},
+                  {"width", width_}, {"height", height_},
+                  {"rotation_degrees", reader_ ? reader_->info().rotation_degrees : 0},
+                  {"fps", fps_}};
+    if (const KeypointStream* stream = feed_->stream()) {
+      const KeypointStreamStats& st = stream->stats();
+      j["input"]["stream"] = {{"source", stream->source()},
+                              {options_.follow ? "files" : "lines", st.lines},
+                              {"skipped", st.skipped},
+                              {"frames_backwards", st.frames_backwards},
+                              {"skips", st.skips},
+                              {"ended_mid_line", st.ended_mid_line},
+                              {"ended_by", st.idle_timeout ? "idle_timeout"
+                                           : st.sentinel   ? "sentinel"
+                                           : summary_.interrupted ? "interrupted"
+                                                                  : "end_of_input"}};
+    }
+    j["tracking"] = {{"tracks", summary_.tracking.tracks},           {"births", summary_.tracking.births},
+                     {"deaths", summary_.tracking.deaths},           {"stitched", summary_.tracking.stitched},
+                     {"dropped_tracks", summary_.tracking.dropped_tracks},
+                     {"dropped_detections", summary_.tracking.dropped_detections}};
+    if (feed_->streaming()) j["tracking"]["mode"] = "online";
+    nlohmann::json tracks = nlohmann::json::object();
+    for (const auto& [track, ts] : summary_.tracks)
+      tracks[std::to_string(track)] = {{"frames", ts.frames}, {"failed_frames", ts.failed_frames},
+                                       {"first_frame", ts.first_frame}, {"last_frame", ts.last_frame},
+                                       {"mean_reprojection_error_px", std::isfinite(ts.mean_reprojection_error)
+                                                                          ? nlohmann::json(ts.mean_reprojection_error)
+                                                                          : nlohmann::json(nullptr)}};
+    j["tracks"] = tracks;
+    j["timing"] = {{"total_seconds", summary_.total_seconds}, {"read_seconds", summary_.read_seconds},
+                   {"reconstruct_cpu_seconds", summary_.reconstruct_seconds}, {"frames", summary_.frames},
+                   {"frames_per_second", summary_.frames / std::max(summary_.total_seconds, 1e-9)}};
+    j["outputs"] = summary_.outputs;
+    j["fingerprint"] = VideoFingerprint(options_, model_path_);  // what plcr batch compares to resume
+    try {
+      WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(), j.dump(2) + "\n");
+      summary_.outputs.push_back("summary.json");
+    } catch (const std::exception& e) {
+      failures_.Remember(e);
+    }
   }
-  if (!summary.notes.empty()) j["notes"] = summary.notes;
-  if (!summary.warnings.empty()) j["warnings"] = summary.warnings;
-  j["model"] = {{"path", model_path}, {"id", summary.model_id}};
-  j["options"] = {{"keypoints", options.keypoints},
-                  {"format", std::string(KeypointFormatName(sequence.format))},
-                  {"layout", std::string(KeypointLayoutName(sequence.layout))},
-                  {"video", options.video},
-                  {"method", options.method},
-                  {"mapping", summary.mapping_path.empty() ? std::string("none") : summary.mapping_path},
-                  {"min_confidence", options.read.min_confidence},
-                  {"warm_start", options.warm_start},
-                  {"smoothing", options.smoothing},
-                  {"track_body", options.track_body},
-                  {"one_euro_min_cutoff", options.one_euro.min_cutoff},
-                  {"one_euro_beta", options.one_euro.beta},
-                  {"crf", options.encoder.crf},
-                  {"preset", options.encoder.preset},
-                  {"csv_layout", options.csv_wide ? "wide" : "long"},
-                  {"panel", options.overlay.panel},
-                  {"max_frames_in_flight", options.max_frames_in_flight}};
-  j["input"] = {{"keypoint_frames", summary.keypoint_frames}, {"detections", summary.detections},
-                {"tracked_in_file", sequence.tracked}, {"video_frames", summary.video_frames},
-                {"frames_without_keypoints", summary.frames_without_keypoints},
-                {"keypoint_frames_beyond_video", summary.keypoint_frames_beyond_video},
-                {"video_truncated", summary.video_truncated},
-                {"keypoints_outside_frame", keypoints_outside_frame},
-                {"width", width}, {"height", height},
-                {"rotation_degrees", reader ? reader->info().rotation_degrees : 0},
-                {"fps", fps}};
-  j["tracking"] = {{"tracks", summary.tracking.tracks},           {"births", summary.tracking.births},
-                   {"deaths", summary.tracking.deaths},           {"stitched", summary.tracking.stitched},
-                   {"dropped_tracks", summary.tracking.dropped_tracks},
-                   {"dropped_detections", summary.tracking.dropped_detections}};
-  nlohmann::json tracks = nlohmann::json::object();
-  for (const auto& [track, ts] : summary.tracks)
-    tracks[std::to_string(track)] = {{"frames", ts.frames}, {"failed_frames", ts.failed_frames},
-                                     {"first_frame", ts.first_frame}, {"last_frame", ts.last_frame},
-                                     {"mean_reprojection_error_px", std::isfinite(ts.mean_reprojection_error)
-                                                                        ? nlohmann::json(ts.mean_reprojection_error)
-                                                                        : nlohmann::json(nullptr)}};
-  j["tracks"] = tracks;
-  j["timing"] = {{"total_seconds", summary.total_seconds}, {"read_seconds", summary.read_seconds},
-                 {"reconstruct_cpu_seconds", summary.reconstruct_seconds}, {"frames", summary.frames},
-                 {"frames_per_second", summary.frames / std::max(summary.total_seconds, 1e-9)}};
-  j["outputs"] = summary.outputs;
-  j["fingerprint"] = VideoFingerprint(options, model_path);  // what plcr batch compares to resume
-  try {
-    WriteFileAtomically((out / "summary.json").string(), j.dump(2) + "\n");
-    summary.outputs.push_back("summary.json");
-  } catch (const std::exception& e) {
-    remember(e);
-  }
-  if (!failures.empty()) ThrowFailures(failures, failure_messages);
-  return summary;
+
+  const VideoOptions& options_;
+  const VideoProgress& progress_;
+  Timer total_timer_, run_timer_;
+  VideoSummary summary_;
+  Failures failures_;
+  std::unique_ptr<FolderLock> lock_;
+  // Inputs.
+  std::string model_path_;
+  std::unique_ptr<ReconstructionModel> model_;
+  ReconstructOptions reconstruct_options_;
+  std::unique_ptr<KeypointFeed> feed_;
+  TrackingSummary offline_tracking_;
+  bool mapping_resolved_ = false;
+  std::unique_ptr<VideoReader> reader_;
+  int width_ = 0, height_ = 0;
+  double fps_ = 25;
+  Eigen::Vector2d centre_ = Eigen::Vector2d::Zero();
+  BvhWriteOptions bvh_options_;
+  bool keypoints_outside_frame_ = false;
+  // Frame order: the video's frames, or the keypoints' frame indices from the first to the last.
+  int first_frame_ = 0, last_frame_ = -1, total_ = 0;
+  // Outputs.
+  std::unique_ptr<OverlayRenderer> renderer_;
+  std::unique_ptr<VideoOutputs> outputs_;
+  // Graph state: the source's counters, the tracks' states, the writer's sums.
+  int next_frame_ = 0, job_count_ = 0, last_written_frame_ = -1;
+  std::map<int, TrackState> states_;
+  std::map<int, double> reprojection_sum_;
+  std::string rows_;
+  // Finished jobs go back to a pool, so the frame buffers are reused instead
+  // of allocated (and zeroed) for every frame.
+  std::vector<JobPtr> pool_;
+  std::mutex pool_mutex_;
+};
+
+}  // namespace
+
+VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress) {
+  return VideoRun(options, progress).Run();
 }
 
 }  // namespace plcr

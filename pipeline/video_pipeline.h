@@ -8,10 +8,12 @@
 // the video's length.
 #pragma once
 
+#include "io/keypoint_stream.h"
 #include "io/keypoints.h"
 #include "pipeline/one_euro.h"
 #include "pipeline/tracking.h"
 #include "reconstruct/reconstruct.h"
+#include "util/cancel.h"
 #include "video/render.h"
 #include "video/video_io.h"
 
@@ -21,9 +23,27 @@
 
 namespace plcr {
 
+// The token RequestVideoStop() cancels (the default of VideoOptions::cancel).
+CancelToken ProcessVideoStopToken();
+
 struct VideoOptions {
-  std::string keypoints;           // OpenPose folder, COCO results JSON or long CSV
+  // OpenPose folder, COCO results JSON or long CSV; "-" = OpenPose JSON lines
+  // on stdin as they arrive (docs/formats.md "Keypoint streams").
+  std::string keypoints;
   KeypointFormat format = KeypointFormat::kAuto;
+  // keypoints is an OpenPose folder still being written: new files are read
+  // in frame order as they appear; the stream ends at the file END or after
+  // stream.idle_timeout_seconds without a new file.
+  bool follow = false;
+  // A stream (stdin or --follow): the idle timeout, the longest line.
+  KeypointStreamOptions stream;
+  // Stops the run after the frames in flight (outputs closed, summary.json
+  // "interrupted"). By default the process-wide token of RequestVideoStop();
+  // give a token of your own to stop one run only.
+  CancelToken cancel = ProcessVideoStopToken();
+  // Without a video: the size of the images the keypoints are in (0 x 0 = a
+  // robust extent of the keypoints, files only; a stream needs it).
+  int canvas_width = 0, canvas_height = 0;
   // "" = draw on a blank canvas sized to the keypoints (a robust extent, at
   // most kMaxCanvasWidth x kMaxCanvasHeight; the keypoint frames then span at
   // most kMaxFrameSpan: util/limits.h).
@@ -51,6 +71,9 @@ struct VideoOptions {
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool write_video = true;         // false: --no-video
+  // false: --no-bvh. A track's BVH frames are kept in memory until the end
+  // (18 joints, 440 bytes a frame and track): off for memory flat in a stream's length.
+  bool write_bvh = true;
   double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
   OverlayOptions overlay;
@@ -95,8 +118,8 @@ struct VideoSummary {
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;
 
-// Asks running pipelines to stop after the frames in flight (async-signal-safe:
-// it only sets an atomic flag). Outputs are then closed as complete up to the
+// Asks running pipelines (those with the default VideoOptions::cancel) to
+// stop after the frames in flight (async-signal-safe: it only sets an atomic flag). Outputs are then closed as complete up to the
 // last written frame and summary.json says "interrupted".
 void RequestVideoStop();
 bool VideoStopRequested();

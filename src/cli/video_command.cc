@@ -23,6 +23,8 @@ struct VideoArgs {
   std::string format = "auto";
   std::string csv_layout = "long";
   bool no_video = false;
+  bool no_bvh = false;
+  std::string canvas;
   bool cold = false;
   bool quiet = false;
   double progress_interval = 5;
@@ -39,6 +41,14 @@ int RunVideo(VideoArgs args) {
     throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
+  o.write_bvh = !args.no_bvh;
+  if (!args.canvas.empty()) {
+    char x = 0;
+    int consumed = 0;
+    if (std::sscanf(args.canvas.c_str(), "%d%c%d%n", &o.canvas_width, &x, &o.canvas_height, &consumed) != 3 ||
+        x != 'x' || consumed != static_cast<int>(args.canvas.size()))
+      throw OptionError("--canvas", "expected WxH (e.g. 1920x1080), got '" + args.canvas + "'");
+  }
   if (args.cold) o.warm_start = false;
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
@@ -87,11 +97,28 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   VideoOptions& o = args->options;
   app.add_option("--keypoints,-k", o.keypoints,
                  fmt::format("2D keypoints: an OpenPose JSON folder, a COCO results JSON (AlphaPose, MMPose) or the "
-                             "long CSV of plcr lift; frame numbers 0 to {}, each file at most {} MiB",
+                             "long CSV of plcr lift; frame numbers 0 to {}, each file at most {} MiB; - = a stream on "
+                             "stdin, one OpenPose frame object per line (docs/formats.md), tracked online: no "
+                             "stitching, no --min-track-frames",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
+  app.add_flag("--follow", o.follow,
+               "--keypoints is an OpenPose folder still being written: files are read in frame order as they "
+               "appear, tracked online (as for -); ends at a file named END or after --idle-timeout");
+  app.add_option("--idle-timeout", o.stream.idle_timeout_seconds,
+                 "a stream (- or --follow) ends after this many seconds without new keypoints (0 = wait for ever); "
+                 "said in summary.json")
+      ->capture_default_str();
+  app.add_option("--canvas", args->canvas,
+                 "WxH: without --video, the size of the images the keypoints are in (needed for a stream; a file's "
+                 "default is the keypoints' extent)");
+  app.add_flag("--no-bvh", args->no_bvh,
+               "skip track_<id>.bvh (their frames are kept in memory to the end: for a long stream)");
+  app.add_flag("--fragmented-mp4", o.encoder.fragmented,
+               "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
   app.add_option("--video", o.video,
-                 fmt::format("the video the keypoints belong to (else a blank canvas sized to the keypoints, outliers "
+                 fmt::format("the video the keypoints belong to: a file, - (stdin) or a URL FFmpeg opens, read "
+                             "forward only (give --fps when the stream has no rate) (else a blank canvas sized to the keypoints, outliers "
                              "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
                              kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
   app.add_option("--out,-o", o.out_dir,
@@ -120,7 +147,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
-  app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one)")
+  app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one or when the stream has none)")
       ->capture_default_str();
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();

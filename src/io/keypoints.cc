@@ -244,25 +244,11 @@ void CheckOptions(const KeypointReadOptions& options) {
   if (!options.Check(&why)) throw OptionError("keypoint options", why);
 }
 
-// The frame number in "clip_000000000042_keypoints.json", or nullopt when the
-// name does not have the form *_<12 digits>_keypoints.json.
-std::optional<int64_t> OpenPoseFrameNumber(std::string_view name) {
-  static constexpr std::string_view kSuffix = "_keypoints.json";
-  if (name.size() < kSuffix.size() + 13 || name.substr(name.size() - kSuffix.size()) != kSuffix) return std::nullopt;
-  const std::string_view digits = name.substr(name.size() - kSuffix.size() - 12, 12);
-  if (name[name.size() - kSuffix.size() - 13] != '_') return std::nullopt;
-  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
-  int64_t v = 0;
-  std::from_chars(digits.data(), digits.data() + digits.size(), v);
-  return v;
-}
-
 // Parses one OpenPose frame file (text, named path) into frame->people;
 // *layout is set by the first person seen in the folder and must be the same
 // for every person.
-void ParseOpenPoseFile(const std::string& text, const std::string& path, double min_confidence,
+void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_confidence,
                        std::optional<KeypointLayout>* layout, std::string* layout_file, KeypointFrame* frame) {
-  const Json root = ParseJson(text, path);
   if (!root.is_object())
     throw InputError(path, fmt::format("expected an OpenPose JSON object with \"people\", got {}", Describe(root)));
   const auto people = root.find("people");
@@ -423,6 +409,17 @@ std::string LowerExtension(const std::string& path) {
 
 }  // namespace
 
+std::optional<int64_t> OpenPoseFrameNumber(std::string_view name) {
+  static constexpr std::string_view kSuffix = "_keypoints.json";
+  if (name.size() < kSuffix.size() + 13 || name.substr(name.size() - kSuffix.size()) != kSuffix) return std::nullopt;
+  const std::string_view digits = name.substr(name.size() - kSuffix.size() - 12, 12);
+  if (name[name.size() - kSuffix.size() - 13] != '_') return std::nullopt;
+  if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
+  int64_t v = 0;
+  std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  return v;
+}
+
 bool KeypointReadOptions::Check(std::string* error) const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) {
     if (error) *error = fmt::format("min_confidence must be in [0, 1], got {}", min_confidence);
@@ -546,7 +543,31 @@ KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& pat
   if (folder == nullptr) folder = &own;
   KeypointFrame f;
   f.frame = frame;
-  ParseOpenPoseFile(text, path, options.min_confidence, &folder->layout, &folder->file, &f);
+  ParseOpenPoseRoot(ParseJson(text, path), path, options.min_confidence, &folder->layout, &folder->file, &f);
+  return f;
+}
+
+KeypointFrame ParseKeypointLine(const std::string& line, const std::string& where, int default_frame,
+                                const KeypointReadOptions& options, OpenPoseFolderLayout* layout) {
+  CheckOptions(options);
+  PLCR_CHECK(layout != nullptr);
+  const Json root = ParseJson(line, where);
+  if (!root.is_object())
+    throw InputError(where, fmt::format("expected an OpenPose JSON object with \"people\", got {}", Describe(root)));
+  KeypointFrame f;
+  f.frame = default_frame;
+  const auto frame = root.find("frame");
+  if (frame != root.end()) {
+    if (!frame->is_number_integer())
+      throw InputError(where, fmt::format("frame: expected an integer, got {}", Describe(*frame)));
+    const int64_t number = frame->is_number_unsigned() && frame->get<uint64_t>() > uint64_t{kMaxFrameNumber}
+                               ? int64_t{kMaxFrameNumber} + 1
+                               : frame->get<int64_t>();
+    if (number < 0 || number > kMaxFrameNumber)
+      throw InputError(where, fmt::format("frame: {} is out of range (0 to {})", frame->dump(), kMaxFrameNumber));
+    f.frame = static_cast<int>(number);
+  }
+  ParseOpenPoseRoot(root, where, options.min_confidence, &layout->layout, &layout->file, &f);
   return f;
 }
 

@@ -13,6 +13,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -75,6 +76,10 @@ Eigen::AlignedBox2d ObservedBox(const Observation& observation);
 // the sequence is untracked.
 KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options);
 
+// The frame number in "clip_000000000042_keypoints.json", or nullopt when the
+// name does not have the form *_<12 digits>_keypoints.json (not range-checked).
+std::optional<int64_t> OpenPoseFrameNumber(std::string_view name);
+
 // The layout shared by the files of one OpenPose folder: set by the first
 // person seen (in `file`); every later person must have it.
 struct OpenPoseFolderLayout {
@@ -87,6 +92,14 @@ struct OpenPoseFolderLayout {
 // the people of this file must share one layout.
 KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& path, int frame,
                                  const KeypointReadOptions& options, OpenPoseFolderLayout* folder = nullptr);
+
+// One line of a keypoint stream (docs/formats.md "Keypoint streams"): an
+// OpenPose frame object, {"people": [...]}, with an optional "frame" (an
+// integer, 0 to kMaxFrameNumber; default_frame without it). where names the
+// line in messages ("<stdin>: line 7"). The layout is checked against (and
+// recorded in) *layout as for a folder.
+KeypointFrame ParseKeypointLine(const std::string& line, const std::string& where, int default_frame,
+                                const KeypointReadOptions& options, OpenPoseFolderLayout* layout);
 
 // A COCO results file: a JSON array of {image_id, category_id,
 // keypoints: [x, y, score] * 17, score, box?, idx?}. image_id is a frame file

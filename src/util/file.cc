@@ -93,6 +93,12 @@ void AtomicFileWriter::Write(std::string_view data) {
   if (std::fwrite(data.data(), 1, data.size(), file_) != data.size()) Fail("write failed: ", errno);
 }
 
+void AtomicFileWriter::Flush() {
+  PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Flush after Commit or a failure");
+  errno = 0;
+  if (std::fflush(file_) != 0) Fail("write failed: ", errno);
+}
+
 void AtomicFileWriter::Commit() {
   PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Commit twice or after a failure");
   errno = 0;

@@ -29,6 +29,8 @@ class AtomicFileWriter {
   AtomicFileWriter(const AtomicFileWriter&) = delete;
   AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
   void Write(std::string_view data);
+  // Hands what was written to the system (fflush): a reader of the temporary file sees it.
+  void Flush();
   void Commit();
 
  private:

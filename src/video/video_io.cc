@@ -361,12 +361,18 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   Impl& m = *reader->impl_;
   m.path = path;
   m.libav_errors_at_open = LibavErrorCount();
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
-  if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
+  // "-" is stdin (FFmpeg's pipe:0); a URL ("scheme://...", "pipe:N") goes to
+  // libavformat as it is. Neither is seeked: the reader only reads forward.
+  const bool is_url = path == "-" || path.find("://") != std::string::npos || path.rfind("pipe:", 0) == 0;
+  const std::string url = path == "-" ? std::string("pipe:0") : path;
+  if (!is_url) {
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
+    if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
+  }
 
-  int r = avformat_open_input(&m.format, path.c_str(), nullptr, nullptr);
+  int r = avformat_open_input(&m.format, url.c_str(), nullptr, nullptr);
   if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
   if (r < 0) m.Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
   r = avformat_find_stream_info(m.format, nullptr);
@@ -688,7 +694,8 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   m.file_open = true;
 
   AVDictionary* mux_options = nullptr;
-  av_dict_set(&mux_options, "movflags", "+faststart", 0);
+  av_dict_set(&mux_options, "movflags",
+              options.fragmented ? "frag_keyframe+empty_moov+default_base_moof" : "+faststart", 0);
   r = avformat_write_header(m.format, &mux_options);
   av_dict_free(&mux_options);
   if (r < 0) {

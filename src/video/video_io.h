@@ -82,6 +82,10 @@ class VideoReader {
 struct EncoderOptions {
   int crf = 23;                       // x264 constant rate factor, 0 (lossless) to 51
   std::string preset = "veryfast";    // an x264 preset: ultrafast ... placebo
+  // Fragmented MP4 (movflags frag_keyframe+empty_moov+default_base_moof
+  // instead of +faststart): the file plays while it is written, a fragment
+  // per keyframe (x264's keyframe interval, at most 250 frames).
+  bool fragmented = false;
   bool Check(std::string* error) const;
 };
 

@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""Feeds OpenPose JSON lines (docs/formats.md "Keypoint streams") made from the
+bundled sample into `plcr video --keypoints -` and measures, per frame, the
+time from writing its line to its last CSV row appearing in the run's
+temporary trajectories.csv (flushed per frame); or, for the soak, peak RSS
+and frames per second over the run.
+
+  stream_feed.py latency PLCR --people N --frames F --fps R [--threads T]
+  stream_feed.py soak PLCR --frames F [--interval S]
+
+People beyond the first are the sample's person at other frames, moved
+sideways (they do not overlap). Frame i of the stream is sample frame
+i mod 150 (the soak repeats the clip).
+"""
+import argparse, glob, json, os, subprocess, sys, tempfile, threading, time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SAMPLE = os.path.join(ROOT, "samples", "cmu_13_30", "openpose")
+
+
+def sample_people():
+    files = sorted(glob.glob(os.path.join(SAMPLE, "*_keypoints.json")))
+    return [json.load(open(f))["people"][0] for f in files]
+
+
+def shifted(person, dx, scale):
+    p = dict(person)
+    kp = list(person["pose_keypoints_2d"])
+    for k in range(0, len(kp), 3):
+        if kp[k + 2] > 0:
+            kp[k] = kp[k] * scale + dx
+            kp[k + 1] = kp[k + 1] * scale + 120
+    p["pose_keypoints_2d"] = kp
+    return p
+
+
+def make_line(people, i, n_people):
+    n = len(people)
+    if n_people == 1:
+        ps = [people[i % n]]
+    else:  # five people side by side at 0.4x size on a 1280x720 canvas
+        ps = [shifted(people[(i + 30 * k) % n], 250 * k - 100, 0.4) for k in range(n_people)]
+    return json.dumps({"frame": i, "people": ps}, separators=(",", ":")) + "\n"
+
+
+def start(plcr, out, extra):
+    cmd = [plcr, "video", "--keypoints", "-", "--no-video", "--out", out, "--quiet", "--idle-timeout", "0"] + extra
+    return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def find_csv(out, proc):
+    while True:
+        found = glob.glob(os.path.join(out, "trajectories.csv.tmp-*"))
+        if found:
+            return found[0]
+        if proc.poll() is not None:
+            sys.exit("plcr ended before writing: " + proc.stderr.read().decode())
+        time.sleep(0.001)
+
+
+def quantile(v, q):
+    v = sorted(v)
+    r = q * (len(v) - 1)
+    lo = int(r)
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (r - lo) * (v[hi] - v[lo])
+
+
+def latency(a):
+    people = sample_people()
+    out = tempfile.mkdtemp(prefix="plcr-latency-")
+    extra = ["--canvas", "640x480" if a.people == 1 else "1280x720", "--no-bvh"]
+    if a.threads:
+        extra += ["--threads", str(a.threads)]
+    proc = start(a.plcr, out, extra)
+    sent = {}
+    arrived = {}
+    rows_per_frame = 18 * a.people
+
+    def writer():
+        t0 = time.monotonic()
+        for i in range(a.frames):
+            due = t0 + i / a.fps
+            now = time.monotonic()
+            if due > now:
+                time.sleep(due - now)
+            line = make_line(people, i, a.people).encode()
+            sent[i] = time.monotonic()
+            proc.stdin.write(line)
+            proc.stdin.flush()
+        proc.stdin.close()
+
+    w = threading.Thread(target=writer)
+    w.start()
+    csv = find_csv(out, proc)
+    counts = {}
+    buf = b""
+    with open(csv, "rb") as f:
+        f.readline()  # header
+        while len(arrived) < a.frames:
+            chunk = f.read()
+            if not chunk:
+                if proc.poll() is not None and not chunk:
+                    break
+                time.sleep(0.0005)
+                continue
+            now = time.monotonic()
+            buf += chunk
+            *lines, buf = buf.split(b"\n")
+            for line in lines:
+                frame = int(line.split(b",", 1)[0])
+                counts[frame] = counts.get(frame, 0) + 1
+                if counts[frame] == rows_per_frame:
+                    arrived[frame] = now
+    w.join()
+    proc.wait()
+    lat = [1000 * (arrived[i] - sent[i]) for i in arrived]
+    print(f"people {a.people}  frames {a.frames}  fps {a.fps:g}  frames with all rows {len(arrived)}  "
+          f"latency ms: median {quantile(lat, 0.5):.1f}  p95 {quantile(lat, 0.95):.1f}  max {max(lat):.1f}")
+    subprocess.run(["rm", "-rf", out])
+
+
+def rss_kb(pid):
+    try:
+        for line in open(f"/proc/{pid}/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return 0
+    return 0
+
+
+def soak(a):
+    people = sample_people()
+    out = tempfile.mkdtemp(prefix="plcr-soak-")
+    proc = start(a.plcr, out, ["--canvas", "640x480"] + (["--no-bvh"] if a.no_bvh else []))
+
+    def writer():
+        for i in range(a.frames):
+            proc.stdin.write(make_line(people, i, 1).encode())
+        proc.stdin.close()
+
+    w = threading.Thread(target=writer)
+    w.start()
+    csv = find_csv(out, proc)
+    t0 = time.monotonic()
+    last_t, last_rows, peak = t0, 0, 0
+    print("elapsed_s  frames_done  frames_per_s(interval)  rss_kb")
+    f = open(csv, "rb")  # read on as it grows (still readable once renamed)
+    rows = -1  # the header
+    while proc.poll() is None:
+        time.sleep(a.interval)
+        now = time.monotonic()
+        rows += f.read().count(b"\n")
+        rss = rss_kb(proc.pid)
+        peak = max(peak, rss)
+        frames = rows // 18
+        print(f"{now - t0:9.1f}  {frames:11d}  {(frames - last_rows) / (now - last_t):22.1f}  {rss:6d}", flush=True)
+        last_t, last_rows = now, frames
+    w.join()
+    proc.wait()
+    final = os.path.join(out, "trajectories.csv")
+    rows = sum(1 for _ in open(final, "rb")) - 1
+    summary = json.load(open(os.path.join(out, "summary.json")))
+    print(f"status {summary['status']}  frames {summary['timing']['frames']}  csv rows {rows} "
+          f"(= {rows / 18:.0f} frames x 18 joints)  every frame: {rows == 18 * a.frames}  "
+          f"wall {time.monotonic() - t0:.1f} s  sampled peak RSS {peak} kB")
+    subprocess.run(["rm", "-rf", out])
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("mode", choices=["latency", "soak"])
+    p.add_argument("plcr")
+    p.add_argument("--people", type=int, default=1)
+    p.add_argument("--frames", type=int, default=300)
+    p.add_argument("--fps", type=float, default=30)
+    p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--interval", type=float, default=10)
+    p.add_argument("--no-bvh", action="store_true")
+    a = p.parse_args()
+    latency(a) if a.mode == "latency" else soak(a)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,17 @@
+#!/bin/sh
+# The soak of a keypoint stream: FRAMES frames (default 100,000, the sample
+# repeated) of OpenPose JSON lines through `plcr video --keypoints - --no-video`
+# as fast as it takes them. Prints, every 10 s, the frames done, the rate over
+# the interval and plcr's RSS (/proc/PID/status VmRSS); then whether every
+# frame is in the CSV and the peak of the sampled RSS. BVH=0 adds --no-bvh
+# (a track's BVH frames are kept to the end: 440 bytes a frame).
+#
+#   bench/stream_soak.sh [FRAMES]
+set -eu
+cd "$(dirname "$0")/.."
+frames=${1:-100000}
+if [ "${BVH:-1}" = 0 ]; then
+  python3 bench/stream_feed.py soak build/plcr --frames "$frames" --no-bvh
+else
+  python3 bench/stream_feed.py soak build/plcr --frames "$frames"
+fi

@@ -1,0 +1,595 @@
+// plcr video on keypoint streams: OpenPose JSON lines on stdin and a folder
+// followed while it is written; the streams read here are written by the
+// test (a thread, or a shell loop slower than the reader). The fixtures: the
+// bundled sample (one person) and two people made from it (crossing, in
+// shuffled people[] order, with a gap), and the real OpenPose clips of
+// ../shared when present.
+#include "io/keypoint_stream.h"
+#include "io/keypoints.h"
+#include "pipeline/tracking.h"
+#include "pipeline/video_pipeline.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "../common/test_util.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+namespace plcr {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+const std::string kSample = std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30";
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The sample's OpenPose files, in frame order.
+std::vector<Json> SampleFrames() {
+  std::map<int, Json> frames;
+  for (const auto& e : fs::directory_iterator(kSample + "/openpose")) {
+    const auto n = OpenPoseFrameNumber(e.path().filename().string());
+    if (n) frames[static_cast<int>(*n)] = Json::parse(ReadText(e.path().string()));
+  }
+  std::vector<Json> out;
+  for (auto& [f, j] : frames) out.push_back(j);
+  return out;
+}
+
+// Two people from the sample: person A = frame i, person B = frame i + 40
+// moved from 200 px right to 200 px left (they cross); people[] order
+// swapped on odd frames; frames 60-64 missing.
+std::vector<Json> TwoPeopleFrames() {
+  const std::vector<Json> one = SampleFrames();
+  std::vector<Json> out;
+  const int n = static_cast<int>(one.size()) - 40;
+  for (int i = 0; i < n; ++i) {
+    if (i >= 60 && i < 65) continue;
+    Json a = one[i]["people"][0], b = one[i + 40]["people"][0];
+    const double dx = 200.0 - 400.0 * i / n;
+    auto& kp = b["pose_keypoints_2d"];
+    for (size_t k = 0; k + 2 < kp.size(); k += 3)
+      if (kp[k + 2].get<double>() > 0) kp[k] = kp[k].get<double>() + dx;
+    Json frame = {{"version", 1.3}, {"people", Json::array()}};
+    frame["people"].push_back(i % 2 ? b : a);
+    frame["people"].push_back(i % 2 ? a : b);
+    frame["frame"] = i;
+    out.push_back(frame);
+  }
+  return out;
+}
+
+// The frames as an OpenPose folder.
+void WriteFolder(const std::vector<Json>& frames, const std::string& dir) {
+  fs::create_directories(dir);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const int frame = frames[i].value("frame", static_cast<int>(i));
+    std::ofstream(fmt::format("{}/clip_{:012d}_keypoints.json", dir, frame)) << frames[i].dump(2);
+  }
+}
+
+// The frames as the lines of a stream.
+std::string Lines(const std::vector<Json>& frames) {
+  std::string s;
+  for (const Json& f : frames) s += f.dump() + "\n";
+  return s;
+}
+
+void WriteAll(int fd, const std::string& text) {
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    ASSERT_GT(n, 0);
+    done += static_cast<size_t>(n);
+  }
+}
+
+// Every frame of a stream.
+std::vector<KeypointFrame> Drain(KeypointStream* stream) {
+  std::vector<KeypointFrame> frames;
+  while (auto f = stream->Next()) frames.push_back(std::move(*f));
+  return frames;
+}
+
+// A stream of the text written to a pipe (by a thread, in pieces of `piece`
+// bytes with `pause` between, or at once), read to its end.
+struct PipeRead {
+  std::vector<KeypointFrame> frames;
+  KeypointStreamStats stats;
+};
+PipeRead ReadThroughPipe(const std::string& text, size_t piece = 0, std::chrono::milliseconds pause = {},
+                         KeypointStreamOptions options = {}, bool close = true) {
+  int fds[2];
+  EXPECT_EQ(::pipe(fds), 0);
+  std::thread writer([&] {
+    if (piece == 0) WriteAll(fds[1], text);
+    for (size_t at = 0; piece > 0 && at < text.size(); at += piece) {
+      WriteAll(fds[1], text.substr(at, piece));
+      std::this_thread::sleep_for(pause);
+    }
+    if (close) ::close(fds[1]);
+  });
+  auto stream = OpenKeypointLineStream(fds[0], "<pipe>", KeypointReadOptions{}, options);
+  PipeRead out;
+  out.frames = Drain(stream.get());
+  out.stats = stream->stats();
+  writer.join();
+  if (!close) ::close(fds[1]);
+  ::close(fds[0]);
+  return out;
+}
+
+// The tracks of the detections, frame by frame.
+std::vector<std::vector<int>> TrackIds(const std::vector<KeypointFrame>& frames) {
+  std::vector<std::vector<int>> ids;
+  for (const KeypointFrame& f : frames) {
+    ids.emplace_back();
+    for (const Detection& d : f.people) ids.back().push_back(d.track);
+  }
+  return ids;
+}
+
+void ExpectSameDetections(const std::vector<KeypointFrame>& a, const std::vector<KeypointFrame>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].frame, b[i].frame);
+    ASSERT_EQ(a[i].people.size(), b[i].people.size()) << "frame " << a[i].frame;
+    for (size_t k = 0; k < a[i].people.size(); ++k) {
+      EXPECT_EQ(a[i].people[k].observation.keypoints_in_image, b[i].people[k].observation.keypoints_in_image);
+      EXPECT_EQ(a[i].people[k].observation.weights, b[i].people[k].observation.weights);
+    }
+  }
+}
+
+// ---- Online tracking equals offline -------------------------------------
+
+// The stream read line by line and tracked online against the folder read
+// whole and tracked by AssignTracks: the same detections, the same ids.
+void ExpectOnlineEqualsOffline(const std::vector<Json>& frames, int min_tracks) {
+  test::TempDir dir;
+  WriteFolder(frames, dir / "openpose");
+  KeypointSequence offline = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  const TrackingSummary offline_summary = AssignTracks(&offline, TrackingOptions{});
+
+  const PipeRead read = ReadThroughPipe(Lines(frames));
+  std::vector<KeypointFrame> online = read.frames;
+  OnlineTracker tracker{TrackingOptions{}};
+  for (KeypointFrame& f : online) tracker.Assign(&f);
+  ExpectSameDetections(online, offline.frames);
+  EXPECT_EQ(TrackIds(online), TrackIds(offline.frames));
+  EXPECT_EQ(tracker.summary().tracks, offline_summary.tracks);
+  EXPECT_EQ(tracker.summary().births, offline_summary.births);
+  EXPECT_EQ(tracker.summary().deaths, offline_summary.deaths);
+  EXPECT_GE(offline_summary.tracks, min_tracks);
+  EXPECT_EQ(read.stats.skipped, 0);
+}
+
+TEST(OnlineTracking, EqualsOfflineOnTheSample) { ExpectOnlineEqualsOffline(SampleFrames(), 1); }
+
+TEST(OnlineTracking, EqualsOfflineOnTwoPeopleCrossingWithAGap) {
+  const std::vector<Json> frames = TwoPeopleFrames();
+  ExpectOnlineEqualsOffline(frames, 2);
+  // And the association is right: each person keeps its id through the
+  // crossing and the shuffled order (A is people[0] on even frames).
+  test::TempDir dir;
+  WriteFolder(frames, dir / "openpose");
+  KeypointSequence s = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  OnlineTracker tracker{TrackingOptions{}};
+  for (KeypointFrame& f : s.frames) {
+    tracker.Assign(&f);
+    const int a = f.frame % 2 ? f.people[1].track : f.people[0].track;
+    const int b = f.frame % 2 ? f.people[0].track : f.people[1].track;
+    EXPECT_EQ(a, 0) << "frame " << f.frame;
+    EXPECT_EQ(b, 1) << "frame " << f.frame;
+  }
+  EXPECT_EQ(tracker.live_tracks(), 2);
+}
+
+TEST(OnlineTracking, EqualsOfflineOnTheRealClips) {
+  const std::string shared = test::SharedDir();
+  int clips = 0;
+  for (const std::string clip : {"dgs-gebaerden", "raga-1person"}) {
+    const std::string dir = shared + "/data/realclips/" + clip + "/output_json";
+    if (shared.empty() || !fs::is_directory(dir)) continue;
+    std::map<int, Json> by_frame;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (auto n = OpenPoseFrameNumber(e.path().filename().string()))
+        by_frame[static_cast<int>(*n)] = Json::parse(ReadText(e.path().string()));
+    std::vector<Json> frames;
+    for (auto& [n, j] : by_frame) {
+      j["frame"] = n;
+      frames.push_back(j);
+    }
+    SCOPED_TRACE(clip);
+    ExpectOnlineEqualsOffline(frames, 1);
+    ++clips;
+  }
+  if (clips == 0) GTEST_SKIP() << "no real clips: " << (shared.empty() ? "../shared" : shared) << "/data/realclips not found";
+}
+
+TEST(OnlineTracking, FramesMustIncrease) {
+  OnlineTracker tracker{TrackingOptions{}};
+  KeypointFrame f;
+  f.frame = 3;
+  tracker.Assign(&f);
+  EXPECT_THROW(tracker.Assign(&f), std::invalid_argument);
+  TrackingOptions bad;
+  bad.max_gap = -1;
+  EXPECT_THROW(OnlineTracker{bad}, OptionError);
+}
+
+// ---- The line stream ----------------------------------------------------
+
+TEST(KeypointLineStream, ASlowWriterInSmallPiecesGivesEveryFrame) {
+  const std::vector<Json> frames = SampleFrames();
+  // 700-byte pieces, 1 ms apart: lines arrive in several reads, the reader waits.
+  const PipeRead read = ReadThroughPipe(Lines(std::vector<Json>(frames.begin(), frames.begin() + 30)), 700,
+                                        std::chrono::milliseconds(1));
+  ASSERT_EQ(read.frames.size(), 30u);
+  for (int i = 0; i < 30; ++i) EXPECT_EQ(read.frames[i].frame, i);  // no "frame" field: 0, 1, 2, ...
+  EXPECT_EQ(read.stats.lines, 30);
+  EXPECT_FALSE(read.stats.ended_mid_line);
+  EXPECT_FALSE(read.stats.idle_timeout);
+}
+
+TEST(KeypointLineStream, BadLinesAreSkippedCountedAndNamed) {
+  const std::vector<Json> frames = SampleFrames();
+  std::string text;
+  text += frames[0].dump() + "\n";                                         // line 1: frame 0
+  text += frames[1].dump().substr(0, 100) + "\n";                          // line 2: truncated JSON
+  text += "\n";                                                            // blank: not counted
+  Json f5 = frames[5];
+  f5["frame"] = 5;
+  text += f5.dump() + "\n";                                                // line 3: frame 5
+  Json back = frames[2];
+  back["frame"] = 4;
+  text += back.dump() + "\n";                                              // line 4: backwards
+  Json bad_field = frames[6];
+  bad_field["people"][0]["pose_keypoints_2d"] = Json::array({1, 2, 3});
+  text += bad_field.dump() + "\n";                                         // line 5: bad field
+  Json bad_frame = frames[6];
+  bad_frame["frame"] = "six";
+  text += bad_frame.dump() + "\n";                                         // line 6: bad frame field
+  text += frames[7].dump() + "\n";                                         // line 7: frame 6
+  text += frames[8].dump().substr(0, 300);                                 // line 8: cut, no newline
+  const PipeRead read = ReadThroughPipe(text);
+  ASSERT_EQ(read.frames.size(), 3u);
+  EXPECT_EQ(read.frames[0].frame, 0);
+  EXPECT_EQ(read.frames[1].frame, 5);
+  EXPECT_EQ(read.frames[2].frame, 6);
+  EXPECT_EQ(read.stats.lines, 8);
+  EXPECT_EQ(read.stats.skipped, 5);
+  EXPECT_EQ(read.stats.frames_backwards, 1);
+  EXPECT_TRUE(read.stats.ended_mid_line);
+  ASSERT_EQ(read.stats.skips.size(), 5u);
+  EXPECT_NE(read.stats.skips[0].find("<pipe>: line 2"), std::string::npos) << read.stats.skips[0];
+  EXPECT_NE(read.stats.skips[0].find("invalid JSON"), std::string::npos) << read.stats.skips[0];
+  EXPECT_NE(read.stats.skips[1].find("line 4: frame 4 is not after the previous frame 5"), std::string::npos)
+      << read.stats.skips[1];
+  EXPECT_NE(read.stats.skips[2].find("line 5"), std::string::npos) << read.stats.skips[2];
+  EXPECT_NE(read.stats.skips[2].find("people[0].pose_keypoints_2d has 3 numbers"), std::string::npos)
+      << read.stats.skips[2];
+  EXPECT_NE(read.stats.skips[3].find("line 6: frame: expected an integer"), std::string::npos) << read.stats.skips[3];
+  EXPECT_NE(read.stats.skips[4].find("line 8"), std::string::npos) << read.stats.skips[4];
+  EXPECT_NE(read.stats.skips[4].find("the stream ended in this line"), std::string::npos) << read.stats.skips[4];
+}
+
+TEST(KeypointLineStream, TheLastLineWithoutANewlineIsRead) {
+  const std::vector<Json> frames = SampleFrames();
+  const PipeRead read = ReadThroughPipe(frames[0].dump() + "\n" + frames[1].dump());
+  ASSERT_EQ(read.frames.size(), 2u);
+  EXPECT_TRUE(read.stats.ended_mid_line);
+  EXPECT_EQ(read.stats.skipped, 0);
+}
+
+TEST(KeypointLineStream, AStalledPipeEndsAfterTheIdleTimeout) {
+  const std::vector<Json> frames = SampleFrames();
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 0.2;
+  // The writer writes three lines and keeps the pipe open (a stalled producer).
+  const PipeRead read = ReadThroughPipe(Lines(std::vector<Json>(frames.begin(), frames.begin() + 3)), 0, {}, options,
+                                        /*close=*/false);
+  EXPECT_EQ(read.frames.size(), 3u);
+  EXPECT_TRUE(read.stats.idle_timeout);
+}
+
+TEST(KeypointLineStream, ACancelEndsAWaitingRead) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 0;  // for ever
+  CancelToken cancel;
+  auto stream = OpenKeypointLineStream(fds[0], "<pipe>", KeypointReadOptions{}, options, cancel);
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    cancel.Cancel();
+  });
+  EXPECT_FALSE(stream->Next().has_value());
+  canceller.join();
+  ::close(fds[0]);
+  ::close(fds[1]);
+}
+
+TEST(KeypointLineStream, ALineLongerThanTheLimitIsSkipped) {
+  const std::vector<Json> frames = SampleFrames();
+  KeypointStreamOptions options;
+  options.max_line_bytes = 4096;
+  const std::string text = frames[0].dump() + "\n" + std::string(10000, ' ') + frames[1].dump() + "\n" +
+                           frames[2].dump() + "\n";
+  const PipeRead read = ReadThroughPipe(text, 1500, std::chrono::milliseconds(0), options);
+  ASSERT_EQ(read.frames.size(), 2u);
+  EXPECT_EQ(read.stats.skipped, 1);
+  ASSERT_FALSE(read.stats.skips.empty());
+  EXPECT_NE(read.stats.skips[0].find("line 2: longer than 4096 bytes"), std::string::npos) << read.stats.skips[0];
+  EXPECT_EQ(read.frames[1].frame, 1);  // the previous frame + 1: the skipped line gave no frame
+}
+
+// ---- A followed folder --------------------------------------------------
+
+TEST(FollowedFolder, FilesWrittenSlowlyAndHalfWrittenAreReadInOrderToTheSentinel) {
+  const std::vector<Json> frames = SampleFrames();
+  test::TempDir dir;
+  fs::create_directories(dir / "op");
+  // Two files there before, then the writer (slower than the reader): each
+  // file written in two halves with a pause, a file out of order (frame 1
+  // after 3: skipped), then END.
+  WriteFolder({frames[0]}, dir / "op");
+  std::atomic<int> last_read{-1};
+  std::thread writer([&] {
+    for (int i = 2; i < 12; ++i) {
+      const std::string path = fmt::format("{}/clip_{:012d}_keypoints.json", dir / "op", i);
+      const std::string text = frames[i].dump(1);
+      {
+        std::ofstream out(path);
+        out << text.substr(0, text.size() / 2) << std::flush;
+        std::this_thread::sleep_for(std::chrono::milliseconds(30));
+        out << text.substr(text.size() / 2);
+      }
+      if (i == 3) {  // once frame 3 is read, frame 1 appears: too late
+        while (last_read.load() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        std::ofstream(fmt::format("{}/clip_{:012d}_keypoints.json", dir / "op", 1)) << frames[1].dump();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::ofstream(dir / "op/END") << "";
+  });
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 0;  // only the sentinel ends it
+  auto stream = FollowOpenPoseFolder(dir / "op", KeypointReadOptions{}, options);
+  std::vector<KeypointFrame> read;
+  while (auto f = stream->Next()) {
+    last_read.store(f->frame);
+    read.push_back(std::move(*f));
+  }
+  writer.join();
+  std::vector<int> numbers;
+  for (const KeypointFrame& f : read) numbers.push_back(f.frame);
+  EXPECT_EQ(numbers, (std::vector<int>{0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}));
+  EXPECT_TRUE(stream->stats().sentinel);
+  EXPECT_EQ(stream->stats().skipped, 1);
+  EXPECT_EQ(stream->stats().frames_backwards, 1);
+  KeypointSequence whole = ReadOpenPoseFolder(dir / "op", KeypointReadOptions{});
+  whole.frames.erase(whole.frames.begin() + 1);  // frame 1, skipped by the stream
+  ExpectSameDetections(read, whole.frames);
+}
+
+TEST(FollowedFolder, EndsAfterTheIdleTimeoutAndSkipsAFileLeftHalfWritten) {
+  const std::vector<Json> frames = SampleFrames();
+  test::TempDir dir;
+  WriteFolder({frames[0], frames[1]}, dir / "op");
+  std::ofstream(dir / "op/clip_000000000002_keypoints.json") << frames[2].dump().substr(0, 50);
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 0.2;
+  auto stream = FollowOpenPoseFolder(dir / "op", KeypointReadOptions{}, options);
+  EXPECT_EQ(Drain(stream.get()).size(), 2u);
+  EXPECT_TRUE(stream->stats().idle_timeout);
+  EXPECT_EQ(stream->stats().skipped, 1);
+  ASSERT_FALSE(stream->stats().skips.empty());
+  EXPECT_NE(stream->stats().skips[0].find("clip_000000000002_keypoints.json"), std::string::npos);
+  EXPECT_NE(stream->stats().skips[0].find("cut short"), std::string::npos);
+  EXPECT_THROW(FollowOpenPoseFolder(dir / "none", KeypointReadOptions{}, options), InputError);
+}
+
+// ---- plcr video on a stream ---------------------------------------------
+
+// Runs a shell command (stdout and stderr together).
+test::CommandResult RunShell(const std::string& command) {
+  test::CommandResult result;
+  FILE* pipe = ::popen(("( " + command + " ) 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  char buffer[4096];
+  size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+Json ReadJson(const std::string& path) { return Json::parse(ReadText(path)); }
+
+// The CSV of the stream (written by a shell loop slower than plcr, a line
+// every 5 ms) equals the CSV of the same frames as a folder, with the
+// offline track cleaning off (the stream has none).
+TEST(VideoStream, StdinFromASlowWriterGivesTheFolderCsv) {
+  test::TempDir dir;
+  const std::vector<Json> frames = TwoPeopleFrames();
+  WriteFolder(frames, dir / "op");
+  std::ofstream(dir / "lines.jsonl") << Lines(frames);
+  const std::string common = " --canvas 640x480 --no-video --track-stitch-gap 0 --min-track-frames 1 --quiet";
+  const auto file = test::RunPlcr("video --keypoints " + (dir / "op") + " --out " + (dir / "file") + common);
+  ASSERT_EQ(file.exit_code, 0) << file.output;
+  const auto stream = RunShell("while IFS= read -r line; do printf '%s\\n' \"$line\"; sleep 0.005; done < " +
+                               (dir / "lines.jsonl") + " | " + PLCR_BINARY + " video --keypoints - --out " +
+                               (dir / "stream") + common);
+  ASSERT_EQ(stream.exit_code, 0) << stream.output;
+  const std::string csv = ReadText(dir / "stream/trajectories.csv");
+  EXPECT_EQ(csv, ReadText(dir / "file/trajectories.csv"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 2 * static_cast<long>(frames.size()) * kNumJoints);
+  const Json summary = ReadJson(dir / "stream/summary.json");
+  EXPECT_EQ(summary["status"], "complete");
+  EXPECT_EQ(summary["tracking"]["mode"], "online");
+  EXPECT_EQ(summary["tracking"]["tracks"], 2);
+  EXPECT_EQ(summary["input"]["stream"]["lines"], static_cast<int>(frames.size()));
+  EXPECT_EQ(summary["input"]["stream"]["ended_by"], "end_of_input");
+  EXPECT_EQ(summary["input"]["keypoint_frames"], static_cast<int>(frames.size()));
+  EXPECT_TRUE(fs::exists(dir / "stream/track_0.bvh"));
+  EXPECT_TRUE(fs::exists(dir / "stream/track_1.bvh"));
+}
+
+// Bad lines in the stream: skipped, counted and named in summary.json and
+// on stderr; every good frame's rows are in the CSV.
+TEST(VideoStream, BadLinesAreCountedInTheSummaryAndNoRowIsLost) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  std::string text;
+  for (int i = 0; i < 20; ++i) {
+    Json f = frames[i];
+    f["frame"] = i;
+    std::string line = f.dump();
+    if (i == 7) line = line.substr(0, line.size() / 2);  // truncated
+    text += line + "\n";
+    if (i == 12) {  // a frame number going backwards
+      f["frame"] = 3;
+      text += f.dump() + "\n";
+    }
+  }
+  text += frames[20].dump().substr(0, 200);  // ends mid-frame
+  std::ofstream(dir / "lines.jsonl") << text;
+  const auto run = test::RunPlcr("video --keypoints - --canvas 640x480 --no-video --out " + (dir / "out") + " < " +
+                                 (dir / "lines.jsonl"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("<stdin>: 3 of 22 lines skipped (first: <stdin>: line 8: byte"), std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("invalid JSON"), std::string::npos) << run.output;
+  const Json s = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(s["input"]["stream"]["skipped"], 3);
+  EXPECT_EQ(s["input"]["stream"]["frames_backwards"], 1);
+  EXPECT_EQ(s["input"]["stream"]["ended_mid_line"], true);
+  EXPECT_EQ(s["input"]["keypoint_frames"], 19);
+  const std::string csv = ReadText(dir / "out/trajectories.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 19 * kNumJoints);
+  EXPECT_EQ(csv.find("\n7,"), std::string::npos);  // the truncated frame has no rows
+}
+
+TEST(VideoStream, AStalledPipeEndsAtTheIdleTimeoutWithCompleteOutputs) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  std::ofstream(dir / "lines.jsonl") << Lines(std::vector<Json>(frames.begin(), frames.begin() + 5));
+  // The writer sends five lines and then holds the pipe open (sleep in the
+  // background, so the shell does not wait for it; killed at the end).
+  const auto run = RunShell("{ cat " + (dir / "lines.jsonl") + "; sleep 20 & echo $! > " + (dir / "sleep.pid") +
+                            "; } | " + PLCR_BINARY + " video --keypoints - --canvas 640x480 --no-video " +
+                            "--idle-timeout 0.5 --out " + (dir / "out") + " --quiet; status=$?; kill $(cat " +
+                            (dir / "sleep.pid") + ") 2>/dev/null; exit $status");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("no new keypoints for 0.5 s (--idle-timeout)"), std::string::npos) << run.output;
+  const Json s = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(s["status"], "complete");
+  EXPECT_EQ(s["input"]["stream"]["ended_by"], "idle_timeout");
+  const std::string csv = ReadText(dir / "out/trajectories.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5 * kNumJoints);
+}
+
+TEST(VideoStream, RunVideoPipelineFollowsAFolderWrittenByAThread) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  fs::create_directories(dir / "op");
+  std::thread writer([&] {
+    for (int i = 0; i < 25; ++i) {
+      WriteFolder({[&] {
+                    Json f = frames[i];
+                    f["frame"] = i;
+                    return f;
+                  }()},
+                  dir / "op");
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    std::ofstream(dir / "op/END") << "";
+  });
+  VideoOptions o;
+  o.keypoints = dir / "op";
+  o.follow = true;
+  o.stream.idle_timeout_seconds = 0;
+  o.out_dir = dir / "out";
+  o.write_video = false;
+  o.canvas_width = 640;
+  o.canvas_height = 480;
+  o.cancel = CancelToken();
+  const VideoSummary s = RunVideoPipeline(o);
+  writer.join();
+  EXPECT_EQ(s.frames, 25);
+  EXPECT_EQ(s.keypoint_frames, 25);
+  EXPECT_FALSE(s.interrupted);
+  const Json j = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(j["input"]["stream"]["ended_by"], "sentinel");
+  const std::string csv = ReadText(dir / "out/trajectories.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 25 * kNumJoints);
+}
+
+TEST(VideoStream, ACancelTokenStopsOneRunWaitingOnAFolder) {
+  test::TempDir dir;
+  WriteFolder({SampleFrames()[0]}, dir / "op");
+  VideoOptions o;
+  o.keypoints = dir / "op";
+  o.follow = true;
+  o.stream.idle_timeout_seconds = 0;  // would wait for ever
+  o.out_dir = dir / "out";
+  o.write_video = false;
+  o.canvas_width = 640;
+  o.canvas_height = 480;
+  o.cancel = CancelToken();
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    o.cancel.Cancel();
+  });
+  const VideoSummary s = RunVideoPipeline(o);
+  canceller.join();
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_FALSE(VideoStopRequested());  // the process-wide token is untouched
+  EXPECT_EQ(ReadJson(dir / "out/summary.json")["status"], "interrupted");
+  EXPECT_TRUE(fs::exists(dir / "out/trajectories.csv"));
+}
+
+TEST(VideoStream, OptionsAreChecked) {
+  VideoOptions o;
+  o.keypoints = "-";
+  o.out_dir = "/tmp/x";
+  std::string why;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--canvas"), std::string::npos) << why;
+  o.canvas_width = 640;
+  EXPECT_FALSE(o.Check(&why));
+  o.canvas_height = 480;
+  EXPECT_TRUE(o.Check(&why)) << why;
+  o.follow = true;
+  EXPECT_FALSE(o.Check(&why));
+  o.follow = false;
+  o.format = KeypointFormat::kCoco;
+  EXPECT_FALSE(o.Check(&why));
+  o.format = KeypointFormat::kAuto;
+  o.stream.idle_timeout_seconds = -1;
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("--idle-timeout"), std::string::npos) << why;
+  const auto cli = test::RunPlcr("video --keypoints - --canvas 640by480 --out /tmp/plcr-none");
+  EXPECT_NE(cli.exit_code, 0);
+  EXPECT_NE(cli.output.find("--canvas"), std::string::npos) << cli.output;
+}
+
+}  // namespace
+}  // namespace plcr
