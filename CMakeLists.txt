@@ -22,7 +22,8 @@ if(PLCR_TSAN)
   if(PLCR_SANITIZE)
     message(FATAL_ERROR "PLCR_TSAN and PLCR_SANITIZE cannot be combined")
   endif()
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  # -O1 -g1: a quicker build of readable reports (only the pipeline tests run under it).
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1 -g1)
   add_link_options(-fsanitize=thread)
 endif()
 

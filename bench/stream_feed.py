@@ -6,7 +6,7 @@ temporary trajectories.csv (flushed per frame); or, for the soak, peak RSS
 and frames per second over the run.
 
   stream_feed.py latency PLCR --people N --frames F --fps R [--threads T]
-  stream_feed.py soak PLCR --frames F [--interval S]
+  stream_feed.py soak PLCR --frames F [--interval S] [--method M] [--no-bvh]
 
 People beyond the first are the sample's person at other frames, moved
 sideways (they do not overlap). Frame i of the stream is sample frame
@@ -130,10 +130,20 @@ def rss_kb(pid):
     return 0
 
 
+def cpu_seconds(pid):
+    """user + system CPU time of the process so far (/proc/PID/stat)."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError):
+        return None
+
+
 def soak(a):
     people = sample_people()
     out = tempfile.mkdtemp(prefix="plcr-soak-")
-    proc = start(a.plcr, out, ["--canvas", "640x480"] + (["--no-bvh"] if a.no_bvh else []))
+    extra = ["--canvas", "640x480", "--method", a.method] + (["--no-bvh"] if a.no_bvh else [])
+    proc = start(a.plcr, out, extra)
 
     def writer():
         for i in range(a.frames):
@@ -145,7 +155,8 @@ def soak(a):
     csv = find_csv(out, proc)
     t0 = time.monotonic()
     last_t, last_rows, peak = t0, 0, 0
-    print("elapsed_s  frames_done  frames_per_s(interval)  rss_kb")
+    print("elapsed_s  frames_done  frames_per_s  cpu_ms_per_frame  rss_kb   (the last two over the interval)")
+    last_cpu = 0.0
     f = open(csv, "rb")  # read on as it grows (still readable once renamed)
     rows = -1  # the header
     while proc.poll() is None:
@@ -153,10 +164,14 @@ def soak(a):
         now = time.monotonic()
         rows += f.read().count(b"\n")
         rss = rss_kb(proc.pid)
+        cpu = cpu_seconds(proc.pid)
         peak = max(peak, rss)
         frames = rows // 18
-        print(f"{now - t0:9.1f}  {frames:11d}  {(frames - last_rows) / (now - last_t):22.1f}  {rss:6d}", flush=True)
-        last_t, last_rows = now, frames
+        if cpu is None or frames == last_rows:
+            break  # ended
+        print(f"{now - t0:9.1f}  {frames:11d}  {(frames - last_rows) / (now - last_t):12.1f}  "
+              f"{1000 * (cpu - last_cpu) / (frames - last_rows):16.3f}  {rss:6d}", flush=True)
+        last_t, last_rows, last_cpu = now, frames, cpu
     w.join()
     proc.wait()
     final = os.path.join(out, "trajectories.csv")
@@ -178,6 +193,7 @@ def main():
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--interval", type=float, default=10)
     p.add_argument("--no-bvh", action="store_true")
+    p.add_argument("--method", default="default")
     a = p.parse_args()
     latency(a) if a.mode == "latency" else soak(a)
 

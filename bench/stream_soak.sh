@@ -4,14 +4,15 @@
 # as fast as it takes them. Prints, every 10 s, the frames done, the rate over
 # the interval and plcr's RSS (/proc/PID/status VmRSS); then whether every
 # frame is in the CSV and the peak of the sampled RSS. BVH=0 adds --no-bvh
-# (a track's BVH frames are kept to the end: 440 bytes a frame).
+# (a track's BVH frames are kept to the end: 440 bytes a frame). METHOD sets
+# --method (default: default, about 80 frames/s on 2 busy cores; METHOD=plcr
+# runs 100,000 frames in a few minutes: the stream, tracking, smoothing and
+# writers are the same, only the per-pose solve is cheaper).
 #
-#   bench/stream_soak.sh [FRAMES]
+#   [BVH=0] [METHOD=plcr] [INTERVAL=10] bench/stream_soak.sh [FRAMES]
 set -eu
 cd "$(dirname "$0")/.."
 frames=${1:-100000}
-if [ "${BVH:-1}" = 0 ]; then
-  python3 bench/stream_feed.py soak build/plcr --frames "$frames" --no-bvh
-else
-  python3 bench/stream_feed.py soak build/plcr --frames "$frames"
-fi
+bvh=""
+[ "${BVH:-1}" = 0 ] && bvh=--no-bvh
+python3 bench/stream_feed.py soak build/plcr --frames "$frames" --method "${METHOD:-default}" --interval "${INTERVAL:-10}" $bvh

@@ -555,7 +555,8 @@ class VideoRun {
     if (reader_) {
       width_ = reader_->info().width;
       height_ = reader_->info().height;
-      if (options_.fps <= 0 && reader_->info().fps > 0) fps_ = reader_->info().fps;
+      video_has_rate_ = reader_->info().fps > 0;
+      if (options_.fps <= 0 && video_has_rate_) fps_ = reader_->info().fps;
     } else if (options_.canvas_width > 0) {
       width_ = options_.canvas_width;
       height_ = options_.canvas_height;
@@ -670,7 +671,9 @@ class VideoRun {
         return {};
       }
       job->frame = static_cast<int>(reader_->frames_read()) - 1;
-      job->time_s = reader_->frame_time_seconds();
+      // A stream without a frame rate (a raw H.264 pipe) has no timestamps
+      // worth keeping either: its frames are frame / fps (--fps, else 25) apart.
+      job->time_s = video_has_rate_ ? reader_->frame_time_seconds() : job->frame / fps_;
       AttachPeople(job->frame, job.get());
     } else {
       const KeypointFrame* next = feed_->Peek();
@@ -791,7 +794,7 @@ class VideoRun {
   // Write (serial, in frame order): video frame, CSV rows, BVH frames, the
   // counts; the frame's buffers back to the pool.
   tbb::flow::continue_msg WriteFrame(JobPtr job) {
-    if (outputs_->has_video()) outputs_->WriteVideoFrame(job->rendered, reader_ ? &job->time_s : nullptr);
+    if (outputs_->has_video()) outputs_->WriteVideoFrame(job->rendered, video_has_rate_ ? &job->time_s : nullptr);
     if (!reader_) {  // the frames without keypoints the source skipped
       if (summary_.frames == 0) last_written_frame_ = first_frame_ - 1;
       summary_.frames += job->frame - last_written_frame_ - 1;
@@ -1038,6 +1041,7 @@ class VideoRun {
   TrackingSummary offline_tracking_;
   bool mapping_resolved_ = false;
   std::unique_ptr<VideoReader> reader_;
+  bool video_has_rate_ = false;  // the video says its frame rate: its frames' own timestamps are used
   int width_ = 0, height_ = 0;
   double fps_ = 25;
   Eigen::Vector2d centre_ = Eigen::Vector2d::Zero();

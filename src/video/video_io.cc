@@ -422,6 +422,9 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   AVRational rate = stream->avg_frame_rate;
   if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
   info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
+  // Above 1000 fps it is a time base, not a rate (a raw H.264 pipe's r_frame_rate is
+  // its VUI tick rate, 30000 for x264's 30 fps): unknown.
+  if (info.fps > 1000) info.fps = 0;
   info.frame_count = stream->nb_frames > 0 ? stream->nb_frames : -1;
   if (stream->duration != AV_NOPTS_VALUE && stream->duration > 0) {
     info.duration_seconds = static_cast<double>(stream->duration) * av_q2d(stream->time_base);

@@ -34,7 +34,7 @@ struct VideoInfo {
   // Clockwise turn of every decoded frame, from the stream's display matrix
   // (a phone's "rotate" tag): 0, 90, 180 or 270; as ffmpeg and OpenCV show it.
   int rotation_degrees = 0;
-  double fps = 0;                 // average frame rate (0 when the container does not say)
+  double fps = 0;                 // average frame rate (0 when the container does not say, or says above 1000)
   int64_t frame_count = -1;       // from the container, -1 unknown
   double duration_seconds = 0;    // from the container, 0 unknown
   std::string codec;              // FFmpeg's codec name ("h264", "mpeg4", ...)

@@ -10,6 +10,7 @@
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "video/video_io.h"
 #include "../common/test_util.h"
 
 #include <fmt/format.h>
@@ -564,6 +565,32 @@ TEST(VideoStream, ACancelTokenStopsOneRunWaitingOnAFolder) {
   EXPECT_FALSE(VideoStopRequested());  // the process-wide token is untouched
   EXPECT_EQ(ReadJson(dir / "out/summary.json")["status"], "interrupted");
   EXPECT_TRUE(fs::exists(dir / "out/trajectories.csv"));
+}
+
+// --video -: the sample's MP4 through a pipe (read forward only) gives the
+// CSV of the file; --fragmented-mp4 plays (decodes) with every frame.
+TEST(VideoStream, VideoFromAPipeAndAFragmentedOverlay) {
+  test::TempDir dir;
+  const auto file = test::RunPlcr("video --keypoints " + kSample + "/openpose --video " + kSample +
+                                  "/video.mp4 --no-video --out " + (dir / "file") + " --quiet");
+  ASSERT_EQ(file.exit_code, 0) << file.output;
+  const auto pipe = RunShell("cat " + kSample + "/video.mp4 | " + PLCR_BINARY + " video --keypoints " + kSample +
+                             "/openpose --video - --fragmented-mp4 --out " + (dir / "pipe") + " --quiet");
+  ASSERT_EQ(pipe.exit_code, 0) << pipe.output;
+  EXPECT_EQ(ReadText(dir / "pipe/trajectories.csv"), ReadText(dir / "file/trajectories.csv"));
+  const std::string mp4 = ReadText(dir / "pipe/overlay.mp4");
+  EXPECT_NE(mp4.find("moof"), std::string::npos);  // fragments
+  EXPECT_NE(mp4.find("mvex"), std::string::npos);  // the empty moov announces them
+  auto reader = VideoReader::Open(dir / "pipe/overlay.mp4");
+  Image frame;
+  int frames = 0;
+  while (reader->Read(&frame)) ++frames;
+  EXPECT_EQ(frames, 150);
+  EXPECT_EQ(ReadJson(dir / "pipe/summary.json")["options"]["fragmented_mp4"], true);
+  const auto missing = test::RunPlcr("video --keypoints " + kSample + "/openpose --video - --out " + (dir / "none") +
+                                     " --quiet < /dev/null");
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
+  EXPECT_NE(missing.output.find("-: "), std::string::npos) << missing.output;
 }
 
 TEST(VideoStream, OptionsAreChecked) {
