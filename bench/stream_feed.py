@@ -96,7 +96,6 @@ def latency(a):
     counts = {}
     buf = b""
     with open(csv, "rb") as f:
-        f.readline()  # header
         while len(arrived) < a.frames:
             chunk = f.read()
             if not chunk:
@@ -108,15 +107,19 @@ def latency(a):
             buf += chunk
             *lines, buf = buf.split(b"\n")
             for line in lines:
+                if line.startswith(b"frame"):
+                    continue  # the header
                 frame = int(line.split(b",", 1)[0])
                 counts[frame] = counts.get(frame, 0) + 1
                 if counts[frame] == rows_per_frame:
                     arrived[frame] = now
     w.join()
-    proc.wait()
+    _, _, usage = os.wait4(proc.pid, 0)
+    cpu_ms = 1000 * (usage.ru_utime + usage.ru_stime) / a.frames
     lat = [1000 * (arrived[i] - sent[i]) for i in arrived]
     print(f"people {a.people}  frames {a.frames}  fps {a.fps:g}  frames with all rows {len(arrived)}  "
-          f"latency ms: median {quantile(lat, 0.5):.1f}  p95 {quantile(lat, 0.95):.1f}  max {max(lat):.1f}")
+          f"latency ms: median {quantile(lat, 0.5):.1f}  p95 {quantile(lat, 0.95):.1f}  max {max(lat):.1f}  "
+          f"plcr CPU {cpu_ms:.1f} ms/frame  load average {os.getloadavg()[0]:.1f}")
     subprocess.run(["rm", "-rf", out])
 
 

@@ -49,9 +49,9 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs the plcr executable with arguments (a shell string).
-inline CommandResult RunPlcr(const std::string& args) {
-  const std::string command = std::string(PLCR_BINARY) + " " + args + " 2>&1";
+// Runs a shell command; its stdout and stderr (of every part of it) together.
+inline CommandResult RunShell(const std::string& shell_command) {
+  const std::string command = "( " + shell_command + " ) 2>&1";
   CommandResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return result;
@@ -62,5 +62,8 @@ inline CommandResult RunPlcr(const std::string& args) {
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
 }
+
+// Runs the plcr executable with arguments (a shell string).
+inline CommandResult RunPlcr(const std::string& args) { return RunShell(std::string(PLCR_BINARY) + " " + args); }
 
 }  // namespace plcr::test

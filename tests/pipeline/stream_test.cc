@@ -409,18 +409,7 @@ TEST(FollowedFolder, EndsAfterTheIdleTimeoutAndSkipsAFileLeftHalfWritten) {
 
 // ---- plcr video on a stream ---------------------------------------------
 
-// Runs a shell command (stdout and stderr together).
-test::CommandResult RunShell(const std::string& command) {
-  test::CommandResult result;
-  FILE* pipe = ::popen(("( " + command + " ) 2>&1").c_str(), "r");
-  if (!pipe) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using test::RunShell;
 
 Json ReadJson(const std::string& path) { return Json::parse(ReadText(path)); }
 
