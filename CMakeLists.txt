@@ -65,6 +65,9 @@ if(PLCR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*_test.cc)
+  if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests
+    file(GLOB PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/pipeline/*_test.cc)
+  endif()
   add_executable(plcr_tests ${PLCR_TEST_SOURCES})
   target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
   target_compile_definitions(plcr_tests PRIVATE

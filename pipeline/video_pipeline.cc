@@ -275,6 +275,7 @@ bool VideoOptions::Check(std::string* error) const {
     return fail(fmt::format("--fps must be 0 (the video's rate, or 25) or in [1/3600, 1000], got {}", fps));
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
   if (follow && keypoints == "-") return fail("--follow reads a folder as it is written, not stdin (--keypoints -)");
+  if (keypoints == "-" && video == "-") return fail("--keypoints - and --video - cannot both read stdin");
   const bool stream_input = follow || keypoints == "-";
   if (stream_input && format != KeypointFormat::kAuto && format != KeypointFormat::kOpenPose)
     return fail(fmt::format("--format {}: a keypoint stream (--keypoints - or --follow) is OpenPose JSON",

@@ -596,6 +596,10 @@ TEST(VideoStream, OptionsAreChecked) {
   o.follow = true;
   EXPECT_FALSE(o.Check(&why));
   o.follow = false;
+  o.video = "-";
+  EXPECT_FALSE(o.Check(&why));
+  EXPECT_NE(why.find("cannot both read stdin"), std::string::npos) << why;
+  o.video.clear();
   o.format = KeypointFormat::kCoco;
   EXPECT_FALSE(o.Check(&why));
   o.format = KeypointFormat::kAuto;
