@@ -24,6 +24,8 @@
 #include <map>
 #include <sstream>
 #include <thread>
+#include <csignal>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace plcr {
@@ -580,6 +582,51 @@ TEST(VideoStream, VideoFromAPipeAndAFragmentedOverlay) {
                                      " --quiet < /dev/null");
   EXPECT_EQ(missing.exit_code, 2) << missing.output;
   EXPECT_NE(missing.output.find("-: "), std::string::npos) << missing.output;
+}
+
+// SIGINT while plcr waits on stdin for the next line (the pipe still open,
+// no idle timeout): the signal handler's RequestVideoStop reaches the waiting
+// reader through the cancel token; exit 5 with the frames so far complete.
+TEST(VideoStream, SigintWhileWaitingOnStdinEndsTheRun) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string out = dir / "out", log_path = dir / "log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(fds[0], 0);
+    ::close(fds[1]);
+    FILE* log = std::fopen(log_path.c_str(), "w");
+    ::dup2(fileno(log), 1);
+    ::dup2(fileno(log), 2);
+    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", "-", "--canvas", "640x480", "--no-video",
+            "--idle-timeout", "0", "--out", out.c_str(), static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(fds[0]);
+  WriteAll(fds[1], Lines(std::vector<Json>(frames.begin(), frames.begin() + 10)));
+  // Wait (bounded) until the ten frames' rows are in the CSV's temporary file: plcr then waits for line 11.
+  const std::string csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);
+  auto rows = [&] {
+    const std::string text = ReadText(csv_temporary);
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  for (int i = 0; i < 3000 && rows() < 1 + 10 * kNumJoints; ++i) ::usleep(10000);
+  ASSERT_EQ(rows(), 1 + 10 * kNumJoints);
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ::close(fds[1]);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 5) << ReadText(log_path);
+  const Json s = ReadJson(out + "/summary.json");
+  EXPECT_EQ(s["status"], "interrupted");
+  EXPECT_EQ(s["input"]["stream"]["ended_by"], "interrupted");
+  EXPECT_EQ(s["timing"]["frames"], 10);
+  const std::string csv = ReadText(out + "/trajectories.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 10 * kNumJoints);
 }
 
 TEST(VideoStream, OptionsAreChecked) {
