@@ -340,7 +340,8 @@ class KeypointFeed {
     else peeked_.reset();
   }
   // Keypoint frames at or after first: on a file, all of them (also those
-  // already visited); on a stream, the rest of it (read to its end).
+  // already visited); on a stream, only the one read ahead, if any (reading
+  // on would wait for a producer that may never stop).
   int CountFramesFrom(int first, int* first_beyond) {
     int n = 0;
     *first_beyond = -1;
@@ -353,7 +354,7 @@ class KeypointFeed {
       for (const KeypointFrame& f : sequence_.frames) count(f);
       return n;
     }
-    for (KeypointFrame* f = Peek(); f; Pop(), f = Peek()) count(*f);
+    if (peeked_) count(*peeked_);
     return n;
   }
   KeypointLayout layout() const {
