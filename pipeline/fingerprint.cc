@@ -79,6 +79,7 @@ std::string VideoOptionsText(const VideoOptions& o) {
   // fingerprints of earlier runs still match.
   if (o.canvas_width > 0) add("canvas", fmt::format("{}x{}", o.canvas_width, o.canvas_height));
   if (!o.write_bvh) add("bvh", "false");
+  if (o.stream_track_delay > 0) add("stream_track_delay", std::to_string(o.stream_track_delay));
   if (o.encoder.fragmented) add("fragmented_mp4", "true");
   return s;
 }

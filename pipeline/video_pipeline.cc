@@ -23,10 +23,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <optional>
 #include <thread>
 #include <tuple>
@@ -276,6 +278,8 @@ bool VideoOptions::Check(std::string* error) const {
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
   if (follow && keypoints == "-") return fail("--follow reads a folder as it is written, not stdin (--keypoints -)");
   if (keypoints == "-" && video == "-") return fail("--keypoints - and --video - cannot both read stdin");
+  if (stream_track_delay < 0 || stream_track_delay > 1000)
+    return fail(fmt::format("--stream-track-delay must be in [0, 1000] frames, got {}", stream_track_delay));
   const bool stream_input = follow || keypoints == "-";
   if (stream_input && format != KeypointFormat::kAuto && format != KeypointFormat::kOpenPose)
     return fail(fmt::format("--format {}: a keypoint stream (--keypoints - or --follow) is OpenPose JSON",
@@ -310,8 +314,13 @@ class KeypointFeed {
     detections_ = sequence_.NumDetections();
     extent_ = sequence_.extent;
   }
-  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking)
-      : stream_(std::move(stream)), tracker_(std::in_place, tracking) {
+  // A stream; with track_delay > 0 every frame waits until track_delay later
+  // frames have come, and a detection whose track has fewer than
+  // tracking.min_track_frames detections by then is dropped (the online
+  // --min-track-frames), the kept tracks renumbered 0, 1, ... in order.
+  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay)
+      : stream_(std::move(stream)), tracker_(std::in_place, tracking), track_delay_(track_delay),
+        min_track_frames_(tracking.min_track_frames) {
     extent_.setEmpty();
   }
   bool streaming() const { return stream_ != nullptr; }
@@ -321,27 +330,37 @@ class KeypointFeed {
   // The next frame (nullptr at the end); on a stream, waits for it.
   KeypointFrame* Peek() {
     if (!stream_) return next_ < sequence_.frames.size() ? &sequence_.frames[next_] : nullptr;
-    if (!peeked_ && !ended_) {
-      peeked_ = stream_->Next();
-      if (!peeked_) {
+    while (!ended_ && (window_.empty() || window_.back().frame - window_.front().frame < track_delay_)) {
+      std::optional<KeypointFrame> f = stream_->Next();
+      if (!f) {
         ended_ = true;
-        return nullptr;
+        break;
       }
-      tracker_->Assign(&*peeked_);
+      tracker_->Assign(&*f);
       ++frames_read_;
-      detections_ += static_cast<int>(peeked_->people.size());
-      for (const Detection& d : peeked_->people)
+      detections_ += static_cast<int>(f->people.size());
+      for (const Detection& d : f->people) {
         if (!d.box.isEmpty()) extent_.extend(d.box);
+        if (track_delay_ > 0) ++seen_[d.track];
+      }
+      window_.push_back(std::move(*f));
     }
-    return peeked_ ? &*peeked_ : nullptr;
+    if (window_.empty()) return nullptr;
+    if (!front_filtered_) DropShortTracks(&window_.front());
+    front_filtered_ = true;
+    return &window_.front();
   }
   void Pop() {
-    if (!stream_) ++next_;
-    else peeked_.reset();
+    if (!stream_) {
+      ++next_;
+    } else if (!window_.empty()) {
+      window_.pop_front();
+      front_filtered_ = false;
+    }
   }
   // Keypoint frames at or after first: on a file, all of them (also those
-  // already visited); on a stream, only the one read ahead, if any (reading
-  // on would wait for a producer that may never stop).
+  // already visited); on a stream, only those read ahead (reading on would
+  // wait for a producer that may never stop).
   int CountFramesFrom(int first, int* first_beyond) {
     int n = 0;
     *first_beyond = -1;
@@ -350,11 +369,11 @@ class KeypointFeed {
       if (*first_beyond < 0) *first_beyond = f.frame;
       ++n;
     };
-    if (!stream_) {
+    if (stream_) {
+      for (const KeypointFrame& f : window_) count(f);
+    } else {
       for (const KeypointFrame& f : sequence_.frames) count(f);
-      return n;
     }
-    if (peeked_) count(*peeked_);
     return n;
   }
   KeypointLayout layout() const {
@@ -364,15 +383,47 @@ class KeypointFeed {
   int detections() const { return detections_; }
   const Eigen::AlignedBox2d& extent() const { return extent_; }
   // The online tracker's counts (a stream), else those of AssignTracks + CleanTracks.
-  TrackingSummary tracking(const TrackingSummary& offline) const { return tracker_ ? tracker_->summary() : offline; }
+  TrackingSummary tracking(const TrackingSummary& offline) const {
+    if (!tracker_) return offline;
+    TrackingSummary s = tracker_->summary();
+    if (track_delay_ > 0) {
+      s.tracks = static_cast<int>(new_id_.size());
+      s.dropped_tracks = static_cast<int>(dropped_tracks_.size());
+      s.dropped_detections = dropped_detections_;
+    }
+    return s;
+  }
 
  private:
   KeypointSequence sequence_;
   size_t next_ = 0;
+  // The frame's detections of tracks still short (fewer than
+  // min_track_frames_ detections seen) dropped; the others renumbered.
+  void DropShortTracks(KeypointFrame* frame) {
+    if (track_delay_ == 0) return;
+    std::vector<Detection> kept;
+    for (Detection& d : frame->people) {
+      if (seen_[d.track] < min_track_frames_) {
+        dropped_tracks_.insert(d.track);
+        ++dropped_detections_;
+        continue;
+      }
+      d.track = new_id_.try_emplace(d.track, static_cast<int>(new_id_.size())).first->second;
+      kept.push_back(std::move(d));
+    }
+    frame->people = std::move(kept);
+  }
+
   std::unique_ptr<KeypointStream> stream_;
   std::optional<OnlineTracker> tracker_;
-  std::optional<KeypointFrame> peeked_;
+  std::deque<KeypointFrame> window_;  // read, tracked, not yet taken
+  bool front_filtered_ = false;
   bool ended_ = false;
+  int track_delay_ = 0, min_track_frames_ = 1;
+  std::map<int, int> seen_;    // online --min-track-frames: detections per tracker id so far
+  std::map<int, int> new_id_;  // tracker id -> output id, in order of the first detection kept
+  std::set<int> dropped_tracks_;
+  int dropped_detections_ = 0;
   int frames_read_ = 0, detections_ = 0;
   Eigen::AlignedBox2d extent_;
 };
@@ -541,7 +592,7 @@ class VideoRun {
           options_.follow ? FollowOpenPoseFolder(options_.keypoints, options_.read, options_.stream, options_.cancel)
                           : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, options_.stream,
                                                    options_.cancel);
-      feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking);
+      feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay);
     } else {
       KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
       reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
@@ -930,7 +981,11 @@ class VideoRun {
         summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s (--idle-timeout): the stream was ended "
                                                 "there",
                                                 stream->source(), options_.stream.idle_timeout_seconds));
-      summary_.notes.push_back("tracking online (a stream): no stitching and no --min-track-frames");
+      summary_.notes.push_back(options_.stream_track_delay > 0
+                                   ? fmt::format("tracking online (a stream): no stitching; --min-track-frames within "
+                                                 "--stream-track-delay {} frames",
+                                                 options_.stream_track_delay)
+                                   : std::string("tracking online (a stream): no stitching and no --min-track-frames"));
     }
     summary_.keypoint_frames = feed_->frames_read();
     summary_.detections = feed_->detections();
@@ -1007,7 +1062,10 @@ class VideoRun {
                      {"deaths", summary_.tracking.deaths},           {"stitched", summary_.tracking.stitched},
                      {"dropped_tracks", summary_.tracking.dropped_tracks},
                      {"dropped_detections", summary_.tracking.dropped_detections}};
-    if (feed_->streaming()) j["tracking"]["mode"] = "online";
+    if (feed_->streaming()) {
+      j["tracking"]["mode"] = "online";
+      j["tracking"]["stream_track_delay"] = options_.stream_track_delay;
+    }
     nlohmann::json tracks = nlohmann::json::object();
     for (const auto& [track, ts] : summary_.tracks)
       tracks[std::to_string(track)] = {{"frames", ts.frames}, {"failed_frames", ts.failed_frames},

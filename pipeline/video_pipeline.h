@@ -37,6 +37,11 @@ struct VideoOptions {
   bool follow = false;
   // A stream (stdin or --follow): the idle timeout, the longest line.
   KeypointStreamOptions stream;
+  // A stream: > 0 = every frame waits for this many later frames, and a
+  // detection whose track has fewer than tracking.min_track_frames
+  // detections by then is dropped (an online --min-track-frames, at a latency
+  // of this many frames); 0 = no dropping. Streams are never stitched.
+  int stream_track_delay = 0;
   // Stops the run after the frames in flight (outputs closed, summary.json
   // "interrupted"). By default the process-wide token of RequestVideoStop();
   // give a token of your own to stop one run only.

@@ -99,7 +99,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  fmt::format("2D keypoints: an OpenPose JSON folder, a COCO results JSON (AlphaPose, MMPose) or the "
                              "long CSV of plcr lift; frame numbers 0 to {}, each file at most {} MiB; - = a stream on "
                              "stdin, one OpenPose frame object per line (docs/formats.md), tracked online: no "
-                             "stitching, no --min-track-frames",
+                             "stitching, no --min-track-frames unless --stream-track-delay",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
   app.add_flag("--follow", o.follow,
@@ -108,6 +108,11 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--idle-timeout", o.stream.idle_timeout_seconds,
                  "a stream (- or --follow) ends after this many seconds without new keypoints (0 = wait for ever); "
                  "said in summary.json")
+      ->capture_default_str();
+  app.add_option("--stream-track-delay", o.stream_track_delay,
+                 "a stream: hold each frame until this many later frames have come and drop the detections of "
+                 "tracks with fewer than --min-track-frames detections by then (latency: this many frames; 0 = keep "
+                 "every track; streams are never stitched)")
       ->capture_default_str();
   app.add_option("--canvas", args->canvas,
                  "WxH: without --video, the size of the images the keypoints are in (needed for a stream; a file's "

@@ -629,6 +629,40 @@ TEST(VideoStream, SigintWhileWaitingOnStdinEndsTheRun) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 10 * kNumJoints);
 }
 
+// --stream-track-delay: a person seen in two frames only (a detector's blip)
+// is dropped as --min-track-frames drops it from a file, and the CSV is the
+// file's (no stitching on either side).
+TEST(VideoStream, TheOnlineMinTrackFramesDropsABlipAsAFileDoes) {
+  test::TempDir dir;
+  std::vector<Json> frames = TwoPeopleFrames();
+  for (int i : {20, 21}) {  // a third, small person far from the others, in two frames
+    Json blip = frames[i]["people"][0];
+    auto& kp = blip["pose_keypoints_2d"];
+    for (size_t k = 0; k + 2 < kp.size(); k += 3)
+      if (kp[k + 2].get<double>() > 0) kp[k + 1] = kp[k + 1].get<double>() * 0.3;
+    frames[i]["people"].push_back(blip);
+  }
+  WriteFolder(frames, dir / "op");
+  std::ofstream(dir / "lines.jsonl") << Lines(frames);
+  const std::string common = " --canvas 640x480 --no-video --track-stitch-gap 0 --min-track-frames 5 --quiet";
+  const auto file = test::RunPlcr("video --keypoints " + (dir / "op") + " --out " + (dir / "file") + common);
+  ASSERT_EQ(file.exit_code, 0) << file.output;
+  const auto stream = test::RunPlcr("video --keypoints - --stream-track-delay 4 --out " + (dir / "stream") + common +
+                                    " < " + (dir / "lines.jsonl"));
+  ASSERT_EQ(stream.exit_code, 0) << stream.output;
+  EXPECT_EQ(ReadText(dir / "stream/trajectories.csv"), ReadText(dir / "file/trajectories.csv"));
+  const Json s = ReadJson(dir / "stream/summary.json"), f = ReadJson(dir / "file/summary.json");
+  EXPECT_EQ(s["tracking"]["tracks"], 2);
+  EXPECT_EQ(s["tracking"]["dropped_tracks"], 1);
+  EXPECT_EQ(s["tracking"]["dropped_detections"], 2);
+  EXPECT_EQ(f["tracking"]["dropped_detections"], 2);
+  EXPECT_EQ(s["tracking"]["stream_track_delay"], 4);
+  // Without the delay the blip is a track of its own.
+  const auto keep = test::RunPlcr("video --keypoints - --out " + (dir / "keep") + common + " < " + (dir / "lines.jsonl"));
+  ASSERT_EQ(keep.exit_code, 0) << keep.output;
+  EXPECT_EQ(ReadJson(dir / "keep/summary.json")["tracking"]["tracks"], 3);
+}
+
 TEST(VideoStream, OptionsAreChecked) {
   VideoOptions o;
   o.keypoints = "-";
