@@ -38,6 +38,16 @@ if(PLCR_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+option(PLCR_TSAN "Build with ThreadSanitizer (not with PLCR_SANITIZE)" OFF)
+if(PLCR_TSAN)
+  if(PLCR_SANITIZE)
+    message(FATAL_ERROR "PLCR_TSAN and PLCR_SANITIZE cannot be combined")
+  endif()
+  # -O1 -g1: a quicker build of readable reports (only the pipeline tests run under it).
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -O1 -g1)
+  add_link_options(-fsanitize=thread)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -107,6 +117,9 @@ if(PLCR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cc)
+  if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests
+    file(GLOB PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/pipeline/*_test.cc)
+  endif()
   add_executable(plcr_tests ${PLCR_TEST_SOURCES} fuzz/fuzz_targets.cc)
   target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
   # The repository root for "fuzz/fuzz_targets.h" (the tests only, not a layer's include path).

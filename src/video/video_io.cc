@@ -361,12 +361,18 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   Impl& m = *reader->impl_;
   m.path = path;
   m.libav_errors_at_open = LibavErrorCount();
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
-  if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
+  // "-" is stdin (FFmpeg's pipe:0); a URL ("scheme://...", "pipe:N") goes to
+  // libavformat as it is. Neither is seeked: the reader only reads forward.
+  const bool is_url = path == "-" || path.find("://") != std::string::npos || path.rfind("pipe:", 0) == 0;
+  const std::string url = path == "-" ? std::string("pipe:0") : path;
+  if (!is_url) {
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) throw InputError(path, "no such file (expected a video)");
+    if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
+  }
 
-  int r = avformat_open_input(&m.format, path.c_str(), nullptr, nullptr);
+  int r = avformat_open_input(&m.format, url.c_str(), nullptr, nullptr);
   if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
   if (r < 0) m.Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
   r = avformat_find_stream_info(m.format, nullptr);
@@ -416,6 +422,9 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   AVRational rate = stream->avg_frame_rate;
   if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
   info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
+  // Above 1000 fps it is a time base, not a rate (a raw H.264 pipe's r_frame_rate is
+  // its VUI tick rate, 30000 for x264's 30 fps): unknown.
+  if (info.fps > 1000) info.fps = 0;
   info.frame_count = stream->nb_frames > 0 ? stream->nb_frames : -1;
   if (stream->duration != AV_NOPTS_VALUE && stream->duration > 0) {
     info.duration_seconds = static_cast<double>(stream->duration) * av_q2d(stream->time_base);
@@ -688,7 +697,8 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   m.file_open = true;
 
   AVDictionary* mux_options = nullptr;
-  av_dict_set(&mux_options, "movflags", "+faststart", 0);
+  av_dict_set(&mux_options, "movflags",
+              options.fragmented ? "frag_keyframe+empty_moov+default_base_moof" : "+faststart", 0);
   r = avformat_write_header(m.format, &mux_options);
   av_dict_free(&mux_options);
   if (r < 0) {

@@ -1,0 +1,18 @@
+#!/bin/sh
+# The soak of a keypoint stream: FRAMES frames (default 100,000, the sample
+# repeated) of OpenPose JSON lines through `plcr video --keypoints - --no-video`
+# as fast as it takes them. Prints, every 10 s, the frames done, the rate over
+# the interval and plcr's RSS (/proc/PID/status VmRSS); then whether every
+# frame is in the CSV and the peak of the sampled RSS. BVH=0 adds --no-bvh
+# (a track's BVH frames are kept to the end: 440 bytes a frame). METHOD sets
+# --method (default: default, about 80 frames/s on 2 busy cores; METHOD=plcr
+# runs 100,000 frames in a few minutes: the stream, tracking, smoothing and
+# writers are the same, only the per-pose solve is cheaper).
+#
+#   [BVH=0] [METHOD=plcr] [INTERVAL=10] bench/stream_soak.sh [FRAMES]
+set -eu
+cd "$(dirname "$0")/.."
+frames=${1:-100000}
+bvh=""
+[ "${BVH:-1}" = 0 ] && bvh=--no-bvh
+python3 bench/stream_feed.py soak build/plcr --frames "$frames" --method "${METHOD:-default}" --interval "${INTERVAL:-10}" $bvh
