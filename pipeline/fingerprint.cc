@@ -75,6 +75,13 @@ std::string VideoOptionsText(const VideoOptions& o) {
   add("panel_width", std::to_string(o.overlay.panel_width));
   add("draw_detections", o.overlay.draw_detections ? "true" : "false");
   add("csv_layout", o.csv_wide ? "wide" : "long");
+  add("frame", OutputFrameName(o.world.frame));
+  add("focal_px", num(o.world.focal_px));
+  add("fov_deg", num(o.world.fov_deg));
+  add("perspective", o.world.perspective ? "true" : "false");
+  add("ground", o.world.ground ? "true" : "false");
+  add("ground_frames", std::to_string(o.world.ground_frames));
+  if (o.overlay.panel_scale != 1) add("panel_scale", num(o.overlay.panel_scale));
   // Options added with the streams: only when not their default, so that the
   // fingerprints of earlier runs still match.
   if (o.canvas_width > 0) add("canvas", fmt::format("{}x{}", o.canvas_width, o.canvas_height));

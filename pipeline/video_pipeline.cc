@@ -42,6 +42,7 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr size_t kPathFrames = 300;  // the path drawn on the panel's floor: the last 300 frames
 
 struct TrackResult {
   int track = 0;
@@ -57,6 +58,12 @@ struct TrackResult {
   Observation fitted;
   BodyScales body = UnitBodyScales();
   double seconds = 0;
+  // --frame world / camera: the pose (model frame, cm), where it is in the
+  // camera, its joints there (metres, smoothed) and the waist's recent path on the floor.
+  JointPositions joints_in_model = JointPositions::Constant(kNaN);
+  PoseInCamera pose_in_camera;
+  JointPositions joints_in_camera = JointPositions::Constant(kNaN);
+  std::vector<Eigen::Vector2d> path_on_floor;
 };
 
 struct TrackState;
@@ -71,6 +78,9 @@ struct FrameJob {
   std::vector<Detection> people;
   std::vector<TrackState*> states;  // people[k]'s track (pointers into VideoRun::states_)
   std::vector<TrackResult> results;
+  // --frame world: the world frame once the floor is estimated (set by the
+  // serial smooth stage, in frame order; empty for the frames before).
+  std::optional<WorldFrame> world;
   Image rendered;
 };
 using JobPtr = std::shared_ptr<FrameJob>;
@@ -82,6 +92,8 @@ struct TrackState {
   WarmStart warm;
   int last_reconstructed_frame = -1000;
   std::array<OneEuroFilter, kPoseDim> filters;
+  std::array<OneEuroFilter, kPoseDim> camera_filters;  // the joints in the camera, metres
+  std::deque<Eigen::Vector2d> path;                    // the waist's recent (x, z) on the floor, cm
   double last_smoothed_time = -1e9;
   // The track's body: the running geometric mean of its frames' bone scales.
   std::array<double, kNumBodyGroups> log_body_sum{};
@@ -261,6 +273,7 @@ bool VideoOptions::Check(std::string* error) const {
     return false;
   };
   if (keypoints.empty()) return fail("--keypoints is required");
+  if (!world.Check(error)) return false;
   if (out_dir.empty()) return fail("--out is required");
   // A BVH frame lasts at most an hour (BvhWriteOptions), the video encoder takes up to 1000 fps.
   if (!(fps == 0 || (fps >= 1.0 / 3600 && fps <= 1000)))
@@ -436,12 +449,14 @@ class VideoOutputs {
  public:
   VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer)
       : out_(out), csv_(std::make_unique<AtomicFileWriter>((out / "trajectories.csv").string())) {
-    csv_->Write(options.csv_wide ? [] {
+    // The view frame's columns are in cm (x, y, z), the world's and camera's in metres (x_m, y_m, z_m).
+    const char* unit = options.world.frame == OutputFrame::kView ? "" : "_m";
+    csv_->Write(options.csv_wide ? [unit] {
       std::string h = "frame,time_s,track,status,reprojection_error";
-      for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x,{0}_y,{0}_z,{0}_confidence", JointName(l));
+      for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x{1},{0}_y{1},{0}_z{1},{0}_confidence", JointName(l), unit);
       return h + "\n";
     }()
-                                 : std::string("frame,time_s,track,joint,x,y,z,confidence,reprojection_error\n"));
+                                 : fmt::format("frame,time_s,track,joint,x{0},y{0},z{0},confidence,reprojection_error\n", unit));
     csv_->Flush();
     write_bvh_ = options.write_bvh;
     if (options.write_video)
@@ -576,6 +591,8 @@ class VideoRun {
     model_ = std::make_unique<ReconstructionModel>(ReadModel(model_path_));
     summary_.model_id = ModelId(model_->model());
     ReconstructOptionsForMethod(options_.method, &reconstruct_options_);
+    // With the warm start frames go one at a time: a frame's PMP runs in parallel instead.
+    reconstruct_options_.parallel_runs = options_.warm_start;
     Timer read_timer;
     if (streaming()) {
       std::unique_ptr<KeypointStream> stream =
@@ -621,6 +638,8 @@ class VideoRun {
     summary_.height = height_;
     summary_.fps = fps_;
     centre_ = Eigen::Vector2d(width_ / 2.0, height_ / 2.0);
+    intrinsics_ = IntrinsicsFor(options_.world, width_, height_);
+    if (options_.world.frame == OutputFrame::kWorld && !options_.world.ground) world_ = LevelCameraFrame();
     if (!sequence.frames.empty()) {
       first_frame_ = reader_ ? 0 : sequence.frames.front().frame;
       last_frame_ = sequence.frames.back().frame;
@@ -678,8 +697,13 @@ class VideoRun {
     job->states.clear();
     for (const Detection& d : job->people) {
       auto [it, inserted] = states_.try_emplace(d.track);
-      if (inserted)
+      if (inserted) {
         for (auto& filter : it->second.filters) filter = OneEuroFilter(options_.one_euro);
+        // The same filter on metres: beta scales with the speed's unit.
+        OneEuroParameters metres = options_.one_euro;
+        metres.beta /= kMetresPerModelUnit;
+        for (auto& filter : it->second.camera_filters) filter = OneEuroFilter(metres);
+      }
       job->states.push_back(&it->second);
     }
   }
@@ -770,17 +794,20 @@ class VideoRun {
       r.scale = result.camera.scale;
       r.reprojection_error = result.reprojection_rmse;
       r.anchor = result.anchor_node;
-      if (options_.track_body) {
+      r.joints_in_model = result.joints_in_model;
+      if (options_.track_body || options_.world.frame != OutputFrame::kView)
         r.fitted = reconstruct_options_.keypoint_offsets
                        ? ToModelJoints(d.observation, result.camera, *reconstruct_options_.keypoint_offsets)
                        : d.observation;
-        r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
-      }
+      if (options_.track_body) r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
+      if (options_.world.frame != OutputFrame::kView)
+        r.pose_in_camera = PlaceInCamera(options_.world, intrinsics_, result.joints_in_model, result.camera, r.fitted);
     }
     if (state) {
       state->have_warm = r.ok;
       state->warm.anchor_node = result.anchor_node;
       state->warm.camera = result.camera;
+      state->warm.score = result.score;
       state->last_reconstructed_frame = job.frame;
     }
   }
@@ -799,21 +826,52 @@ class VideoRun {
         BodyScales body;
         for (int g = 0; g < kNumBodyGroups; ++g) body[g] = std::exp(state.log_body_sum[g] / state.body_frames);
         r.joints_in_view = WithBoneLengths(r.joints_in_view, model_->model().skeleton.mean_bone_length(), body);
+        r.joints_in_model = WithBoneLengths(r.joints_in_model, model_->model().skeleton.mean_bone_length(), body);
         r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, centre_, r.fitted);
       }
-    if (!options_.smoothing) return job;
+    const bool placed = options_.world.frame != OutputFrame::kView;
+    if (placed)
+      for (TrackResult& r : job->results)
+        if (r.ok) r.joints_in_camera = JointsInCamera(r.joints_in_model, r.pose_in_camera);
+    if (options_.smoothing)
+      for (size_t k = 0; k < job->results.size(); ++k) {
+        TrackResult& r = job->results[k];
+        TrackState& state = *job->states[k];
+        if (r.ok) {
+          const double dt = job->time_s - state.last_smoothed_time;
+          for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
+          if (placed)
+            for (int i = 0; i < kPoseDim; ++i)
+              r.joints_in_camera.data()[i] = state.camera_filters[i].Filter(r.joints_in_camera.data()[i], dt);
+        } else {
+          for (auto& f : state.filters) f.Reset();
+          for (auto& f : state.camera_filters) f.Reset();
+        }
+        state.last_smoothed_time = job->time_s;
+      }
+    if (options_.world.frame == OutputFrame::kWorld) PlaceInWorld(job.get());
+    return job;
+  }
+
+  // --frame world (serial, in frame order): the floor from the first
+  // ground_frames poses, then the job's world frame and each track's path.
+  void PlaceInWorld(FrameJob* job) {
+    if (!world_) {
+      for (const TrackResult& r : job->results)
+        if (r.ok) ground_.Add(r.pose_in_camera.camera_from_model, r.joints_in_camera);
+      if (ground_.frames() >= options_.world.ground_frames) world_ = ground_.Estimate();
+    }
+    job->world = world_;
+    if (!world_) return;
     for (size_t k = 0; k < job->results.size(); ++k) {
       TrackResult& r = job->results[k];
-      TrackState& state = *job->states[k];
-      if (r.ok) {
-        const double dt = job->time_s - state.last_smoothed_time;
-        for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
-      } else {
-        for (auto& f : state.filters) f.Reset();
-      }
-      state.last_smoothed_time = job->time_s;
+      if (!r.ok) continue;
+      std::deque<Eigen::Vector2d>& path = job->states[k]->path;
+      const Eigen::Vector3d waist = world_->ToWorld(Eigen::Vector3d(r.joints_in_camera.col(kWaist))) / kMetresPerModelUnit;
+      path.emplace_back(waist.x(), waist.z());
+      if (path.size() > kPathFrames) path.pop_front();
+      r.path_on_floor.assign(path.begin(), path.end());
     }
-    return job;
   }
 
   // Render (parallel): the overlay frame.
@@ -828,6 +886,11 @@ class VideoRun {
       d.joints_in_view = r.joints_in_view;
       if (r.ok)
         for (int l = 0; l < kNumJoints; ++l) d.reprojected.col(l) = ViewToImage(r.joints_in_view, l, r.scale, centre_);
+      if (r.ok && job->world) {  // the panel in the world frame: the floor and the paths
+        d.in_world = true;
+        d.joints_in_view = job->world->ToWorld(r.joints_in_camera) / kMetresPerModelUnit;
+        d.path_on_floor = r.path_on_floor;
+      }
       drawings.push_back(d);
     }
     renderer_->Render(job->image, drawings, job->frame, job->time_s, &job->rendered);
@@ -857,8 +920,7 @@ class VideoRun {
       if (!r.ok) ++ts.failed_frames;
       else reprojection_sum_[r.track] += r.reprojection_error;
       summary_.reconstruct_seconds += r.seconds;
-      AppendCsvRows(*job, r, t);
-      outputs_->AddBvhFrame(r.track, job->frame, r.joints_in_view);
+      WriteCoordinates(job->frame, t, r, job->world);
     }
     outputs_->WriteCsvRows(rows_);
     if (progress_) progress_(summary_.frames, total_, run_timer_.Seconds());
@@ -869,19 +931,56 @@ class VideoRun {
     return tbb::flow::continue_msg();
   }
 
-  void AppendCsvRows(const FrameJob& job, const TrackResult& r, double t) {
+  // A track's CSV rows and BVH frame in the output frame. --frame world
+  // before the floor is known: kept (without the images) until it is, or until the end.
+  void WriteCoordinates(int frame, double t, const TrackResult& r, const std::optional<WorldFrame>& world) {
+    switch (options_.world.frame) {
+      case OutputFrame::kView:
+        AppendCsvRows(frame, t, r, r.joints_in_view);
+        outputs_->AddBvhFrame(r.track, frame, r.joints_in_view);
+        return;
+      case OutputFrame::kCamera:
+        AppendCsvRows(frame, t, r, r.joints_in_camera);
+        // The BVH is y up: the camera frame turned so (cm).
+        outputs_->AddBvhFrame(r.track, frame, LevelCameraFrame().ToWorld(r.joints_in_camera) / kMetresPerModelUnit);
+        return;
+      case OutputFrame::kWorld:
+        if (!world) {
+          pending_.push_back({frame, t, r});
+          return;
+        }
+        FlushPending(*world);
+        const JointPositions in_world = world->ToWorld(r.joints_in_camera);
+        AppendCsvRows(frame, t, r, in_world);
+        outputs_->AddBvhFrame(r.track, frame, in_world / kMetresPerModelUnit);
+        return;
+    }
+  }
+
+  // The rows kept while the floor was not known, in the world frame now.
+  void FlushPending(const WorldFrame& world) {
+    std::vector<PendingRows> pending = std::move(pending_);
+    pending_.clear();
+    for (const PendingRows& p : pending) {
+      const JointPositions in_world = world.ToWorld(p.result.joints_in_camera);
+      AppendCsvRows(p.frame, p.time_s, p.result, in_world);
+      outputs_->AddBvhFrame(p.result.track, p.frame, in_world / kMetresPerModelUnit);
+    }
+  }
+
+  void AppendCsvRows(int frame, double t, const TrackResult& r, const JointPositions& joints) {
     if (options_.csv_wide) {
-      rows_ += fmt::format("{},{:.4f},{},{},{}", job.frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
+      rows_ += fmt::format("{},{:.4f},{},{},{}", frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
       for (int l = 0; l < kNumJoints; ++l)
-        rows_ += fmt::format(",{},{},{},{:.3f}", CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
-                             CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l]);
+        rows_ += fmt::format(",{},{},{},{:.3f}", CsvNumber(joints(0, l)), CsvNumber(joints(1, l)), CsvNumber(joints(2, l)),
+                             r.observed.weights[l]);
       rows_ += "\n";
       return;
     }
     for (int l = 0; l < kNumJoints; ++l)
-      rows_ += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", job.frame, t, r.track, JointName(l),
-                           CsvNumber(r.joints_in_view(0, l)), CsvNumber(r.joints_in_view(1, l)),
-                           CsvNumber(r.joints_in_view(2, l)), r.observed.weights[l], CsvNumber(r.reprojection_error));
+      rows_ += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", frame, t, r.track, JointName(l), CsvNumber(joints(0, l)),
+                           CsvNumber(joints(1, l)), CsvNumber(joints(2, l)), r.observed.weights[l],
+                           CsvNumber(r.reprojection_error));
   }
 
   // The flow graph, in a task arena of --threads slots:
@@ -934,6 +1033,17 @@ class VideoRun {
 
   // Close everything; rename into place; the warnings about the inputs.
   void CloseOutputs() {
+    // --frame world with fewer poses than --ground-frames: the floor from all of them.
+    if (!pending_.empty()) {
+      if (!world_) world_ = ground_.Estimate();
+      rows_.clear();
+      FlushPending(world_ ? *world_ : LevelCameraFrame());
+      try {
+        outputs_->WriteCsvRows(rows_);
+      } catch (const std::exception& e) {
+        failures_.Remember(e);
+      }
+    }
     outputs_->CloseVideoAndCsv(&summary_, &failures_);
     const bool failed = failures_.any();
     const Eigen::AlignedBox2d& extent = feed_->extent();
@@ -1010,6 +1120,7 @@ class VideoRun {
                     {"mapping", summary_.mapping_path.empty() ? std::string("none") : summary_.mapping_path},
                     {"min_confidence", options_.read.min_confidence},
                     {"warm_start", options_.warm_start},
+                    {"frame", OutputFrameName(options_.world.frame)},
                     {"smoothing", options_.smoothing},
                     {"track_body", options_.track_body},
                     {"one_euro_min_cutoff", options_.one_euro.min_cutoff},
@@ -1025,6 +1136,24 @@ class VideoRun {
     }
     if (options_.encoder.fragmented) j["options"]["fragmented_mp4"] = true;
     if (!options_.write_bvh) j["options"]["bvh"] = false;
+    if (options_.world.frame != OutputFrame::kView) {
+      nlohmann::json c = {{"frame", OutputFrameName(options_.world.frame)},
+                          {"units", "m"},
+                          {"focal_px", intrinsics_.focal_px},
+                          {"focal_from", options_.world.focal_px > 0 ? std::string("--focal-px")
+                                                                     : fmt::format("--fov-deg {:g}", options_.world.fov_deg)},
+                          {"perspective", options_.world.perspective}};
+      if (options_.world.frame == OutputFrame::kWorld) {
+        c["ground"] = options_.world.ground;
+        if (options_.world.ground) c["ground_poses"] = ground_.frames();
+        if (world_) {
+          c["camera_height_m"] = world_->camera_height_m();
+          const Eigen::Vector3d up = world_->world_from_camera.row(1).transpose();
+          c["up_in_camera"] = {up.x(), up.y(), up.z()};
+        }
+      }
+      j["coordinates"] = c;
+    }
     j["input"] = {{"keypoint_frames", summary_.keypoint_frames}, {"detections", summary_.detections},
                   {"tracked_in_file", !feed_->streaming() && feed_->sequence().tracked},
                   {"video_frames", summary_.video_frames},
@@ -1105,6 +1234,16 @@ class VideoRun {
   // Graph state: the source's counters, the tracks' states, the writer's sums.
   int next_frame_ = 0, job_count_ = 0, last_written_frame_ = -1;
   std::map<int, TrackState> states_;
+  // --frame world / camera.
+  PinholeIntrinsics intrinsics_;
+  GroundEstimator ground_;
+  std::optional<WorldFrame> world_;
+  struct PendingRows {
+    int frame;
+    double time_s;
+    TrackResult result;
+  };
+  std::vector<PendingRows> pending_;
   std::map<int, double> reprojection_sum_;
   std::string rows_;
   // Finished jobs go back to a pool, so the frame buffers are reused instead

@@ -12,6 +12,7 @@
 #include "io/keypoints.h"
 #include "pipeline/one_euro.h"
 #include "pipeline/tracking.h"
+#include "pipeline/world_trajectory.h"
 #include "reconstruct/reconstruct.h"
 #include "util/cancel.h"
 #include "video/render.h"
@@ -62,10 +63,15 @@ struct VideoOptions {
   std::string mapping = "auto";
   KeypointReadOptions read;
   TrackingOptions tracking;
-  // Each frame starts from its track's previous anchor and camera: half the
-  // time per frame, but less accurate with the default method (docs/results.md
-  // "Warm start and smoothing, measured"), and frames are then reconstructed one at a time.
-  bool warm_start = false;
+  // Each frame starts from its track's previous anchor and camera (the
+  // method's warm search, ReconstructOptions::warm_*: about half the PMP runs
+  // of a cold frame, as accurate after smoothing: docs/results.md "Warm start
+  // and smoothing, measured"). Frames are then reconstructed one at a time, a
+  // frame's runs in parallel; false = every frame cold, frames in parallel.
+  bool warm_start = true;
+  // The frame of the CSV and BVH coordinates (pipeline/world_trajectory.h):
+  // world (default: y up, metres, the floor at y = 0), camera, or view (cm, no depth).
+  WorldOptions world;
   // One body per track: each frame's bone scales (reconstruct/body.h) fitted
   // to its 2D joints, their running mean over the track's frames so far, and
   // every output pose's bones set to the model's lengths times them (constant

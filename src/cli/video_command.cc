@@ -26,6 +26,7 @@ struct VideoArgs {
   bool no_bvh = false;
   std::string canvas;
   bool cold = false;
+  std::string frame = "world";
   bool quiet = false;
   double progress_interval = 5;
 };
@@ -48,6 +49,9 @@ int RunVideo(VideoArgs args) {
       throw OptionError("--canvas", "expected WxH (e.g. 1920x1080), got '" + args.canvas + "'");
   }
   if (args.cold) o.warm_start = false;
+  const std::optional<OutputFrame> frame = OutputFrameFromName(args.frame);
+  if (!frame) throw OptionError("--frame", "expected world, camera or view, got '" + args.frame + "'");
+  o.world.frame = *frame;
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
@@ -140,9 +144,28 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
   app.add_flag("--warm-start", o.warm_start,
-               "start each frame from its track's previous anchor and camera: about half the reconstruction time, "
-               "somewhat less accurate, frames one at a time (as in lift; --warm-start=false or --cold: off)");
-  app.add_flag("--cold", args->cold, "every frame from scratch (the default; overrides --warm-start)");
+               "start each frame from its track's previous anchor and camera (the default): about half the PMP runs "
+               "of a cold frame, as accurate after smoothing; frames one at a time, a frame's runs in parallel "
+               "(--warm-start=false or --cold: off)");
+  app.add_flag("--cold", args->cold, "every frame from scratch, frames in parallel (overrides --warm-start)");
+  app.add_option("--frame", args->frame,
+                 "coordinates of the CSV and BVH: world (y up, metres, the floor at y = 0, the origin below the camera), "
+                 "camera (x right, y down, z forward, metres) or view (cm, image-centred, no depth: before 2026-12-16)")
+      ->capture_default_str();
+  app.add_option("--focal-px", o.world.focal_px, "the camera's focal length, pixels (0 = from --fov-deg)")
+      ->capture_default_str();
+  app.add_option("--fov-deg", o.world.fov_deg,
+                 "the camera's horizontal field of view when --focal-px is 0, degrees (65: about a phone's main camera)")
+      ->capture_default_str();
+  app.add_option("--perspective", o.world.perspective,
+                 "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length")
+      ->capture_default_str();
+  app.add_option("--ground", o.world.ground,
+                 "world: estimate the floor from the feet (false: y up along the camera's -y, the origin at the camera)")
+      ->capture_default_str();
+  app.add_option("--ground-frames", o.world.ground_frames,
+                 "world: poses the floor is estimated from; the CSV rows wait for them (a stream's first rows too)")
+      ->capture_default_str();
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
   app.add_option("--track-body", o.track_body,
                  "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
@@ -155,6 +178,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
   app.add_option("--panel", o.overlay.panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();
+  app.add_option("--panel-scale", o.overlay.panel_scale, "3D panel size relative to the default, 1 to 3")->capture_default_str();
   app.add_option("--csv-layout", args->csv_layout, "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
       ->capture_default_str();
   app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();

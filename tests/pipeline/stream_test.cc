@@ -602,10 +602,11 @@ TEST(VideoStream, SigintWhileWaitingOnStdinEndsTheRun) {
     ::dup2(fileno(log), 1);
     ::dup2(fileno(log), 2);
     ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", "-", "--canvas", "640x480", "--no-video",
-            "--idle-timeout", "0", "--out", out.c_str(), static_cast<char*>(nullptr));
+            "--idle-timeout", "0", "--ground-frames", "5", "--out", out.c_str(), static_cast<char*>(nullptr));
     std::_Exit(127);
   }
   ::close(fds[0]);
+  // (--ground-frames 5: the world frame's rows wait for the floor's first 5 poses, then go out per frame.)
   WriteAll(fds[1], Lines(std::vector<Json>(frames.begin(), frames.begin() + 10)));
   // Wait (bounded) until the ten frames' rows are in the CSV's temporary file: plcr then waits for line 11.
   const std::string csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);

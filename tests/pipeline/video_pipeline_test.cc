@@ -71,7 +71,8 @@ TEST_F(VideoPipelineTest, OverlayDecodesWithTheRightFramesSizeAndRate) {
 TEST_F(VideoPipelineTest, CsvHasARowPerFrameTrackAndJoint) {
   const auto rows = ReadCsv(*dir_ / "out/trajectories.csv");
   ASSERT_FALSE(rows.empty());
-  EXPECT_EQ(rows[0], (std::vector<std::string>{"frame", "time_s", "track", "joint", "x", "y", "z", "confidence",
+  // The default --frame world: metres.
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"frame", "time_s", "track", "joint", "x_m", "y_m", "z_m", "confidence",
                                                "reprojection_error"}));
   EXPECT_EQ(rows.size(), 1u + 40u * kNumJoints);
   int finite = 0;
@@ -100,6 +101,7 @@ TEST_F(VideoPipelineTest, BvhReadsBackWithTheRootPositionsAndBoneDirections) {
       const auto& r = rows[1 + f * kNumJoints + l];
       csv.col(l) << std::stod(r[4]), std::stod(r[5]), std::stod(r[6]);
     }
+    csv *= 100;  // the CSV's metres, the BVH's centimetres
     worst_root = std::max(worst_root, (world[index[kWaist]] - csv.col(kWaist)).norm());
     for (const Bone& b : Bones()) {
       const Eigen::Vector3d a = (world[index[b.child]] - world[index[b.parent]]).normalized();
@@ -107,7 +109,7 @@ TEST_F(VideoPipelineTest, BvhReadsBackWithTheRootPositionsAndBoneDirections) {
       worst_angle = std::max(worst_angle, std::acos(std::clamp(a.dot(e), -1.0, 1.0)) * 180 / M_PI);
     }
   }
-  EXPECT_LT(worst_root, 1e-3);
+  EXPECT_LT(worst_root, 0.02);  // the CSV's 4 decimals of a metre
   EXPECT_LT(worst_angle, 1.0);
 }
 
@@ -209,17 +211,17 @@ TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {
                           "--height 240 --out " + (dir / "s")).exit_code, 0);
   auto run = [&](const std::string& out, const std::string& extra) {
     const auto r = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / out) +
-                                 " --no-video --csv-layout wide --fps 30 --quiet " + extra);
+                                 " --no-video --csv-layout wide --fps 30 --frame view --quiet " + extra);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return ReadCsv(dir / (out + "/trajectories.csv"));
   };
-  const auto one = run("one", "--threads 1");
-  const auto many = run("many", "--threads 4 --max-frames-in-flight 8");
+  const auto one = run("one", "--cold --threads 1");
+  const auto many = run("many", "--cold --threads 4 --max-frames-in-flight 8");
   ASSERT_EQ(one.size(), 1u + 24u);
   EXPECT_EQ(one, many);
   // The smoothed output is the One Euro filter (the defaults: 3 Hz, beta
   // 0.05) run over the raw output frame after frame.
-  const auto raw = run("raw", "--threads 4 --smooth false");
+  const auto raw = run("raw", "--cold --threads 4 --smooth false");
   ASSERT_EQ(raw.size(), one.size());
   std::array<OneEuroFilter, kPoseDim> filters;
   for (auto& f : filters) f = OneEuroFilter({3.0, 0.05, 1.0});
@@ -235,8 +237,10 @@ TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {
       }
   }
   EXPECT_EQ(compared, 24 * kPoseDim);
-  // The warm start still runs (frames one at a time) and says so.
-  const auto warm = run("warm", "--warm-start");
+  // The warm start (the default: frames one at a time) says so; it gives the
+  // same output on one thread and on four (a frame's runs in parallel).
+  const auto warm = run("warm", "--threads 1");
+  EXPECT_EQ(run("warm4", "--threads 4"), warm);
   EXPECT_EQ(warm.size(), one.size());
   std::ifstream in(dir / "warm/summary.json");
   const auto summary = nlohmann::json::parse(in);
