@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# plcr video on the real clips (../shared/data/realclips), every frame cold
+# (--cold) vs the warm start (the default): frames reconstructed, the mean 2D
+# reprojection error over them (summary.json, pixels) and the process's CPU
+# time (user + sys, /usr/bin/time: less sensitive to other load than wall time).
+# usage: bench/warm_start_clips.sh [OUT_DIR]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+plcr="$root/build/plcr"
+clips="$root/../shared/data/realclips"
+out="${1:-/tmp/plcr-warm-clips}"
+[ -d "$clips" ] || { echo "bench/warm_start_clips.sh: $clips is missing (the real clips are not in the repository)" >&2; exit 2; }
+mkdir -p "$out"
+echo "| clip | start | frames reconstructed | mean reprojection px | CPU s |"
+echo "|---|---|---|---|---|"
+for clip in "raga:$clips/raga-1person/output_json" "dgs:$clips/dgs-gebaerden/output_json" \
+            "alphapose:$clips/alphapose-coco17/results.json"; do
+  name="${clip%%:*}" keypoints="${clip#*:}"
+  for start in cold warm; do
+    extra=""
+    [ "$start" = cold ] && extra="--cold"
+    /usr/bin/time -o "$out/${name}_$start.time" -f "%U %S" "$plcr" video --keypoints "$keypoints" \
+      --out "$out/${name}_$start" --no-video --quiet $extra >/dev/null 2>&1
+    cpu=$(awk '{print $1 + $2}' "$out/${name}_$start.time")
+    python3 - "$out/${name}_$start/summary.json" "$name" "$start" "$cpu" <<'PY'
+import json, sys
+tracks = json.load(open(sys.argv[1]))["tracks"].values()
+n = sum(t["frames"] - t["failed_frames"] for t in tracks)
+e = sum((t.get("mean_reprojection_error_px") or 0) * (t["frames"] - t["failed_frames"]) for t in tracks) / max(n, 1)
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {n} | {e:.1f} | {float(sys.argv[4]):.2f} |")
+PY
+  done
+done
