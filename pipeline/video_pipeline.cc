@@ -788,7 +788,7 @@ class VideoRun {
     const auto start = std::chrono::steady_clock::now();
     r.ok = Reconstruct(reconstruct_options_, *model_, d.observation, &result, warm ? &state->warm : nullptr);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    r.status = r.ok ? "ok" : result.termination;
+    r.status = r.ok ? "ok" : TerminationName(result.termination);
     if (r.ok) {
       r.joints_in_view = ToViewFrame(result.joints_in_model, result.camera, centre_);
       r.scale = result.camera.scale;

@@ -104,7 +104,7 @@ int RunLift(const LiftArgs& args) {
     for (int l = 0; l < kNumJoints; ++l) {
       const Eigen::Vector3d p = r.joints_in_model.col(l);
       out += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{}\n", frames[i].frame, frames[i].track, JointName(l),
-                         p.x(), p.y(), p.z(), r.reprojection_rmse, r.anchor_node, r.success ? "ok" : r.termination);
+                         p.x(), p.y(), p.z(), r.reprojection_rmse, r.anchor_node, r.success ? "ok" : TerminationName(r.termination));
     }
   }
   WriteFileAtomically(args.output, out);

@@ -297,7 +297,7 @@ struct Solver {
     SmallVector w;
     PoseVector pose = mean;
     TargetVector residual = y;  // c(p) - c(M pose)
-    r.termination = "max_bases";
+    r.termination = Termination::kMaxBases;
     for (int step = 0; step < options.max_bases; ++step) {
       // Pick the next basis (Eq. 5, or the largest projection for Ramakrishna).
       // c(M b_j) . residual = b_j . g with g the residual pulled back through
@@ -362,14 +362,14 @@ struct Solver {
       if (rank_all) {
         // A multi-start of the anchor-free methods: begin with the first_rank-th best basis.
         if (static_cast<int>(ranked.size()) <= first_rank) {
-          r.termination = "no_more_bases";
+          r.termination = Termination::kNoMoreBases;
           break;
         }
         std::nth_element(ranked.begin(), ranked.begin() + first_rank, ranked.end());
         pick = ranked[first_rank].second;
       }
       if (pick < 0) {
-        r.termination = "no_more_bases";
+        r.termination = Termination::kNoMoreBases;
         break;
       }
       used[pick] = 1;
@@ -449,7 +449,7 @@ struct Solver {
         if (change < options.inner_tolerance) break;
       }
       if (residual.norm() / frame.target_norm < options.tolerance) {
-        r.termination = "tolerance";
+        r.termination = Termination::kTolerance;
         break;
       }
     }

@@ -15,7 +15,7 @@ namespace {
 
 using namespace pmp;
 
-void Fail(ReconstructResult* result, const std::string& why) {
+void Fail(ReconstructResult* result, Termination why) {
   *result = ReconstructResult{};
   result->success = false;
   result->termination = why;
@@ -36,7 +36,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     const double w = input.weights[l];
     if (!(w > 0)) continue;
     if (!std::isfinite(w) || !input.keypoints_in_image.col(l).allFinite()) {
-      Fail(result, "non_finite_input");
+      Fail(result, Termination::kNonFiniteInput);
       return false;
     }
     frame.joints.push_back(l);
@@ -61,7 +61,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     warm_start = &warm_copy;
   }
   if (static_cast<int>(frame.joints.size()) < options.min_observed_joints) {
-    Fail(result, "too_few_joints");
+    Fail(result, Termination::kTooFewJoints);
     return false;
   }
   const int n = static_cast<int>(frame.joints.size());
@@ -91,11 +91,11 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     }
     const double trace = scatter.trace();
     if (!std::isfinite(trace)) {  // finite coordinates whose squares overflow
-      Fail(result, "non_finite_input");
+      Fail(result, Termination::kNonFiniteInput);
       return false;
     }
     if (!(trace > 0) || !(scatter.determinant() > 1e-10 * trace * trace)) {
-      Fail(result, "degenerate_points");
+      Fail(result, Termination::kDegeneratePoints);
       return false;
     }
   }
@@ -142,7 +142,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     cameras.insert(cameras.end(), others.begin(), others.end());
   }
   if (cameras.empty()) {
-    Fail(result, "no_camera");
+    Fail(result, Termination::kNoCamera);
     return false;
   }
   Solver solver{options, model, observation, frame, dictionary};
@@ -233,7 +233,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
     const Task& task = tasks[i];
     const int place = tasks_per_camera[task.camera_index]++;
     Solver::Run& run = task_runs[i];
-    if (task.anchor < -1 && run.result.termination == "no_more_bases" && run.result.selected_bases.empty()) continue;
+    if (task.anchor < -1 && run.result.termination == Termination::kNoMoreBases && run.result.selected_bases.empty()) continue;
     run.result.camera_candidate = static_cast<int>(task.camera_index);
     runs.push_back(std::move(run));
     run_of.push_back(place);
@@ -284,7 +284,7 @@ bool ReconstructOnce(const ReconstructOptions& options, const ReconstructionMode
   if (!result->joints_in_model.allFinite() || !result->coefficients.allFinite() ||
       !(std::isfinite(result->camera.scale) && result->camera.scale > 0) || !result->camera.rotation.allFinite() ||
       !result->camera.translation.allFinite() || !std::isfinite(result->reprojection_rmse)) {
-    Fail(result, "degenerate_points");
+    Fail(result, Termination::kDegeneratePoints);
     return false;
   }
   return true;
@@ -356,6 +356,20 @@ bool ReconstructPasses(const ReconstructOptions& options, const ReconstructionMo
 }
 
 }  // namespace
+
+const char* TerminationName(Termination termination) {
+  switch (termination) {
+    case Termination::kNone: return "none";
+    case Termination::kTolerance: return "tolerance";
+    case Termination::kMaxBases: return "max_bases";
+    case Termination::kNoMoreBases: return "no_more_bases";
+    case Termination::kTooFewJoints: return "too_few_joints";
+    case Termination::kNonFiniteInput: return "non_finite_input";
+    case Termination::kDegeneratePoints: return "degenerate_points";
+    case Termination::kNoCamera: return "no_camera";
+  }
+  return "none";
+}
 
 bool Reconstruct(const ReconstructOptions& options, const ReconstructionModel& model, const Observation& observation,
                  ReconstructResult* result, const WarmStart* warm_start) {

@@ -148,6 +148,20 @@ enum class SearchKind {
   kWarmThenCold,  // the warm search, then the cold one (warm_fallback); the lower score won
 };
 
+// How a reconstruction ended.
+enum class Termination {
+  kNone,              // "none": not run
+  kTolerance,         // "tolerance": the 2D fit reached tau (success)
+  kMaxBases,          // "max_bases": E bases selected (success)
+  kNoMoreBases,       // "no_more_bases": no basis left to add (success)
+  kTooFewJoints,      // "too_few_joints": fewer observed joints than min_observed_joints
+  kNonFiniteInput,    // "non_finite_input": a NaN or infinite coordinate or weight
+  kDegeneratePoints,  // "degenerate_points": the joints do not span a plane, or the result is not finite
+  kNoCamera,          // "no_camera": no initial camera could be fitted
+};
+// The text of the CSV's status column and of the messages.
+const char* TerminationName(Termination termination);
+
 // One PMP run's reading of the frame (ReconstructOptions::max_hypotheses).
 struct PoseHypothesis {
   JointPositions joints_in_model = JointPositions::Zero();
@@ -164,9 +178,8 @@ struct PoseHypothesis {
 
 struct ReconstructResult {
   bool success = false;
-  // "tolerance", "max_bases", "no_more_bases" on success; "too_few_joints",
-  // "non_finite_input", "degenerate_points", "no_camera" on failure.
-  std::string termination;
+  // Why the run stopped (success) or the frame failed; TerminationName() for the text.
+  Termination termination = Termination::kNone;
   JointPositions joints_in_model = JointPositions::Zero();  // NaN when !success
   WeakPerspectiveCamera camera;
   std::vector<int> selected_bases;  // indices into the dictionary used

@@ -45,7 +45,7 @@ TEST(Reconstruct, ExactRecoveryInTheSpanOfABlockWithAKnownCamera) {
     options.refine_camera = false;  // the camera is known
     WarmStart warm{node, camera};
     ReconstructResult result;
-    ASSERT_TRUE(Reconstruct(options, model, o, &result, &warm)) << result.termination;
+    ASSERT_TRUE(Reconstruct(options, model, o, &result, &warm)) << TerminationName(result.termination);
     EXPECT_EQ(result.anchor_node, node);
     const double error = (result.joints_in_model - truth).colwise().norm().maxCoeff();
     EXPECT_LT(error, 1e-6) << "node " << node;
@@ -91,7 +91,7 @@ TEST(Reconstruct, EveryMethodRunsAndIsDeterministicAndThreadSafe) {
     for (size_t i = 0; i < poses.size(); ++i) {
       Observation o;
       o.keypoints_in_image = TestCamera(0.3 * i).Project(poses[i]);
-      ASSERT_TRUE(Reconstruct(options, model, o, &serial[i])) << method << ": " << serial[i].termination;
+      ASSERT_TRUE(Reconstruct(options, model, o, &serial[i])) << method << ": " << TerminationName(serial[i].termination);
       EXPECT_TRUE(serial[i].joints_in_model.allFinite());
       EXPECT_LE(static_cast<int>(serial[i].selected_bases.size()), options.max_bases);
       EXPECT_GT(serial[i].camera.scale, 0);
@@ -181,24 +181,24 @@ TEST(Reconstruct, FramesThatCannotBeReconstructedAreReportedNotGuessed) {
   few.weights.setZero();
   few.weights.head<3>().setOnes();
   EXPECT_FALSE(Reconstruct(options, model, few, &r));
-  EXPECT_EQ(r.termination, "too_few_joints");
+  EXPECT_EQ(std::string(TerminationName(r.termination)), "too_few_joints");
   EXPECT_FALSE(r.joints_in_model.allFinite());
 
   Observation same;  // every point identical
   same.keypoints_in_image.setConstant(100);
   EXPECT_FALSE(Reconstruct(options, model, same, &r));
-  EXPECT_EQ(r.termination, "degenerate_points");
+  EXPECT_EQ(std::string(TerminationName(r.termination)), "degenerate_points");
 
   Observation line;
   for (int l = 0; l < kNumJoints; ++l) line.keypoints_in_image.col(l) << 10 * l, 5 * l;
   EXPECT_FALSE(Reconstruct(options, model, line, &r));
-  EXPECT_EQ(r.termination, "degenerate_points");
+  EXPECT_EQ(std::string(TerminationName(r.termination)), "degenerate_points");
 
   Observation nan = few;
   nan.weights.setOnes();
   nan.keypoints_in_image(0, 4) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(Reconstruct(options, model, nan, &r));
-  EXPECT_EQ(r.termination, "non_finite_input");
+  EXPECT_EQ(std::string(TerminationName(r.termination)), "non_finite_input");
 
   // Extreme scales and offsets still give finite poses.
   for (double scale : {1e-4, 1e4}) {

@@ -130,7 +130,7 @@ void ExpectFiniteOrFailed(const ReconstructResult& r, const std::string& what) {
   static const std::set<std::string> kFailures = {"too_few_joints", "non_finite_input", "degenerate_points", "no_camera"};
   static const std::set<std::string> kSuccesses = {"tolerance", "max_bases", "no_more_bases"};
   if (r.success) {
-    EXPECT_TRUE(kSuccesses.count(r.termination)) << what << ": " << r.termination;
+    EXPECT_TRUE(kSuccesses.count(TerminationName(r.termination))) << what << ": " << TerminationName(r.termination);
     EXPECT_TRUE(r.joints_in_model.allFinite()) << what;
     EXPECT_TRUE(std::isfinite(r.camera.scale) && r.camera.scale > 0) << what << ": scale " << r.camera.scale;
     EXPECT_TRUE(r.camera.rotation.allFinite()) << what;
@@ -138,7 +138,7 @@ void ExpectFiniteOrFailed(const ReconstructResult& r, const std::string& what) {
     EXPECT_TRUE(std::isfinite(r.reprojection_rmse)) << what;
     EXPECT_TRUE(r.coefficients.allFinite()) << what;
   } else {
-    EXPECT_TRUE(kFailures.count(r.termination)) << what << ": " << r.termination;
+    EXPECT_TRUE(kFailures.count(TerminationName(r.termination))) << what << ": " << TerminationName(r.termination);
     EXPECT_TRUE(r.joints_in_model.array().isNaN().all()) << what;
   }
 }
@@ -188,16 +188,16 @@ TEST(ReconstructRobustness, RefusalsNameTheirReason) {
       ReconstructResult r;
       Reconstruct(options, model, c.observation, &r);
       if (c.name.rfind("identical", 0) == 0 || c.name.rfind("collinear", 0) == 0 || c.name == "two distinct points") {
-        EXPECT_EQ(r.termination, "degenerate_points") << method << ", " << c.name;
+        EXPECT_EQ(std::string(TerminationName(r.termination)), "degenerate_points") << method << ", " << c.name;
       }
       if (c.name.find("in an observed joint") != std::string::npos) {
-        EXPECT_EQ(r.termination, "non_finite_input") << method << ", " << c.name;
+        EXPECT_EQ(std::string(TerminationName(r.termination)), "non_finite_input") << method << ", " << c.name;
       }
       if (c.name.find("observed joints") != std::string::npos && c.name[0] < '5') {
-        EXPECT_EQ(r.termination, "too_few_joints") << method << ", " << c.name;
+        EXPECT_EQ(std::string(TerminationName(r.termination)), "too_few_joints") << method << ", " << c.name;
       }
       if (c.name.find("in an unobserved joint") != std::string::npos) {
-        EXPECT_TRUE(r.success) << method << ", " << c.name << ": " << r.termination;
+        EXPECT_TRUE(r.success) << method << ", " << c.name << ": " << TerminationName(r.termination);
       }
     }
   }

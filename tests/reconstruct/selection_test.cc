@@ -85,7 +85,7 @@ TEST(RunSelection, HypothesesAreEveryRunBestFirstAndTheResultIsTheFirst) {
     ASSERT_TRUE(ReconstructOptionsForMethod(method + ":hypotheses=100", &options)) << method;
     const Observation o = ProjectedPose(3);
     ReconstructResult result;
-    ASSERT_TRUE(Reconstruct(options, model, o, &result)) << result.termination;
+    ASSERT_TRUE(Reconstruct(options, model, o, &result)) << TerminationName(result.termination);
     // Two torso cameras; the anchored runs and the anchor-free starts of each.
     const int per_camera = options.method == ReconstructMethod::kPlcr
                                ? options.anchor_candidates + options.free_starts
