@@ -44,7 +44,7 @@ PoseModel RootOnly() {
   m.skeleton = UnitSkeleton();
   m.nodes.resize(1);
   m.nodes[0].num_poses = 3;
-  m.nodes[0].leaf_reason = "max_depth";
+  m.nodes[0].leaf_reason = LeafReason::kMaxDepth;
   m.blocks = {UnitBlock(1, false, 0.0)};
   m.training_options = {{"max_depth", "0"}};
   m.data.num_trials = 1;
@@ -65,7 +65,7 @@ PoseModel SmallTree() {
     m.nodes[i].parent = 0;
     m.nodes[i].depth = 1;
     m.nodes[i].num_poses = i == 1 ? 2 : 3;
-    m.nodes[i].leaf_reason = i == 1 ? "min_node_size" : "max_depth";
+    m.nodes[i].leaf_reason = i == 1 ? LeafReason::kMinNodeSize : LeafReason::kMaxDepth;
   }
   m.blocks = {UnitBlock(2, true, 0.0), UnitBlock(1, true, 1.0), UnitBlock(3, false, -1.0)};
   CategoryBlock c;

@@ -14,8 +14,6 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <cstdio>
@@ -77,23 +75,25 @@ int RunLift(const LiftArgs& args) {
   std::vector<ReconstructResult> results(frames.size());
   Timer timer;
   const int threads = ResolveThreads(args.threads);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   ProgressLine line("lift", "frames", args.quiet, args.progress_interval);
   const int64_t total = static_cast<int64_t>(frames.size());
-  tbb::parallel_for(size_t(0), tracks.size(), [&](size_t t) {
-    const WarmStart* warm = nullptr;
-    WarmStart previous;
-    for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
-      const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
-      line.Add(total);
-      if (ok && args.warm_start) {
-        previous.anchor_node = results[i].anchor_node;
-        previous.camera = results[i].camera;
-        warm = &previous;
-      } else if (!ok) {
-        warm = nullptr;  // start cold after a failed frame
+  // At most `threads` threads, the PMP runs inside Reconstruct included: an arena of that many.
+  RunInArena(threads, [&] {
+    ParallelForInCurrentArena(static_cast<int>(tracks.size()), [&](int t) {
+      const WarmStart* warm = nullptr;
+      WarmStart previous;
+      for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
+        const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
+        line.Add(total);
+        if (ok && args.warm_start) {
+          previous.anchor_node = results[i].anchor_node;
+          previous.camera = results[i].camera;
+          warm = &previous;
+        } else if (!ok) {
+          warm = nullptr;  // start cold after a failed frame
+        }
       }
-    }
+    });
   });
   line.Finish();
   std::string out = "frame,track,joint,x,y,z,reprojection_error,anchor,status\n";

@@ -40,7 +40,7 @@ std::string DescribeModel(const PoseModel& model, const std::string& path) {
     bases[n.depth] += static_cast<int>(model.blocks[i].bases.cols());
     if (n.children.empty()) {
       ++leaves[n.depth];
-      ++reasons[n.leaf_reason];
+      ++reasons[std::string(Name(n.leaf_reason))];
     }
     ++block_sizes[static_cast<int>(model.blocks[i].bases.cols())];
   }

@@ -183,7 +183,7 @@ int RunTrain(const TrainCommandArgs& args) {
   for (size_t d = 0; d < summary.nodes_per_depth.size(); ++d)
     std::printf(" %zu:%d(%d leaves)", d, summary.nodes_per_depth[d], summary.leaves_per_depth[d]);
   std::printf("\n  leaves by  ");
-  for (const auto& [reason, count] : summary.leaf_reasons) std::printf(" %s %d", reason.c_str(), count);
+  for (const auto& [reason, count] : summary.leaf_reasons) std::printf(" %s %d", std::string(Name(reason)).c_str(), count);
   std::printf("\n  lrr        max %d iterations, %d nodes not converged\n", summary.lrr_iterations_max,
               summary.lrr_not_converged);
   std::printf("  time       %.2f s total (read %.2f, cluster %.2f, blocks %.2f)\n", total, load_seconds,

@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -327,6 +326,261 @@ std::vector<RoundPlan> PlanRounds(const Dataset& train, const Dataset& test, con
 
 }  // namespace
 
+namespace {
+
+// The methods as the report lists them (with the oracle and skeleton-floor
+// rows), their options, and which row gives the anchor statistics.
+struct MethodSetup {
+  std::vector<ReconstructOptions> method_options;  // per real method (report.methods[0, real_methods))
+  std::vector<ReconstructOptions> noise_options;   // per report.noise_methods
+  size_t real_methods = 0;  // rows run as methods; the oracle and skeleton-floor rows follow
+  int anchor_slot = -1;     // the row of report.anchor_method, -1 if not run
+};
+
+// Fills the report's methods, noise methods and anchor method.
+MethodSetup SetUpMethods(const EvalOptions& options, EvalReport* report) {
+  MethodSetup setup;
+  report->methods = options.EffectiveMethods();
+  report->noise_methods = options.EffectiveNoiseMethods();
+  setup.method_options.resize(report->methods.size());
+  setup.noise_options.resize(report->noise_methods.size());
+  for (size_t m = 0; m < report->methods.size(); ++m) {
+    ReconstructOptionsForMethod(report->methods[m], &setup.method_options[m]);
+    if (options.oracle) setup.method_options[m].max_hypotheses = std::numeric_limits<int>::max();
+  }
+  setup.real_methods = report->methods.size();
+  if (options.oracle)
+    for (size_t m = 0; m < setup.real_methods; ++m) report->methods.push_back(report->methods[m] + "/oracle");
+  if (options.skeleton_floor) report->methods.push_back(kSkeletonFloorRow);
+  for (size_t m = 0; m < report->noise_methods.size(); ++m)
+    ReconstructOptionsForMethod(report->noise_methods[m], &setup.noise_options[m]);
+  // Anchor statistics come from the default method when it uses the tree's anchor.
+  ReconstructOptions default_options;
+  ReconstructOptionsForMethod("default", &default_options);
+  report->anchor_method =
+      default_options.method == ReconstructMethod::kPlcr ? DefaultMethodName() : "plcr_lambda_0.2";
+  for (size_t m = 0; m < report->methods.size(); ++m)
+    if (report->methods[m] == report->anchor_method ||
+        (report->methods[m] == "default" && report->anchor_method == DefaultMethodName()))
+      setup.anchor_slot = static_cast<int>(m);
+  return setup;
+}
+
+// Cells: per round, one per category it tests, in the order of the rows
+// (appended to report->cells); returns per round category -> cell.
+std::vector<std::map<std::string, int>> AssignCells(const std::vector<RoundPlan>& plans, EvalReport* report) {
+  std::vector<std::map<std::string, int>> cell_of(plans.size());
+  for (size_t r = 0; r < plans.size(); ++r)
+    for (const std::string& c : report->categories)
+      for (const DatasetTrial* t : plans[r].test)
+        if (t->entry.category == c) {
+          cell_of[r][c] = static_cast<int>(report->cells.size());
+          report->cells.push_back({static_cast<int>(r), c});
+          break;
+        }
+  return cell_of;
+}
+
+// One round's poses: the training poses (with their categories and, with
+// skeleton_per_rig, rig groups) and the test poses with their cells, evenly
+// thinned to at most max_poses_per_round.
+struct RoundSplit {
+  std::vector<JointPositions> train, test;
+  std::vector<std::string> train_categories;
+  std::vector<int> train_groups;
+  std::vector<int> test_cell;  // per test pose
+};
+
+RoundSplit SplitRound(const RoundPlan& plan, const std::map<std::string, int>& cell_of, const EvalOptions& options) {
+  RoundSplit s;
+  for (const DatasetTrial* t : plan.test) {
+    s.test.insert(s.test.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
+    s.test_cell.insert(s.test_cell.end(), t->clip.joints_in_world.size(), cell_of.at(t->entry.category));
+  }
+  std::vector<std::string> rigs;
+  for (const DatasetTrial* t : plan.train) {
+    s.train.insert(s.train.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
+    s.train_categories.insert(s.train_categories.end(), t->clip.joints_in_world.size(), t->entry.category);
+    if (options.train.skeleton_per_rig)
+      s.train_groups.insert(s.train_groups.end(), t->clip.joints_in_world.size(), RigGroup(t->clip.rig, &rigs));
+  }
+  if (options.max_poses_per_round > 0 && static_cast<int>(s.test.size()) > options.max_poses_per_round) {
+    std::vector<JointPositions> subset;
+    std::vector<int> subset_cell;
+    for (int i = 0; i < options.max_poses_per_round; ++i) {
+      const size_t at = static_cast<size_t>(i) * s.test.size() / options.max_poses_per_round;
+      subset.push_back(s.test[at]);
+      subset_cell.push_back(s.test_cell[at]);
+    }
+    s.test = std::move(subset);
+    s.test_cell = std::move(subset_cell);
+  }
+  return s;
+}
+
+// The figures of some test poses (one chunk of a round's parallel loop),
+// merged into the report once the chunk is done.
+struct PartialSums {
+  std::map<std::pair<std::string, int>, ErrorSums> by_cell;                          // (method, cell)
+  std::map<std::string, std::map<std::string, std::map<int, ErrorSums>>> noise;     // method, k, cell
+  std::map<std::string, std::array<double, kNumJoints>> joint;                      // method -> per-joint sum
+  std::map<std::string, std::vector<double>> time_us;                                // method -> per call
+  std::map<int, int> depth, distance;  // anchor depth, node-path distance -> count
+
+  void Add(const std::string& method, int cell, const PoseError& e, double threshold, bool failed) {
+    by_cell[{method, cell}].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17, e.max_joint < threshold, failed);
+    auto& joint_sum = joint.try_emplace(method, std::array<double, kNumJoints>{}).first->second;
+    for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
+  }
+};
+
+// What every test pose of a round shares.
+struct RoundContext {
+  const EvalOptions& options;
+  const EvalReport& report;
+  const MethodSetup& setup;
+  const ReconstructionModel& model;
+  size_t round;              // index in the plans
+  double scale;              // of the protocol camera
+  JointPositions fallback;   // the pose scored when a method fails
+};
+
+// Evaluates test pose i (`pose`, in `cell`): every method on its clean
+// projection (with the oracle, skeleton-floor and anchor statistics), then the
+// noise methods at each noise level k > 0.
+void EvaluateTestPose(const RoundContext& ctx, int i, const JointPositions& pose, int cell, PartialSums* sums) {
+  const EvalOptions& options = ctx.options;
+  const EvalReport& report = ctx.report;
+  const PoseModel& pose_model = ctx.model.model();
+  // Diagnostic: the same pose on the model's body (bone lengths, rigid shapes).
+  const JointPositions truth =
+      options.test_at_model_skeleton ? ToJointPositions(PrepareTrainingPose(pose_model.skeleton, pose)) : pose;
+  WeakPerspectiveCamera camera = ProtocolCamera(options.seed, static_cast<int>(ctx.round), i, ctx.scale);
+  const Eigen::Vector3d centroid = truth.rowwise().mean();
+  camera.translation -= camera.Projection() * centroid;
+  Observation clean;
+  clean.keypoints_in_image = camera.Project(truth);
+  auto run = [&](const ReconstructOptions& o, const Observation& obs, double* seconds, ReconstructResult* res) {
+    const auto start = std::chrono::steady_clock::now();
+    const bool ok = Reconstruct(o, ctx.model, obs, res);
+    *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const PoseError e = EvaluatePose(ok ? res->joints_in_model : ctx.fallback, truth);
+    return std::make_pair(e, !ok);
+  };
+  for (size_t m = 0; m < ctx.setup.real_methods; ++m) {
+    const std::string& name = report.methods[m];
+    ReconstructResult res;
+    double seconds = 0;
+    const auto [e, failed] = run(ctx.setup.method_options[m], clean, &seconds, &res);
+    sums->Add(name, cell, e, options.threshold, failed);
+    sums->time_us[name].push_back(seconds * 1e6);
+    if (options.oracle) {
+      PoseError oracle = e;
+      for (const PoseHypothesis& h : res.hypotheses)
+        if (const PoseError he = EvaluatePose(h.joints_in_model, truth); he.max_joint < oracle.max_joint) oracle = he;
+      sums->Add(report.methods[ctx.setup.real_methods + m], cell, oracle, options.threshold, failed);
+    }
+    if (static_cast<int>(m) == ctx.setup.anchor_slot && res.success && res.anchor_node >= 0) {
+      ++sums->depth[res.anchor_depth];
+      const std::vector<int> path = NearestSubspacePath(pose_model, PrepareTrainingPose(pose_model.skeleton, truth));
+      int distance = 1 << 20;
+      for (int node : path) distance = std::min(distance, ctx.model.NodeDistance(res.anchor_node, node));
+      ++sums->distance[distance];
+    }
+  }
+  if (options.skeleton_floor) {
+    // The truth itself at the model's bone lengths and rigid shapes: what
+    // no pose of the model's skeleton can do better than.
+    const PoseError e = EvaluatePose(ToJointPositions(PrepareTrainingPose(pose_model.skeleton, truth)), truth);
+    sums->Add(kSkeletonFloorRow, cell, e, options.threshold, false);
+  }
+  // Noise levels: k = 0 is the clean run above.
+  const double min_x = clean.keypoints_in_image.row(0).minCoeff(), max_x = clean.keypoints_in_image.row(0).maxCoeff();
+  for (size_t kn = 0; kn < options.noise.size(); ++kn) {
+    const double k = options.noise[kn];
+    if (k <= 0) continue;
+    std::mt19937_64 rng(SplitMix(options.seed ^ SplitMix((ctx.round << 40) ^ (static_cast<uint64_t>(i) << 8) ^ kn)));
+    std::normal_distribution<double> normal(0.0, k * (max_x - min_x));
+    Observation noisy = clean;
+    for (int l = 0; l < kNumJoints; ++l) noisy.keypoints_in_image.col(l) += Eigen::Vector2d(normal(rng), normal(rng));
+    for (size_t m = 0; m < report.noise_methods.size(); ++m) {
+      ReconstructResult res;
+      double seconds = 0;
+      const auto [e, failed] = run(ctx.setup.noise_options[m], noisy, &seconds, &res);
+      sums->noise[report.noise_methods[m]][NoiseKey(k)][cell].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17,
+                                                                   e.max_joint < options.threshold, failed);
+    }
+  }
+}
+
+// Adds a chunk's figures to the report's (the caller holds the merge lock).
+void MergeSums(const PartialSums& from, EvalReport* report) {
+  auto merge = [](ErrorSums& into, const ErrorSums& s) {
+    into.error_sum += s.error_sum;
+    into.mean_joint_sum += s.mean_joint_sum;
+    into.pa_mpjpe_sum += s.pa_mpjpe_sum;
+    into.hits += s.hits;
+    into.poses += s.poses;
+    into.failures += s.failures;
+  };
+  for (const auto& [key, s] : from.by_cell) merge(report->by_round[key.first][static_cast<size_t>(key.second)], s);
+  for (const auto& [m, levels] : from.noise)
+    for (const auto& [k, cells] : levels)
+      for (const auto& [c, s] : cells) merge(report->noise_by_round[m][k][static_cast<size_t>(c)], s);
+  for (const auto& [m, joints] : from.joint)
+    for (int l = 0; l < kNumJoints; ++l) report->per_joint_sum[m][l] += joints[l];
+  for (const auto& [m, t] : from.time_us) report->timing_us[m].insert(report->timing_us[m].end(), t.begin(), t.end());
+  for (const auto& [d, c] : from.depth) report->anchor_depth_count[d] += c;
+  for (const auto& [d, c] : from.distance) report->node_path_distance_count[d] += c;
+}
+
+// One round: trains its model, tests every test pose (in parallel, in the
+// caller's arena), merges the figures into the report and reports progress.
+void RunRound(const std::vector<RoundPlan>& plans, size_t r, const std::map<std::string, int>& cell_of,
+              const EvalOptions& options, const MethodSetup& setup, int threads, const EvalProgress& progress,
+              EvalReport* report) {
+  EvalRound round = plans[r].info;
+  round.index = static_cast<int>(r);
+  const RoundSplit split = SplitRound(plans[r], cell_of, options);
+  round.train_poses = static_cast<int>(split.train.size());
+  round.test_poses = static_cast<int>(split.test.size());
+  Timer train_timer;
+  TrainOptions train_options = options.train;
+  train_options.threads = threads;
+  const ReconstructionModel model(
+      TrainModel(split.train, train_options, nullptr, nullptr, split.train_categories, split.train_groups));
+  round.train_seconds = train_timer.Seconds();
+  const RoundContext ctx{options, *report, setup, model, r,
+                         options.subject_height_px / StandingHeight(model.model().skeleton),
+                         ToJointPositions(model.model().global_mean)};
+
+  Timer test_timer;
+  std::mutex merge_mutex;
+  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(split.test.size()), 4),
+                    [&](const tbb::blocked_range<int>& range) {
+                      PartialSums sums;
+                      for (int i = range.begin(); i < range.end(); ++i)
+                        EvaluateTestPose(ctx, i, split.test[i], split.test_cell[i], &sums);
+                      std::lock_guard<std::mutex> lock(merge_mutex);
+                      MergeSums(sums, report);
+                    });
+  report->rounds.push_back(round);
+  report->test_poses += round.test_poses;
+  if (progress) {
+    const std::string head = report->methods[setup.real_methods - 1];
+    ErrorSums s;
+    for (const auto& [c, cell] : cell_of) {
+      s.hits += report->by_round[head][static_cast<size_t>(cell)].hits;
+      s.poses += report->by_round[head][static_cast<size_t>(cell)].poses;
+    }
+    progress(fmt::format("round {}/{} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
+                         r + 1, plans.size(), round.name, round.train_poses, round.train_seconds, round.test_poses,
+                         test_timer.Seconds(), head, s.poses ? 100.0 * s.hits / s.poses : 0.0));
+  }
+}
+
+}  // namespace
+
 EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, const EvalOptions& options,
                          const EvalProgress& progress) {
   std::string why;
@@ -334,46 +588,9 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
   Timer total_timer;
   EvalReport report;
   report.options = options;
-  report.methods = options.EffectiveMethods();
-  report.noise_methods = options.EffectiveNoiseMethods();
-  std::vector<ReconstructOptions> method_options(report.methods.size()), noise_options(report.noise_methods.size());
-  for (size_t m = 0; m < report.methods.size(); ++m) {
-    ReconstructOptionsForMethod(report.methods[m], &method_options[m]);
-    if (options.oracle) method_options[m].max_hypotheses = std::numeric_limits<int>::max();
-  }
-  const size_t real_methods = report.methods.size();
-  if (options.oracle)
-    for (size_t m = 0; m < real_methods; ++m) report.methods.push_back(report.methods[m] + "/oracle");
-  if (options.skeleton_floor) report.methods.push_back(kSkeletonFloorRow);
-  for (size_t m = 0; m < report.noise_methods.size(); ++m)
-    ReconstructOptionsForMethod(report.noise_methods[m], &noise_options[m]);
-  // Anchor statistics come from the default method when it uses the tree's anchor.
-  ReconstructOptions default_options;
-  ReconstructOptionsForMethod("default", &default_options);
-  report.anchor_method = default_options.method == ReconstructMethod::kPlcr ? DefaultMethodName() : "plcr_lambda_0.2";
-  int anchor_slot = -1;
-  for (size_t m = 0; m < report.methods.size(); ++m) {
-    ReconstructOptions o;
-    ReconstructOptionsForMethod(report.methods[m], &o);
-    if (report.methods[m] == report.anchor_method ||
-        (report.methods[m] == "default" && report.anchor_method == DefaultMethodName()))
-      anchor_slot = static_cast<int>(m);
-  }
-
+  const MethodSetup setup = SetUpMethods(options, &report);
   const std::vector<RoundPlan> plans = PlanRounds(train_data, test_data, options, &report.categories);
-  // Cells: per round, one per category it tests, in the order of the rows.
-  std::vector<std::map<std::string, int>> cell_of(plans.size());
-  for (size_t r = 0; r < plans.size(); ++r)
-    for (const std::string& c : report.categories)
-      for (const DatasetTrial* t : plans[r].test)
-        if (t->entry.category == c) {
-          cell_of[r][c] = static_cast<int>(report.cells.size());
-          report.cells.push_back({static_cast<int>(r), c});
-          break;
-        }
-
-  const int threads = ResolveThreads(options.threads);
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  const std::vector<std::map<std::string, int>> cell_of = AssignCells(plans, &report);
   for (const std::string& m : report.methods) {
     report.by_round[m].assign(report.cells.size(), ErrorSums{});
     report.per_joint_sum[m].fill(0.0);
@@ -381,164 +598,16 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
   for (const std::string& m : report.noise_methods)
     for (double k : options.noise)
       if (k > 0) report.noise_by_round[m][NoiseKey(k)].assign(report.cells.size(), ErrorSums{});
-  std::mutex merge_mutex;
-
   report.planned_rounds = static_cast<int>(plans.size());
-  for (size_t r = 0; r < plans.size(); ++r) {
-    if (static_cast<int>(r) % options.shard_count != options.shard_index) continue;  // another shard's
-    EvalRound round = plans[r].info;
-    round.index = static_cast<int>(r);
-    std::vector<JointPositions> train, test;
-    std::vector<std::string> train_categories;
-    std::vector<int> test_cell;  // per test pose
-    for (const DatasetTrial* t : plans[r].test) {
-      test.insert(test.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
-      test_cell.insert(test_cell.end(), t->clip.joints_in_world.size(), cell_of[r].at(t->entry.category));
-    }
-    std::vector<int> train_groups;
-    std::vector<std::string> rigs;
-    for (const DatasetTrial* t : plans[r].train) {
-      train.insert(train.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
-      train_categories.insert(train_categories.end(), t->clip.joints_in_world.size(), t->entry.category);
-      if (options.train.skeleton_per_rig)
-        train_groups.insert(train_groups.end(), t->clip.joints_in_world.size(), RigGroup(t->clip.rig, &rigs));
-    }
-    if (options.max_poses_per_round > 0 && static_cast<int>(test.size()) > options.max_poses_per_round) {
-      std::vector<JointPositions> subset;
-      std::vector<int> subset_cell;
-      for (int i = 0; i < options.max_poses_per_round; ++i) {
-        const size_t at = static_cast<size_t>(i) * test.size() / options.max_poses_per_round;
-        subset.push_back(test[at]);
-        subset_cell.push_back(test_cell[at]);
-      }
-      test = std::move(subset);
-      test_cell = std::move(subset_cell);
-    }
-    round.train_poses = static_cast<int>(train.size());
-    round.test_poses = static_cast<int>(test.size());
-    Timer train_timer;
-    TrainOptions train_options = options.train;
-    train_options.threads = threads;
-    const ReconstructionModel model(TrainModel(train, train_options, nullptr, nullptr, train_categories, train_groups));
-    round.train_seconds = train_timer.Seconds();
-    const double scale = options.subject_height_px / StandingHeight(model.model().skeleton);
-    const JointPositions fallback = ToJointPositions(model.model().global_mean);
 
-    Timer test_timer;
-    tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(test.size()), 4), [&](const tbb::blocked_range<int>& range) {
-      std::map<std::pair<std::string, int>, ErrorSums> local;  // (method, cell)
-      std::map<std::string, std::map<std::string, std::map<int, ErrorSums>>> local_noise;
-      std::map<std::string, std::array<double, kNumJoints>> local_joint;
-      std::map<std::string, std::vector<double>> local_time;
-      std::map<int, int> local_depth, local_distance;
-      for (int i = range.begin(); i < range.end(); ++i) {
-        // Diagnostic: the same pose on the model's body (bone lengths, rigid shapes).
-        const JointPositions truth = options.test_at_model_skeleton
-                                         ? ToJointPositions(PrepareTrainingPose(model.model().skeleton, test[i]))
-                                         : test[i];
-        const int cell = test_cell[i];
-        WeakPerspectiveCamera camera = ProtocolCamera(options.seed, static_cast<int>(r), i, scale);
-        const Eigen::Vector3d centroid = truth.rowwise().mean();
-        camera.translation -= camera.Projection() * centroid;
-        Observation clean;
-        clean.keypoints_in_image = camera.Project(truth);
-        auto run = [&](const ReconstructOptions& o, const Observation& obs, double* seconds, ReconstructResult* res) {
-          const auto start = std::chrono::steady_clock::now();
-          const bool ok = Reconstruct(o, model, obs, res);
-          *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          const PoseError e = EvaluatePose(ok ? res->joints_in_model : fallback, truth);
-          return std::make_pair(e, !ok);
-        };
-        std::map<std::string, PoseError> clean_errors;
-        for (size_t m = 0; m < real_methods; ++m) {
-          const std::string& name = report.methods[m];
-          ReconstructResult res;
-          double seconds = 0;
-          const auto [e, failed] = run(method_options[m], clean, &seconds, &res);
-          local[{name, cell}].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17, e.max_joint < options.threshold, failed);
-          auto& joint_sum = local_joint.try_emplace(name, std::array<double, kNumJoints>{}).first->second;
-          for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
-          local_time[name].push_back(seconds * 1e6);
-          clean_errors[name] = e;
-          if (options.oracle) {
-            PoseError oracle = e;
-            for (const PoseHypothesis& h : res.hypotheses)
-              if (const PoseError he = EvaluatePose(h.joints_in_model, truth); he.max_joint < oracle.max_joint) oracle = he;
-            const std::string oracle_name = report.methods[real_methods + m];
-            local[{oracle_name, cell}].Add(oracle.max_joint, oracle.mean_joint, oracle.pa_mpjpe_17,
-                                           oracle.max_joint < options.threshold, failed);
-            auto& oracle_joint = local_joint.try_emplace(oracle_name, std::array<double, kNumJoints>{}).first->second;
-            for (int l = 0; l < kNumJoints; ++l) oracle_joint[l] += oracle.per_joint[l];
-          }
-          if (static_cast<int>(m) == anchor_slot && res.success && res.anchor_node >= 0) {
-            ++local_depth[res.anchor_depth];
-            const std::vector<int> path =
-                NearestSubspacePath(model.model(), PrepareTrainingPose(model.model().skeleton, truth));
-            int distance = 1 << 20;
-            for (int node : path) distance = std::min(distance, model.NodeDistance(res.anchor_node, node));
-            ++local_distance[distance];
-          }
-        }
-        if (options.skeleton_floor) {
-          // The truth itself at the model's bone lengths and rigid shapes: what
-          // no pose of the model's skeleton can do better than.
-          const PoseError e = EvaluatePose(ToJointPositions(PrepareTrainingPose(model.model().skeleton, truth)), truth);
-          local[{kSkeletonFloorRow, cell}].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17, e.max_joint < options.threshold,
-                                              false);
-          auto& joint_sum = local_joint.try_emplace(kSkeletonFloorRow, std::array<double, kNumJoints>{}).first->second;
-          for (int l = 0; l < kNumJoints; ++l) joint_sum[l] += e.per_joint[l];
-        }
-        // Noise levels: k = 0 is the clean run above.
-        double min_x = clean.keypoints_in_image.row(0).minCoeff(), max_x = clean.keypoints_in_image.row(0).maxCoeff();
-        for (size_t kn = 0; kn < options.noise.size(); ++kn) {
-          const double k = options.noise[kn];
-          if (k <= 0) continue;
-          std::mt19937_64 rng(SplitMix(options.seed ^ SplitMix((r << 40) ^ (static_cast<uint64_t>(i) << 8) ^ kn)));
-          std::normal_distribution<double> normal(0.0, k * (max_x - min_x));
-          Observation noisy = clean;
-          for (int l = 0; l < kNumJoints; ++l) noisy.keypoints_in_image.col(l) += Eigen::Vector2d(normal(rng), normal(rng));
-          for (size_t m = 0; m < report.noise_methods.size(); ++m) {
-            ReconstructResult res;
-            double seconds = 0;
-            const auto [e, failed] = run(noise_options[m], noisy, &seconds, &res);
-            local_noise[report.noise_methods[m]][NoiseKey(k)][cell].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17,
-                                                                         e.max_joint < options.threshold, failed);
-          }
-        }
-      }
-      std::lock_guard<std::mutex> lock(merge_mutex);
-      auto merge = [](ErrorSums& into, const ErrorSums& from) {
-        into.error_sum += from.error_sum;
-        into.mean_joint_sum += from.mean_joint_sum;
-        into.pa_mpjpe_sum += from.pa_mpjpe_sum;
-        into.hits += from.hits;
-        into.poses += from.poses;
-        into.failures += from.failures;
-      };
-      for (const auto& [key, s] : local) merge(report.by_round[key.first][static_cast<size_t>(key.second)], s);
-      for (const auto& [m, levels] : local_noise)
-        for (const auto& [k, cells] : levels)
-          for (const auto& [c, s] : cells) merge(report.noise_by_round[m][k][static_cast<size_t>(c)], s);
-      for (const auto& [m, joints] : local_joint)
-        for (int l = 0; l < kNumJoints; ++l) report.per_joint_sum[m][l] += joints[l];
-      for (auto& [m, t] : local_time) report.timing_us[m].insert(report.timing_us[m].end(), t.begin(), t.end());
-      for (const auto& [d, c] : local_depth) report.anchor_depth_count[d] += c;
-      for (const auto& [d, c] : local_distance) report.node_path_distance_count[d] += c;
-    });
-    report.rounds.push_back(round);
-    report.test_poses += round.test_poses;
-    if (progress) {
-      const std::string head = report.methods[real_methods - 1];
-      ErrorSums s;
-      for (const auto& [c, cell] : cell_of[r]) {
-        s.hits += report.by_round[head][static_cast<size_t>(cell)].hits;
-        s.poses += report.by_round[head][static_cast<size_t>(cell)].poses;
-      }
-      progress(fmt::format("round {}/{} {}: train {} poses ({:.1f} s), test {} poses ({:.1f} s); {} rec_rate {:.1f}%",
-                           r + 1, plans.size(), round.name, round.train_poses, round.train_seconds, round.test_poses,
-                           test_timer.Seconds(), head, s.poses ? 100.0 * s.hits / s.poses : 0.0));
+  // Training and testing use at most `threads` threads: an arena of that many.
+  const int threads = ResolveThreads(options.threads);
+  RunInArena(threads, [&] {
+    for (size_t r = 0; r < plans.size(); ++r) {
+      if (static_cast<int>(r) % options.shard_count != options.shard_index) continue;  // another shard's
+      RunRound(plans, r, cell_of[r], options, setup, threads, progress, &report);
     }
-  }
+  });
   report.total_seconds = total_timer.Seconds();
   return report;
 }

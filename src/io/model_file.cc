@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <optional>
 
 namespace plcr {
 namespace {
@@ -163,7 +164,7 @@ std::string Payload(const PoseModel& model) {
     w.I32(node.depth);
     w.I32(node.num_poses);
     w.F64(node.estimated_subspaces);
-    w.Str(node.leaf_reason);
+    w.Str(std::string(Name(node.leaf_reason)));
     w.U32(static_cast<uint32_t>(node.children.size()));
     for (int c : node.children) w.I32(c);
     WriteBlock(w, model.blocks[i]);
@@ -285,7 +286,10 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
     node.depth = r.I32(field + " depth");
     node.num_poses = r.I32(field + " pose count");
     node.estimated_subspaces = r.F64(field + " subspace estimate");
-    node.leaf_reason = r.Str(field + " leaf reason");
+    const std::string reason = r.Str(field + " leaf reason");
+    const std::optional<LeafReason> leaf_reason = LeafReasonFromName(reason);
+    if (!leaf_reason) r.Fail(field + " leaf reason", fmt::format("unknown: '{}'", reason));
+    node.leaf_reason = *leaf_reason;
     const uint32_t children = r.Count(field + " child count", num_nodes, 4);
     for (uint32_t c = 0; c < children; ++c) node.children.push_back(r.I32(field + " child"));
     model.blocks[i] = ReadBlock(r, field);

@@ -7,6 +7,24 @@
 
 namespace plcr {
 
+std::string_view Name(LeafReason reason) {
+  switch (reason) {
+    case LeafReason::kNone: return "";
+    case LeafReason::kMaxDepth: return "max_depth";
+    case LeafReason::kMinChildSize: return "min_child_size";
+    case LeafReason::kMinNodeSize: return "min_node_size";
+    case LeafReason::kSubspaceCount: return "subspace_count";
+  }
+  return "";
+}
+
+std::optional<LeafReason> LeafReasonFromName(std::string_view name) {
+  for (LeafReason r : {LeafReason::kNone, LeafReason::kMaxDepth, LeafReason::kMinChildSize, LeafReason::kMinNodeSize,
+                       LeafReason::kSubspaceCount})
+    if (Name(r) == name) return r;
+  return std::nullopt;
+}
+
 int PoseModel::NumLeaves() const {
   return static_cast<int>(std::count_if(nodes.begin(), nodes.end(),
                                         [](const PoseTreeNode& n) { return n.children.empty(); }));

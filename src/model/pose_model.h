@@ -10,19 +10,29 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace plcr {
+
+// Why a node is a leaf: kNone for inner nodes. In the order of their names,
+// so a map keyed by it lists them as a map keyed by the name would.
+enum class LeafReason { kNone, kMaxDepth, kMinChildSize, kMinNodeSize, kSubspaceCount };
+
+// The name the model file stores and plcr model info / train print: "" (kNone),
+// "max_depth", "min_child_size", "min_node_size", "subspace_count".
+std::string_view Name(LeafReason reason);
+// Name's inverse; nullopt for a name it does not give.
+std::optional<LeafReason> LeafReasonFromName(std::string_view name);
 
 struct PoseTreeNode {
   int parent = -1;            // -1 for the root (node 0)
   std::vector<int> children;  // empty for a leaf
   int depth = 0;              // root = 0
   int num_poses = 0;          // training poses in this node's cluster
-  // Why the node is a leaf ("" for inner nodes): "max_depth", "min_node_size",
-  // "subspace_count", "min_child_size".
-  std::string leaf_reason;
+  LeafReason leaf_reason = LeafReason::kNone;  // why the node is a leaf (kNone for inner nodes)
   // LRR's estimate of the number of subspaces in the node (-1 when not computed).
   double estimated_subspaces = -1.0;
 };

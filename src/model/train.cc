@@ -134,7 +134,7 @@ struct NodeWork {
 
 struct SplitOutcome {
   std::vector<std::vector<int>> children;  // empty = leaf
-  std::string leaf_reason;
+  LeafReason leaf_reason = LeafReason::kNone;
   double estimated_subspaces = -1.0;
   int lrr_iterations = 0;
   bool lrr_converged = true;
@@ -145,11 +145,11 @@ SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& 
   SplitOutcome out;
   const int n = static_cast<int>(members.size());
   if (depth >= options.max_depth) {
-    out.leaf_reason = "max_depth";
+    out.leaf_reason = LeafReason::kMaxDepth;
     return out;
   }
   if (n < options.min_node_size) {
-    out.leaf_reason = "min_node_size";
+    out.leaf_reason = LeafReason::kMinNodeSize;
     return out;
   }
   Eigen::MatrixXd x(kPoseDim, n);
@@ -166,14 +166,14 @@ SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& 
   const SpectralResult clusters = SpectralCluster(factor, spectral);
   out.estimated_subspaces = clusters.estimated_subspaces;
   if (options.use_subspace_count && clusters.estimated_subspaces_rounded < options.branch_factor) {
-    out.leaf_reason = "subspace_count";
+    out.leaf_reason = LeafReason::kSubspaceCount;
     return out;
   }
   std::vector<std::vector<int>> children(options.branch_factor);
   for (int i = 0; i < n; ++i) children[clusters.labels[i]].push_back(members[i]);
   for (const auto& c : children)
     if (static_cast<int>(c.size()) < options.min_child_size) {
-      out.leaf_reason = "min_child_size";
+      out.leaf_reason = LeafReason::kMinChildSize;
       return out;
     }
   // Larger cluster first, so node numbering does not depend on label order.

@@ -60,7 +60,7 @@ struct TrainSummary {
   int num_bases = 0;
   std::vector<int> nodes_per_depth;
   std::vector<int> leaves_per_depth;
-  std::map<std::string, int> leaf_reasons;
+  std::map<LeafReason, int> leaf_reasons;  // in the order of their names
   double load_seconds = 0.0;
   double cluster_seconds = 0.0;
   double blocks_seconds = 0.0;

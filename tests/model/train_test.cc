@@ -42,7 +42,7 @@ TEST(Train, TreeInvariants) {
     // K children or none.
     EXPECT_TRUE(node.children.empty() || static_cast<int>(node.children.size()) == options.branch_factor) << i;
     if (node.children.empty()) {
-      EXPECT_FALSE(node.leaf_reason.empty()) << i;
+      EXPECT_NE(node.leaf_reason, LeafReason::kNone) << i;
     }
     for (int c : node.children) EXPECT_GE(model.nodes[c].num_poses, options.min_child_size);
     if (node.depth == options.max_depth) {
