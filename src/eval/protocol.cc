@@ -158,14 +158,7 @@ CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::s
   }
   if (category == "pooled") {
     ErrorSums total;
-    for (const ErrorSums& s : *sums) {
-      total.error_sum += s.error_sum;
-      total.mean_joint_sum += s.mean_joint_sum;
-      total.pa_mpjpe_sum += s.pa_mpjpe_sum;
-      total.hits += s.hits;
-      total.poses += s.poses;
-      total.failures += s.failures;
-    }
+    for (const ErrorSums& s : *sums) total.Add(s);
     if (total.poses == 0) return f;
     return {total.error_sum / total.poses, static_cast<double>(total.hits) / total.poses,
             total.mean_joint_sum / total.poses, 10.0 * total.pa_mpjpe_sum / total.poses, total.poses, total.failures};
@@ -515,18 +508,10 @@ void EvaluateTestPose(const RoundContext& ctx, int i, const JointPositions& pose
 
 // Adds a chunk's figures to the report's (the caller holds the merge lock).
 void MergeSums(const PartialSums& from, EvalReport* report) {
-  auto merge = [](ErrorSums& into, const ErrorSums& s) {
-    into.error_sum += s.error_sum;
-    into.mean_joint_sum += s.mean_joint_sum;
-    into.pa_mpjpe_sum += s.pa_mpjpe_sum;
-    into.hits += s.hits;
-    into.poses += s.poses;
-    into.failures += s.failures;
-  };
-  for (const auto& [key, s] : from.by_cell) merge(report->by_round[key.first][static_cast<size_t>(key.second)], s);
+  for (const auto& [key, s] : from.by_cell) report->by_round[key.first][static_cast<size_t>(key.second)].Add(s);
   for (const auto& [m, levels] : from.noise)
     for (const auto& [k, cells] : levels)
-      for (const auto& [c, s] : cells) merge(report->noise_by_round[m][k][static_cast<size_t>(c)], s);
+      for (const auto& [c, s] : cells) report->noise_by_round[m][k][static_cast<size_t>(c)].Add(s);
   for (const auto& [m, joints] : from.joint)
     for (int l = 0; l < kNumJoints; ++l) report->per_joint_sum[m][l] += joints[l];
   for (const auto& [m, t] : from.time_us) report->timing_us[m].insert(report->timing_us[m].end(), t.begin(), t.end());

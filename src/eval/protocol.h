@@ -94,6 +94,15 @@ struct ErrorSums {
     poses += 1;
     failures += failed ? 1 : 0;
   }
+  // Adds another's sums (a chunk's, a shard's) to these.
+  void Add(const ErrorSums& other) {
+    error_sum += other.error_sum;
+    mean_joint_sum += other.mean_joint_sum;
+    pa_mpjpe_sum += other.pa_mpjpe_sum;
+    hits += other.hits;
+    poses += other.poses;
+    failures += other.failures;
+  }
 };
 
 struct CategoryFigures {

@@ -26,15 +26,6 @@ ErrorSums SumsFromJson(const json& j) {
   return s;
 }
 
-void AddSums(ErrorSums* into, const ErrorSums& from) {
-  into->error_sum += from.error_sum;
-  into->mean_joint_sum += from.mean_joint_sum;
-  into->pa_mpjpe_sum += from.pa_mpjpe_sum;
-  into->hits += from.hits;
-  into->poses += from.poses;
-  into->failures += from.failures;
-}
-
 json CountsToJson(const std::map<int, int>& counts) {
   json j = json::object();
   for (const auto& [d, c] : counts) j[std::to_string(d)] = c;
@@ -165,7 +156,7 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
         if (cells.size() != report.cells.size())
           throw InputError(path, fmt::format("field 'shard.by_round.{}': {} cells, expected {}", m, cells.size(),
                                              report.cells.size()));
-        for (size_t c = 0; c < cells.size(); ++c) AddSums(&report.by_round[m][c], SumsFromJson(cells[c]));
+        for (size_t c = 0; c < cells.size(); ++c) report.by_round[m][c].Add(SumsFromJson(cells[c]));
         const json& joints = s.at("per_joint_sum").at(m);
         for (int l = 0; l < kNumJoints; ++l) report.per_joint_sum[m][static_cast<size_t>(l)] += joints.at(l).get<double>();
       }
@@ -176,7 +167,7 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
             into.resize(report.cells.size());
             if (kt.value().size() != report.cells.size())
               throw InputError(path, fmt::format("field 'shard.noise_by_round.{}.{}': wrong cell count", mt.key(), kt.key()));
-            for (size_t c = 0; c < report.cells.size(); ++c) AddSums(&into[c], SumsFromJson(kt.value()[c]));
+            for (size_t c = 0; c < report.cells.size(); ++c) into[c].Add(SumsFromJson(kt.value()[c]));
           }
       if (s.contains("timing_us"))
         for (auto it = s["timing_us"].begin(); it != s["timing_us"].end(); ++it) {

@@ -118,6 +118,27 @@ TEST(ModelFile, BadFieldsBehindAValidChecksumNameTheByte) {
   EXPECT_NE(error.find("node count"), std::string::npos) << error;
 }
 
+TEST(ModelFile, UnknownLeafReasonIsRefused) {
+  const PoseModel& model = SmallModel();
+  std::string reason;
+  for (const PoseTreeNode& node : model.nodes)
+    if (node.children.empty()) {
+      reason = std::string(Name(node.leaf_reason));
+      break;
+    }
+  ASSERT_FALSE(reason.empty());
+  std::string bytes = SerializeModel(model);
+  // The first leaf's reason comes before the training options (which name max_depth too).
+  const size_t at = bytes.find(reason, 32);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = 'X';
+  const uint32_t crc = Crc32(bytes.data() + 32, bytes.size() - 32);
+  for (int i = 0; i < 4; ++i) bytes[24 + i] = static_cast<char>(crc >> (8 * i));
+  const std::string error = ErrorOf(bytes);
+  EXPECT_NE(error.find("leaf reason"), std::string::npos) << error;
+  EXPECT_NE(error.find("unknown: 'X" + reason.substr(1) + "'"), std::string::npos) << error;
+}
+
 TEST(ModelFile, MissingFileAndDirectory) {
   test::TempDir dir;
   try {
