@@ -1,4 +1,5 @@
 #include "eval/protocol.h"
+#include "reconstruct/methods.h"
 
 #include "eval/metrics.h"
 #include "util/error.h"
@@ -76,9 +77,9 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
   if (!methods.empty()) return methods;
   std::vector<std::string> m;
   for (double l : lambdas) m.push_back(fmt::format("plcr_lambda_{}", l));
-  for (const char* name :
-       {"sparse", "ramakrishna", "ramakrishna_2cam", "sparse_prior", "sparse_multi", "plcr_prior", "plcr_multi", "sparse_hybrid"})
-    m.push_back(name);
+  // The compared presets (reconstruct/methods.h), the default's under the name "default", last.
+  for (const std::string& name : ComparedMethodNames())
+    if (name != DefaultMethodName()) m.push_back(name);
   m.push_back("default");
   return m;
 }
