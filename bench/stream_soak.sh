@@ -4,7 +4,7 @@
 # as fast as it takes them. Prints, every 10 s, the frames done, the rate over
 # the interval and plcr's RSS (/proc/PID/status VmRSS); then whether every
 # frame is in the CSV and the peak of the sampled RSS. BVH=0 adds --no-bvh
-# (a track's BVH frames are kept to the end: 440 bytes a frame). METHOD sets
+# (the BVH is streamed to a temporary file, so memory stays flat with it too). METHOD sets
 # --method (default: default, about 80 frames/s on 2 busy cores; METHOD=plcr
 # runs 100,000 frames in a few minutes: the stream, tracking, smoothing and
 # writers are the same, only the per-pose solve is cheaper).

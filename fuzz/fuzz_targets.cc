@@ -1,6 +1,7 @@
 #include "fuzz/fuzz_targets.h"
 
 #include "io/bvh.h"
+#include "io/camera_metadata.h"
 #include "io/keypoints.h"
 #include "io/keypoints_csv.h"
 #include "io/manifest.h"
@@ -103,6 +104,12 @@ void FuzzMapping(const uint8_t* data, size_t size) {
   });
 }
 
+void FuzzCameraMetadata(const uint8_t* data, size_t size) {
+  const std::vector<CameraMetadataItem> items =
+      ParseCameraMetadata(std::string_view(reinterpret_cast<const char*>(data), size));
+  FindFocalLength35mm(items);
+}
+
 const std::vector<FuzzTarget>& FuzzTargets() {
   static const std::vector<FuzzTarget> kTargets = {
       {"bvh", "bvh", FuzzBvh},
@@ -113,6 +120,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"model", "model", FuzzModel},
       {"model_payload", "model", FuzzModelPayload},
       {"mapping", "mapping", FuzzMapping},
+      {"camera_metadata", "camera_metadata", FuzzCameraMetadata},
   };
   return kTargets;
 }

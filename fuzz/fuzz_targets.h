@@ -37,6 +37,9 @@ void FuzzModel(const uint8_t* data, size_t size);
 // reaches the field parsing. Inputs shorter than the header are padded.
 // Then the same queries.
 void FuzzModelPayload(const uint8_t* data, size_t size);
+// ParseCameraMetadata (a video file's QuickTime metadata boxes), then
+// FindFocalLength35mm: metadata is optional, so nothing may throw at all.
+void FuzzCameraMetadata(const uint8_t* data, size_t size);
 
 struct FuzzTarget {
   std::string_view name;    // the fuzzer is plcr_fuzz_<name>

@@ -4,6 +4,7 @@
 #include "reconstruct/body.h"
 
 #include "io/bvh_writer.h"
+#include "io/camera_metadata.h"
 #include "io/keypoint_stream.h"
 #include "io/model_file.h"
 #include "pipeline/fingerprint.h"
@@ -447,8 +448,12 @@ struct Failures {
 // complete-looking is left: the temporaries are removed.
 class VideoOutputs {
  public:
-  VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer)
-      : out_(out), csv_(std::make_unique<AtomicFileWriter>((out / "trajectories.csv").string())) {
+  VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer,
+               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options)
+      : out_(out),
+        csv_(std::make_unique<AtomicFileWriter>((out / "trajectories.csv").string())),
+        bone_lengths_(bone_lengths),
+        bvh_options_(bvh_options) {
     // The view frame's columns are in cm (x, y, z), the world's and camera's in metres (x_m, y_m, z_m).
     const char* unit = options.world.frame == OutputFrame::kView ? "" : "_m";
     csv_->Write(options.csv_wide ? [unit] {
@@ -490,13 +495,15 @@ class VideoOutputs {
       throw;
     }
   }
-  void AddBvhFrame(int track, int frame, const JointPositions& joints_in_view) {
+  // A track's frame, to its BVH (written as it goes: memory does not grow with the stream).
+  void AddBvhFrame(int track, int frame, const JointPositions& joints) {
     if (!write_bvh_) return;
-    auto [first, inserted] = bvh_first_.try_emplace(track, frame);
-    std::vector<BvhFrame>& frames = bvh_frames_[track];
-    const int index = frame - first->second;
-    if (!frames.empty() && frames.back().index == index) frames.back().joints = joints_in_view;
-    else frames.push_back({index, joints_in_view});
+    auto it = bvh_.find(track);
+    if (it == bvh_.end()) {
+      const std::string path = (out_ / fmt::format("track_{}.bvh", track)).string();
+      it = bvh_.emplace(track, Bvh{frame, std::make_unique<BvhStreamWriter>(path, bone_lengths_, bvh_options_)}).first;
+    }
+    it->second.writer->Add(frame - it->second.first_frame, joints);
   }
 
   // The overlay and the CSV renamed into place (a failed one's temporary
@@ -527,17 +534,16 @@ class VideoOutputs {
     }
     csv_.reset();  // a failed one's temporary file is removed (AtomicFileWriter)
   }
-  void WriteBvhFiles(const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options,
-                     VideoSummary* summary, Failures* failures) {
-    for (const auto& [track, frames] : bvh_frames_) {
-      const std::string name = fmt::format("track_{}.bvh", track);
+  void CloseBvhFiles(VideoSummary* summary, Failures* failures) {
+    for (auto& [track, bvh] : bvh_) {
       try {
-        WriteBvh((out_ / name).string(), frames, frames.back().index + 1, bone_lengths, bvh_options);
-        summary->outputs.push_back(name);
+        bvh.writer->Close();
+        summary->outputs.push_back(fmt::format("track_{}.bvh", track));
       } catch (const std::exception& e) {
         failures->Remember(e);
       }
     }
+    bvh_.clear();
     if (!write_bvh_) summary->notes.push_back("--no-bvh, so no track_<id>.bvh");
   }
 
@@ -548,9 +554,13 @@ class VideoOutputs {
   bool video_failed_ = false, csv_failed_ = false;  // a write to it failed: it is not claimed
   bool closed_ = false;
   bool write_bvh_ = true;
-  // Per track, its frames (the index from its first frame): a gap costs nothing.
-  std::map<int, std::vector<BvhFrame>> bvh_frames_;
-  std::map<int, int> bvh_first_;
+  std::array<double, kNumBones> bone_lengths_;
+  BvhWriteOptions bvh_options_;
+  struct Bvh {
+    int first_frame = 0;  // the track's first frame: index 0 of its BVH
+    std::unique_ptr<BvhStreamWriter> writer;
+  };
+  std::map<int, Bvh> bvh_;
 };
 
 // One run of plcr video, phase by phase: OpenInputs, OpenOutputs, Process
@@ -638,7 +648,18 @@ class VideoRun {
     summary_.height = height_;
     summary_.fps = fps_;
     centre_ = Eigen::Vector2d(width_ / 2.0, height_ / 2.0);
-    intrinsics_ = IntrinsicsFor(options_.world, width_, height_);
+    WorldOptions world = options_.world;
+    focal_from_ = world.focal_px > 0 ? std::string("--focal-px") : fmt::format("--fov-deg {:g}", world.fov_deg);
+    if (world.focal_px <= 0 && world.focal_from_metadata && reader_) {
+      std::error_code ec;
+      // A regular file only: opening a named pipe would block (and take its bytes).
+      if (fs::is_regular_file(options_.video, ec))
+        if (const std::optional<Focal35mm> f = FindFocalLength35mm(ReadCameraMetadata(options_.video))) {
+          world.focal_35mm_mm = f->millimetres;
+          focal_from_ = fmt::format("the video's metadata: {} = {:g} mm (35 mm equivalent)", f->key, f->millimetres);
+        }
+    }
+    intrinsics_ = IntrinsicsFor(world, width_, height_);
     if (options_.world.frame == OutputFrame::kWorld && !options_.world.ground) world_ = LevelCameraFrame();
     if (!sequence.frames.empty()) {
       first_frame_ = reader_ ? 0 : sequence.frames.front().frame;
@@ -666,7 +687,8 @@ class VideoRun {
     const fs::path out(options_.out_dir);
     RemoveEarlierOutputs(out);
     renderer_ = std::make_unique<OverlayRenderer>(width_, height_, options_.overlay);
-    outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_);
+    outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_, model_->model().skeleton.mean_bone_length(),
+                                             bvh_options_);
   }
 
   // A stream's keypoint mapping, once its layout is known (the first person):
@@ -1090,7 +1112,7 @@ class VideoRun {
     summary_.keypoint_frames = feed_->frames_read();
     summary_.detections = feed_->detections();
     summary_.tracking = feed_->tracking(offline_tracking_);
-    outputs_->WriteBvhFiles(model_->model().skeleton.mean_bone_length(), bvh_options_, &summary_, &failures_);
+    outputs_->CloseBvhFiles(&summary_, &failures_);
     for (auto& [track, ts] : summary_.tracks) {
       const int good = ts.frames - ts.failed_frames;
       ts.mean_reprojection_error = good > 0 ? reprojection_sum_[track] / good : kNaN;
@@ -1140,8 +1162,7 @@ class VideoRun {
       nlohmann::json c = {{"frame", OutputFrameName(options_.world.frame)},
                           {"units", "m"},
                           {"focal_px", intrinsics_.focal_px},
-                          {"focal_from", options_.world.focal_px > 0 ? std::string("--focal-px")
-                                                                     : fmt::format("--fov-deg {:g}", options_.world.fov_deg)},
+                          {"focal_from", focal_from_},
                           {"perspective", options_.world.perspective}};
       if (options_.world.frame == OutputFrame::kWorld) {
         c["ground"] = options_.world.ground;
@@ -1236,6 +1257,7 @@ class VideoRun {
   std::map<int, TrackState> states_;
   // --frame world / camera.
   PinholeIntrinsics intrinsics_;
+  std::string focal_from_;  // where intrinsics_.focal_px came from (summary.json "coordinates")
   GroundEstimator ground_;
   std::optional<WorldFrame> world_;
   struct PendingRows {

@@ -1,5 +1,7 @@
 #include "pipeline/world_trajectory.h"
 
+#include "io/camera_metadata.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -29,6 +31,8 @@ bool WorldOptions::Check(std::string* error) const {
   if (!(std::isfinite(focal_px) && focal_px >= 0))
     return fail(fmt::format("--focal-px must be >= 0 pixels (0 = from --fov-deg), got {}", focal_px));
   if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179) degrees, got {}", fov_deg));
+  if (!(std::isfinite(focal_35mm_mm) && focal_35mm_mm >= 0))
+    return fail(fmt::format("the 35 mm-equivalent focal length must be >= 0 mm, got {}", focal_35mm_mm));
   if (ground_frames < 1 || ground_frames > 100000)
     return fail(fmt::format("--ground-frames must be in [1, 100000], got {}", ground_frames));
   return true;
@@ -36,7 +40,9 @@ bool WorldOptions::Check(std::string* error) const {
 
 PinholeIntrinsics IntrinsicsFor(const WorldOptions& options, int width, int height) {
   PinholeIntrinsics k;
-  k.focal_px = options.focal_px > 0 ? options.focal_px : FocalFromHorizontalFov(options.fov_deg, width);
+  k.focal_px = options.focal_px > 0       ? options.focal_px
+               : options.focal_35mm_mm > 0 ? FocalPxFrom35mm(options.focal_35mm_mm, width, height)
+                                           : FocalFromHorizontalFov(options.fov_deg, width);
   k.principal_point_px = Eigen::Vector2d(width / 2.0, height / 2.0);
   return k;
 }

@@ -29,6 +29,14 @@ struct WorldOptions {
   // Horizontal field of view when focal_px is 0: 65 degrees, about a phone's
   // main camera (26 mm equivalent is 69 degrees; 16:9 video crops a little).
   double fov_deg = 65;
+  // The 35 mm-equivalent focal length (mm) the video file's metadata gives
+  // (plcr video fills it when focal_from_metadata and the file has one);
+  // when focal_px is 0 it is used before fov_deg, by the picture's diagonal
+  // (io/camera_metadata.h FocalPxFrom35mm). 0 = none.
+  double focal_35mm_mm = 0;
+  // plcr video: look for focal_35mm_mm in the video file (false when
+  // --focal-px or --fov-deg is given: what the user says comes first).
+  bool focal_from_metadata = true;
   bool perspective = true;  // refine every pose's rotation and position with a pinhole fit
   bool ground = true;       // false: no floor; world = the camera turned y up, origin at the camera
   // The floor is estimated from the first ground_frames reconstructed poses
@@ -37,7 +45,8 @@ struct WorldOptions {
   bool Check(std::string* error) const;
 };
 
-// The camera's intrinsics for a picture of width x height pixels.
+// The camera's intrinsics for a picture of width x height pixels: focal_px,
+// else focal_35mm_mm, else fov_deg.
 PinholeIntrinsics IntrinsicsFor(const WorldOptions& options, int width, int height);
 
 // One pose in the camera (metres): from the weak reading, refined by

@@ -152,11 +152,16 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  "coordinates of the CSV and BVH: world (y up, metres, the floor at y = 0, the origin below the camera), "
                  "camera (x right, y down, z forward, metres) or view (cm, image-centred, no depth: before 2026-12-16)")
       ->capture_default_str();
-  app.add_option("--focal-px", o.world.focal_px, "the camera's focal length, pixels (0 = from --fov-deg)")
-      ->capture_default_str();
-  app.add_option("--fov-deg", o.world.fov_deg,
-                 "the camera's horizontal field of view when --focal-px is 0, degrees (65: about a phone's main camera)")
-      ->capture_default_str();
+  CLI::Option* focal =
+      app.add_option("--focal-px", o.world.focal_px,
+                     "the camera's focal length, pixels (0 = the video file's 35 mm-equivalent focal length when its "
+                     "metadata has one, as phones write it, else --fov-deg)")
+          ->capture_default_str();
+  CLI::Option* fov = app.add_option("--fov-deg", o.world.fov_deg,
+                                    "the camera's horizontal field of view when --focal-px is 0 and the video's "
+                                    "metadata has no focal length (given, it comes before the metadata), degrees "
+                                    "(65: about a phone's main camera)")
+                         ->capture_default_str();
   app.add_option("--perspective", o.world.perspective,
                  "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length")
       ->capture_default_str();
@@ -196,7 +201,10 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr (warnings are still printed)");
-  return [args] { return RunVideo(*args); };
+  return [args, focal, fov] {
+    args->options.world.focal_from_metadata = focal->count() == 0 && fov->count() == 0;
+    return RunVideo(*args);
+  };
 }
 
 }  // namespace plcr

@@ -9,7 +9,10 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cerrno>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <iterator>
 #include <stdexcept>
 
@@ -223,30 +226,59 @@ bool BvhWriteOptions::Check(std::string* error) const {
 
 namespace {
 
-// Formats the BVH of num_frames frames, frame i = pose(i) (nullptr: a missing
-// frame, written as a non-finite one), in increasing i, handing the text to
-// sink(std::string* text, bool last) after every frame and at the end (last):
-// sink takes the text when it wants (and clears it), at the end all of it.
-template <typename PoseFn, typename SinkFn>
-void FormatBvhTo(int64_t num_frames, const PoseFn& pose, const std::array<double, kNumBones>& bone_lengths,
-                 const BvhWriteOptions& options, BvhWriteSummary* summary, const SinkFn& sink) {
-  std::string why;
-  if (!options.Check(&why)) throw OptionError("BVH options", why);
-  for (int b = 0; b < kNumBones; ++b) {
-    if (!(std::isfinite(bone_lengths[b]) && bone_lengths[b] > 0))
-      throw std::invalid_argument(fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b,
-                                              JointName(b + 1), bone_lengths[b]));
+// Writes the text to the file in pieces of about this size.
+constexpr size_t kBvhWriteChunk = size_t{1} << 20;
+
+}  // namespace
+
+// The BVH text of one skeleton, piece by piece: the header once the number
+// of frames is known, then one motion line per frame; a failed or missing
+// frame repeats the last good line (the rest pose before any).
+class BvhFormatter {
+ public:
+  BvhFormatter(const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options)
+      : options_(options) {
+    std::string why;
+    if (!options.Check(&why)) throw OptionError("BVH options", why);
+    for (int b = 0; b < kNumBones; ++b) {
+      if (!(std::isfinite(bone_lengths[b]) && bone_lengths[b] > 0))
+        throw std::invalid_argument(fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b,
+                                                JointName(b + 1), bone_lengths[b]));
+    }
+    nodes_ = BuildHierarchy(bone_lengths);
+    num_channels_ = 6 + 3 * (nodes_.size() - 1);
+    rest_line_ = LineOf(std::vector<double>(num_channels_, 0.0));  // waist at the origin, no rotation
   }
-  const std::vector<Node> nodes = BuildHierarchy(bone_lengths);
-  const size_t num_channels = 6 + 3 * (nodes.size() - 1);
 
-  std::string out;
-  WriteHierarchy(nodes, &out);
-  fmt::format_to(std::back_inserter(out), "MOTION\nFrames: {}\nFrame Time: {:.10g}\n", num_frames,
-                 options.frame_time);
+  void AppendHeader(int64_t num_frames, std::string* out) const {
+    WriteHierarchy(nodes_, out);
+    fmt::format_to(std::back_inserter(*out), "MOTION\nFrames: {}\nFrame Time: {:.10g}\n", num_frames,
+                   options_.frame_time);
+  }
 
-  auto line_of = [&](const std::vector<double>& values) {
-    PLCR_CHECK(values.size() == num_channels);
+  // joints == nullptr: a missing frame.
+  void AppendFrame(const JointPositions* joints, std::string* out) {
+    if (joints && joints->allFinite()) {
+      PoseChannels(nodes_, *joints, &row_);
+      last_good_line_ = LineOf(row_);
+      out->append(last_good_line_);
+    } else {
+      ++counts_.filled_frames;
+      if (last_good_line_.empty()) {
+        ++counts_.rest_frames;
+        out->append(rest_line_);
+      } else {
+        out->append(last_good_line_);
+      }
+    }
+    ++counts_.frames;
+  }
+
+  const BvhWriteSummary& counts() const { return counts_; }
+
+ private:
+  std::string LineOf(const std::vector<double>& values) const {
+    PLCR_CHECK(values.size() == num_channels_);
     std::string line;
     for (size_t k = 0; k < values.size(); ++k) {
       if (k > 0) line.push_back(' ');
@@ -254,87 +286,123 @@ void FormatBvhTo(int64_t num_frames, const PoseFn& pose, const std::array<double
     }
     line.push_back('\n');
     return line;
-  };
-  BvhWriteSummary counts;
-  // Waist at the origin, every rotation zero.
-  const std::string rest_line = line_of(std::vector<double>(num_channels, 0.0));
-  std::string last_good_line;  // a failed or missing frame repeats it
-  std::vector<double> row;
-  for (int64_t i = 0; i < num_frames; ++i) {
-    const JointPositions* joints = pose(i);
-    if (joints && joints->allFinite()) {
-      PoseChannels(nodes, *joints, &row);
-      last_good_line = line_of(row);
-      out += last_good_line;
-    } else {
-      ++counts.filled_frames;
-      if (last_good_line.empty()) {
-        ++counts.rest_frames;
-        out += rest_line;
-      } else {
-        out += last_good_line;
-      }
-    }
-    ++counts.frames;
-    sink(&out, false);
   }
-  sink(&out, true);
-  if (summary) *summary = counts;
-}
 
-// Writes the text to the file in pieces of about this size.
-constexpr size_t kBvhWriteChunk = size_t{1} << 20;
-
-template <typename PoseFn>
-void StreamBvh(const std::string& path, int64_t num_frames, const PoseFn& pose,
-               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
-               BvhWriteSummary* summary) {
-  AtomicFileWriter file(path);
-  FormatBvhTo(num_frames, pose, bone_lengths, options, summary, [&](std::string* text, bool last) {
-    if (!last && text->size() < kBvhWriteChunk) return;
-    file.Write(*text);
-    text->clear();
-  });
-  file.Commit();
-}
-
-}  // namespace
+  BvhWriteOptions options_;
+  std::vector<Node> nodes_;
+  size_t num_channels_ = 0;
+  std::string rest_line_, last_good_line_;
+  std::vector<double> row_;
+  BvhWriteSummary counts_;
+};
 
 std::string FormatBvh(const std::vector<JointPositions>& joints_per_frame,
                       const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
                       BvhWriteSummary* summary) {
+  BvhFormatter formatter(bone_lengths, options);
   std::string text;
-  FormatBvhTo(
-      static_cast<int64_t>(joints_per_frame.size()), [&](int64_t i) { return &joints_per_frame[i]; }, bone_lengths,
-      options, summary, [&](std::string* piece, bool last) {
-        if (last) text = std::move(*piece);
-      });
+  formatter.AppendHeader(static_cast<int64_t>(joints_per_frame.size()), &text);
+  for (const JointPositions& joints : joints_per_frame) formatter.AppendFrame(&joints, &text);
+  if (summary) *summary = formatter.counts();
   return text;
 }
 
 void WriteBvh(const std::string& path, const std::vector<JointPositions>& joints_per_frame,
               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
               BvhWriteSummary* summary) {
-  StreamBvh(
-      path, static_cast<int64_t>(joints_per_frame.size()), [&](int64_t i) { return &joints_per_frame[i]; },
-      bone_lengths, options, summary);
+  BvhFormatter formatter(bone_lengths, options);
+  AtomicFileWriter file(path);
+  std::string text;
+  formatter.AppendHeader(static_cast<int64_t>(joints_per_frame.size()), &text);
+  for (const JointPositions& joints : joints_per_frame) {
+    formatter.AppendFrame(&joints, &text);
+    if (text.size() >= kBvhWriteChunk) {
+      file.Write(text);
+      text.clear();
+    }
+  }
+  file.Write(text);
+  file.Commit();
+  if (summary) *summary = formatter.counts();
 }
 
-void WriteBvh(const std::string& path, const std::vector<BvhFrame>& frames, int num_frames,
-              const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
-              BvhWriteSummary* summary) {
-  for (size_t k = 0; k < frames.size(); ++k)
-    if (frames[k].index < 0 || frames[k].index >= num_frames || (k > 0 && frames[k].index <= frames[k - 1].index))
-      throw std::invalid_argument(fmt::format("WriteBvh: frame index {} (entry {}) is not increasing in [0, {})",
-                                              frames[k].index, k, num_frames));
-  size_t next = 0;  // the first entry of frames not yet written
-  StreamBvh(
-      path, num_frames,
-      [&](int64_t i) -> const JointPositions* {
-        if (next < frames.size() && frames[next].index == i) return &frames[next++].joints;
-        return nullptr;
-      },
-      bone_lengths, options, summary);
+BvhStreamWriter::BvhStreamWriter(const std::string& path, const std::array<double, kNumBones>& bone_lengths,
+                                 const BvhWriteOptions& options)
+    : path_(path), motion_path_(PartPath(path)), formatter_(std::make_unique<BvhFormatter>(bone_lengths, options)) {
+  // Made now (empty), so that a folder where it cannot be written fails at the start.
+  AppendToMotionFile("wb");
+}
+
+BvhStreamWriter::~BvhStreamWriter() {
+  if (!closed_) std::remove(motion_path_.c_str());
+}
+
+void BvhStreamWriter::AppendToMotionFile(const char* mode) {
+  std::FILE* file = std::fopen(motion_path_.c_str(), mode);
+  if (!file) throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", motion_path_, std::strerror(errno)));
+  errno = 0;
+  const bool written = std::fwrite(motion_.data(), 1, motion_.size(), file) == motion_.size();
+  const int write_errno = errno;
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !closed)
+    throw OutputError(path_, fmt::format("write failed: {}", std::strerror(write_errno ? write_errno : errno ? errno : EIO)));
+  motion_.clear();
+}
+
+void BvhStreamWriter::Add(int64_t index, const JointPositions& joints) {
+  PLCR_CHECK_MSG(!closed_, "BvhStreamWriter::Add after Close");
+  if (index < 0 || (has_pending_ && index < pending_index_))
+    throw std::invalid_argument(fmt::format("BvhStreamWriter::Add: frame index {} after {}", index,
+                                            has_pending_ ? pending_index_ : int64_t{-1}));
+  if (has_pending_ && index == pending_index_) {
+    pending_ = joints;
+    return;
+  }
+  if (has_pending_) {
+    formatter_->AppendFrame(&pending_, &motion_);
+    // The frames skipped between the two: missing.
+    for (int64_t i = pending_index_ + 1; i < index; ++i) {
+      formatter_->AppendFrame(nullptr, &motion_);
+      if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
+    }
+  } else {
+    for (int64_t i = 0; i < index; ++i) {
+      formatter_->AppendFrame(nullptr, &motion_);
+      if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
+    }
+  }
+  if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
+  pending_ = joints;
+  pending_index_ = index;
+  has_pending_ = true;
+}
+
+int64_t BvhStreamWriter::frames() const { return has_pending_ ? pending_index_ + 1 : 0; }
+
+BvhWriteSummary BvhStreamWriter::Close() {
+  PLCR_CHECK_MSG(!closed_, "BvhStreamWriter::Close twice");
+  if (has_pending_) formatter_->AppendFrame(&pending_, &motion_);
+  AppendToMotionFile("ab");
+  AtomicFileWriter file(path_);
+  std::string header;
+  formatter_->AppendHeader(formatter_->counts().frames, &header);
+  file.Write(header);
+  // The motion lines after the header, a piece at a time.
+  std::FILE* motion = std::fopen(motion_path_.c_str(), "rb");
+  if (!motion) throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", motion_path_, std::strerror(errno)));
+  std::string piece(kBvhWriteChunk, '\0');
+  for (;;) {
+    const size_t n = std::fread(piece.data(), 1, piece.size(), motion);
+    if (n > 0) file.Write(std::string_view(piece.data(), n));
+    if (n < piece.size()) break;
+  }
+  const bool read_failed = std::ferror(motion) != 0;
+  std::fclose(motion);
+  if (read_failed) throw OutputError(path_, "cannot read back its temporary " + motion_path_);
+  file.Commit();
+  closed_ = true;
+  std::remove(motion_path_.c_str());
+  return formatter_->counts();
 }
 
 }  // namespace plcr

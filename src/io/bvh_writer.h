@@ -31,6 +31,8 @@
 #include "skeleton/skeleton.h"
 
 #include <array>
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -65,20 +67,52 @@ void WriteBvh(const std::string& path, const std::vector<JointPositions>& joints
               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
               BvhWriteSummary* summary = nullptr);
 
-// One frame of a track given sparsely: its index from the track's first frame.
-struct BvhFrame {
-  int index = 0;
-  JointPositions joints;
-};
+class BvhFormatter;
 
-// WriteBvh of num_frames frames of which only `frames` (indices increasing,
-// in [0, num_frames)) are given: the frames between are missing, written as a
-// non-finite frame is (the previous good frame, or the rest pose). The text
-// goes to the file as it is made: memory grows neither with num_frames nor with
-// the gaps. Throws std::invalid_argument for indices out of order or range.
-void WriteBvh(const std::string& path, const std::vector<BvhFrame>& frames, int num_frames,
-              const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options,
-              BvhWriteSummary* summary = nullptr);
+// A BVH written as its frames arrive (a track of a live stream): memory does
+// not grow with the number of frames. Add() formats a frame's motion line
+// (the frame given last is kept until the next index, so the same index again
+// replaces it); the lines are kept up to about 16 KiB and then appended to a
+// temporary file beside path (PartPath(path)), opened only for the append, so
+// a thousand tracks do not hold a thousand open files. Close() writes the
+// header (which counts the frames) and then the lines, atomically
+// (AtomicFileWriter), and removes the temporary. Destroyed without Close()
+// (an error, an exception), nothing is left. Writes what FormatBvh writes for
+// the same frames, with the skipped indices as non-finite frames.
+class BvhStreamWriter {
+ public:
+  // Throws OptionError for bad options, std::invalid_argument for bad bone
+  // lengths (as FormatBvh), OutputError naming path when its temporary cannot
+  // be made.
+  BvhStreamWriter(const std::string& path, const std::array<double, kNumBones>& bone_lengths,
+                  const BvhWriteOptions& options);
+  ~BvhStreamWriter();
+  BvhStreamWriter(const BvhStreamWriter&) = delete;
+  BvhStreamWriter& operator=(const BvhStreamWriter&) = delete;
+
+  // Frame `index` (from the track's first frame, 0): never less than the last
+  // index given (std::invalid_argument); the indices skipped are missing
+  // frames, written as a non-finite frame is (the previous good frame, or the
+  // rest pose). Throws OutputError naming the path when the temporary cannot
+  // be written.
+  void Add(int64_t index, const JointPositions& joints);
+  // Frames so far (the last index + 1).
+  int64_t frames() const;
+  // The file, complete; throws OutputError naming the path.
+  BvhWriteSummary Close();
+
+ private:
+  static constexpr size_t kBufferBytes = size_t{16} << 10;
+  void AppendToMotionFile(const char* mode);
+
+  std::string path_, motion_path_;
+  std::unique_ptr<BvhFormatter> formatter_;
+  std::string motion_;  // lines not yet in the temporary
+  JointPositions pending_;
+  int64_t pending_index_ = -1;
+  bool has_pending_ = false;
+  bool closed_ = false;
+};
 
 // The rest direction (unit) of the bone that ends at joint child, as above.
 Eigen::Vector3d BvhRestDirection(int child_joint);

@@ -11,6 +11,7 @@
 #include "skeleton/skeleton.h"
 #include "skeleton/synthetic.h"
 #include "util/error.h"
+#include "util/file.h"
 
 #include <gtest/gtest.h>
 
@@ -262,29 +263,96 @@ TEST(BvhWriter, NanFramesAreFilled) {
   EXPECT_LT((clip.joints_in_world[6].col(kWaist) - good[1].col(kWaist)).norm(), 1e-3);
 }
 
-// The sparse WriteBvh (the frames of a track with gaps, streamed to the file)
-// writes what FormatBvh writes for the dense frames with the gaps non-finite.
-TEST(BvhWriter, SparseFramesWriteWhatTheDenseOnesDo) {
-  const std::vector<JointPositions> good = SyntheticClip(7, 3);
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+int FilesIn(const std::string& dir) {
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file() ? 1 : 0;
+  return files;
+}
+
+// The streamed BVH (a track's frames as they come, with gaps and a frame
+// given twice) writes what FormatBvh writes for the dense frames with the
+// gaps non-finite, and leaves only the file.
+TEST(BvhStreamWriter, WritesWhatFormatBvhWritesForTheDenseFrames) {
+  const std::vector<JointPositions> good = SyntheticClip(7, 4);
   const std::array<double, kNumBones> lengths = MeanBoneLengths(good);
   const JointPositions nan = JointPositions::Constant(std::numeric_limits<double>::quiet_NaN());
-  const std::vector<BvhFrame> sparse = {{2, good[0]}, {3, nan}, {6, good[1]}, {7, good[2]}};
   const int num_frames = 10;
   std::vector<JointPositions> dense(num_frames, nan);
-  for (const BvhFrame& f : sparse) dense[f.index] = f.joints;
+  dense[2] = good[0];
+  dense[6] = good[1];
+  dense[9] = good[2];
   test::TempDir dir;
-  BvhWriteSummary written, formatted;
-  WriteBvh(dir / "sparse.bvh", sparse, num_frames, lengths, BvhWriteOptions{}, &written);
-  std::ifstream in(dir / "sparse.bvh", std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(text, FormatBvh(dense, lengths, BvhWriteOptions{}, &formatted));
+  const std::string path = dir / "stream.bvh";
+  BvhStreamWriter writer(path, lengths, BvhWriteOptions{});
+  writer.Add(2, good[3]);
+  writer.Add(2, good[0]);  // the same index again replaces it
+  writer.Add(3, nan);
+  writer.Add(6, good[1]);
+  writer.Add(9, good[2]);
+  EXPECT_EQ(writer.frames(), 10);
+  EXPECT_THROW(writer.Add(8, good[0]), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(path)) << "the file appears at Close, complete";
+  const BvhWriteSummary written = writer.Close();
+  BvhWriteSummary formatted;
+  EXPECT_EQ(ReadAll(path), FormatBvh(dense, lengths, BvhWriteOptions{}, &formatted));
   EXPECT_EQ(written.frames, 10);
   EXPECT_EQ(written.filled_frames, formatted.filled_frames);
   EXPECT_EQ(written.rest_frames, 2);
-  EXPECT_THROW(WriteBvh(dir / "bad.bvh", {{3, good[0]}, {3, good[1]}}, 5, lengths, BvhWriteOptions{}),
-               std::invalid_argument);
-  EXPECT_THROW(WriteBvh(dir / "bad.bvh", {{5, good[0]}}, 5, lengths, BvhWriteOptions{}), std::invalid_argument);
-  EXPECT_FALSE(std::filesystem::exists(dir / "bad.bvh"));
+  EXPECT_EQ(FilesIn(dir.path()), 1) << "the temporary is removed";
+}
+
+// Many frames (the motion lines go through the temporary file many times):
+// still byte for byte FormatBvh's text, and the writer's memory does not hold
+// them (its buffer is flushed at 16 KiB; a frame's line is about 0.5 KiB).
+TEST(BvhStreamWriter, LongStreamThroughTheTemporary) {
+  const std::vector<JointPositions> poses = SyntheticClip(700, 11);
+  const std::array<double, kNumBones> lengths = MeanBoneLengths(poses);
+  test::TempDir dir;
+  const std::string path = dir / "long.bvh";
+  BvhStreamWriter writer(path, lengths, BvhWriteOptions{1.0 / 25});
+  int64_t largest_temporary = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    writer.Add(static_cast<int64_t>(i), poses[i]);
+    if (i % 100 == 99) {
+      const int64_t size = static_cast<int64_t>(std::filesystem::file_size(PartPath(path)));
+      EXPECT_GE(size, largest_temporary);
+      largest_temporary = size;
+    }
+  }
+  EXPECT_GT(largest_temporary, 500 * 1000) << "the lines went to the temporary as they came";
+  writer.Close();
+  EXPECT_EQ(ReadAll(path), FormatBvh(poses, lengths, BvhWriteOptions{1.0 / 25}));
+  EXPECT_FALSE(std::filesystem::exists(PartPath(path)));
+}
+
+TEST(BvhStreamWriter, NothingLeftWithoutCloseAndErrorsNameThePath) {
+  const std::vector<JointPositions> poses = SyntheticClip(3, 3);
+  const std::array<double, kNumBones> lengths = MeanBoneLengths(poses);
+  test::TempDir dir;
+  {
+    BvhStreamWriter writer(dir / "dropped.bvh", lengths, BvhWriteOptions{});
+    for (int i = 0; i < 3; ++i) writer.Add(i, poses[i]);
+  }
+  EXPECT_EQ(FilesIn(dir.path()), 0) << "destroyed without Close: nothing left";
+  // An empty stream is a valid BVH of no frames.
+  {
+    BvhStreamWriter writer(dir / "empty.bvh", lengths, BvhWriteOptions{});
+    EXPECT_EQ(writer.Close().frames, 0);
+    EXPECT_TRUE(ParseBvh(ReadAll(dir / "empty.bvh"), "empty.bvh").frames.empty());
+  }
+  const std::string path = (std::filesystem::path(dir / "missing") / "out.bvh").string();
+  try {
+    BvhStreamWriter writer(path, lengths, BvhWriteOptions{});
+    ADD_FAILURE() << "expected OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(BvhStreamWriter(dir / "x.bvh", lengths, BvhWriteOptions{0.0}), OptionError);
 }
 
 TEST(BvhWriter, EmptyMotionReadsBack) {
@@ -319,9 +387,7 @@ TEST(BvhWriter, OptionsAndErrors) {
   // A successful write leaves only the file.
   const std::string ok = dir / "ok.bvh";
   WriteBvh(ok, poses, lengths, BvhWriteOptions{});
-  int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) files += entry.is_regular_file() ? 1 : 0;
-  EXPECT_EQ(files, 2);  // plain.txt and ok.bvh
+  EXPECT_EQ(FilesIn(dir.path()), 2);  // plain.txt and ok.bvh
 }
 
 }  // namespace

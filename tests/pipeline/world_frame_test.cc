@@ -103,5 +103,73 @@ TEST(WorldFrame, CameraAndViewFramesAndBadOptions) {
   EXPECT_NE(fov.output.find("--fov-deg"), std::string::npos) << fov.output;
 }
 
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::string U32(uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>((v >> 16) & 0xff), static_cast<char>((v >> 8) & 0xff),
+          static_cast<char>(v & 0xff)};
+}
+
+std::string Box(const std::string& type, const std::string& payload) {
+  return U32(static_cast<uint32_t>(8 + payload.size())) + type + payload;
+}
+
+// The MP4 with a QuickTime 'meta' (mdta keys) appended to its 'moov', as a
+// phone writes the camera's 35 mm-equivalent focal length. A fragmented MP4's
+// samples are addressed from their 'moof' boxes, so a larger moov moves
+// nothing the player reads.
+std::string WithFocalLength(const std::string& mp4, const std::string& f35) {
+  const std::string key = "com.apple.quicktime.camera.focal_length.35mm_equivalent";
+  const std::string meta =
+      Box("meta", Box("hdlr", U32(0) + U32(0) + "mdta" + std::string(13, '\0')) +
+                      Box("keys", U32(0) + U32(1) + U32(static_cast<uint32_t>(8 + key.size())) + "mdta" + key) +
+                      Box("ilst", Box(U32(1), Box("data", U32(1) + U32(0) + f35))));
+  size_t at = 0;
+  while (at + 8 <= mp4.size()) {
+    const uint32_t size = (uint32_t{static_cast<uint8_t>(mp4[at])} << 24) | (uint32_t{static_cast<uint8_t>(mp4[at + 1])} << 16) |
+                          (uint32_t{static_cast<uint8_t>(mp4[at + 2])} << 8) | uint32_t{static_cast<uint8_t>(mp4[at + 3])};
+    if (mp4.compare(at + 4, 4, "moov") == 0) {
+      std::string out = mp4.substr(0, at) + U32(static_cast<uint32_t>(size + meta.size())) +
+                        mp4.substr(at + 4, size - 4) + meta + mp4.substr(at + size);
+      return out;
+    }
+    if (size < 8) break;
+    at += size;
+  }
+  ADD_FAILURE() << "no moov box";
+  return mp4;
+}
+
+// A phone's video says its focal length: plcr video uses it when neither
+// --focal-px nor --fov-deg is given (by the picture's diagonal), and says so.
+TEST(WorldFrame, FocalLengthFromTheVideosMetadata) {
+  test::TempDir dir;
+  const std::string sample = std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30";
+  const auto overlay = test::RunPlcr("video --keypoints " + sample + "/openpose --video " + sample +
+                                     "/video.mp4 --fragmented-mp4 --no-bvh --out " + (dir / "overlay") + " --quiet");
+  ASSERT_EQ(overlay.exit_code, 0) << overlay.output;
+  const std::string phone = dir / "phone.mp4";
+  std::ofstream(phone, std::ios::binary) << WithFocalLength(ReadBytes(dir / "overlay/overlay.mp4"), "26");
+  auto run = [&](const std::string& name, const std::string& extra) {
+    const auto r = test::RunPlcr("video --keypoints " + sample + "/openpose --video " + phone + " --no-video --out " +
+                                 (dir / name) + " --quiet " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    std::ifstream summary(dir / (name + "/summary.json"));
+    return nlohmann::json::parse(summary);
+  };
+  const nlohmann::json with = run("metadata", "");
+  const int width = with["input"]["width"], height = with["input"]["height"];
+  EXPECT_NEAR(with["coordinates"]["focal_px"].get<double>(), 26 * std::hypot(width, height) / 43.2666, 0.01);
+  EXPECT_NE(with["coordinates"]["focal_from"].get<std::string>().find("metadata"), std::string::npos)
+      << with["coordinates"];
+  // Given, the field of view comes first.
+  const nlohmann::json fov = run("fov", "--fov-deg 50");
+  EXPECT_EQ(fov["coordinates"]["focal_from"], "--fov-deg 50");
+  EXPECT_NEAR(fov["coordinates"]["focal_px"].get<double>(), width / 2.0 / std::tan(25 * 3.14159265358979 / 180), 0.01);
+}
+
 }  // namespace
 }  // namespace plcr
