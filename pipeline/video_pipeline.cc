@@ -964,7 +964,7 @@ class VideoRun {
       case OutputFrame::kCamera:
         AppendCsvRows(frame, t, r, r.joints_in_camera);
         // The BVH is y up: the camera frame turned so (cm).
-        outputs_->AddBvhFrame(r.track, frame, LevelCameraFrame().ToWorld(r.joints_in_camera) / kMetresPerModelUnit);
+        outputs_->AddBvhFrame(r.track, frame, level_camera_.ToWorld(r.joints_in_camera) / kMetresPerModelUnit);
         return;
       case OutputFrame::kWorld:
         if (!world) {
@@ -1258,6 +1258,7 @@ class VideoRun {
   // --frame world / camera.
   PinholeIntrinsics intrinsics_;
   std::string focal_from_;  // where intrinsics_.focal_px came from (summary.json "coordinates")
+  const WorldFrame level_camera_ = LevelCameraFrame();  // --frame camera's BVH: y up
   GroundEstimator ground_;
   std::optional<WorldFrame> world_;
   struct PendingRows {

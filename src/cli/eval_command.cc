@@ -1,9 +1,11 @@
 #include "cli/commands.h"
+
 #include "cli/exit_codes.h"
 #include "eval/protocol.h"
 #include "eval/shard.h"
 #include "io/dataset.h"
 #include "io/manifest.h"
+#include "reconstruct/methods.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -136,13 +138,14 @@ CommandRunner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   AddPoseRateOptions(app, &o.pose_rate, &o.stride);
   app.add_option("--seed", o.seed, "seed of the random cameras and the noise")->capture_default_str();
-  app.add_option("--methods", o.methods, "methods, comma separated (default: plcr_lambda_<v> per --lambdas, sparse, "
-                                         "ramakrishna, ramakrishna_2cam, sparse_prior, sparse_multi, plcr_prior, plcr_multi, sparse_hybrid, default)")
+  app.add_option("--methods", o.methods,
+                 "methods, comma separated (default: plcr_lambda_<v> per --lambdas, " +
+                     JoinMethodNames(ComparedMethodRows()) + ")")
       ->delimiter(',');
   app.add_option("--lambdas", o.lambdas, "locality weights of the plcr_lambda_<v> rows")->delimiter(',')->capture_default_str();
   app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width)")->delimiter(',')->capture_default_str();
-  app.add_option("--noise-methods", o.noise_methods, "methods run at every noise level (default: default, "
-                                                     "sparse_hybrid, ramakrishna)")
+  app.add_option("--noise-methods", o.noise_methods,
+                 "methods run at every noise level (default: " + JoinMethodNames(NoiseMethodNames()) + ")")
       ->delimiter(',');
   app.add_option("--max-poses-per-round", o.max_poses_per_round, "evenly spaced subset of each round's test poses "
                                                                  "(0 = all), for quick checks")

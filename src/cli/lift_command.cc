@@ -5,6 +5,7 @@
 #include "io/keypoints_csv.h"
 #include "io/mapping_file.h"
 #include "io/model_file.h"
+#include "reconstruct/methods.h"
 #include "reconstruct/reconstruct.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -126,8 +127,11 @@ CommandRunner AddLiftCommand(CLI::App& app) {
       ->required();
   app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status")
       ->required();
-  app.add_option("--method", args->method, "reconstruction method (plcr, sparse, ramakrishna, ..., default); "
-                                           "overrides as name:key=value")
+  std::vector<std::string> methods;
+  for (const MethodPreset& m : MethodPresets()) methods.push_back(m.name);
+  methods.push_back("default");
+  app.add_option("--method", args->method,
+                 "reconstruction method (" + JoinMethodNames(methods) + "); overrides as name:key=value")
       ->capture_default_str();
   app.add_option("--mapping", args->mapping,
                  "none, or a keypoint mapping file (plcr mapping; models/mapping-<layout>.json) when the joints are "

@@ -78,15 +78,13 @@ std::vector<std::string> EvalOptions::EffectiveMethods() const {
   std::vector<std::string> m;
   for (double l : lambdas) m.push_back(fmt::format("plcr_lambda_{}", l));
   // The compared presets (reconstruct/methods.h), the default's under the name "default", last.
-  for (const std::string& name : ComparedMethodNames())
-    if (name != DefaultMethodName()) m.push_back(name);
-  m.push_back("default");
+  for (const std::string& name : ComparedMethodRows()) m.push_back(name);
   return m;
 }
 
 std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
   if (!noise_methods.empty()) return noise_methods;
-  return {"default", "sparse_hybrid", "ramakrishna"};
+  return NoiseMethodNames();
 }
 
 double StandingHeight(const SkeletonNormalizer& s) {

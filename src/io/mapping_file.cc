@@ -24,6 +24,9 @@ KeypointMappingFile ParseKeypointMapping(const std::string& text, const std::str
     root = Json::parse(text);
   } catch (const Json::parse_error& e) {
     throw InputError(fmt::format("{}: byte {}", path, e.byte), "invalid JSON");
+  } catch (const Json::out_of_range&) {
+    // A number that overflows a double (1e400): json::parse has no position for it.
+    throw InputError(path, "invalid JSON: a number out of range (beyond a double's)");
   }
   if (!root.is_object()) throw InputError(path, "expected a JSON object (a plcr keypoint mapping)");
   if (root.value("format", std::string()) != kFormat)

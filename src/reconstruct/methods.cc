@@ -1,6 +1,8 @@
 // ReconstructOptions::Check, the named methods (presets) and their
 // "name:key=value" overrides (reconstruct.h, methods.h).
 #include "reconstruct/methods.h"
+
+#include <algorithm>
 #include "reconstruct/reconstruct.h"
 
 #include <fmt/format.h>
@@ -64,6 +66,31 @@ std::vector<std::string> ComparedMethodNames() {
   for (const MethodPreset& m : MethodPresets())
     if (m.compared) names.push_back(m.name);
   return names;
+}
+
+std::vector<std::string> ComparedMethodRows() {
+  std::vector<std::string> rows;
+  for (const std::string& name : ComparedMethodNames())
+    if (name != DefaultMethodName()) rows.push_back(name);
+  rows.push_back("default");
+  return rows;
+}
+
+std::vector<std::string> NoiseMethodNames() {
+  std::vector<const MethodPreset*> rows;
+  for (const MethodPreset& m : MethodPresets())
+    if (m.noise_row > 0) rows.push_back(&m);
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const MethodPreset* a, const MethodPreset* b) { return a->noise_row < b->noise_row; });
+  std::vector<std::string> names = {"default"};
+  for (const MethodPreset* m : rows) names.push_back(m->name);
+  return names;
+}
+
+std::string JoinMethodNames(const std::vector<std::string>& names) {
+  std::string text;
+  for (const std::string& n : names) text += (text.empty() ? "" : ", ") + n;
+  return text;
 }
 
 std::string DefaultMethodName() { return "plcr_hybrid"; }
@@ -311,14 +338,16 @@ const std::vector<MethodPreset>& MethodPresets() {
   static const std::vector<MethodPreset> presets = {
       {"plcr", "the paper's PLCR: top-down anchor, locality adaptor (lambda 0.2, sigma 1, d_M 2)", ApplyPlcr, false},
       {"sparse", "the same dictionary without locality (plain sparse PMP)", ApplySparse, true},
-      {"ramakrishna", "Ramakrishna et al. 2012: per-category PCA, limb-length constraint", ApplyRamakrishna, true},
+      {"ramakrishna", "Ramakrishna et al. 2012: per-category PCA, limb-length constraint", ApplyRamakrishna, true,
+       /*noise_row=*/2},
       {"ramakrishna_2cam", "ramakrishna from both torso cameras", ApplyRamakrishna2Cam, true},
       {"sparse_prior", "sparse with a coefficient prior and both torso cameras", ApplySparsePrior, true},
       {"sparse_multi", "sparse_prior with 8 starts", ApplySparseMulti, true},
       {"plcr_prior", "plcr with the prior, both torso cameras, the anchor by marginal likelihood over all nodes",
        ApplyPlcrPrior, true},
       {"plcr_multi", "plcr_prior around the 8 best anchors, wider locality", ApplyPlcrMulti, true},
-      {"sparse_hybrid", "sparse_multi with 16 starts, picked by plausibility", ApplySparseHybrid, true},
+      {"sparse_hybrid", "sparse_multi with 16 starts, picked by plausibility", ApplySparseHybrid, true,
+       /*noise_row=*/1},
       {"plcr_hybrid", "plcr_multi plus 8 anchor-free runs, picked by plausibility (the default)", ApplyPlcrHybrid, true},
   };
   return presets;

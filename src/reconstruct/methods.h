@@ -15,6 +15,9 @@ struct MethodPreset {
   const char* description;
   void (*apply)(ReconstructOptions* options);  // from ReconstructOptions{}
   bool compared;  // in the method comparisons (plcr eval's Table 2 methods, plcr bench's default list)
+  // > 0: plcr eval runs it at every noise level by default (Table 5), in
+  // this order after "default".
+  int noise_row = 0;
 };
 
 // Every preset, in the order the comparisons list them. Besides these,
@@ -24,5 +27,16 @@ const std::vector<MethodPreset>& MethodPresets();
 
 // The names of the presets with `compared` set, in the table's order.
 std::vector<std::string> ComparedMethodNames();
+
+// ComparedMethodNames with the default's under the name "default", last:
+// plcr eval's default method rows.
+std::vector<std::string> ComparedMethodRows();
+
+// plcr eval's default noise methods: "default", then the presets with a
+// noise_row, in its order.
+std::vector<std::string> NoiseMethodNames();
+
+// "a, b, c": names joined for a --help text.
+std::string JoinMethodNames(const std::vector<std::string>& names);
 
 }  // namespace plcr
