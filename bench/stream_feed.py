@@ -117,8 +117,14 @@ def latency(a):
     _, _, usage = os.wait4(proc.pid, 0)
     cpu_ms = 1000 * (usage.ru_utime + usage.ru_stime) / a.frames
     lat = [1000 * (arrived[i] - sent[i]) for i in arrived]
+    # --frame world (the default): the rows wait for the floor, estimated from
+    # the first --ground-frames 60 poses (all people together), then go per frame.
+    floor_frames = -(-60 // a.people)
+    after = [1000 * (arrived[i] - sent[i]) for i in arrived if i >= floor_frames]
     print(f"people {a.people}  frames {a.frames}  fps {a.fps:g}  frames with all rows {len(arrived)}  "
           f"latency ms: median {quantile(lat, 0.5):.1f}  p95 {quantile(lat, 0.95):.1f}  max {max(lat):.1f}  "
+          f"after the floor's first {floor_frames} frames: median {quantile(after, 0.5):.1f}  "
+          f"p95 {quantile(after, 0.95):.1f}  max {max(after):.1f}  "
           f"plcr CPU {cpu_ms:.1f} ms/frame  load average {os.getloadavg()[0]:.1f}")
     subprocess.run(["rm", "-rf", out])
 
@@ -183,6 +189,18 @@ def soak(a):
     print(f"status {summary['status']}  frames {summary['timing']['frames']}  csv rows {rows} "
           f"(= {rows / 18:.0f} frames x 18 joints)  every frame: {rows == 18 * a.frames}  "
           f"wall {time.monotonic() - t0:.1f} s  sampled peak RSS {peak} kB")
+    for name in sorted(os.listdir(out)):
+        if name.startswith("track_") and name.endswith(".bvh"):
+            header, motion_lines, in_motion = None, 0, False
+            with open(os.path.join(out, name), "rb") as f:
+                for line in f:
+                    if in_motion:
+                        motion_lines += 1
+                    elif line.startswith(b"Frames:"):
+                        header = int(line.split()[1])
+                    elif line.startswith(b"Frame Time:"):
+                        in_motion = True
+            print(f"{name}: Frames: {header}, motion lines {motion_lines}")
     subprocess.run(["rm", "-rf", out])
 
 
