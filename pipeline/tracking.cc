@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <set>
@@ -128,7 +129,8 @@ TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& 
   return tracker.summary();
 }
 
-OnlineTracker::OnlineTracker(const TrackingOptions& options) : options_(options) {
+OnlineTracker::OnlineTracker(const TrackingOptions& options, bool stitch)
+    : options_(options), stitch_(stitch && options.stitch_max_gap > 0) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("tracking options", why);
 }
@@ -143,11 +145,20 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
     return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.max_gap;
   });
   summary_.deaths += static_cast<int>(live_.end() - dead);
+  if (stitch_) {
+    std::move(dead, live_.end(), std::back_inserter(dead_));
+    dead_.erase(std::remove_if(dead_.begin(), dead_.end(),
+                               [&](const LiveTrack& t) {
+                                 return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.stitch_max_gap;
+                               }),
+                dead_.end());
+  }
   live_.erase(dead, live_.end());
 
   const int num_tracks = static_cast<int>(live_.size());
   const int num_people = static_cast<int>(frame->people.size());
   std::vector<char> matched(num_people, 0);
+  std::vector<char> track_matched(num_tracks, 0);
   if (num_tracks > 0 && num_people > 0) {
     // Pairs that may not match cost max_cost, which is never accepted: the
     // assignment then minimizes (matched costs) + max_cost * (unmatched).
@@ -171,7 +182,16 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
       live_[t].last = frame->people[d];
       live_[t].last_frame = frame->frame;
       matched[d] = 1;
+      track_matched[t] = 1;
     }
+  }
+  if (stitch_ && std::count(matched.begin(), matched.end(), 0) > 0) {
+    std::vector<LiveTrack*> candidates;
+    for (int t = 0; t < num_tracks; ++t)
+      if (!track_matched[t] && static_cast<int64_t>(frame->frame) - live_[t].last_frame - 1 <= options_.stitch_max_gap)
+        candidates.push_back(&live_[t]);
+    for (LiveTrack& t : dead_) candidates.push_back(&t);
+    StitchAtBirth(frame, &matched, std::move(candidates));
   }
   for (int d = 0; d < num_people; ++d) {
     if (matched[d]) continue;
@@ -179,6 +199,61 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
     live_.push_back({summary_.tracks, frame->frame, frame->people[d]});
     ++summary_.tracks;
     ++summary_.births;
+  }
+}
+
+namespace {
+
+// CleanTracks' test of a track's last detection against a later one's first:
+// the cost, or +infinity when the two may not be stitched.
+double StitchCost(const Detection& last, const Detection& first, const TrackingOptions& options) {
+  const double ha = last.box.sizes().y(), hb = first.box.sizes().y();
+  if (!(ha > 0 && hb > 0) || std::max(ha, hb) > 1.5 * std::min(ha, hb)) return std::numeric_limits<double>::infinity();
+  const double cost = TrackMatchCost(last, first, options.min_common_joints);
+  return cost < options.stitch_max_cost ? cost : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+void OnlineTracker::StitchAtBirth(KeypointFrame* frame, std::vector<char>* matched,
+                                  std::vector<LiveTrack*> candidates) {
+  struct Pair {
+    double cost;
+    int detection;
+    size_t candidate;
+  };
+  std::vector<Pair> pairs;
+  for (size_t c = 0; c < candidates.size(); ++c)
+    for (int d = 0; d < static_cast<int>(frame->people.size()); ++d) {
+      if ((*matched)[d]) continue;
+      const double cost = StitchCost(candidates[c]->last, frame->people[d], options_);
+      if (std::isfinite(cost)) pairs.push_back({cost, d, c});
+    }
+  // Cheapest first (ties: the earlier detection, then the older candidate), as CleanTracks.
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return std::tie(a.cost, a.detection, a.candidate) < std::tie(b.cost, b.detection, b.candidate);
+  });
+  std::vector<char> taken(candidates.size(), 0);
+  std::set<int> revived;  // ids of dead tracks that live again
+  for (const Pair& p : pairs) {
+    if ((*matched)[p.detection] || taken[p.candidate]) continue;
+    LiveTrack* t = candidates[p.candidate];
+    frame->people[p.detection].track = t->id;
+    t->last = frame->people[p.detection];
+    t->last_frame = frame->frame;
+    (*matched)[p.detection] = 1;
+    taken[p.candidate] = 1;
+    ++summary_.stitched;
+    revived.insert(t->id);
+  }
+  // The dead tracks stitched live again (a live candidate is live already).
+  for (auto it = dead_.begin(); it != dead_.end();) {
+    if (revived.count(it->id)) {
+      live_.push_back(std::move(*it));
+      it = dead_.erase(it);
+    } else {
+      ++it;
+    }
   }
 }
 
@@ -218,10 +293,8 @@ void CleanTracks(KeypointSequence* sequence, const TrackingOptions& options, Tra
       for (const auto& [b, sb] : spans) {
         const int64_t gap = int64_t{sb.first_frame} - sa.last_frame - 1;
         if (a == b || gap < 0 || gap > options.stitch_max_gap) continue;
-        const double ha = sa.last->box.sizes().y(), hb = sb.first->box.sizes().y();
-        if (!(ha > 0 && hb > 0) || std::max(ha, hb) > 1.5 * std::min(ha, hb)) continue;
-        const double cost = TrackMatchCost(*sa.last, *sb.first, options.min_common_joints);
-        if (cost < options.stitch_max_cost) candidates.push_back({cost, a, b});
+        const double cost = StitchCost(*sa.last, *sb.first, options);
+        if (std::isfinite(cost)) candidates.push_back({cost, a, b});
       }
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
       return x.cost != y.cost ? x.cost < y.cost : std::tie(x.from, x.to) < std::tie(y.from, y.to);

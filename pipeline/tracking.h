@@ -54,13 +54,21 @@ TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& 
 // only the live tracks, each by a copy of its last detection, so memory does
 // not grow with the stream. AssignTracks runs on it, so the ids are the same
 // as over the whole sequence. Throws OptionError when options.Check fails.
+//
+// With stitch (a stream, where CleanTracks cannot look ahead), a detection
+// left unmatched is first offered to the tracks not matched in this frame
+// that were last seen at most options.stitch_max_gap frame indices before
+// (alive or dead), by CleanTracks' test (its first detection against the
+// track's last: cost below stitch_max_cost, box heights within 1.5x of each
+// other), cheapest pairs first: it continues that track's id (counted in
+// summary().stitched) instead of starting a new one.
 class OnlineTracker {
  public:
-  explicit OnlineTracker(const TrackingOptions& options);
+  explicit OnlineTracker(const TrackingOptions& options, bool stitch = false);
   // Sets frame->people[*].track. Frame numbers must increase from one call to
   // the next (a bug otherwise: std::invalid_argument).
   void Assign(KeypointFrame* frame);
-  // births, deaths and tracks (the ids given so far) up to the last frame.
+  // births, deaths, stitched and tracks (the ids given so far) up to the last frame.
   const TrackingSummary& summary() const { return summary_; }
   int live_tracks() const { return static_cast<int>(live_.size()); }
 
@@ -70,8 +78,14 @@ class OnlineTracker {
     int last_frame = 0;
     Detection last;
   };
+  // The unmatched detections of frame (matched[d] == 0) continuing tracks of
+  // candidates (not matched this frame); sets matched[d] and the track ids.
+  void StitchAtBirth(KeypointFrame* frame, std::vector<char>* matched, std::vector<LiveTrack*> candidates);
+
   TrackingOptions options_;
+  bool stitch_ = false;
   std::vector<LiveTrack> live_;
+  std::vector<LiveTrack> dead_;  // with stitch: died at most stitch_max_gap frame indices ago
   int last_frame_ = -1;
   TrackingSummary summary_;
 };

@@ -318,12 +318,13 @@ class KeypointFeed {
     detections_ = sequence_.NumDetections();
     extent_ = sequence_.extent;
   }
-  // A stream; with track_delay > 0 every frame waits until track_delay later
+  // A stream, tracked online with stitching at birth (OnlineTracker); with
+  // track_delay > 0 every frame waits until track_delay later
   // frames have come, and a detection whose track has fewer than
   // tracking.min_track_frames detections by then is dropped (the online
   // --min-track-frames), the kept tracks renumbered 0, 1, ... in order.
   KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay)
-      : stream_(std::move(stream)), tracker_(std::in_place, tracking), track_delay_(track_delay),
+      : stream_(std::move(stream)), tracker_(std::in_place, tracking, /*stitch=*/true), track_delay_(track_delay),
         min_track_frames_(tracking.min_track_frames) {
     extent_.setEmpty();
   }
@@ -1103,11 +1104,16 @@ class VideoRun {
         summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s (--idle-timeout): the stream was ended "
                                                 "there",
                                                 stream->source(), options_.stream.idle_timeout_seconds));
-      summary_.notes.push_back(options_.stream_track_delay > 0
-                                   ? fmt::format("tracking online (a stream): no stitching; --min-track-frames within "
-                                                 "--stream-track-delay {} frames",
-                                                 options_.stream_track_delay)
-                                   : std::string("tracking online (a stream): no stitching and no --min-track-frames"));
+      const std::string stitching =
+          options_.tracking.stitch_max_gap > 0
+              ? fmt::format("a new detection continues a track last seen at most --track-stitch-gap {} frames before",
+                            options_.tracking.stitch_max_gap)
+              : std::string("no stitching");
+      summary_.notes.push_back(
+          options_.stream_track_delay > 0
+              ? fmt::format("tracking online (a stream): {}; --min-track-frames within --stream-track-delay {} frames",
+                            stitching, options_.stream_track_delay)
+              : fmt::format("tracking online (a stream): {}; no --min-track-frames", stitching));
     }
     summary_.keypoint_frames = feed_->frames_read();
     summary_.detections = feed_->detections();

@@ -29,9 +29,10 @@ KeypointMappingFile ParseKeypointMapping(const std::string& text, const std::str
     throw InputError(path, "invalid JSON: a number out of range (beyond a double's)");
   }
   if (!root.is_object()) throw InputError(path, "expected a JSON object (a plcr keypoint mapping)");
-  if (root.value("format", std::string()) != kFormat)
+  if (!root.contains("format") || root["format"] != kFormat)
     throw InputError(path, fmt::format("format: expected \"{}\"", kFormat));
-  if (!root.contains("version") || !root["version"].is_number_integer() || root["version"].get<int>() != 1)
+  // Compared as a JSON number: 4294967297 is not 1 (get<int> would wrap it).
+  if (!root.contains("version") || !root["version"].is_number_integer() || root["version"] != 1)
     throw InputError(path, "version: expected 1");
   if (!root.contains("layout") || !root["layout"].is_string()) throw InputError(path, "layout: expected a string");
   KeypointMappingFile out;

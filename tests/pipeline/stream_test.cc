@@ -226,6 +226,78 @@ TEST(OnlineTracking, EqualsOfflineOnTheRealClips) {
   if (clips == 0) GTEST_SKIP() << "no real clips: " << (shared.empty() ? "../shared" : shared) << "/data/realclips not found";
 }
 
+// The sample's person unseen in frames 20-39 (longer than --track-max-gap
+// 10, within --track-stitch-gap 50): a file's CleanTracks joins the two
+// tracks; the online tracker with stitching keeps the id at the return.
+std::vector<Json> SampleWithAGap() {
+  std::vector<Json> frames = SampleFrames();
+  for (int i = 20; i < 40; ++i) frames[i]["people"] = Json::array();
+  return frames;
+}
+
+TEST(OnlineTracking, StitchingAtBirthJoinsAGapAsCleanTracksDoes) {
+  const std::vector<Json> frames = SampleWithAGap();
+  test::TempDir dir;
+  WriteFolder(frames, dir / "openpose");
+  KeypointSequence offline = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  TrackingSummary offline_summary = AssignTracks(&offline, TrackingOptions{});
+  EXPECT_EQ(offline_summary.tracks, 2) << "the gap ends the first track";
+  CleanTracks(&offline, TrackingOptions{}, &offline_summary);
+  EXPECT_EQ(offline_summary.stitched, 1);
+  EXPECT_EQ(offline_summary.tracks, 1);
+
+  KeypointSequence online = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  OnlineTracker tracker(TrackingOptions{}, /*stitch=*/true);
+  for (KeypointFrame& f : online.frames) tracker.Assign(&f);
+  EXPECT_EQ(TrackIds(online.frames), TrackIds(offline.frames));
+  EXPECT_EQ(tracker.summary().stitched, 1);
+  EXPECT_EQ(tracker.summary().tracks, 1);
+  EXPECT_EQ(tracker.summary().deaths, 1) << "it died (unseen for more than max_gap) and came back";
+
+  // Without stitching, or with a gap longer than --track-stitch-gap: a new track.
+  KeypointSequence plain = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  OnlineTracker no_stitch{TrackingOptions{}};
+  for (KeypointFrame& f : plain.frames) no_stitch.Assign(&f);
+  EXPECT_EQ(no_stitch.summary().tracks, 2);
+  TrackingOptions short_gap;
+  short_gap.stitch_max_gap = 15;
+  KeypointSequence far = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+  OnlineTracker too_late(short_gap, /*stitch=*/true);
+  for (KeypointFrame& f : far.frames) too_late.Assign(&f);
+  EXPECT_EQ(too_late.summary().tracks, 2);
+  EXPECT_EQ(too_late.summary().stitched, 0);
+}
+
+// Someone else, at the other side of a wide picture (the person moved 1000
+// px), or of another size (half as tall), is not taken for the one who left:
+// by CleanTracks' test, online and offline alike.
+TEST(OnlineTracking, StitchingNeedsTheSamePlaceAndSize) {
+  for (const bool shift : {true, false}) {
+    SCOPED_TRACE(shift ? "moved 1000 px" : "half as tall");
+    std::vector<Json> frames = SampleWithAGap();
+    for (int i = 40; i < static_cast<int>(frames.size()); ++i)
+      for (auto& person : frames[i]["people"]) {
+        auto& kp = person["pose_keypoints_2d"];
+        for (size_t k = 0; k + 2 < kp.size(); k += 3) {
+          if (kp[k + 2].get<double>() <= 0) continue;
+          if (shift) kp[k] = kp[k].get<double>() + 1000;
+          else kp[k + 1] = kp[k + 1].get<double>() * 0.5;
+        }
+      }
+    test::TempDir dir;
+    WriteFolder(frames, dir / "openpose");
+    KeypointSequence s = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+    OnlineTracker tracker(TrackingOptions{}, /*stitch=*/true);
+    for (KeypointFrame& f : s.frames) tracker.Assign(&f);
+    EXPECT_EQ(tracker.summary().stitched, 0);
+    EXPECT_EQ(tracker.summary().tracks, 2);
+    KeypointSequence offline = ReadOpenPoseFolder(dir / "openpose", KeypointReadOptions{});
+    TrackingSummary offline_summary = AssignTracks(&offline, TrackingOptions{});
+    CleanTracks(&offline, TrackingOptions{}, &offline_summary);
+    EXPECT_EQ(offline_summary.stitched, 0);
+  }
+}
+
 TEST(OnlineTracking, FramesMustIncrease) {
   OnlineTracker tracker{TrackingOptions{}};
   KeypointFrame f;
@@ -632,7 +704,7 @@ TEST(VideoStream, SigintWhileWaitingOnStdinEndsTheRun) {
 
 // --stream-track-delay: a person seen in two frames only (a detector's blip)
 // is dropped as --min-track-frames drops it from a file, and the CSV is the
-// file's (no stitching on either side).
+// file's (stitching off on both sides).
 TEST(VideoStream, TheOnlineMinTrackFramesDropsABlipAsAFileDoes) {
   test::TempDir dir;
   std::vector<Json> frames = TwoPeopleFrames();
@@ -662,6 +734,29 @@ TEST(VideoStream, TheOnlineMinTrackFramesDropsABlipAsAFileDoes) {
   const auto keep = test::RunPlcr("video --keypoints - --out " + (dir / "keep") + common + " < " + (dir / "lines.jsonl"));
   ASSERT_EQ(keep.exit_code, 0) << keep.output;
   EXPECT_EQ(ReadJson(dir / "keep/summary.json")["tracking"]["tracks"], 3);
+}
+
+// A stream with a gap: stitched online (summary.json says so), the CSV the
+// file's, where CleanTracks stitched the same gap.
+TEST(VideoStream, AGapIsStitchedAsInAFile) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleWithAGap();
+  WriteFolder(frames, dir / "op");
+  std::ofstream(dir / "lines.jsonl") << Lines(frames);
+  const std::string common = " --canvas 640x480 --no-video --quiet";
+  const auto file = test::RunPlcr("video --keypoints " + (dir / "op") + " --out " + (dir / "file") + common);
+  ASSERT_EQ(file.exit_code, 0) << file.output;
+  const auto stream =
+      test::RunPlcr("video --keypoints - --out " + (dir / "stream") + common + " < " + (dir / "lines.jsonl"));
+  ASSERT_EQ(stream.exit_code, 0) << stream.output;
+  EXPECT_EQ(ReadText(dir / "stream/trajectories.csv"), ReadText(dir / "file/trajectories.csv"));
+  const Json s = ReadJson(dir / "stream/summary.json"), f = ReadJson(dir / "file/summary.json");
+  EXPECT_EQ(s["tracking"]["stitched"], 1);
+  EXPECT_EQ(f["tracking"]["stitched"], 1);
+  EXPECT_EQ(s["tracking"]["tracks"], 1);
+  EXPECT_TRUE(fs::exists(dir / "stream/track_0.bvh"));
+  EXPECT_FALSE(fs::exists(dir / "stream/track_1.bvh"));
+  EXPECT_NE(s["notes"].dump().find("--track-stitch-gap 50"), std::string::npos) << s["notes"];
 }
 
 TEST(VideoStream, OptionsAreChecked) {
