@@ -189,8 +189,9 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();
   app.add_option("--track-max-gap", o.tracking.max_gap, "frames a track survives unseen")->capture_default_str();
   app.add_option("--track-stitch-gap", o.tracking.stitch_max_gap,
-                 "after tracking, a track that ends is continued by one starting at most this many frames later "
-                 "where the two match (0 = no stitching; untracked input only)")
+                 "a track that ends is continued by one starting at most this many frames later where the two "
+                 "match (a file: after tracking; a stream: as the new one starts; 0 = no stitching; untracked input "
+                 "only)")
       ->capture_default_str();
   app.add_option("--min-track-frames", o.tracking.min_track_frames,
                  "tracks with fewer detections are dropped (at most the number of keypoint frames; untracked input "
