@@ -71,7 +71,7 @@ std::string VideoOptionsText(const VideoOptions& o) {
   add("fps", num(o.fps));
   add("crf", std::to_string(o.encoder.crf));
   add("preset", o.encoder.preset);
-  add("panel", o.overlay.panel);
+  add("panel", OverlayPanelName(o.overlay.panel));
   add("panel_width", std::to_string(o.overlay.panel_width));
   add("draw_detections", o.overlay.draw_detections ? "true" : "false");
   add("csv_layout", o.csv_wide ? "wide" : "long");

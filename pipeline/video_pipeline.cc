@@ -1156,7 +1156,7 @@ class VideoRun {
                     {"crf", options_.encoder.crf},
                     {"preset", options_.encoder.preset},
                     {"csv_layout", options_.csv_wide ? "wide" : "long"},
-                    {"panel", options_.overlay.panel},
+                    {"panel", OverlayPanelName(options_.overlay.panel)},
                     {"max_frames_in_flight", options_.max_frames_in_flight}};
     if (feed_->streaming()) {
       j["options"]["follow"] = options_.follow;

@@ -27,6 +27,7 @@ struct VideoArgs {
   std::string canvas;
   bool cold = false;
   std::string frame = "world";
+  std::string panel = "inset";
   bool quiet = false;
   double progress_interval = 5;
 };
@@ -52,6 +53,9 @@ int RunVideo(VideoArgs args) {
   const std::optional<OutputFrame> frame = OutputFrameFromName(args.frame);
   if (!frame) throw OptionError("--frame", "expected world, camera or view, got '" + args.frame + "'");
   o.world.frame = *frame;
+  const std::optional<OverlayPanel> panel = OverlayPanelFromName(args.panel);
+  if (!panel) throw OptionError("--panel", "expected inset or side, got '" + args.panel + "'");
+  o.overlay.panel = *panel;
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
@@ -182,7 +186,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
-  app.add_option("--panel", o.overlay.panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();
+  app.add_option("--panel", args->panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();
   app.add_option("--panel-scale", o.overlay.panel_scale, "3D panel size relative to the default, 1 to 3")->capture_default_str();
   app.add_option("--csv-layout", args->csv_layout, "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
       ->capture_default_str();

@@ -46,9 +46,17 @@ const std::array<Bone, kNumBones>& DrawnBones() {
   return bones;
 }
 
+const char* OverlayPanelName(OverlayPanel panel) { return panel == OverlayPanel::kSide ? "side" : "inset"; }
+
+std::optional<OverlayPanel> OverlayPanelFromName(const std::string& name) {
+  for (OverlayPanel p : {OverlayPanel::kInset, OverlayPanel::kSide})
+    if (name == OverlayPanelName(p)) return p;
+  return std::nullopt;
+}
+
 bool OverlayOptions::Check(std::string* error) const {
-  if (panel != "inset" && panel != "side") {
-    if (error) *error = "--panel must be inset or side, got '" + panel + "'";
+  if (panel != OverlayPanel::kInset && panel != OverlayPanel::kSide) {
+    if (error) *error = fmt::format("panel must be inset or side, got {}", static_cast<int>(panel));
     return false;
   }
   if (!(panel_scale >= 1 && panel_scale <= 3)) {
@@ -64,7 +72,7 @@ bool OverlayOptions::Check(std::string* error) const {
 
 OverlayRenderer::OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options)
     : frame_width_(frame_width), frame_height_(frame_height), options_(options) {
-  inset_ = options.panel != "side";
+  inset_ = options.panel == OverlayPanel::kInset;
   output_height_ = Even(frame_height_);
   const double k = options.panel_scale;
   if (inset_) {

@@ -8,6 +8,7 @@
 #include "video/image.h"
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,13 +32,17 @@ struct TrackDrawing {
 // to the neck (as detectors draw them) instead of the model's chest-to-shoulder bones.
 const std::array<Bone, kNumBones>& DrawnBones();
 
+// Where the 3D panel goes: kInset over the frame's bottom-right corner (the
+// output has the input's size), kSide beside the frame (a wider output).
+enum class OverlayPanel { kInset, kSide };
+const char* OverlayPanelName(OverlayPanel panel);  // "inset", "side" (--panel)
+std::optional<OverlayPanel> OverlayPanelFromName(const std::string& name);
+
 struct OverlayOptions {
-  // Where the 3D panel goes: "inset" = over the frame's bottom-right corner (the
-  // output has the input's size), "side" = beside the frame (a wider output).
-  std::string panel = "inset";
+  OverlayPanel panel = OverlayPanel::kInset;
   int panel_width = 0;          // 3D panel width in pixels; 0 = 60% (side) or 45% (inset) of the frame height
-  // The panel's size relative to its default (1 to 3): "side" panels grow in
-  // width (the output is wider), "inset" ones in both (at most the frame).
+  // The panel's size relative to its default (1 to 3): side panels grow in
+  // width (the output is wider), inset ones in both (at most the frame).
   double panel_scale = 1.0;
   bool draw_detections = true;  // the detector's joints as small grey dots
   bool Check(std::string* error) const;
@@ -46,7 +51,7 @@ struct OverlayOptions {
 class OverlayRenderer {
  public:
   OverlayRenderer(int frame_width, int frame_height, const OverlayOptions& options);
-  // Output size: the frame (plus the panel on the right for "side"), even.
+  // Output size: the frame (plus the panel on the right for kSide), even.
   int output_width() const { return output_width_; }
   int output_height() const { return output_height_; }
   // frame may be empty (no video): a dark canvas of the frame size is used.

@@ -40,16 +40,19 @@ TEST(OverlayRenderer, OutputSizesOfInsetAndSidePanels) {
   EXPECT_EQ(a.output_width(), 320);
   EXPECT_EQ(a.output_height(), 240);
   OverlayOptions side;
-  side.panel = "side";
+  side.panel = OverlayPanel::kSide;
   const OverlayRenderer b(320, 240, side);
   EXPECT_GT(b.output_width(), 320);
   EXPECT_EQ(b.output_width() % 2, 0);
   EXPECT_EQ(b.output_height(), 240);
   std::string why;
+  EXPECT_EQ(OverlayPanelFromName("side"), OverlayPanel::kSide);
+  EXPECT_EQ(OverlayPanelFromName("inset"), OverlayPanel::kInset);
+  EXPECT_FALSE(OverlayPanelFromName("corner").has_value());
   OverlayOptions bad;
-  bad.panel = "corner";
+  bad.panel = static_cast<OverlayPanel>(7);
   EXPECT_FALSE(bad.Check(&why));
-  EXPECT_NE(why.find("corner"), std::string::npos) << why;
+  EXPECT_NE(why.find("panel"), std::string::npos) << why;
 }
 
 TEST(OverlayRenderer, DrawsTheTracksOnTheFrameDeterministically) {
@@ -114,7 +117,7 @@ TEST(OverlayRenderer, ShouldersAreDrawnFromTheNeck) {
 TEST(OverlayRenderer, WorldFramePanelDrawsThePathOnTheFloor) {
   const int w = 320, h = 240;
   OverlayOptions options;
-  options.panel = "side";
+  options.panel = OverlayPanel::kSide;
   const OverlayRenderer renderer(w, h, options);
   TrackDrawing t = StandingTrack(w, h);
   t.in_world = true;
@@ -129,7 +132,7 @@ TEST(OverlayRenderer, WorldFramePanelDrawsThePathOnTheFloor) {
 
 TEST(OverlayRenderer, PanelScaleMakesTheSidePanelWider) {
   OverlayOptions side;
-  side.panel = "side";
+  side.panel = OverlayPanel::kSide;
   const OverlayRenderer normal(320, 240, side);
   side.panel_scale = 2;
   const OverlayRenderer large(320, 240, side);
