@@ -465,9 +465,12 @@ class VideoOutputs {
                                  : fmt::format("frame,time_s,track,joint,x{0},y{0},z{0},confidence,reprojection_error\n", unit));
     csv_->Flush();
     write_bvh_ = options.write_bvh;
-    if (options.write_video)
+    if (options.write_video) {
+      EncoderOptions encoder = options.encoder;
+      encoder.threads = options.threads;  // --threads N: N for x264 too (0: its own choice)
       video_ = VideoWriter::Open((out / "overlay.mp4").string(), renderer.output_width(), renderer.output_height(), fps,
-                                 options.encoder);
+                                 encoder);
+    }
   }
   ~VideoOutputs() {
     if (video_ && !closed_) video_->Discard();
@@ -619,7 +622,8 @@ class VideoRun {
       CleanTracks(&sequence, options_.tracking, &offline_tracking_);
       feed_ = std::make_unique<KeypointFeed>(std::move(sequence));
     }
-    if (!options_.video.empty()) reader_ = VideoReader::Open(options_.video);
+    // --threads N: N for the decoder too (0: libavcodec's automatic).
+    if (!options_.video.empty()) reader_ = VideoReader::Open(options_.video, options_.threads);
     summary_.read_seconds = read_timer.Seconds();
 
     fps_ = options_.fps > 0 ? options_.fps : 25.0;

@@ -201,7 +201,8 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  "tracks with fewer detections are dropped (at most the number of keypoint frames; untracked input "
                  "only; counted in summary.json)")
       ->capture_default_str();
-  app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
+  app.add_option("--threads", o.threads, "threads: reconstruction, video decoder and x264 each (0 = all cores)")
+      ->capture_default_str();
   app.add_option("--progress-interval", args->progress_interval,
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();

@@ -355,7 +355,8 @@ struct VideoReader::Impl {
 VideoReader::VideoReader() : impl_(std::make_unique<Impl>()) {}
 VideoReader::~VideoReader() = default;
 
-std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
+std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int threads) {
+  PLCR_CHECK_MSG(threads >= 0, "VideoReader::Open: threads must be >= 0");
   QuietLibavOnce();
   std::unique_ptr<VideoReader> reader(new VideoReader());
   Impl& m = *reader->impl_;
@@ -399,7 +400,7 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path) {
   if (m.decoder == nullptr) throw std::bad_alloc();
   r = avcodec_parameters_to_context(m.decoder, stream->codecpar);
   if (r < 0) m.Fail("cannot set up the decoder (" + AvError(r) + ")");
-  m.decoder->thread_count = 0;  // automatic; frame threads hold at most a few frames
+  m.decoder->thread_count = threads;  // 0: automatic; frame threads hold at most a few frames
   m.decoder->pkt_timebase = stream->time_base;
   r = avcodec_open2(m.decoder, codec, nullptr);
   if (r < 0) m.Fail(fmt::format("unsupported video codec '{}' ({})", codec->name, AvError(r)));
@@ -505,6 +506,7 @@ bool EncoderOptions::Check(std::string* error) const {
     return false;
   };
   if (crf < 0 || crf > 51) return fail(fmt::format("crf must be in [0, 51], got {}", crf));
+  if (threads < 0 || threads > 1024) return fail(fmt::format("encoder threads must be in [0, 1024], got {}", threads));
   if (std::find_if(kX264Presets.begin(), kX264Presets.end(), [&](const char* p) { return preset == p; }) ==
       kX264Presets.end())
     return fail("preset must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
@@ -671,7 +673,8 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   enc->time_base = av_inv_q(av_mul_q(m.fps, AVRational{kTicksPerFrame, 1}));
   enc->framerate = m.fps;
   enc->sample_aspect_ratio = AVRational{1, 1};
-  enc->thread_count = 0;  // x264's own threads, as the ffmpeg CLI does (libavcodec's default is 1)
+  // 0: x264's own choice, as the ffmpeg CLI does (libavcodec's default is 1).
+  enc->thread_count = options.threads;
   // The BGR -> YUV conversion below is BT.601, limited range: say so.
   enc->colorspace = AVCOL_SPC_SMPTE170M;
   enc->color_range = AVCOL_RANGE_MPEG;

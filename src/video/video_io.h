@@ -44,8 +44,10 @@ class VideoReader {
  public:
   // Throws InputError naming the file: missing, a directory, not a video, no
   // video stream, unsupported codec, a display matrix that is not a turn by
-  // a multiple of 90 degrees (mirrored or skewed).
-  static std::unique_ptr<VideoReader> Open(const std::string& path);
+  // a multiple of 90 degrees (mirrored or skewed). threads: the decoder's
+  // threads, 0 = libavcodec's automatic (about one per core); plcr video
+  // passes its --threads, so that --threads 1 uses one core.
+  static std::unique_ptr<VideoReader> Open(const std::string& path, int threads = 0);
   ~VideoReader();
   VideoReader(const VideoReader&) = delete;
   VideoReader& operator=(const VideoReader&) = delete;
@@ -86,6 +88,9 @@ struct EncoderOptions {
   // instead of +faststart): the file plays while it is written, a fragment
   // per keyframe (x264's keyframe interval, at most 250 frames).
   bool fragmented = false;
+  // x264's threads, 0 = its automatic choice (about 1.5 per core); plcr video
+  // sets its --threads here, so that --threads 1 uses one core.
+  int threads = 0;
   bool Check(std::string* error) const;
 };
 
