@@ -172,6 +172,30 @@ TEST(VideoIo, RoundTrip25fps) {
   EXPECT_FALSE(reader->Read(&frame)) << "Read after the end stays false";
 }
 
+// One encoder thread and one decoder thread (plcr video --threads 1): the
+// same round trip.
+TEST(VideoIo, RoundTripWithOneCodecThread) {
+  test::TempDir dir;
+  const std::string path = dir / "one_thread.mp4";
+  EncoderOptions options;
+  options.crf = 18;
+  options.threads = 1;
+  auto writer = VideoWriter::Open(path, 320, 240, 25.0, options);
+  for (int t = 0; t < 20; ++t) writer->Write(Pattern(320, 240, t));
+  writer->Close();
+  auto reader = VideoReader::Open(path, 1);
+  Image frame;
+  double worst = 0;
+  int n = 0;
+  while (reader->Read(&frame)) worst = std::max(worst, MeanAbsDiff(frame, Pattern(320, 240, n++), 320, 240));
+  EXPECT_EQ(n, 20);
+  EXPECT_LT(worst, 6.0) << "mean abs difference per channel, worst frame";
+  std::string why;
+  options.threads = -1;
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_NE(why.find("threads"), std::string::npos) << why;
+}
+
 // Widths that are not a multiple of 8 or 16 (swscale's SIMD rows): every column comes back.
 TEST(VideoIo, RoundTripWidthsNotMultipleOf16) {
   test::TempDir dir;
