@@ -30,10 +30,13 @@ BONES = [("waist", "spine"), ("spine", "chest"), ("chest", "neck"), ("neck", "he
 for out in sys.argv[2:]:
     summary = json.load(open(out + "/summary.json"))
     joints = defaultdict(dict)  # (track, frame) -> joint -> (x, y, z)
-    for row in csv.DictReader(open(out + "/trajectories.csv")):
-        if row["x"] in ("", "nan"):
+    rows = csv.DictReader(open(out + "/trajectories.csv"))
+    # --frame view: x,y,z (cm); world and camera: x_m,y_m,z_m (metres; the variation has no unit).
+    axes = ("x", "y", "z") if "x" in rows.fieldnames else ("x_m", "y_m", "z_m")
+    for row in rows:
+        if row[axes[0]] in ("", "nan"):
             continue
-        joints[(row["track"], row["frame"])][row["joint"]] = tuple(float(row[k]) for k in ("x", "y", "z"))
+        joints[(row["track"], row["frame"])][row["joint"]] = tuple(float(row[k]) for k in axes)
     cvs = []
     for a, b in BONES:
         lengths = [math.dist(j[a], j[b]) for j in joints.values() if a in j and b in j]

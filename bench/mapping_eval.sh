@@ -7,12 +7,10 @@
 #   COCO-17: alphapose-coco17, split by frame into halves a and b, each tested with the other's.
 # Usage: bench/mapping_eval.sh [OUT_DIR]   (default /tmp/plcr-mapping-eval; about 3 minutes)
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-plcr="$root/build/plcr"
+. "$(dirname "$0")/lib.sh"
+bench_init mapping_eval /tmp/plcr-mapping-eval "${1:-}"
 clips="$root/../shared/data/realclips"
-out="${1:-/tmp/plcr-mapping-eval}"
-[ -d "$clips" ] || { echo "bench/mapping_eval.sh: $clips is missing (the real clips are not in the repository)" >&2; exit 2; }
-mkdir -p "$out"
+bench_require "$clips" "the real clips are not in the repository"
 python3 - "$clips/alphapose-coco17/results.json" "$out" <<'PY'
 import json, sys
 results = json.load(open(sys.argv[1]))
@@ -27,7 +25,8 @@ raga="$clips/raga-1person/output_json"; dgs="$clips/dgs-gebaerden/output_json"
 "$plcr" mapping -q -k "$out/ap_a.json" --out "$out/map_ap_a.json" >/dev/null
 "$plcr" mapping -q -k "$out/ap_b.json" --out "$out/map_ap_b.json" >/dev/null
 run() {  # name keypoints mapping
-  "$plcr" video -q --no-video -k "$2" --mapping "$3" --out "$out/v_$1" >/dev/null
+  # --frame view: the reconstruction's own bones (cm), as these figures were first measured.
+  "$plcr" video -q --no-video --frame view -k "$2" --mapping "$3" --out "$out/v_$1" >/dev/null
   python3 "$root/bench/clip_report.py" "$2" "$out/v_$1"
 }
 for m in none "$out/map_dgs.json" auto; do run "raga_$(basename "$m" .json)" "$raga" "$m"; done

@@ -5,12 +5,10 @@
 # time (user + sys, /usr/bin/time: less sensitive to other load than wall time).
 # usage: bench/warm_start_clips.sh [OUT_DIR]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-plcr="$root/build/plcr"
+. "$(dirname "$0")/lib.sh"
+bench_init warm_start_clips /tmp/plcr-warm-clips "${1:-}"
 clips="$root/../shared/data/realclips"
-out="${1:-/tmp/plcr-warm-clips}"
-[ -d "$clips" ] || { echo "bench/warm_start_clips.sh: $clips is missing (the real clips are not in the repository)" >&2; exit 2; }
-mkdir -p "$out"
+bench_require "$clips" "the real clips are not in the repository"
 echo "| clip | start | frames reconstructed | mean reprojection px | CPU s |"
 echo "|---|---|---|---|---|"
 for clip in "raga:$clips/raga-1person/output_json" "dgs:$clips/dgs-gebaerden/output_json" \

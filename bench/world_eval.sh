@@ -7,12 +7,10 @@
 # by the pinhole fit (--perspective true); bench/world_eval.py compares the
 # CSV with the truth.  usage: bench/world_eval.sh [OUT_DIR]
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
-plcr="$root/build/plcr"
+. "$(dirname "$0")/lib.sh"
+bench_init world_eval /tmp/plcr-world-eval "${1:-}"
 bvh="$root/../shared/data/cmu-bvh/bvh/02_01.bvh"
-out="${1:-/tmp/plcr-world-eval}"
-[ -f "$bvh" ] || { echo "bench/world_eval.sh: $bvh is missing" >&2; exit 2; }
-mkdir -p "$out"
+bench_require "$bvh" "the CMU data beside the checkout"
 echo "| clip, depth from | waist RMS error cm | of it depth cm | of it height cm | pose error cm (waist aligned) | frames | camera height m (truth 1.5) |"
 echo "|---|---|---|---|---|---|---|"
 for path in towards across; do

@@ -358,20 +358,12 @@ void BvhStreamWriter::Add(int64_t index, const JointPositions& joints) {
     pending_ = joints;
     return;
   }
-  if (has_pending_) {
-    formatter_->AppendFrame(&pending_, &motion_);
-    // The frames skipped between the two: missing.
-    for (int64_t i = pending_index_ + 1; i < index; ++i) {
-      formatter_->AppendFrame(nullptr, &motion_);
-      if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
-    }
-  } else {
-    for (int64_t i = 0; i < index; ++i) {
-      formatter_->AppendFrame(nullptr, &motion_);
-      if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
-    }
+  if (has_pending_) formatter_->AppendFrame(&pending_, &motion_);
+  // The frames skipped before this one: missing.
+  for (int64_t i = pending_index_ + 1; i <= index; ++i) {
+    if (i < index) formatter_->AppendFrame(nullptr, &motion_);
+    if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
   }
-  if (motion_.size() >= kBufferBytes) AppendToMotionFile("ab");
   pending_ = joints;
   pending_index_ = index;
   has_pending_ = true;

@@ -28,6 +28,28 @@ constexpr uint32_t FourCc(const char (&s)[5]) {
          (uint32_t{static_cast<uint8_t>(s[2])} << 8) | uint32_t{static_cast<uint8_t>(s[3])};
 }
 
+// A box header: size (with the header; 0 = to the end of what holds it),
+// type, and the header's own length (8, or 16 with a 64-bit size).
+struct BoxHeader {
+  uint64_t size = 0;
+  uint32_t type = 0;
+  uint64_t length = 8;
+};
+
+// The header at the start of head (8 bytes, or 16 when head holds them and
+// the size field is 1); nullopt when it does not fit or is smaller than itself.
+std::optional<BoxHeader> ParseBoxHeader(std::string_view head) {
+  if (head.size() < 8) return std::nullopt;
+  BoxHeader h{Be32(head, 0), Be32(head, 4), 8};
+  if (h.size == 1) {
+    if (head.size() < 16) return std::nullopt;
+    h.size = Be64(head, 8);
+    h.length = 16;
+  }
+  if (h.size != 0 && h.size < h.length) return std::nullopt;
+  return h;
+}
+
 struct Box {
   uint32_t type = 0;
   std::string_view payload;
@@ -37,19 +59,10 @@ struct Box {
 std::vector<Box> Children(std::string_view bytes) {
   std::vector<Box> boxes;
   size_t at = 0;
-  while (bytes.size() - at >= 8) {
-    uint64_t size = Be32(bytes, at);
-    const uint32_t type = Be32(bytes, at + 4);
-    size_t header = 8;
-    if (size == 1) {
-      if (bytes.size() - at < 16) break;
-      size = Be64(bytes, at + 8);
-      header = 16;
-    } else if (size == 0) {
-      size = bytes.size() - at;  // to the end
-    }
-    if (size < header || size > bytes.size() - at) break;
-    boxes.push_back({type, bytes.substr(at + header, static_cast<size_t>(size) - header)});
+  while (const std::optional<BoxHeader> h = ParseBoxHeader(bytes.substr(at))) {
+    const uint64_t size = h->size == 0 ? bytes.size() - at : h->size;  // 0: to the end
+    if (size > bytes.size() - at) break;
+    boxes.push_back({h->type, bytes.substr(at + h->length, static_cast<size_t>(size - h->length))});
     at += static_cast<size_t>(size);
   }
   return boxes;
@@ -167,30 +180,22 @@ std::vector<CameraMetadataItem> ReadCameraMetadata(const std::string& path) {
   if (!file) return {};
   uint64_t at = 0;
   for (int boxes = 0; boxes < 1000; ++boxes) {
-    char header[16];
-    if (std::fseek(file.get(), static_cast<long>(at), SEEK_SET) != 0 || std::fread(header, 1, 8, file.get()) != 8) break;
-    const std::string_view h(header, 16);
-    uint64_t size = Be32(h, 0);
-    const uint32_t type = Be32(h, 4);
-    uint64_t header_size = 8;
-    if (size == 1) {
-      if (std::fread(header + 8, 1, 8, file.get()) != 8) break;
-      size = Be64(h, 8);
-      header_size = 16;
-    }
-    if (type == FourCc("moov")) {
-      // size 0: to the end of the file.
-      uint64_t payload = size == 0 ? kMaxMoovBytes : size - std::min(size, header_size);
-      if (size != 0 && size < header_size) break;
-      if (payload > kMaxMoovBytes) break;
+    char head[16];
+    if (std::fseek(file.get(), static_cast<long>(at), SEEK_SET) != 0) break;
+    const std::optional<BoxHeader> h = ParseBoxHeader(std::string_view(head, std::fread(head, 1, 16, file.get())));
+    if (!h) break;
+    if (h->type == FourCc("moov")) {
+      // size 0: to the end of the file (at most kMaxMoovBytes of it are read).
+      const uint64_t payload = h->size == 0 ? kMaxMoovBytes : h->size - h->length;
+      if (payload > kMaxMoovBytes || std::fseek(file.get(), static_cast<long>(at + h->length), SEEK_SET) != 0) break;
       std::string moov(static_cast<size_t>(payload), '\0');
       moov.resize(std::fread(moov.data(), 1, moov.size(), file.get()));
       std::vector<CameraMetadataItem> items;
       Walk(moov, 0, false, &items);
       return items;
     }
-    if (size == 0 || size < header_size) break;
-    at += size;
+    if (h->size == 0) break;  // the last box, and not the moov
+    at += h->size;
   }
   return {};
 }

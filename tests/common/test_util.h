@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +15,24 @@
 #include <unistd.h>
 
 namespace plcr::test {
+
+// The whole file, its bytes as they are ("" when it cannot be opened).
+inline std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// For MP4 / MOV files built box by box: a big-endian 32-bit word, and a box
+// (32-bit size, type, payload).
+inline std::string BigEndian32(uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>((v >> 16) & 0xff), static_cast<char>((v >> 8) & 0xff),
+          static_cast<char>(v & 0xff)};
+}
+inline std::string Mp4Box(const std::string& type, const std::string& payload) {
+  return BigEndian32(static_cast<uint32_t>(8 + payload.size())) + type + payload;
+}
 
 inline std::string TestData(const std::string& name) { return std::string(PLCR_TEST_DATA_DIR) + "/" + name; }
 

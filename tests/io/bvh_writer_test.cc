@@ -263,11 +263,6 @@ TEST(BvhWriter, NanFramesAreFilled) {
   EXPECT_LT((clip.joints_in_world[6].col(kWaist) - good[1].col(kWaist)).norm(), 1e-3);
 }
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
 int FilesIn(const std::string& dir) {
   int files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file() ? 1 : 0;
@@ -299,7 +294,7 @@ TEST(BvhStreamWriter, WritesWhatFormatBvhWritesForTheDenseFrames) {
   EXPECT_FALSE(std::filesystem::exists(path)) << "the file appears at Close, complete";
   const BvhWriteSummary written = writer.Close();
   BvhWriteSummary formatted;
-  EXPECT_EQ(ReadAll(path), FormatBvh(dense, lengths, BvhWriteOptions{}, &formatted));
+  EXPECT_EQ(test::ReadFile(path), FormatBvh(dense, lengths, BvhWriteOptions{}, &formatted));
   EXPECT_EQ(written.frames, 10);
   EXPECT_EQ(written.filled_frames, formatted.filled_frames);
   EXPECT_EQ(written.rest_frames, 2);
@@ -326,7 +321,7 @@ TEST(BvhStreamWriter, LongStreamThroughTheTemporary) {
   }
   EXPECT_GT(largest_temporary, 500 * 1000) << "the lines went to the temporary as they came";
   writer.Close();
-  EXPECT_EQ(ReadAll(path), FormatBvh(poses, lengths, BvhWriteOptions{1.0 / 25}));
+  EXPECT_EQ(test::ReadFile(path), FormatBvh(poses, lengths, BvhWriteOptions{1.0 / 25}));
   EXPECT_FALSE(std::filesystem::exists(PartPath(path)));
 }
 
@@ -343,7 +338,7 @@ TEST(BvhStreamWriter, NothingLeftWithoutCloseAndErrorsNameThePath) {
   {
     BvhStreamWriter writer(dir / "empty.bvh", lengths, BvhWriteOptions{});
     EXPECT_EQ(writer.Close().frames, 0);
-    EXPECT_TRUE(ParseBvh(ReadAll(dir / "empty.bvh"), "empty.bvh").frames.empty());
+    EXPECT_TRUE(ParseBvh(test::ReadFile(dir / "empty.bvh"), "empty.bvh").frames.empty());
   }
   const std::string path = (std::filesystem::path(dir / "missing") / "out.bvh").string();
   try {

@@ -19,15 +19,8 @@
 namespace plcr {
 namespace {
 
-std::string U32(uint32_t v) {
-  std::string s(4, '\0');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((v >> (24 - 8 * i)) & 0xff);
-  return s;
-}
-
-std::string Box(const std::string& type, const std::string& payload) {
-  return U32(static_cast<uint32_t>(8 + payload.size())) + type + payload;
-}
+std::string U32(uint32_t v) { return test::BigEndian32(v); }
+std::string Box(const std::string& type, const std::string& payload) { return test::Mp4Box(type, payload); }
 
 // A box with a 64-bit size (size field 1).
 std::string LargeBox(const std::string& type, const std::string& payload) {

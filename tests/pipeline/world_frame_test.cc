@@ -103,19 +103,8 @@ TEST(WorldFrame, CameraAndViewFramesAndBadOptions) {
   EXPECT_NE(fov.output.find("--fov-deg"), std::string::npos) << fov.output;
 }
 
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-std::string U32(uint32_t v) {
-  return {static_cast<char>(v >> 24), static_cast<char>((v >> 16) & 0xff), static_cast<char>((v >> 8) & 0xff),
-          static_cast<char>(v & 0xff)};
-}
-
-std::string Box(const std::string& type, const std::string& payload) {
-  return U32(static_cast<uint32_t>(8 + payload.size())) + type + payload;
-}
+using test::BigEndian32;
+using test::Mp4Box;
 
 // The MP4 with a QuickTime 'meta' (mdta keys) appended to its 'moov', as a
 // phone writes the camera's 35 mm-equivalent focal length. A fragmented MP4's
@@ -124,17 +113,17 @@ std::string Box(const std::string& type, const std::string& payload) {
 std::string WithFocalLength(const std::string& mp4, const std::string& f35) {
   const std::string key = "com.apple.quicktime.camera.focal_length.35mm_equivalent";
   const std::string meta =
-      Box("meta", Box("hdlr", U32(0) + U32(0) + "mdta" + std::string(13, '\0')) +
-                      Box("keys", U32(0) + U32(1) + U32(static_cast<uint32_t>(8 + key.size())) + "mdta" + key) +
-                      Box("ilst", Box(U32(1), Box("data", U32(1) + U32(0) + f35))));
+      Mp4Box("meta", Mp4Box("hdlr", BigEndian32(0) + BigEndian32(0) + "mdta" + std::string(13, '\0')) +
+                         Mp4Box("keys", BigEndian32(0) + BigEndian32(1) +
+                                            BigEndian32(static_cast<uint32_t>(8 + key.size())) + "mdta" + key) +
+                         Mp4Box("ilst", Mp4Box(BigEndian32(1), Mp4Box("data", BigEndian32(1) + BigEndian32(0) + f35))));
   size_t at = 0;
   while (at + 8 <= mp4.size()) {
     const uint32_t size = (uint32_t{static_cast<uint8_t>(mp4[at])} << 24) | (uint32_t{static_cast<uint8_t>(mp4[at + 1])} << 16) |
                           (uint32_t{static_cast<uint8_t>(mp4[at + 2])} << 8) | uint32_t{static_cast<uint8_t>(mp4[at + 3])};
     if (mp4.compare(at + 4, 4, "moov") == 0) {
-      std::string out = mp4.substr(0, at) + U32(static_cast<uint32_t>(size + meta.size())) +
-                        mp4.substr(at + 4, size - 4) + meta + mp4.substr(at + size);
-      return out;
+      return mp4.substr(0, at) + BigEndian32(static_cast<uint32_t>(size + meta.size())) + mp4.substr(at + 4, size - 4) +
+             meta + mp4.substr(at + size);
     }
     if (size < 8) break;
     at += size;
@@ -152,7 +141,7 @@ TEST(WorldFrame, FocalLengthFromTheVideosMetadata) {
                                      "/video.mp4 --fragmented-mp4 --no-bvh --out " + (dir / "overlay") + " --quiet");
   ASSERT_EQ(overlay.exit_code, 0) << overlay.output;
   const std::string phone = dir / "phone.mp4";
-  std::ofstream(phone, std::ios::binary) << WithFocalLength(ReadBytes(dir / "overlay/overlay.mp4"), "26");
+  std::ofstream(phone, std::ios::binary) << WithFocalLength(test::ReadFile(dir / "overlay/overlay.mp4"), "26");
   auto run = [&](const std::string& name, const std::string& extra) {
     const auto r = test::RunPlcr("video --keypoints " + sample + "/openpose --video " + phone + " --no-video --out " +
                                  (dir / name) + " --quiet " + extra);
