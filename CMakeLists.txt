@@ -120,7 +120,7 @@ if(PLCR_BUILD_TESTS)
   if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests
     file(GLOB PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/pipeline/*_test.cc)
   endif()
-  add_executable(plcr_tests ${PLCR_TEST_SOURCES} fuzz/fuzz_targets.cc)
+  add_executable(plcr_tests ${PLCR_TEST_SOURCES} tests/common/suite_setup_check.cc fuzz/fuzz_targets.cc)
   target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
   # The repository root for "fuzz/fuzz_targets.h" (the tests only, not a layer's include path).
   target_include_directories(plcr_tests PRIVATE ${PROJECT_SOURCE_DIR})
@@ -136,7 +136,7 @@ if(PLCR_BUILD_TESTS)
   # real clips; each skips naming the folder when it is absent); slow, those that take 10 s or
   # more here (2 busy cores); unit, all the others (fixtures of tests/ only). GoogleTest filters, one per label.
   set(PLCR_SHARED_DATA_TESTS "BvhShared.*:KeypointsReal.*:VideoIoShared.*:Manifest.RealFile:Tracking.RealAlphaPoseFileGetsDistinctIdsPerFrame")
-  set(PLCR_SLOW_TESTS "BadInput.OversizedAndNonRegularKeypointFiles:Batch.TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch:Batch.AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips:VideoInputs.DecoderLinesDoNotReachStderr:VideoInputs.LiftPrintsProgressIntoALog")
+  set(PLCR_SLOW_TESTS "BadInput.OversizedAndNonRegularKeypointFiles:BatchTruth.KilledAtRandomMomentsAndResumedEndsAsACleanRun:Batch.TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch:Batch.AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips:VideoInputs.DecoderLinesDoNotReachStderr:VideoInputs.LiftPrintsProgressIntoALog")
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
                        PROPERTIES LABELS unit TIMEOUT 120)
   gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"

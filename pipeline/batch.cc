@@ -1,5 +1,6 @@
 #include "pipeline/batch.h"
 
+#include "pipeline/batch_record.h"
 #include "pipeline/fingerprint.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -39,148 +40,6 @@ constexpr const char* kRecordFile = "batch.json";
 constexpr const char* kLogFile = "log.txt";
 constexpr const char* kPlanFile = "batch_plan.json";
 
-// Splits one CSV line (RFC 4180 quotes, no line breaks inside a field).
-// Returns false on an unterminated quote.
-bool SplitCsvLine(const std::string& line, std::vector<std::string>* fields) {
-  fields->clear();
-  std::string field;
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        field += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        field += c;
-      }
-    } else if (c == '"' && field.find_first_not_of(" \t") == std::string::npos) {
-      field.clear();
-      quoted = true;
-    } else if (c == ',') {
-      fields->push_back(field);
-      field.clear();
-    } else {
-      field += c;
-    }
-  }
-  if (quoted) return false;
-  fields->push_back(field);
-  return true;
-}
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  return s.substr(a, s.find_last_not_of(" \t\r") - a + 1);
-}
-
-bool ValidName(const std::string& name) {
-  if (name.empty() || name[0] == '.' || name.size() > 200) return false;
-  for (char c : name)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) return false;
-  return true;
-}
-
-bool ValidColumn(const std::string& name) {
-  if (name.empty() || !std::islower(static_cast<unsigned char>(name[0]))) return false;
-  for (char c : name)
-    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
-          c == '-'))
-      return false;
-  return true;
-}
-
-// plcr video options the batch sets itself (per clip or per batch).
-bool ReservedOption(const std::string& option) {
-  for (const char* r : {"--keypoints", "-k", "--video", "--out", "-o", "--threads", "--quiet", "-q"}) {
-    if (option == r || option.rfind(std::string(r) + "=", 0) == 0) return true;
-  }
-  return false;
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// The JSON of path, or null when missing or unreadable.
-nlohmann::json ReadJson(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return nullptr;
-  try {
-    return nlohmann::json::parse(ReadText(path));
-  } catch (const std::exception&) {
-    return nullptr;
-  }
-}
-
-int SummaryFrames(const nlohmann::json& summary) {
-  if (summary.is_object() && summary.contains("timing") && summary["timing"].contains("frames") &&
-      summary["timing"]["frames"].is_number_integer())
-    return summary["timing"]["frames"].get<int>();
-  return 0;
-}
-
-int SummaryTracks(const nlohmann::json& summary) {
-  if (summary.is_object() && summary.contains("tracks") && summary["tracks"].is_object())
-    return static_cast<int>(summary["tracks"].size());
-  return 0;
-}
-
-std::string SummaryStatus(const nlohmann::json& summary) {
-  if (summary.is_object() && summary.contains("status") && summary["status"].is_string())
-    return summary["status"].get<std::string>();
-  return "";
-}
-
-// True when the clip's folder holds a complete run of these inputs and options.
-bool IsUpToDate(const BatchClip& clip, const fs::path& dir, ClipResult* result) {
-  const nlohmann::json summary = ReadJson(dir / "summary.json");
-  const nlohmann::json record = ReadJson(dir / kRecordFile);
-  if (SummaryStatus(summary) != "complete" || !record.is_object()) return false;
-  if (!summary.contains("fingerprint") || !summary["fingerprint"].is_object()) return false;
-  const nlohmann::json& fingerprint = summary["fingerprint"];
-  if (record.value("status", "") != "complete" || record.value("keypoints", "") != clip.keypoints ||
-      record.value("video", "") != clip.video || record.value("arguments", nlohmann::json()) != nlohmann::json(clip.arguments) ||
-      record.value("options_fingerprint", "") != fingerprint.value("options", "x"))
-    return false;
-  if (!fingerprint.contains("inputs") || !fingerprint["inputs"].is_array()) return false;
-  bool keypoints_seen = false;
-  for (const nlohmann::json& input : fingerprint["inputs"]) {
-    if (!input.is_object() || !input.contains("role") || !input.contains("path")) return false;
-    const std::string role = input["role"].get<std::string>(), path = input["path"].get<std::string>();
-    if (role == "keypoints") keypoints_seen = path == clip.keypoints;
-    if (InputFingerprint(role, path) != input) return false;
-  }
-  if (!keypoints_seen) return false;
-  result->frames = SummaryFrames(summary);
-  result->tracks = SummaryTracks(summary);
-  return true;
-}
-
-// The last "plcr: error: ..." line of the clip's log (what the child said).
-std::string LastErrorInLog(const fs::path& log) {
-  std::istringstream in(ReadText(log));
-  std::string line, last;
-  while (std::getline(in, line))
-    if (line.rfind("plcr: error: ", 0) == 0) last = line.substr(13);
-  return last;
-}
-
-std::string ShellQuote(const std::string& s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%") ==
-                        std::string::npos)
-    return s;
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
   std::string q = "\"";
@@ -188,23 +47,39 @@ std::string CsvField(const std::string& s) {
   return q + "\"";
 }
 
-std::string ThisExecutable() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("/proc/self/exe") : p.string();
-}
-
 nlohmann::json ClipToJson(const ClipResult& c) {
   return {{"name", c.name},     {"status", ClipStatusName(c.status)}, {"frames", c.frames}, {"tracks", c.tracks},
           {"error", c.error},   {"seconds", c.seconds},               {"attempts", c.attempts}};
 }
 
-ClipStatus StatusFromName(const std::string& s) {
-  if (s == "complete") return ClipStatus::kComplete;
-  if (s == "failed") return ClipStatus::kFailed;
-  if (s == "skipped") return ClipStatus::kSkipped;
-  if (s == "interrupted") return ClipStatus::kInterrupted;
-  return ClipStatus::kPending;
+// What the clip's log says went wrong: its last "plcr: error: ..." line, else
+// its last line (a parse error of plcr video's options has no prefix).
+std::string LastErrorInLog(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary);
+  std::string line, last_error, last;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.rfind("plcr: error: ", 0) == 0) last_error = line.substr(13);
+    if (line.find_first_not_of(" \t") != std::string::npos && line.rfind("--- plcr batch: attempt", 0) != 0) last = line;
+  }
+  return PrintableText(last_error.empty() ? last : last_error);
+}
+
+// summary.json of the clip's folder, or why it cannot be used.
+bool ReadVideoSummary(const fs::path& dir, VideoSummaryFile* summary, std::string* why) {
+  const std::string path = (dir / "summary.json").string();
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    *why = "no summary.json";
+    return false;
+  }
+  try {
+    *summary = ParseVideoSummaryFile(ReadFileToString(path), path);
+    return true;
+  } catch (const InputError& e) {
+    *why = e.what();
+    return false;
+  }
 }
 
 void WriteSummaryFiles(const std::string& out_dir, const BatchSummary& summary) {
@@ -226,7 +101,7 @@ struct RunningClip {
 class BatchRunner {
  public:
   BatchRunner(const BatchOptions& options, const BatchProgress& progress)
-      : options_(options), progress_(progress), executable_(options.executable.empty() ? ThisExecutable() : options.executable) {
+      : options_(options), progress_(progress), executable_(BatchExecutable(options)) {
     const int cores = ResolveThreads(0);
     threads_ = options.threads_per_clip > 0 ? options.threads_per_clip : std::max(1, cores / std::max(1, options.jobs));
   }
@@ -238,7 +113,7 @@ class BatchRunner {
     for (size_t i = 0; i < clips.size(); ++i) {
       ClipResult& r = summary_.clips[i];
       r.name = clips[i].name;
-      if (IsUpToDate(clips[i], fs::path(options_.out_dir) / clips[i].name, &r)) {
+      if (WhyNotComplete(clips[i], (fs::path(options_.out_dir) / clips[i].name).string(), &r).empty()) {
         r.status = ClipStatus::kSkipped;
         Finished(r);
       } else {
@@ -308,7 +183,9 @@ class BatchRunner {
       Finished(r);
       return false;
     }
-    fs::remove(dir / kRecordFile, ec);  // a stale record must not vouch for a new summary
+    // A stale record must not vouch for a new summary, nor a stale summary stand for a run that fails.
+    fs::remove(dir / kRecordFile, ec);
+    fs::remove(dir / "summary.json", ec);
     const std::string log = (dir / kLogFile).string();
     ++c->attempts;
     {
@@ -355,57 +232,85 @@ class BatchRunner {
     ClipResult& r = summary_.clips[c->slot];
     const fs::path dir = fs::path(options_.out_dir) / clip.name;
     c->seconds_before += c->timer.Seconds();
-    const nlohmann::json summary = ReadJson(dir / "summary.json");
-    const std::string video_status = SummaryStatus(summary);
+    VideoSummaryFile summary;
+    std::string summary_problem;
+    const bool has_summary = ReadVideoSummary(dir, &summary, &summary_problem);
     const bool exited = WIFEXITED(status);
     const int code = exited ? WEXITSTATUS(status) : -1;
     const int signal_number = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+    const bool stopped = exited && code == 5;  // plcr video's exit code when it was stopped by a signal
     r.attempts = c->attempts;
     r.seconds = c->seconds_before;
-    r.frames = SummaryFrames(summary);
-    r.tracks = SummaryTracks(summary);
+    r.frames = has_summary ? summary.frames : 0;
+    r.tracks = has_summary ? summary.tracks : 0;
     r.error.clear();
-    if (exited && code == 0 && video_status == "complete") {
+    ClipRecord record;
+    if (exited && code == 0 && has_summary && summary.status == "complete") {
       r.status = ClipStatus::kComplete;
-    } else if (video_status == "interrupted" || (exited && code == 5) ||
-               (c->signalled && (signal_number == SIGTERM || signal_number == SIGINT))) {
+      // Every output as it is now, so that a resume can tell one that went or changed.
+      for (const std::string& name : summary.outputs) {
+        OutputFileState state;
+        if (!StatOutputFile(dir.string(), name, &state)) {
+          r.status = ClipStatus::kFailed;
+          r.error = fmt::format("{}/summary.json lists {}, which is not in the folder", dir.string(), name);
+          break;
+        }
+        record.outputs.push_back(state);
+      }
+      OutputFileState state;
+      if (StatOutputFile(dir.string(), "summary.json", &state)) record.outputs.push_back(state);
+    } else if ((c->signalled || g_batch_stop.load()) &&
+               (stopped || summary.status == "interrupted" || signal_number == SIGTERM || signal_number == SIGINT)) {
       r.status = ClipStatus::kInterrupted;
       r.error = "interrupted by SIGTERM/SIGINT";
     } else {
       r.status = ClipStatus::kFailed;
-      std::string why = LastErrorInLog(dir / kLogFile);
-      if (why.empty() && summary.is_object() && summary.contains("error")) why = summary["error"].get<std::string>();
-      if (why.empty())
-        why = signal_number ? fmt::format("killed by signal {} ({})", signal_number, strsignal(signal_number))
-                            : fmt::format("plcr video exited with code {}", code);
-      else if (exited)
-        why = fmt::format("exit code {}: {}", code, why);
-      r.error = why;
+    }
+    if (r.status == ClipStatus::kFailed) {
+      if (r.error.empty()) r.error = WhyFailed(dir, exited, code, signal_number, has_summary ? &summary : nullptr,
+                                               summary_problem);
       if (c->attempts <= options_.retries && !g_batch_stop.load()) {
         if (progress_enabled())
-          std::fprintf(stderr, "batch: %s failed (%s), trying again (log: %s)\n", clip.name.c_str(), why.c_str(),
+          std::fprintf(stderr, "batch: %s failed (%s), trying again (log: %s)\n", clip.name.c_str(), r.error.c_str(),
                        (dir / kLogFile).c_str());
         if (Start(c)) return true;
         return false;  // Start recorded the failure
       }
     }
-    WriteRecord(clip, r, summary);
+    record.status = r.status;
+    record.error = r.error;
+    record.seconds = r.seconds;
+    record.attempts = r.attempts;
+    record.keypoints = clip.keypoints;
+    record.video = clip.video;
+    record.arguments = clip.arguments;
+    record.options_fingerprint = has_summary ? summary.options_fingerprint : std::string();
+    WriteRecord(clip, record);
     Finished(r);
     return false;
   }
 
+  // The reason of a failed attempt, the clip's own words first.
+  static std::string WhyFailed(const fs::path& dir, bool exited, int code, int signal_number,
+                               const VideoSummaryFile* summary, const std::string& summary_problem) {
+    if (signal_number != 0)
+      return fmt::format("killed by signal {} ({}) from outside the batch", signal_number, strsignal(signal_number));
+    if (exited && code == 5) return "stopped by a SIGINT/SIGTERM from outside the batch (exit code 5)";
+    std::string why = LastErrorInLog(dir / kLogFile);
+    if (why.empty() && summary && !summary->error.empty()) why = summary->error;
+    if (exited && code == 0)  // plcr video said it succeeded, but its summary does not say complete
+      return summary ? fmt::format("exit code 0, but summary.json says '{}'", summary->status)
+                     : fmt::format("exit code 0, but {}", summary_problem);
+    if (why.empty()) return fmt::format("plcr video exited with code {}", code);
+    return fmt::format("exit code {}: {}", code, why);
+  }
+
   bool progress_enabled() const { return static_cast<bool>(progress_); }
 
-  void WriteRecord(const BatchClip& clip, const ClipResult& r, const nlohmann::json& summary) {
-    nlohmann::json record = ClipToJson(r);
-    record["keypoints"] = clip.keypoints;
-    record["video"] = clip.video;
-    record["arguments"] = clip.arguments;
-    record["options_fingerprint"] = summary.is_object() && summary.contains("fingerprint")
-                                        ? summary["fingerprint"].value("options", "")
-                                        : std::string();
+  void WriteRecord(const BatchClip& clip, const ClipRecord& record) {
     try {
-      WriteFileAtomically((fs::path(options_.out_dir) / clip.name / kRecordFile).string(), record.dump(2) + "\n");
+      WriteFileAtomically((fs::path(options_.out_dir) / clip.name / kRecordFile).string(),
+                          record.ToJson(clip.name).dump(2) + "\n");
     } catch (const std::exception& e) {
       // Without a record the clip is simply run again next time.
       std::fprintf(stderr, "batch: %s\n", e.what());
@@ -438,120 +343,20 @@ const char* ClipStatusName(ClipStatus status) {
   return "pending";
 }
 
-void RequestBatchStop() { g_batch_stop.store(true); }
-
-std::vector<BatchClip> ReadBatchManifest(const std::string& path, const std::vector<std::string>& common_arguments,
-                                         const VideoArgumentCheck& check) {
-  const std::string text = ReadFileToString(path);
-  const fs::path base = fs::absolute(fs::path(path)).parent_path();
-  auto resolve = [&](const std::string& p) { return (fs::path(p).is_absolute() ? fs::path(p) : base / p).lexically_normal().string(); };
-  const std::vector<std::string> check_base = {"--keypoints", "k.csv", "--out", "out"};
-  for (const std::string& a : common_arguments)
-    if (ReservedOption(a))
-      throw OptionError("--", fmt::format("'{}' is set by plcr batch for every clip (keypoints, video and out from the "
-                                          "manifest, --threads from --threads-per-clip)",
-                                          a));
-  if (check && !common_arguments.empty()) {
-    std::vector<std::string> all = check_base;
-    all.insert(all.end(), common_arguments.begin(), common_arguments.end());
-    if (const std::string why = check(all); !why.empty())
-      throw OptionError("--", "the plcr video options given to every clip: " + why);
-  }
-  std::istringstream in(text);
-  std::string line;
-  int line_number = 0;
-  std::vector<std::string> header, fields;
-  int keypoints_column = -1, video_column = -1, out_column = -1;
-  std::vector<BatchClip> clips;
-  std::map<std::string, int> names;  // name -> line
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    if (!SplitCsvLine(line, &fields)) throw InputError(FileLine(path, line_number), "a quoted field is not closed");
-    for (std::string& f : fields) f = Trim(f);
-    if (header.empty()) {
-      header = fields;
-      std::set<std::string> seen;
-      for (size_t c = 0; c < header.size(); ++c) {
-        const std::string& h = header[c];
-        if (!seen.insert(h).second)
-          throw InputError(FileLine(path, line_number), fmt::format("column '{}' appears twice", h));
-        if (h == "keypoints") keypoints_column = static_cast<int>(c);
-        else if (h == "video") video_column = static_cast<int>(c);
-        else if (h == "out") out_column = static_cast<int>(c);
-        else if (!ValidColumn(h))
-          throw InputError(FileLine(path, line_number),
-                           fmt::format("column {} '{}': expected keypoints, video, out or a plcr video option name "
-                                       "(lower case, e.g. fps or one_euro_beta)",
-                                       c + 1, h));
-        else if (ReservedOption("--" + h) || h == "k" || h == "o" || h == "q")
-          throw InputError(FileLine(path, line_number),
-                           fmt::format("column '{}': set by plcr batch, not per clip", h));
-      }
-      if (keypoints_column < 0)
-        throw InputError(FileLine(path, line_number), "the header has no 'keypoints' column (keypoints[,video][,out][,option...])");
-      continue;
-    }
-    if (fields.size() != header.size())
-      throw InputError(FileLine(path, line_number),
-                       fmt::format("{} fields, the header has {} ({})", fields.size(), header.size(),
-                                   fmt::join(header, ",")));
-    BatchClip clip;
-    clip.line = line_number;
-    const std::string& keypoints = fields[static_cast<size_t>(keypoints_column)];
-    if (keypoints.empty()) throw InputError(FileLine(path, line_number), "field 'keypoints': empty");
-    clip.keypoints = resolve(keypoints);
-    std::error_code ec;
-    if (!fs::exists(clip.keypoints, ec))
-      throw InputError(FileLine(path, line_number), fmt::format("field 'keypoints': {} does not exist", clip.keypoints));
-    if (video_column >= 0 && !fields[static_cast<size_t>(video_column)].empty()) {
-      clip.video = resolve(fields[static_cast<size_t>(video_column)]);
-      if (!fs::is_regular_file(clip.video, ec))
-        throw InputError(FileLine(path, line_number), fmt::format("field 'video': {} is not a file", clip.video));
-    }
-    if (out_column >= 0 && !fields[static_cast<size_t>(out_column)].empty()) {
-      clip.name = fields[static_cast<size_t>(out_column)];
-      if (!ValidName(clip.name))
-        throw InputError(FileLine(path, line_number),
-                         fmt::format("field 'out': '{}' is not a folder name (letters, digits, '_', '-', '.'; not "
-                                     "starting with '.')",
-                                     clip.name));
-    } else {
-      fs::path p(clip.keypoints);
-      if (p.filename().empty()) p = p.parent_path();
-      clip.name = fs::is_directory(p, ec) ? p.filename().string() : p.stem().string();
-      if (!ValidName(clip.name))
-        throw InputError(FileLine(path, line_number),
-                         fmt::format("field 'out': empty, and the keypoints' name '{}' is not a folder name: give out",
-                                     clip.name));
-    }
-    if (auto [it, inserted] = names.emplace(clip.name, line_number); !inserted)
-      throw InputError(FileLine(path, line_number),
-                       fmt::format("field 'out': '{}' is also the folder of line {}", clip.name, it->second));
-    for (size_t c = 0; c < header.size(); ++c) {
-      if (static_cast<int>(c) == keypoints_column || static_cast<int>(c) == video_column ||
-          static_cast<int>(c) == out_column || fields[c].empty())
-        continue;
-      std::string option = "--" + header[c];
-      std::replace(option.begin(), option.end(), '_', '-');
-      const std::string argument = option + "=" + fields[c];
-      if (check) {
-        std::vector<std::string> one = check_base;
-        one.push_back(argument);
-        if (const std::string why = check(one); !why.empty())
-          throw InputError(FileLine(path, line_number), fmt::format("field '{}': {}", header[c], why));
-      }
-      clip.arguments.push_back(argument);
-    }
-    clip.arguments.insert(clip.arguments.end(), common_arguments.begin(), common_arguments.end());
-    clips.push_back(std::move(clip));
-  }
-  if (header.empty()) throw InputError(path, "empty manifest: expected a header line keypoints[,video][,out][,option...]");
-  if (clips.empty()) throw InputError(path, "the manifest lists no clips");
-  return clips;
+std::optional<ClipStatus> ClipStatusFromName(const std::string& name) {
+  for (ClipStatus s : {ClipStatus::kComplete, ClipStatus::kFailed, ClipStatus::kSkipped, ClipStatus::kInterrupted,
+                       ClipStatus::kPending})
+    if (name == ClipStatusName(s)) return s;
+  return std::nullopt;
 }
+std::string BatchExecutable(const BatchOptions& options) {
+  if (!options.executable.empty()) return options.executable;
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("/proc/self/exe") : p.string();
+}
+
+void RequestBatchStop() { g_batch_stop.store(true); }
 
 bool BatchOptions::Check(std::string* error) const {
   auto fail = [&](const std::string& what) {
@@ -566,24 +371,6 @@ bool BatchOptions::Check(std::string* error) const {
   if (task_index < -1) return fail(fmt::format("--task-index must be >= 0, got {}", task_index));
   if (chunk < 1) return fail(fmt::format("--chunk must be >= 1, got {}", chunk));
   if (retries < 0 || retries > 10) return fail(fmt::format("--retries must be in [0, 10], got {}", retries));
-  return true;
-}
-
-bool SlurmOptions::Check(std::string* error) const {
-  auto fail = [&](const std::string& what) {
-    if (error) *error = what;
-    return false;
-  };
-  if (array_limit < 1) return fail(fmt::format("--array-limit must be >= 1, got {}", array_limit));
-  if (cpus_per_task < 1) return fail(fmt::format("--cpus-per-task must be >= 1, got {}", cpus_per_task));
-  auto plain = [](const std::string& s) {
-    return !s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.:") ==
-                             std::string::npos;
-  };
-  if (!plain(mem)) return fail(fmt::format("--mem: expected e.g. 4G or 4000M, got '{}'", mem));
-  if (!plain(time)) return fail(fmt::format("--time: expected e.g. 01:00:00 or 2-00:00:00, got '{}'", time));
-  if (!partition.empty() && !plain(partition)) return fail(fmt::format("--partition: '{}' is not a partition name", partition));
-  if (!plain(job_name)) return fail(fmt::format("--job-name: '{}' is not a plain name", job_name));
   return true;
 }
 
@@ -649,18 +436,28 @@ std::vector<BatchClip> SelectClips(const std::vector<BatchClip>& clips, int task
                                 clips.begin() + static_cast<std::ptrdiff_t>(end));
 }
 
-void WriteBatchPlan(const BatchOptions& options, const std::vector<BatchClip>& clips) {
+nlohmann::json BatchPlanJson(const BatchOptions& options, const std::vector<BatchClip>& clips) {
   nlohmann::json plan;
   plan["manifest"] = fs::absolute(options.manifest).lexically_normal().string();
   plan["clips"] = nlohmann::json::array();
   for (const BatchClip& c : clips)
     plan["clips"].push_back({{"name", c.name}, {"keypoints", c.keypoints}, {"video", c.video},
                              {"arguments", c.arguments}, {"line", c.line}});
-  std::error_code ec;
-  fs::create_directories(options.out_dir, ec);
+  return plan;
+}
+
+void WriteBatchPlan(const BatchOptions& options, const std::vector<BatchClip>& clips) {
+  const nlohmann::json plan = BatchPlanJson(options, clips);
+  CreateOutputFolder(options.out_dir);
   const std::string path = (fs::path(options.out_dir) / kPlanFile).string();
   // Tasks of one array write the same plan; only a different one is written.
-  if (ReadJson(path) == plan) return;
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    try {
+      if (nlohmann::json::parse(ReadFileToString(path)) == plan) return;
+    } catch (const std::exception&) {  // unreadable or not JSON: written anew
+    }
+  }
   WriteFileAtomically(path, plan.dump(2) + "\n");
 }
 
@@ -668,10 +465,9 @@ BatchSummary RunBatch(const BatchOptions& options, const VideoArgumentCheck& che
   std::string why;
   if (!options.Check(&why)) throw OptionError("batch", why);
   const std::vector<BatchClip> all = ReadBatchManifest(options.manifest, options.video_arguments, check);
+  CheckClipFolders(all, options.out_dir);
   const std::vector<BatchClip> clips = SelectClips(all, options.task_index, options.chunk);
-  std::error_code ec;
-  fs::create_directories(options.out_dir, ec);
-  if (!fs::is_directory(options.out_dir)) throw OutputError(options.out_dir, "cannot create the output folder");
+  CreateOutputFolder(options.out_dir);
   // A whole batch owns OUT; the tasks of an array share it (each clip's folder
   // is locked by its plcr video run).
   std::unique_ptr<FolderLock> lock;
@@ -684,40 +480,46 @@ BatchSummary RunBatch(const BatchOptions& options, const VideoArgumentCheck& che
 }
 
 BatchSummary MergeBatch(const std::string& out_dir) {
-  const fs::path plan_path = fs::path(out_dir) / kPlanFile;
-  const std::string text = ReadFileToString(plan_path.string());
-  nlohmann::json plan;
-  try {
-    plan = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    throw InputError(plan_path.string(), std::string("not JSON: ") + e.what());
-  }
-  if (!plan.contains("clips") || !plan["clips"].is_array())
-    throw InputError(plan_path.string(), "field 'clips': missing or not an array");
+  const std::string plan_path = (fs::path(out_dir) / kPlanFile).string();
+  const std::vector<BatchClip> clips = ParseBatchPlan(ReadFileToString(plan_path), plan_path);
   Timer wall;
   BatchSummary summary;
   std::unique_ptr<FolderLock> lock = std::make_unique<FolderLock>(out_dir);
-  for (const nlohmann::json& c : plan["clips"]) {
+  for (const BatchClip& clip : clips) {
     ClipResult r;
-    if (!c.contains("name") || !c["name"].is_string() || !ValidName(c["name"].get<std::string>()))
-      throw InputError(plan_path.string(), "field 'clips[].name': missing or not a folder name");
-    r.name = c["name"].get<std::string>();
-    const fs::path dir = fs::path(out_dir) / r.name;
-    const nlohmann::json record = ReadJson(dir / kRecordFile);
-    const nlohmann::json video_summary = ReadJson(dir / "summary.json");
-    if (!record.is_object()) {
+    r.name = clip.name;
+    const fs::path dir = fs::path(out_dir) / clip.name;
+    const std::string record_path = (dir / kRecordFile).string();
+    std::error_code ec;
+    if (!fs::exists(record_path, ec)) {
       r.status = ClipStatus::kPending;
       r.error = "no batch.json: not run (or still running)";
-    } else {
-      r.status = StatusFromName(record.value("status", ""));
-      r.error = record.value("error", "");
-      r.seconds = record.value("seconds", 0.0);
-      r.attempts = record.value("attempts", 0);
-      r.frames = SummaryFrames(video_summary);
-      r.tracks = SummaryTracks(video_summary);
-      if (r.status == ClipStatus::kComplete && SummaryStatus(video_summary) != "complete") {
-        r.status = ClipStatus::kFailed;
-        r.error = "batch.json says complete but summary.json does not";
+      summary.clips.push_back(r);
+      continue;
+    }
+    try {
+      const ClipRecord record = ParseClipRecord(ReadFileToString(record_path), record_path);
+      r.status = record.status;
+      r.error = record.error;
+      r.seconds = record.seconds;
+      r.attempts = record.attempts;
+      VideoSummaryFile video_summary;
+      std::string problem;
+      if (ReadVideoSummary(dir, &video_summary, &problem)) {
+        r.frames = video_summary.frames;
+        r.tracks = video_summary.tracks;
+      }
+    } catch (const InputError& e) {
+      r.status = ClipStatus::kFailed;
+      r.error = e.what();
+    }
+    // Complete once is complete now only if the resume test still says so.
+    if (r.status == ClipStatus::kComplete || r.status == ClipStatus::kSkipped) {
+      if (const std::string why = WhyNotComplete(clip, dir.string(), &r); !why.empty()) {
+        r.status = ClipStatus::kPending;
+        r.error = "was complete, but " + why + ": the next run redoes it";
+      } else {
+        r.status = ClipStatus::kComplete;
       }
     }
     summary.clips.push_back(r);
@@ -725,36 +527,6 @@ BatchSummary MergeBatch(const std::string& out_dir) {
   summary.wall_seconds = wall.Seconds();
   WriteSummaryFiles(out_dir, summary);
   return summary;
-}
-
-std::string SlurmScript(const BatchOptions& options, const SlurmOptions& slurm, int clips) {
-  const int tasks = NumTasks(clips, options.chunk);
-  const std::string out = fs::absolute(options.out_dir).lexically_normal().string();
-  const std::string manifest = fs::absolute(options.manifest).lexically_normal().string();
-  const std::string exe = options.executable.empty() ? ThisExecutable() : options.executable;
-  std::string s = "#!/bin/bash\n";
-  s += fmt::format("# Written by plcr batch --slurm-script: {} clips of {}, {} array task{} of {} clip{} each.\n", clips,
-                   manifest, tasks, tasks == 1 ? "" : "s", options.chunk, options.chunk == 1 ? "" : "s");
-  s += "# Submit with sbatch; submit it again to redo only the clips that are not complete.\n";
-  s += "# Then: plcr batch --merge " + ShellQuote(out) + "\n";
-  s += fmt::format("#SBATCH --job-name={}\n", slurm.job_name);
-  s += fmt::format("#SBATCH --array=0-{}%{}\n", tasks - 1, slurm.array_limit);
-  s += fmt::format("#SBATCH --cpus-per-task={}\n", slurm.cpus_per_task);
-  s += fmt::format("#SBATCH --mem={}\n", slurm.mem);
-  s += fmt::format("#SBATCH --time={}\n", slurm.time);
-  if (!slurm.partition.empty()) s += fmt::format("#SBATCH --partition={}\n", slurm.partition);
-  s += fmt::format("#SBATCH --output={}/slurm/%A_%a.out\n", out);
-  s += "set -eu\n";
-  std::string command = ShellQuote(exe) + " batch --manifest " + ShellQuote(manifest) + " --out " + ShellQuote(out) +
-                        " --task-index \"$SLURM_ARRAY_TASK_ID\"" + fmt::format(" --chunk {}", options.chunk) +
-                        " --jobs 1 --threads-per-clip \"${SLURM_CPUS_PER_TASK:-" + std::to_string(slurm.cpus_per_task) +
-                        "}\"" + fmt::format(" --retries {}", options.retries);
-  if (!options.video_arguments.empty()) {
-    command += " --";
-    for (const std::string& a : options.video_arguments) command += " " + ShellQuote(a);
-  }
-  s += "exec " + command + "\n";
-  return s;
 }
 
 }  // namespace plcr

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,10 +33,26 @@ using VideoArgumentCheck = std::function<std::string(const std::vector<std::stri
 
 // Reads the manifest: a header line with a "keypoints" column, optional "video"
 // and "out", any other column an option of plcr video; '#' lines and blank
-// lines are skipped; fields may be double-quoted. Throws InputError naming the
-// file, the line and the field ("clips.csv:4: field 'fps': ...").
+// lines are skipped; fields may be double-quoted; a UTF-8 byte order mark is
+// skipped. Throws InputError naming the file, the line and the field
+// ("clips.csv:4: field 'fps': ..."). With a check, each option cell, the
+// options after -- and each clip's whole argument list are checked as plcr
+// video checks them; an option both in a column and after -- is refused.
 std::vector<BatchClip> ReadBatchManifest(const std::string& path, const std::vector<std::string>& common_arguments,
                                          const VideoArgumentCheck& check = nullptr);
+// The same on the manifest's text (path names it in errors and is the base of
+// relative paths); check_files = false does not look for the inputs (fuzzing).
+std::vector<BatchClip> ParseBatchManifest(const std::string& text, const std::string& path,
+                                          const std::vector<std::string>& common_arguments,
+                                          const VideoArgumentCheck& check, bool check_files);
+
+// A clip's folder name: letters, digits, '_', '-', '.', not starting with '.'.
+bool IsClipFolderName(const std::string& name);
+// The batch's own files in OUT (batch_summary.json/.csv, batch_plan.json, slurm): no clip may be named so.
+bool IsBatchFileName(const std::string& name);
+// Throws OptionError when a clip's folder under out_dir and one of its input
+// folders hold each other (the outputs would be written among the inputs).
+void CheckClipFolders(const std::vector<BatchClip>& clips, const std::string& out_dir);
 
 struct BatchOptions {
   std::string manifest;                      // clips.csv
@@ -49,9 +66,12 @@ struct BatchOptions {
   std::string executable;                    // the plcr to run clips with; "" = this one (/proc/self/exe)
   bool Check(std::string* error) const;
 };
+// The plcr the clips run with: options.executable, else this one (/proc/self/exe resolved).
+std::string BatchExecutable(const BatchOptions& options);
 
 enum class ClipStatus { kComplete, kFailed, kSkipped, kInterrupted, kPending };
 const char* ClipStatusName(ClipStatus status);  // "complete", "failed", "skipped", "interrupted", "pending"
+std::optional<ClipStatus> ClipStatusFromName(const std::string& name);
 
 struct ClipResult {
   std::string name;
@@ -104,6 +124,10 @@ struct SlurmOptions {
 // each running `plcr batch ... --task-index $SLURM_ARRAY_TASK_ID`, its output in
 // OUT/slurm/<job>_<task>.out (the folder must exist when the job starts).
 std::string SlurmScript(const BatchOptions& options, const SlurmOptions& slurm, int clips);
+// Throws OutputError unless the script may be written at path: a new file, or
+// one plcr batch --slurm-script wrote (never the manifest, a plan or another
+// file), not a clip's folder or a batch file in OUT, in a writable folder.
+void CheckSlurmScriptPath(const std::string& path, const BatchOptions& options, const std::vector<BatchClip>& clips);
 // OUT/batch_plan.json: the clip list --merge reads (written atomically).
 void WriteBatchPlan(const BatchOptions& options, const std::vector<BatchClip>& clips);
 

@@ -100,11 +100,15 @@ std::string Fnv1a64Hex(const std::string& text) {
   return fmt::format("{:016x}", h);
 }
 
-nlohmann::json VideoFingerprint(const VideoOptions& options, const std::string& model_path) {
+nlohmann::json VideoInputFingerprints(const VideoOptions& options, const std::string& model_path) {
   nlohmann::json inputs = nlohmann::json::array();
   inputs.push_back(InputFingerprint("keypoints", options.keypoints));
   if (!options.video.empty()) inputs.push_back(InputFingerprint("video", options.video));
   inputs.push_back(InputFingerprint("model", model_path));
+  return inputs;
+}
+
+nlohmann::json VideoFingerprint(const VideoOptions& options, const nlohmann::json& inputs) {
   const std::string text = VideoOptionsText(options);
   return {{"inputs", inputs}, {"options", Fnv1a64Hex(text)}, {"options_text", text}};
 }

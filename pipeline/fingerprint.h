@@ -24,7 +24,13 @@ nlohmann::json InputFingerprint(const std::string& role, const std::string& path
 std::string VideoOptionsText(const VideoOptions& options);
 std::string Fnv1a64Hex(const std::string& text);
 
-// The whole "fingerprint" object (model_path: the resolved model file).
-nlohmann::json VideoFingerprint(const VideoOptions& options, const std::string& model_path);
+// The "inputs" array: the keypoints, the video (if any) and the model file, as
+// they are on disk now. plcr video takes it before it reads them, so that an
+// input that changes during the run (a keypoint folder still growing) is
+// recorded as it was read, and a later resume sees the change.
+nlohmann::json VideoInputFingerprints(const VideoOptions& options, const std::string& model_path);
+
+// The whole "fingerprint" object: inputs (VideoInputFingerprints) and options.
+nlohmann::json VideoFingerprint(const VideoOptions& options, const nlohmann::json& inputs);
 
 }  // namespace plcr

@@ -602,6 +602,8 @@ class VideoRun {
   // Inputs first: every problem with them is reported before anything is written.
   void OpenInputs() {
     model_path_ = ResolveModelPath(options_.model);
+    // Before anything is read: what the run is made from (an input that changes meanwhile shows as changed).
+    input_fingerprints_ = VideoInputFingerprints(options_, model_path_);
     model_ = std::make_unique<ReconstructionModel>(ReadModel(model_path_));
     summary_.model_id = ModelId(model_->model());
     ReconstructOptionsForMethod(options_.method, &reconstruct_options_);
@@ -1058,6 +1060,19 @@ class VideoRun {
     g.wait_for_all();
   }
 
+  // A keypoint folder still growing, a file rewritten mid-run: the outputs are of
+  // the inputs as they were read, and summary.json's fingerprint says so (it was
+  // taken before the reading), so that a batch resume runs the clip again.
+  void WarnOfInputsChangedDuringTheRun() {
+    if (feed_->streaming()) return;  // a stream's input is expected to change
+    const nlohmann::json now = VideoInputFingerprints(options_, model_path_);
+    for (size_t i = 0; i < now.size() && i < input_fingerprints_.size(); ++i)
+      if (now[i] != input_fingerprints_[i])
+        summary_.warnings.push_back(fmt::format(
+            "{}: the {} changed while this run read it: the outputs are of it as it was when the run started",
+            now[i].value("path", ""), now[i].value("role", "input")));
+  }
+
   // Close everything; rename into place; the warnings about the inputs.
   void CloseOutputs() {
     // --frame world with fewer poses than --ground-frames: the floor from all of them.
@@ -1099,6 +1114,7 @@ class VideoRun {
                                               "the {}x{} video: are they from a video of another size?",
                                               options_.keypoints, extent.min().x(), extent.min().y(), extent.max().x(),
                                               extent.max().y(), width_, height_));
+    WarnOfInputsChangedDuringTheRun();
     if (const KeypointStream* stream = feed_->stream()) {
       const KeypointStreamStats& st = stream->stats();
       if (st.skipped > 0)
@@ -1228,7 +1244,7 @@ class VideoRun {
                    {"reconstruct_cpu_seconds", summary_.reconstruct_seconds}, {"frames", summary_.frames},
                    {"frames_per_second", summary_.frames / std::max(summary_.total_seconds, 1e-9)}};
     j["outputs"] = summary_.outputs;
-    j["fingerprint"] = VideoFingerprint(options_, model_path_);  // what plcr batch compares to resume
+    j["fingerprint"] = VideoFingerprint(options_, input_fingerprints_);  // what plcr batch compares to resume
     try {
       WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(), j.dump(2) + "\n");
       summary_.outputs.push_back("summary.json");
@@ -1245,6 +1261,7 @@ class VideoRun {
   std::unique_ptr<FolderLock> lock_;
   // Inputs.
   std::string model_path_;
+  nlohmann::json input_fingerprints_;  // taken before the inputs were read
   std::unique_ptr<ReconstructionModel> model_;
   ReconstructOptions reconstruct_options_;
   std::unique_ptr<KeypointFeed> feed_;

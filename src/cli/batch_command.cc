@@ -7,10 +7,12 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 namespace plcr {
@@ -26,20 +28,6 @@ struct BatchArgs {
   bool task_index_given = false;
   bool quiet = false;
 };
-
-// A plcr video argument list checked by plcr video's own parser: "" = fine.
-std::string CheckVideoArguments(const std::vector<std::string>& arguments) {
-  CLI::App app;
-  // The runner owns the variables the options write into: keep it while parsing.
-  const CommandRunner owner = AddVideoCommand(app);
-  std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());  // CLI11 parses from the back
-  try {
-    app.parse(reversed);
-  } catch (const CLI::ParseError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void PrintProgress(const ClipResult& c, int done, int total) {
   std::string detail;
@@ -60,14 +48,15 @@ int ExitCodeOf(const BatchSummary& s) {
 }
 
 void PrintTotals(const BatchSummary& s, const std::string& out_dir, bool written) {
-  std::printf("batch: %zu clips: %d complete, %d skipped, %d failed, %d interrupted%s, %.1f s%s\n", s.clips.size(),
-              s.Count(ClipStatus::kComplete), s.Count(ClipStatus::kSkipped), s.Count(ClipStatus::kFailed),
+  std::printf("batch: %zu clip%s: %d complete, %d skipped, %d failed, %d interrupted%s, %.1f s%s\n", s.clips.size(),
+              s.clips.size() == 1 ? "" : "s", s.Count(ClipStatus::kComplete), s.Count(ClipStatus::kSkipped), s.Count(ClipStatus::kFailed),
               s.Count(ClipStatus::kInterrupted),
               s.Count(ClipStatus::kPending) ? fmt::format(", {} pending", s.Count(ClipStatus::kPending)).c_str() : "",
               s.wall_seconds,
               written ? fmt::format("; wrote {}/batch_summary.json and batch_summary.csv", out_dir).c_str() : "");
   for (const ClipResult& c : s.clips)
-    if (c.status == ClipStatus::kFailed) std::printf("failed: %s: %s\n", c.name.c_str(), c.error.c_str());
+    if (c.status == ClipStatus::kFailed || (c.status == ClipStatus::kPending && !c.error.empty()))
+      std::printf("%s: %s: %s\n", ClipStatusName(c.status), c.name.c_str(), c.error.c_str());
   std::fflush(stdout);
 }
 
@@ -83,8 +72,12 @@ int RunBatchCommand(BatchArgs args) {
   if (!args.task_index_given) {
     if (const char* env = std::getenv("SLURM_ARRAY_TASK_ID"); env && *env && args.slurm_script.empty()) {
       char* end = nullptr;
-      const long v = std::strtol(env, &end, 10);
-      if (*end != '\0' || v < 0) throw OptionError("SLURM_ARRAY_TASK_ID", fmt::format("not a task index: '{}'", env));
+      errno = 0;
+      const long long v = std::strtoll(env, &end, 10);
+      if (*end != '\0' || v < 0 || errno == ERANGE || v > std::numeric_limits<int>::max())
+        throw OptionError("SLURM_ARRAY_TASK_ID",
+                          fmt::format("not a task index (a whole number in [0, {}]): '{}'",
+                                      std::numeric_limits<int>::max(), PrintableText(env)));
       o.task_index = static_cast<int>(v);
     }
   }
@@ -92,8 +85,9 @@ int RunBatchCommand(BatchArgs args) {
   if (!o.Check(&why)) throw OptionError("batch", why);
   if (!args.slurm_script.empty()) {
     if (!args.slurm.Check(&why)) throw OptionError("batch", why);
-    CheckOutputFile(args.slurm_script);
-    const std::vector<BatchClip> clips = ReadBatchManifest(o.manifest, o.video_arguments, CheckVideoArguments);
+    const std::vector<BatchClip> clips = ReadBatchManifest(o.manifest, o.video_arguments, CheckVideoCommandLine);
+    CheckClipFolders(clips, o.out_dir);
+    CheckSlurmScriptPath(args.slurm_script, o, clips);
     WriteBatchPlan(o, clips);
     std::error_code ec;
     std::filesystem::create_directories(std::filesystem::path(o.out_dir) / "slurm", ec);
@@ -102,8 +96,8 @@ int RunBatchCommand(BatchArgs args) {
     std::filesystem::permissions(args.slurm_script, std::filesystem::perms::owner_exec | std::filesystem::perms::group_exec,
                                  std::filesystem::perm_options::add, ec);
     const int tasks = NumTasks(static_cast<int>(clips.size()), o.chunk);
-    std::printf("wrote %s: %zu clips, %d array task%s (sbatch %s; then plcr batch --merge %s)\n",
-                args.slurm_script.c_str(), clips.size(), tasks, tasks == 1 ? "" : "s", args.slurm_script.c_str(),
+    std::printf("wrote %s: %zu clip%s, %d array task%s (sbatch %s; then plcr batch --merge %s)\n",
+                args.slurm_script.c_str(), clips.size(), clips.size() == 1 ? "" : "s", tasks, tasks == 1 ? "" : "s", args.slurm_script.c_str(),
                 o.out_dir.c_str());
     return kExitOk;
   }
@@ -112,7 +106,7 @@ int RunBatchCommand(BatchArgs args) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-  const BatchSummary s = RunBatch(o, CheckVideoArguments, args.quiet ? BatchProgress() : BatchProgress(PrintProgress));
+  const BatchSummary s = RunBatch(o, CheckVideoCommandLine, args.quiet ? BatchProgress() : BatchProgress(PrintProgress));
   PrintTotals(s, o.out_dir, o.task_index < 0);
   return ExitCodeOf(s);
 }

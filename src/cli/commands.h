@@ -24,6 +24,10 @@ CommandRunner AddSynthCommand(CLI::App& app);
 CommandRunner AddMappingCommand(CLI::App& app);
 CommandRunner AddBatchCommand(CLI::App& app);
 
+// Checks a plcr video argument list as `plcr video` would before it starts (its
+// parser, then its options' Check()): "" = fine, else the message it would print.
+std::string CheckVideoCommandLine(const std::vector<std::string>& arguments);
+
 struct TrainCommandArgs {
   std::vector<std::string> data;  // DIR or DIR:MANIFEST, one per set
   std::string manifest;           // the manifest of a single --data DIR

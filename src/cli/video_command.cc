@@ -32,7 +32,9 @@ struct VideoArgs {
   double progress_interval = 5;
 };
 
-int RunVideo(VideoArgs args) {
+// The VideoOptions of the parsed arguments (names to enums, --canvas, --cold),
+// checked as a run checks them: throws OptionError naming the option.
+void ResolveVideoArgs(VideoArgs& args) {
   VideoOptions& o = args.options;
   const std::optional<KeypointFormat> format = KeypointFormatFromName(args.format);
   if (!format) throw OptionError("--format", "expected auto, openpose, coco or csv, got '" + args.format + "'");
@@ -60,6 +62,11 @@ int RunVideo(VideoArgs args) {
   if (!o.Check(&why)) throw OptionError("video", why);
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
     throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
+}
+
+int RunVideo(VideoArgs args) {
+  ResolveVideoArgs(args);
+  const VideoOptions& o = args.options;
   ProgressLine line("video", "frames", args.quiet, args.progress_interval);
   const VideoProgress progress = [&line](int done, int total, double) { line.Update(done, total); };
   // SIGINT / SIGTERM: finish the frames in flight, close the outputs, exit 5.
@@ -98,7 +105,18 @@ int RunVideo(VideoArgs args) {
 
 }  // namespace
 
-CommandRunner AddVideoCommand(CLI::App& app) {
+namespace {
+
+// The options of plcr video on app, into *args; focal and fov say whether
+// --focal-px / --fov-deg were given (the focal length from the video's metadata otherwise).
+struct VideoCommandLine {
+  std::shared_ptr<VideoArgs> args;
+  CLI::Option* focal = nullptr;
+  CLI::Option* fov = nullptr;
+  void Parsed() const { args->options.world.focal_from_metadata = focal->count() == 0 && fov->count() == 0; }
+};
+
+VideoCommandLine AddVideoOptions(CLI::App& app) {
   auto args = std::make_shared<VideoArgs>();
   VideoOptions& o = args->options;
   app.add_option("--keypoints,-k", o.keypoints,
@@ -207,10 +225,37 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr (warnings are still printed)");
-  return [args, focal, fov] {
-    args->options.world.focal_from_metadata = focal->count() == 0 && fov->count() == 0;
-    return RunVideo(*args);
+  return {args, focal, fov};
+}
+
+}  // namespace
+
+CommandRunner AddVideoCommand(CLI::App& app) {
+  const VideoCommandLine line = AddVideoOptions(app);
+  return [line] {
+    line.Parsed();
+    return RunVideo(*line.args);
   };
+}
+
+std::string CheckVideoCommandLine(const std::vector<std::string>& arguments) {
+  CLI::App app;
+  const VideoCommandLine line = AddVideoOptions(app);
+  std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());  // CLI11 parses from the back
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    return "--help is not a plcr video option of a clip";
+  } catch (const CLI::ParseError& e) {
+    return e.what();
+  }
+  try {
+    line.Parsed();
+    ResolveVideoArgs(*line.args);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace plcr

@@ -219,10 +219,13 @@ TEST_F(Batch, ResumeSkipsCompleteClipsAndRedoesChangedOnes) {
 
 TEST_F(Batch, AFailedClipIsTriedTwiceAndListed) {
   const std::string out = out_ / "runs";
-  const std::string manifest = Manifest("fail.csv", "keypoints,out,fps\nc0/openpose,bad,0.00001\nc1/openpose,good,\n");
+  // A keypoint file that is there but not one: plcr video fails on it, with its own words.
+  Write(*dir_ / "broken.csv", "frame,track,joint\n");
+  const std::string manifest = Manifest("fail.csv", "keypoints,out\nbroken.csv,bad\nc1/openpose,good\n");
   const auto r = test::RunPlcr("batch --manifest " + Q(manifest) + " --out " + Q(out) + " -- --no-video");
   EXPECT_EQ(r.exit_code, 6) << r.output;
-  EXPECT_NE(r.output.find("failed: bad: exit code 3: video: --fps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("failed: bad: exit code 2: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("broken.csv"), std::string::npos) << r.output;
   const nlohmann::json s = Json(out + "/batch_summary.json");
   EXPECT_EQ(s["clips"][0]["status"], "failed");
   EXPECT_EQ(s["clips"][0]["attempts"], 2);
@@ -308,7 +311,7 @@ TEST_F(Batch, TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch) {
   r = run_task("");
   ::unsetenv("SLURM_ARRAY_TASK_ID");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("batch: 1 clips"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("batch: 1 clip:"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("k4: complete"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(tasks + "/k0"));
   r = run_task("--task-index 3");

@@ -138,7 +138,10 @@ fi
 
 # --- through Slurm -------------------------------------------------------------
 # shellcheck disable=SC2086  # video_args: several options
-"$plcr" batch --manifest "$manifest" --out "$work/array" --slurm-script "$work/job.sh" \
+# The array's folder has a blank and a '%' (sbatch splits #SBATCH lines at blanks and expands %x
+# in --output): the script must quote and escape it.
+array="$work/runs 100%x"
+"$plcr" batch --manifest "$manifest" --out "$array" --slurm-script "$work/job.sh" \
   --cpus-per-task 1 --mem 200M --time 00:10:00 --array-limit "$cpus" -- $video_args || fail "--slurm-script failed"
 grep -q "^#SBATCH --array=0-$((total - 1))%$cpus\$" "$work/job.sh" || fail "job.sh has no --array=0-$((total - 1))%$cpus"
 
@@ -157,7 +160,7 @@ echo "slurm: submitted array job $job ($total tasks)"
 if [ -n "$cancel" ]; then
 # Cancel the long clip's task once it is writing its outputs (its temporary
 # trajectories.csv.tmp-<pid>: past start-up).
-writing() { ls "$work/array/long/" 2>/dev/null | grep -q '^trajectories\.csv\.tmp-'; }
+writing() { ls "$array/long/" 2>/dev/null | grep -q '^trajectories\.csv\.tmp-'; }
 k=0
 until writing || [ $k -gt 1200 ]; do sleep 0.05; k=$((k + 1)); done
 writing || fail "the long clip never started writing"
@@ -165,16 +168,16 @@ sleep 1
 scancel "${job}_$((total - 1))" || fail "scancel failed"
 wait_job "$job" 300
 first_seconds=$(( $(date +%s) - submitted ))
-status=$(sed -n 's/^ *"status": "\(.*\)",*$/\1/p' "$work/array/long/summary.json" 2>/dev/null | head -n 1)
-[ "$status" = interrupted ] || fail "the cancelled clip's summary.json says '$status', expected interrupted (batch.json: $(cat "$work/array/long/batch.json" 2>/dev/null))"
+status=$(sed -n 's/^ *"status": "\(.*\)",*$/\1/p' "$array/long/summary.json" 2>/dev/null | head -n 1)
+[ "$status" = interrupted ] || fail "the cancelled clip's summary.json says '$status', expected interrupted (batch.json: $(cat "$array/long/batch.json" 2>/dev/null))"
 n=0
 while [ $n -lt "$clips" ]; do
   c=$(printf clip%02d $n)
-  grep -q '"status": "complete"' "$work/array/$c/summary.json" || fail "$c is not complete after the first submission"
+  grep -q '"status": "complete"' "$array/$c/summary.json" || fail "$c is not complete after the first submission"
   n=$((n + 1))
 done
 echo "slurm: first submission done in $first_seconds s; the long clip was cancelled mid-clip (summary.json: interrupted)"
-ls -l --time-style=full-iso "$work"/array/clip*/trajectories.csv > "$work/before.txt"
+ls -l --time-style=full-iso "$array"/clip*/trajectories.csv > "$work/before.txt"
 
 # Submitted again: only the cancelled clip is redone.
 submitted=$(date +%s)
@@ -182,15 +185,15 @@ job2=$(sbatch --parsable "$work/job.sh") || fail "sbatch failed"
 job2=${job2%%;*}
 wait_job "$job2" 300
 echo "slurm: second submission (job $job2) done in $(( $(date +%s) - submitted )) s"
-ls -l --time-style=full-iso "$work"/array/clip*/trajectories.csv > "$work/after.txt"
+ls -l --time-style=full-iso "$array"/clip*/trajectories.csv > "$work/after.txt"
 cmp -s "$work/before.txt" "$work/after.txt" || fail "the second submission rewrote finished clips: $(diff "$work/before.txt" "$work/after.txt")"
-skipped=$(cat "$work"/array/slurm/"${job2}"_*.out | grep -c ': skipped (' || true)
-[ "$skipped" -eq "$clips" ] || fail "the second submission skipped $skipped clips, expected $clips: $(cat "$work"/array/slurm/"${job2}"_*.out)"
+skipped=$(cat "$array"/slurm/"${job2}"_*.out | grep -c ': skipped (' || true)
+[ "$skipped" -eq "$clips" ] || fail "the second submission skipped $skipped clips, expected $clips: $(cat "$array"/slurm/"${job2}"_*.out)"
 else
   wait_job "$job" 900
   echo "slurm: the array job's $total tasks done in $(( $(date +%s) - submitted )) s after sbatch"
 fi
-"$plcr" batch --merge "$work/array" >/dev/null || fail "plcr batch --merge: not every clip complete: $(cat "$work/array/batch_summary.csv")"
+"$plcr" batch --merge "$array" >/dev/null || fail "plcr batch --merge: not every clip complete: $(cat "$array/batch_summary.csv")"
 
 # --- the same clips on this machine ------------------------------------------------
 # shellcheck disable=SC2086
@@ -205,15 +208,15 @@ for dir in "$work"/local/*/; do
   [ -f "$dir/summary.json" ] || continue
   compared=$((compared + 1))
   for f in "$dir"*.csv "$dir"*.bvh; do
-    cmp -s "$f" "$work/array/$c/$(basename "$f")" || fail "$c/$(basename "$f") differs between Slurm and local"
+    cmp -s "$f" "$array/$c/$(basename "$f")" || fail "$c/$(basename "$f") differs between Slurm and local"
   done
   without_timing "$dir/summary.json" > "$work/a.json"
-  without_timing "$work/array/$c/summary.json" > "$work/b.json"
+  without_timing "$array/$c/summary.json" > "$work/b.json"
   cmp -s "$work/a.json" "$work/b.json" || fail "$c/summary.json differs beyond its timing: $(diff "$work/a.json" "$work/b.json")"
 done
 [ "$compared" -eq "$total" ] || fail "compared $compared clip folders, expected $total"
 cut -d, -f1-5 "$work/local/batch_summary.csv" > "$work/a.csv"
-cut -d, -f1-5 "$work/array/batch_summary.csv" > "$work/b.csv"
+cut -d, -f1-5 "$array/batch_summary.csv" > "$work/b.csv"
 cmp -s "$work/a.csv" "$work/b.csv" || fail "batch summaries differ: $(diff "$work/a.csv" "$work/b.csv")"
 echo "slurm: $total clips through the array job equal the local batch (CSV and BVH byte-identical, summaries but for timings); $(elapsed) s in all"
 echo "1 passed, 0 failed"

@@ -1,0 +1,270 @@
+// The batch manifest (docs/batch.md "The manifest"): parsed, every clip's
+// options checked as plcr video checks them, before any clip runs.
+#include "pipeline/batch.h"
+
+#include "util/error.h"
+#include "util/file.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace plcr {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Splits one CSV line (RFC 4180 quotes, no line breaks inside a field).
+// Returns false on an unterminated quote.
+bool SplitCsvLine(const std::string& line, std::vector<std::string>* fields) {
+  fields->clear();
+  std::string field;
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"' && field.find_first_not_of(" \t") == std::string::npos) {
+      field.clear();
+      quoted = true;
+    } else if (c == ',') {
+      fields->push_back(field);
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  if (quoted) return false;
+  fields->push_back(field);
+  return true;
+}
+
+std::string Trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t\r");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t\r") - a + 1);
+}
+
+bool ValidColumn(const std::string& name) {
+  if (name.empty() || !std::islower(static_cast<unsigned char>(name[0]))) return false;
+  for (char c : name)
+    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
+          c == '-'))
+      return false;
+  return true;
+}
+
+// plcr video options the batch sets itself (per clip or per batch).
+bool ReservedOption(const std::string& option) {
+  for (const char* r : {"--keypoints", "-k", "--video", "--out", "-o", "--threads", "--quiet", "-q"}) {
+    if (option == r || option.rfind(std::string(r) + "=", 0) == 0) return true;
+  }
+  return false;
+}
+
+// The option names ("--fps") among plcr video arguments ("--fps=30", "--fps", "30").
+std::map<std::string, std::string> OptionNames(const std::vector<std::string>& arguments) {
+  std::map<std::string, std::string> names;  // name -> the argument as given
+  for (const std::string& a : arguments)
+    if (a.size() > 1 && a[0] == '-' && !(std::isdigit(static_cast<unsigned char>(a[1])) || a[1] == '.'))
+      names.emplace(a.substr(0, a.find('=')), a);
+  return names;
+}
+
+// The clip's own arguments for a check: what plcr batch gives its plcr video.
+std::vector<std::string> CheckedCommandLine(const std::string& keypoints, const std::string& video,
+                                            const std::vector<std::string>& options) {
+  std::vector<std::string> all = {"--keypoints", keypoints, "--out", "out"};
+  if (!video.empty()) all.insert(all.end(), {"--video", video});
+  all.insert(all.end(), options.begin(), options.end());
+  return all;
+}
+
+}  // namespace
+
+bool IsClipFolderName(const std::string& name) {
+  if (name.empty() || name[0] == '.' || name.size() > 200) return false;
+  for (char c : name)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) return false;
+  return true;
+}
+
+bool IsBatchFileName(const std::string& name) {
+  for (const char* n : {"batch_summary.json", "batch_summary.csv", "batch_plan.json", "slurm"})
+    if (name == n) return true;
+  return IsTemporaryOf(name, "batch_summary.json") || IsTemporaryOf(name, "batch_summary.csv") ||
+         IsTemporaryOf(name, "batch_plan.json");
+}
+
+std::vector<BatchClip> ParseBatchManifest(const std::string& text, const std::string& path,
+                                          const std::vector<std::string>& common_arguments,
+                                          const VideoArgumentCheck& check, bool check_files) {
+  const fs::path base = fs::absolute(fs::path(path)).parent_path();
+  auto resolve = [&](const std::string& p) {
+    return (fs::path(p).is_absolute() ? fs::path(p) : base / p).lexically_normal().string();
+  };
+  for (const std::string& a : common_arguments)
+    if (ReservedOption(a))
+      throw OptionError("--", fmt::format("'{}' is set by plcr batch for every clip (keypoints, video and out from the "
+                                          "manifest, --threads from --threads-per-clip)",
+                                          a));
+  const std::map<std::string, std::string> common_names = OptionNames(common_arguments);
+  if (check && !common_arguments.empty()) {
+    if (const std::string why = check(CheckedCommandLine("k.csv", "", common_arguments)); !why.empty())
+      throw OptionError("--", "the plcr video options given to every clip: " + why);
+  }
+  std::istringstream in(text);
+  std::string line;
+  int line_number = 0;
+  std::vector<std::string> header, fields;
+  int keypoints_column = -1, video_column = -1, out_column = -1;
+  std::vector<BatchClip> clips;
+  std::map<std::string, int> names;  // name -> line
+  while (std::getline(in, line)) {
+    ++line_number;
+    // Excel's "CSV UTF-8" starts the file with a byte order mark.
+    if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    const std::string where = FileLine(path, line_number);
+    if (!SplitCsvLine(line, &fields)) throw InputError(where, "a quoted field is not closed");
+    for (std::string& f : fields) f = Trim(f);
+    if (header.empty()) {
+      header = fields;
+      std::set<std::string> seen;
+      for (size_t c = 0; c < header.size(); ++c) {
+        const std::string& h = header[c];
+        if (!seen.insert(h).second) throw InputError(where, fmt::format("column '{}' appears twice", h));
+        if (h == "keypoints") keypoints_column = static_cast<int>(c);
+        else if (h == "video") video_column = static_cast<int>(c);
+        else if (h == "out") out_column = static_cast<int>(c);
+        else if (!ValidColumn(h))
+          throw InputError(where, fmt::format("column {} '{}': expected keypoints, video, out or a plcr video option "
+                                              "name (lower case, e.g. fps or one_euro_beta)",
+                                              c + 1, h));
+        else if (ReservedOption("--" + h) || h == "k" || h == "o" || h == "q")
+          throw InputError(where, fmt::format("column '{}': set by plcr batch, not per clip", h));
+        else if (h == "help" || h == "h" || h == "version")
+          throw InputError(where, fmt::format("column '{}': not a plcr video option of a clip", h));
+      }
+      if (keypoints_column < 0)
+        throw InputError(where, "the header has no 'keypoints' column (keypoints[,video][,out][,option...])");
+      continue;
+    }
+    if (fields.size() != header.size())
+      throw InputError(where, fmt::format("{} fields, the header has {} ({})", fields.size(), header.size(),
+                                          fmt::join(header, ",")));
+    BatchClip clip;
+    clip.line = line_number;
+    const std::string& keypoints = fields[static_cast<size_t>(keypoints_column)];
+    if (keypoints.empty()) throw InputError(where, "field 'keypoints': empty");
+    clip.keypoints = resolve(keypoints);
+    std::error_code ec;
+    if (check_files && !fs::exists(clip.keypoints, ec))
+      throw InputError(where, fmt::format("field 'keypoints': {} does not exist", clip.keypoints));
+    if (video_column >= 0 && !fields[static_cast<size_t>(video_column)].empty()) {
+      clip.video = resolve(fields[static_cast<size_t>(video_column)]);
+      if (check_files && !fs::is_regular_file(clip.video, ec))
+        throw InputError(where, fmt::format("field 'video': {} is not a file", clip.video));
+    }
+    if (out_column >= 0 && !fields[static_cast<size_t>(out_column)].empty()) {
+      clip.name = fields[static_cast<size_t>(out_column)];
+      if (!IsClipFolderName(clip.name))
+        throw InputError(where, fmt::format("field 'out': '{}' is not a folder name (letters, digits, '_', '-', '.'; "
+                                            "not starting with '.')",
+                                            clip.name));
+    } else {
+      fs::path p(clip.keypoints);
+      if (p.filename().empty()) p = p.parent_path();
+      clip.name = fs::is_directory(p, ec) ? p.filename().string() : p.stem().string();
+      if (!IsClipFolderName(clip.name))
+        throw InputError(where, fmt::format("field 'out': empty, and the keypoints' name '{}' is not a folder name: "
+                                            "give out",
+                                            clip.name));
+    }
+    if (IsBatchFileName(clip.name))
+      throw InputError(where, fmt::format("field 'out': '{}' is a file of the batch's own in --out (batch_summary.json, "
+                                          "batch_summary.csv, batch_plan.json, slurm): give the clip another name",
+                                          clip.name));
+    if (auto [it, inserted] = names.emplace(clip.name, line_number); !inserted)
+      throw InputError(where, fmt::format("field 'out': '{}' is also the folder of line {}", clip.name, it->second));
+    for (size_t c = 0; c < header.size(); ++c) {
+      if (static_cast<int>(c) == keypoints_column || static_cast<int>(c) == video_column ||
+          static_cast<int>(c) == out_column || fields[c].empty())
+        continue;
+      std::string option = "--" + header[c];
+      std::replace(option.begin(), option.end(), '_', '-');
+      if (auto it = common_names.find(option); it != common_names.end())
+        throw InputError(where, fmt::format("field '{}': {} is also given to every clip after -- ('{}'): give it in "
+                                            "one place (the column, or after --)",
+                                            header[c], option, it->second));
+      const std::string argument = option + "=" + fields[c];
+      if (check) {
+        std::vector<std::string> with_common = {argument};
+        with_common.insert(with_common.end(), common_arguments.begin(), common_arguments.end());
+        if (const std::string why = check(CheckedCommandLine("k.csv", "", with_common)); !why.empty())
+          throw InputError(where, fmt::format("field '{}': {}", header[c], why));
+      }
+      clip.arguments.push_back(argument);
+    }
+    clip.arguments.insert(clip.arguments.end(), common_arguments.begin(), common_arguments.end());
+    // The clip as a whole, as its plcr video will check it (options that only clash together).
+    if (check) {
+      if (const std::string why = check(CheckedCommandLine(clip.keypoints, clip.video, clip.arguments)); !why.empty())
+        throw InputError(where, fmt::format("the clip's plcr video options ({}): {}", fmt::join(clip.arguments, " "), why));
+    }
+    clips.push_back(std::move(clip));
+  }
+  if (header.empty()) throw InputError(path, "empty manifest: expected a header line keypoints[,video][,out][,option...]");
+  if (clips.empty()) throw InputError(path, "the manifest lists no clips");
+  return clips;
+}
+
+std::vector<BatchClip> ReadBatchManifest(const std::string& path, const std::vector<std::string>& common_arguments,
+                                         const VideoArgumentCheck& check) {
+  return ParseBatchManifest(ReadFileToString(path), path, common_arguments, check, /*check_files=*/true);
+}
+
+void CheckClipFolders(const std::vector<BatchClip>& clips, const std::string& out_dir) {
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(out_dir), ec);
+  auto inside = [](const fs::path& path, const fs::path& folder) {  // path is folder or below it
+    auto p = path.begin(), f = folder.begin();
+    for (; f != folder.end() && !f->empty(); ++f, ++p)
+      if (p == path.end() || *p != *f) return false;
+    return true;
+  };
+  for (const BatchClip& clip : clips) {
+    const fs::path dir = out / clip.name;
+    for (const auto& [role, input] : {std::pair<const char*, std::string>{"keypoints", clip.keypoints},
+                                      std::pair<const char*, std::string>{"video", clip.video}}) {
+      if (input.empty()) continue;
+      const fs::path p = fs::weakly_canonical(input, ec);
+      const bool folder = fs::is_directory(p, ec);
+      // Outputs among the inputs: a keypoint folder that is (or holds) the clip's folder,
+      // or the clip's folder holding a keypoint folder, changes with every run.
+      if (inside(dir, p) && (folder || dir == p))
+        throw OptionError("--out", fmt::format("the folder of clip '{}' ({}) is inside its {} folder {}: its outputs "
+                                               "would be written among its inputs; give another --out",
+                                               clip.name, dir.string(), role, p.string()));
+      if (folder && inside(p, dir))
+        throw OptionError("--out", fmt::format("the {} folder {} of clip '{}' is inside the clip's folder {}: its "
+                                               "outputs would be written among its inputs; give another --out",
+                                               role, p.string(), clip.name, dir.string()));
+    }
+  }
+}
+
+}  // namespace plcr
