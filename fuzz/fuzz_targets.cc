@@ -7,6 +7,8 @@
 #include "io/manifest.h"
 #include "io/mapping_file.h"
 #include "io/model_file.h"
+#include "pipeline/batch.h"
+#include "pipeline/batch_record.h"
 #include "util/error.h"
 
 #include <array>
@@ -64,6 +66,17 @@ void FuzzManifest(const uint8_t* data, size_t size) {
   SwallowInputError([&] { ParseManifest(Text(data, size), "manifest.csv"); });
 }
 
+void FuzzBatchManifest(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { ParseBatchManifest(Text(data, size), "/fuzz/clips.csv", {"--no-video"}, nullptr, false); });
+}
+
+void FuzzBatchJson(const uint8_t* data, size_t size) {
+  const std::string text = Text(data, size);
+  SwallowInputError([&] { ParseVideoSummaryFile(text, "summary.json"); });
+  SwallowInputError([&] { ParseClipRecord(text, "batch.json").ToJson("clip"); });
+  SwallowInputError([&] { ParseBatchPlan(text, "batch_plan.json"); });
+}
+
 void FuzzKeypointsCsv(const uint8_t* data, size_t size) {
   SwallowInputError([&] { ParseKeypointsCsv(Text(data, size), "fuzz.csv"); });
 }
@@ -114,6 +127,8 @@ const std::vector<FuzzTarget>& FuzzTargets() {
   static const std::vector<FuzzTarget> kTargets = {
       {"bvh", "bvh", FuzzBvh},
       {"manifest", "manifest", FuzzManifest},
+      {"batch_manifest", "batch_manifest", FuzzBatchManifest},
+      {"batch_json", "batch_json", FuzzBatchJson},
       {"keypoints_csv", "keypoints_csv", FuzzKeypointsCsv},
       {"openpose", "openpose", FuzzOpenPose},
       {"coco", "coco", FuzzCoco},

@@ -20,6 +20,11 @@ namespace plcr::fuzz {
 void FuzzBvh(const uint8_t* data, size_t size);
 // ParseManifest.
 void FuzzManifest(const uint8_t* data, size_t size);
+// ParseBatchManifest (a plcr batch manifest; the inputs are not looked for).
+void FuzzBatchManifest(const uint8_t* data, size_t size);
+// The JSON files plcr batch reads back: the same bytes as a clip's
+// summary.json, its batch.json and OUT/batch_plan.json.
+void FuzzBatchJson(const uint8_t* data, size_t size);
 // ParseKeypointsCsv (the `plcr lift` input).
 void FuzzKeypointsCsv(const uint8_t* data, size_t size);
 // ParseOpenPoseFrame: one OpenPose *_keypoints.json frame file.

@@ -130,7 +130,8 @@ void CheckOutputFile(const std::string& path) {
   if (fs::is_directory(path, ec)) throw OutputError(path, "is a directory, expected a file name");
   const fs::path dir = fs::absolute(path, ec).parent_path();
   if (!fs::is_directory(dir, ec)) throw OutputError(path, "its folder does not exist");
-  if (::access(dir.c_str(), W_OK) != 0) throw OutputError(path, "its folder is not writable");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw OutputError(path, fmt::format("its folder {} is not writable ({})", dir.string(), std::strerror(errno)));
 }
 
 void CheckOutputFolder(const std::string& dir) {
