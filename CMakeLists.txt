@@ -116,33 +116,55 @@ install(DIRECTORY models/ DESTINATION share/plcr/models)
 if(PLCR_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  file(GLOB_RECURSE PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*_test.cc)
-  if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests
-    file(GLOB PLCR_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/pipeline/*_test.cc)
-  endif()
-  add_executable(plcr_tests ${PLCR_TEST_SOURCES} tests/common/suite_setup_check.cc fuzz/fuzz_targets.cc)
-  target_link_libraries(plcr_tests PRIVATE plcr::core GTest::gtest GTest::gtest_main)
-  # The repository root for "fuzz/fuzz_targets.h" (the tests only, not a layer's include path).
-  target_include_directories(plcr_tests PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_definitions(plcr_tests PRIVATE
-      PLCR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      PLCR_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-      PLCR_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
-      PLCR_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz"
-      PLCR_BINARY="$<TARGET_FILE:plcr>")
-  add_dependencies(plcr_tests plcr)
   include(GoogleTest)
-  # Labels (ctest -L / -LE): shared-data, the tests that read ../shared (the CMU data and the
-  # real clips; each skips naming the folder when it is absent); slow, those that take 10 s or
-  # more here (2 busy cores); unit, all the others (fixtures of tests/ only). GoogleTest filters, one per label.
+  # One test executable per layer (tests/<folder>/ -> plcr_<folder>_tests), linked to that layer
+  # only, so a test cannot reach above the layer it tests; its tests carry the folder's name as a
+  # label (ctest -L io). Besides, by a list of names: shared-data, the tests that read ../shared
+  # (the CMU data and the real clips; each skips naming the folder when it is absent); slow, those
+  # that take 10 s or more here (2 busy cores); unit, all the others (fixtures of tests/ only).
+  # tests/common: header-only fixtures (a synthetic model, Eigen matchers, running the executable)
+  # and the check that a failed SetUpTestSuite fails its tests (an object library: every executable).
   set(PLCR_SHARED_DATA_TESTS "BvhShared.*:KeypointsReal.*:VideoIoShared.*:Manifest.RealFile:Tracking.RealAlphaPoseFileGetsDistinctIdsPerFrame")
   set(PLCR_SLOW_TESTS "BadInput.OversizedAndNonRegularKeypointFiles:BatchTruth.KilledAtRandomMomentsAndResumedEndsAsACleanRun:Batch.TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch:Batch.AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips:VideoInputs.DecoderLinesDoNotReachStderr:VideoInputs.LiftPrintsProgressIntoALog")
-  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
-                       PROPERTIES LABELS unit TIMEOUT 120)
-  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"
-                       PROPERTIES LABELS shared-data TIMEOUT 300)
-  gtest_discover_tests(plcr_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SLOW_TESTS}"
-                       PROPERTIES LABELS slow TIMEOUT 600)
+  add_library(plcr_test_support OBJECT tests/common/suite_setup_check.cc)
+  target_link_libraries(plcr_test_support PRIVATE GTest::gtest)
+  function(plcr_add_tests folder)
+    cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LINK_LIBS;SOURCES")
+    file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/${folder}/*_test.cc)
+    set(target plcr_${folder}_tests)
+    add_executable(${target} ${sources} ${arg_SOURCES} $<TARGET_OBJECTS:plcr_test_support>)
+    target_link_libraries(${target} PRIVATE ${arg_LINK_LIBS} GTest::gmock GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${target} PRIVATE
+        PLCR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        PLCR_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+        PLCR_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+        PLCR_FUZZ_DIR="${PROJECT_SOURCE_DIR}/fuzz"
+        PLCR_TEST_BINARY_NAME="${target}"
+        PLCR_BINARY="$<TARGET_FILE:plcr>")
+    add_dependencies(${target} plcr)  # the tests that run the executable
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
+                         PROPERTIES LABELS "unit;${folder}" TIMEOUT 120)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"
+                         PROPERTIES LABELS "shared-data;${folder}" TIMEOUT 300)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SLOW_TESTS}"
+                         PROPERTIES LABELS "slow;${folder}" TIMEOUT 600)
+  endfunction()
+  if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests
+    plcr_add_tests(pipeline LINK_LIBS plcr::pipeline)
+  else()
+    plcr_add_tests(util LINK_LIBS plcr::util)
+    plcr_add_tests(skeleton LINK_LIBS plcr::skeleton)
+    plcr_add_tests(model LINK_LIBS plcr::model)
+    plcr_add_tests(reconstruct LINK_LIBS plcr::reconstruct)
+    plcr_add_tests(io LINK_LIBS plcr::io)
+    plcr_add_tests(video LINK_LIBS plcr::video)
+    plcr_add_tests(eval LINK_LIBS plcr::eval)
+    plcr_add_tests(pipeline LINK_LIBS plcr::pipeline)
+    plcr_add_tests(cli LINK_LIBS plcr::cli)
+    # The fuzz targets' bodies (fuzz/fuzz_targets.cc) replay fuzz/corpus and fuzz/crashes.
+    plcr_add_tests(fuzz LINK_LIBS plcr::pipeline SOURCES fuzz/fuzz_targets.cc)
+    target_include_directories(plcr_fuzz_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  endif()
   # plcr batch on a one-node Slurm started by the script (root and the Slurm
   # packages, .ci/packages-slurm; skipped with exit 77 otherwise).
   add_test(NAME slurm.array_job

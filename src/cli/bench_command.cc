@@ -3,7 +3,7 @@
 // on), under the eval protocol's cameras.
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "eval/protocol.h"
 #include "io/manifest.h"
 #include "io/model_file.h"

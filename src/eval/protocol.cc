@@ -1,7 +1,7 @@
 #include "eval/protocol.h"
 #include "reconstruct/methods.h"
 
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/stats.h"

@@ -3,6 +3,7 @@
 #include "io/model_file.h"
 #include "model/train.h"
 #include "skeleton/synthetic.h"
+#include "../common/synthetic_model.h"
 #include "../common/test_util.h"
 
 #include <Eigen/Geometry>
@@ -18,15 +19,9 @@ namespace {
 
 TEST(LiftCommand, LiftsSyntheticTracksAndMarksFailedFrames) {
   test::TempDir dir;
-  std::mt19937_64 rng(12);
-  std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 200, rng);
-  const auto jumps = SyntheticMotion(SyntheticFamily::kJump, 200, rng);
-  poses.insert(poses.end(), jumps.begin(), jumps.end());
-  TrainOptions options;
-  options.max_depth = 3;
-  std::vector<std::string> categories(200, "walking");
-  categories.resize(400, "jumping");
-  WriteModel(TrainModel(poses, options, nullptr, nullptr, categories), dir / "m.plcr");
+  const test::SyntheticSet set = test::SyntheticTrainingSet({SyntheticFamily::kWalk, SyntheticFamily::kJump}, 200, 12);
+  const std::vector<JointPositions>& poses = set.poses;
+  WriteModel(test::TrainSyntheticModel(set, 3), dir / "m.plcr");
   // Two tracks of 5 frames; track 1 frame 3 has only 3 joints.
   std::ostringstream csv;
   csv << "frame,track,joint,x,y,confidence\n";

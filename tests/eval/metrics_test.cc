@@ -1,4 +1,4 @@
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "eval/protocol.h"
 #include "skeleton/synthetic.h"
 

@@ -2,6 +2,7 @@
 // synthetic) RunEvaluation and its Markdown and JSON reports.
 #include "eval/protocol.h"
 #include "skeleton/synthetic.h"
+#include "../common/synthetic_model.h"
 #include "../common/synthetic_eval.h"
 
 #include <Eigen/Geometry>
@@ -36,14 +37,10 @@ TEST(Protocol, CamerasAreSeededOrthonormalAndLookAtTheSubject) {
 }
 
 TEST(Protocol, NearestSubspacePathEndsInALeaf) {
-  std::mt19937_64 rng(3);
-  std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 150, rng);
-  const auto more = SyntheticMotion(SyntheticFamily::kPunch, 150, rng);
-  poses.insert(poses.end(), more.begin(), more.end());
-  TrainOptions options;
-  options.max_depth = 3;
+  const test::SyntheticSet set = test::SyntheticTrainingSet({SyntheticFamily::kWalk, SyntheticFamily::kPunch}, 150, 3);
+  const std::vector<JointPositions>& poses = set.poses;
   TrainSummary summary;
-  const PoseModel model = TrainModel(poses, options, &summary);
+  const PoseModel model = test::TrainSyntheticModel(set, 3, &summary, /*with_categories=*/false);
   int same_leaf = 0;
   for (size_t i = 0; i < poses.size(); ++i) {
     const std::vector<int> path = NearestSubspacePath(model, PrepareTrainingPose(model.skeleton, poses[i]));

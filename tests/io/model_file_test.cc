@@ -3,6 +3,7 @@
 #include "skeleton/synthetic.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "../common/synthetic_model.h"
 #include "../common/test_util.h"
 
 #include <gtest/gtest.h>
@@ -14,15 +15,8 @@ namespace {
 
 const PoseModel& SmallModel() {
   static const PoseModel model = [] {
-    std::mt19937_64 rng(5);
-    std::vector<JointPositions> poses = SyntheticMotion(SyntheticFamily::kWalk, 120, rng);
-    const auto more = SyntheticMotion(SyntheticFamily::kJump, 120, rng);
-    poses.insert(poses.end(), more.begin(), more.end());
-    TrainOptions options;
-    options.max_depth = 3;
-    std::vector<std::string> categories(120, "walking");
-    categories.resize(240, "jumping");
-    PoseModel m = TrainModel(poses, options, nullptr, nullptr, categories);
+    PoseModel m =
+        test::TrainSyntheticModel(test::SyntheticTrainingSet({SyntheticFamily::kWalk, SyntheticFamily::kJump}, 120, 5), 3);
     m.data.num_poses = 240;
     m.data.num_trials = 2;
     m.data.stride = 1;

@@ -2,7 +2,7 @@
 // sit where a detector puts them (plcr synth --mapping auto) is reconstructed
 // closer to its ground truth by plcr video with the mapping (--mapping auto)
 // than without it; and plcr mapping learns offsets from such a clip.
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "io/mapping_file.h"
 #include "../common/test_util.h"
 

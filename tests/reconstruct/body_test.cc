@@ -4,7 +4,7 @@
 #include "reconstruct/body.h"
 #include "reconstruct/reconstruct.h"
 #include "skeleton/synthetic.h"
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "../common/synthetic_model.h"
 #include "../common/test_camera.h"
 

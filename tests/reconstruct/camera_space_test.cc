@@ -2,6 +2,8 @@
 #include "skeleton/synthetic.h"
 
 #include <Eigen/Geometry>
+#include "../common/eigen_matchers.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,7 +40,7 @@ TEST(CameraSpace, WeakPerspectiveScaleGivesTheDepth) {
     weak.translation = kFocal * waist.head<2>() / waist.z() + kIntrinsics.principal_point_px;
     const PoseInCamera p = PoseInCameraFromWeak(pose, weak, kIntrinsics);
     EXPECT_NEAR((p.waist_in_camera - waist).norm(), 0, 1e-9);
-    EXPECT_TRUE(p.camera_from_model.isApprox(rotation));
+    EXPECT_THAT(p.camera_from_model, test::IsNearMatrix(rotation, 1e-9));
     // The joints, projected with the pinhole, land where the weak camera put the waist.
     const Keypoints2D uv = ProjectPinhole(JointsInCamera(pose, p), kIntrinsics);
     EXPECT_NEAR((uv.col(kWaist) - weak.translation).norm(), 0, 1e-9);
@@ -60,13 +62,13 @@ TEST(CameraSpace, PerspectiveFitRecoversAClosePose) {
   start.waist_in_camera *= 1.15;
   start.camera_from_model = Eigen::AngleAxisd(0.08, Eigen::Vector3d(1, 2, 0).normalized()) * truth.camera_from_model;
   const PoseInCamera fitted = FitPerspective(pose, start, o, kIntrinsics);
-  EXPECT_LT((fitted.waist_in_camera - truth.waist_in_camera).norm(), 1e-4);
+  EXPECT_THAT(fitted.waist_in_camera, test::IsNearMatrix(truth.waist_in_camera, 1e-4));
   EXPECT_LT(Eigen::AngleAxisd(fitted.camera_from_model * truth.camera_from_model.transpose()).angle(), 1e-4);
   EXPECT_LT(fitted.reprojection_rmse_px, 1e-3);
   EXPECT_GT(fitted.iterations, 0);
   // A fit that cannot improve returns its start.
   const PoseInCamera again = FitPerspective(pose, truth, o, kIntrinsics);
-  EXPECT_LT((again.waist_in_camera - truth.waist_in_camera).norm(), 1e-9);
+  EXPECT_THAT(again.waist_in_camera, test::IsNearMatrix(truth.waist_in_camera, 1e-9));
 }
 
 TEST(CameraSpace, GroundEstimatorFindsTheFloorOfAWalkTowardsTheCamera) {

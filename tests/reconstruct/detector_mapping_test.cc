@@ -3,10 +3,12 @@
 // Reconstruct with them on keypoints that carry such offsets.
 #include "reconstruct/detector_mapping.h"
 #include "reconstruct/reconstruct.h"
-#include "eval/metrics.h"
+#include "skeleton/pose_error.h"
 #include "skeleton/synthetic.h"
 #include "../common/synthetic_model.h"
 #include "../common/test_camera.h"
+
+#include "../common/eigen_matchers.h"
 
 #include <gtest/gtest.h>
 
@@ -71,7 +73,7 @@ TEST(DetectorMapping, FitterRecoversOffsetsFromProjectedFrames) {
   exact.ridge = 0;
   const KeypointOffsets fitted = fitter.Solve(exact);
   for (int l = 0; l < kNumJoints; ++l)
-    EXPECT_LT((fitted.offset_in_model[l] - truth.offset_in_model[l]).norm(), 1e-6) << JointName(l);
+    EXPECT_THAT(fitted.offset_in_model[l], test::IsNearMatrix(truth.offset_in_model[l], 1e-6)) << JointName(l);
   // The ridge only shrinks them a little.
   const KeypointOffsets ridged = fitter.Solve(OffsetFitOptions{});
   for (int l = 0; l < kNumJoints; ++l) {
@@ -93,7 +95,7 @@ TEST(DetectorMapping, ToModelJointsUndoesTheDetectorsView) {
       EXPECT_EQ(moved.keypoints_in_image.col(l), seen.keypoints_in_image.col(l));
       continue;
     }
-    EXPECT_LT((moved.keypoints_in_image.col(l) - truth.col(l)).norm(), 1e-9) << JointName(l);
+    EXPECT_THAT(moved.keypoints_in_image.col(l), test::IsNearMatrix(truth.col(l), 1e-9)) << JointName(l);
   }
 }
 

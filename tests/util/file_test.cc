@@ -65,7 +65,7 @@ TEST(File, TemporaryNames) {
 TEST(File, ExecutableDirIsTheTestBinarysFolder) {
   const fs::path dir = ExecutableDir();
   EXPECT_TRUE(fs::is_directory(dir)) << dir;
-  EXPECT_TRUE(fs::exists(dir / "plcr_tests")) << dir;
+  EXPECT_TRUE(fs::exists(dir / PLCR_TEST_BINARY_NAME)) << dir;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // The paper's error measures (Sec. 4): similarity Procrustes alignment,
 // per-joint errors normalized by the chest-waist distance, the max-joint pose
-// error and the reconstruction rate. Eigen only.
+// error, PA-MPJPE. Eigen only; in the skeleton layer so that the layers above
+// (and their tests) measure a pose as the evaluation does.
 #pragma once
 
 #include "skeleton/skeleton.h"
