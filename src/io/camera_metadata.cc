@@ -200,15 +200,31 @@ std::vector<CameraMetadataItem> ReadCameraMetadata(const std::string& path) {
   return {};
 }
 
-std::optional<Focal35mm> FindFocalLength35mm(const std::vector<CameraMetadataItem>& items) {
-  auto ends_with = [](const std::string& s, std::string_view suffix) {
-    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+namespace {
+
+bool IsFocalLength35mmKey(const std::string& key) {
+  auto ends_with = [&key](std::string_view suffix) {
+    return key.size() >= suffix.size() && key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0;
   };
-  for (const CameraMetadataItem& item : items) {
-    if (!item.number || !(*item.number >= 4 && *item.number <= 2000)) continue;
-    if (ends_with(item.key, "focal_length.35mm_equivalent") || ends_with(item.key, "FocalLengthIn35mmFilm"))
-      return Focal35mm{*item.number, item.key};
-  }
+  return ends_with("focal_length.35mm_equivalent") || ends_with("FocalLengthIn35mmFilm");
+}
+
+bool IsValidFocalLength35mm(const CameraMetadataItem& item) {
+  return item.number && *item.number >= kMinFocalLength35mm && *item.number <= kMaxFocalLength35mm;
+}
+
+}  // namespace
+
+std::optional<Focal35mm> FindFocalLength35mm(const std::vector<CameraMetadataItem>& items) {
+  for (const CameraMetadataItem& item : items)
+    if (IsFocalLength35mmKey(item.key) && IsValidFocalLength35mm(item)) return Focal35mm{*item.number, item.key};
+  return std::nullopt;
+}
+
+std::optional<CameraMetadataItem> FindInvalidFocalLength35mm(const std::vector<CameraMetadataItem>& items) {
+  if (FindFocalLength35mm(items)) return std::nullopt;
+  for (const CameraMetadataItem& item : items)
+    if (IsFocalLength35mmKey(item.key)) return item;
   return std::nullopt;
 }
 

@@ -34,12 +34,16 @@ std::vector<CameraMetadataItem> ReadCameraMetadata(const std::string& path);
 // The 35 mm-equivalent focal length (mm) the items give, with the key it came
 // from: "com.apple.quicktime.camera.focal_length.35mm_equivalent" (or any key
 // ending in "focal_length.35mm_equivalent" / "FocalLengthIn35mmFilm"), a value
-// in [4, 2000] mm; nullopt when none.
+// in [kMinFocalLength35mm, kMaxFocalLength35mm]; nullopt when none.
+inline constexpr double kMinFocalLength35mm = 4, kMaxFocalLength35mm = 2000;
 struct Focal35mm {
   double millimetres = 0;
   std::string key;
 };
 std::optional<Focal35mm> FindFocalLength35mm(const std::vector<CameraMetadataItem>& items);
+// When the items have no valid focal length but one of those keys with
+// another value (0, a negative or huge number, a text): that item, to warn of.
+std::optional<CameraMetadataItem> FindInvalidFocalLength35mm(const std::vector<CameraMetadataItem>& items);
 
 // The focal length in pixels of a picture width x height whose 35 mm
 // equivalent focal length is f35_mm: by the diagonal, as the 35 mm

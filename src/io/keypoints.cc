@@ -262,13 +262,19 @@ double CheckedNumber(const Json& v, const std::string& path, const FieldFn& fiel
 }
 
 // Reads an array of x, y, c triples into xyc (size 3 * count); checks every
-// number and that confidences are not negative.
+// number and that confidences are not negative; clamps those above 1 to 1,
+// counted in *clamps.
 template <typename FieldFn>
-void ReadTriples(const Json& array, int count, const std::string& path, const FieldFn& field, double* xyc) {
+void ReadTriples(const Json& array, int count, const std::string& path, const FieldFn& field, double* xyc,
+                 ConfidenceClamps* clamps) {
   for (int i = 0; i < 3 * count; ++i) {
     xyc[i] = CheckedNumber(array[i], path, [&] { return fmt::format("{}[{}]", field(), i); });
-    if (i % 3 == 2 && xyc[i] < 0)
-      throw InputError(path, fmt::format("{}[{}]: confidence {} is negative", field(), i, xyc[i]));
+    if (i % 3 != 2) continue;
+    if (xyc[i] < 0) throw InputError(path, fmt::format("{}[{}]: confidence {} is negative", field(), i, xyc[i]));
+    if (xyc[i] > 1) {
+      if (clamps->count++ == 0) clamps->first = fmt::format("{}: {}[{}]: {}", path, field(), i, array[i].dump());
+      xyc[i] = 1;
+    }
   }
 }
 
@@ -295,7 +301,8 @@ void CheckOptions(const KeypointReadOptions& options) {
 // *layout is set by the first person seen in the folder and must be the same
 // for every person.
 void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_confidence,
-                       std::optional<KeypointLayout>* layout, std::string* layout_file, KeypointFrame* frame) {
+                       std::optional<KeypointLayout>* layout, std::string* layout_file, KeypointFrame* frame,
+                       ConfidenceClamps* clamps) {
   if (!root.is_object())
     throw InputError(path, fmt::format("expected an OpenPose JSON object with \"people\", got {}", Describe(root)));
   const auto people = root.find("people");
@@ -331,7 +338,8 @@ void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_con
                                          KeypointLayoutName(**layout)));
     }
     const int count = KeypointLayoutSize(this_layout);
-    ReadTriples(*pose, count, path, [&] { return fmt::format("people[{}].pose_keypoints_2d", p); }, xyc.data());
+    ReadTriples(*pose, count, path, [&] { return fmt::format("people[{}].pose_keypoints_2d", p); }, xyc.data(),
+                clamps);
     frame->people.push_back(MakeDetection(this_layout, xyc.data(), count, min_confidence));
   }
 }
@@ -405,6 +413,7 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
   std::map<int, std::vector<Detection>> frames;
   std::map<std::pair<int, int>, size_t> result_of_track;  // (frame, track) -> its result's index
   std::string duplicate;                                  // the first track id seen twice in a frame
+  ConfidenceClamps clamps;
   bool tracked = !root.empty();
   std::array<double, 3 * kCount> xyc{};
   for (size_t i = 0; i < root.size(); ++i) {
@@ -421,7 +430,7 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
       throw InputError(path, fmt::format("[{}].keypoints has {} numbers, expected 51 (17 COCO keypoints as x, y, "
                                          "score)",
                                          i, keypoints->size()));
-    ReadTriples(*keypoints, kCount, path, [&] { return fmt::format("[{}].keypoints", i); }, xyc.data());
+    ReadTriples(*keypoints, kCount, path, [&] { return fmt::format("[{}].keypoints", i); }, xyc.data(), &clamps);
     Detection d = MakeDetection(KeypointLayout::kCoco17, xyc.data(), kCount, options.min_confidence);
     const std::optional<int> track = TrackOfIdx(result, path, i);
     if (track) {
@@ -445,6 +454,7 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
   sequence.frames.reserve(frames.size());
   for (auto& [frame, people] : frames) sequence.frames.push_back({frame, std::move(people)});
   Finish(&sequence);
+  sequence.clamps = clamps;
   return sequence;
 }
 
@@ -577,20 +587,24 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
   OpenPoseFolderLayout folder_layout;
   for (const auto& [frame, path] : files)
     sequence.frames.push_back(
-        ParseOpenPoseFrame(ReadFileToString(path, kMaxKeypointFileBytes), path, frame, options, &folder_layout));
+        ParseOpenPoseFrame(ReadFileToString(path, kMaxKeypointFileBytes), path, frame, options, &folder_layout,
+                           &sequence.clamps));
   sequence.layout = folder_layout.layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
   Finish(&sequence);
   return sequence;
 }
 
 KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& path, int frame,
-                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder) {
+                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder,
+                                 ConfidenceClamps* clamps) {
   CheckOptions(options);
   OpenPoseFolderLayout own;
   if (folder == nullptr) folder = &own;
+  ConfidenceClamps uncounted;
   KeypointFrame f;
   f.frame = frame;
-  ParseOpenPoseRoot(ParseJson(text, path), path, options.min_confidence, &folder->layout, &folder->file, &f);
+  ParseOpenPoseRoot(ParseJson(text, path), path, options.min_confidence, &folder->layout, &folder->file, &f,
+                    clamps ? clamps : &uncounted);
   return f;
 }
 
@@ -614,7 +628,8 @@ KeypointFrame ParseKeypointLine(const std::string& line, const std::string& wher
       throw InputError(where, fmt::format("frame: {} is out of range (0 to {})", frame->dump(), kMaxFrameNumber));
     f.frame = static_cast<int>(number);
   }
-  ParseOpenPoseRoot(root, where, options.min_confidence, &layout->layout, &layout->file, &f);
+  ConfidenceClamps uncounted;  // a stream's: clamped, not counted
+  ParseOpenPoseRoot(root, where, options.min_confidence, &layout->layout, &layout->file, &f, &uncounted);
   return f;
 }
 
@@ -631,7 +646,8 @@ KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOpti
 
 KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options) {
   CheckOptions(options);
-  const std::vector<TrackFrame> rows = ReadKeypointsCsv(path);  // sorted by (track, frame)
+  ConfidenceClamps clamps;
+  const std::vector<TrackFrame> rows = ReadKeypointsCsv(path, &clamps);  // sorted by (track, frame)
   std::map<int, std::vector<Detection>> frames;
   for (const TrackFrame& tf : rows) {
     Detection d;
@@ -654,6 +670,7 @@ KeypointSequence ReadKeypointCsvSequence(const std::string& path, const Keypoint
   sequence.frames.reserve(frames.size());
   for (auto& [frame, people] : frames) sequence.frames.push_back({frame, std::move(people)});
   Finish(&sequence);
+  sequence.clamps = clamps;
   return sequence;
 }
 

@@ -9,6 +9,7 @@
 // kMaxAbsKeypointValue, files of at most kMaxKeypointFileBytes (no devices).
 #pragma once
 
+#include "io/keypoints_csv.h"
 #include "skeleton/observation.h"
 
 #include <Eigen/Geometry>
@@ -49,6 +50,7 @@ struct KeypointSequence {
   // (OpenPose: one per file, also for "people": []).
   std::vector<KeypointFrame> frames;
   Eigen::AlignedBox2d extent;  // of every observed joint of every frame (empty if none)
+  ConfidenceClamps clamps;     // confidences above 1, clamped to 1 (io/keypoints_csv.h)
 
   int NumDetections() const;
 };
@@ -89,9 +91,11 @@ struct OpenPoseFolderLayout {
 // One OpenPose frame file in memory (path names it in messages), as
 // ReadOpenPoseFolder reads each file: {"people": [{"pose_keypoints_2d": [...]}, ...]}.
 // With `folder`, the layout is checked against (and recorded in) it; without,
-// the people of this file must share one layout.
+// the people of this file must share one layout. Confidences above 1 are
+// clamped to 1 (counted in *clamps when given).
 KeypointFrame ParseOpenPoseFrame(const std::string& text, const std::string& path, int frame,
-                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder = nullptr);
+                                 const KeypointReadOptions& options, OpenPoseFolderLayout* folder = nullptr,
+                                 ConfidenceClamps* clamps = nullptr);
 
 // One line of a keypoint stream (docs/formats.md "Keypoint streams"): an
 // OpenPose frame object, {"people": [...]}, with an optional "frame" (an

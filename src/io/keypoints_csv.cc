@@ -17,7 +17,13 @@
 
 namespace plcr {
 
-std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path) {
+std::string ConfidenceClamps::Warning() const {
+  if (count == 0) return "";
+  return fmt::format("{} keypoint {} above 1 clamped to 1 (first: {})", count, count == 1 ? "confidence" : "confidences",
+                     first);
+}
+
+std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path, ConfidenceClamps* clamps) {
   static constexpr std::array<const char*, 6> kColumns = {"frame", "track", "joint", "x", "y", "confidence"};
   std::array<int, 6> column{};
   column.fill(-1);
@@ -77,6 +83,8 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
                                                     joint_name));
     const double x = number(3), y = number(4), confidence = number(5);
     if (confidence < 0) throw InputError(where, fmt::format("column 'confidence': {} is negative", confidence));
+    if (confidence > 1 && clamps && clamps->count++ == 0)
+      clamps->first = fmt::format("{}: column 'confidence': {}", where, fields[column[5]]);
     auto [it, inserted] = frames.try_emplace({track, frame});
     TrackFrame& tf = it->second;
     if (inserted) {
@@ -88,7 +96,7 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
     if (have[*joint]) throw InputError(where, fmt::format("joint {} of frame {} track {} appears twice", joint_name, frame, track));
     have[*joint] = true;
     tf.observation.keypoints_in_image.col(*joint) << x, y;
-    tf.observation.weights[*joint] = confidence;
+    tf.observation.weights[*joint] = std::min(confidence, 1.0);
   }
   if (!header) throw InputError(path, "empty file: expected the header frame,track,joint,x,y,confidence");
   std::vector<TrackFrame> out;
@@ -97,8 +105,8 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
   return out;
 }
 
-std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path) {
-  return ParseKeypointsCsv(ReadFileToString(path, kMaxKeypointFileBytes), path);
+std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path, ConfidenceClamps* clamps) {
+  return ParseKeypointsCsv(ReadFileToString(path, kMaxKeypointFileBytes), path, clamps);
 }
 
 }  // namespace plcr

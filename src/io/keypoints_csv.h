@@ -20,12 +20,28 @@ struct TrackFrame {
   Observation observation;  // weight = confidence (0 where no row)
 };
 
+// Keypoint confidences above 1 (a detector's heatmap peak may pass 1: AlphaPose
+// writes 1.05) are clamped to 1, so no joint outweighs a sure one, and
+// counted: the readers add to this, the commands warn of it.
+struct ConfidenceClamps {
+  int count = 0;
+  std::string first;  // where the first was, with its value: "a.csv:7: column 'confidence': 5"
+  void Add(const ConfidenceClamps& other) {
+    if (count == 0) first = other.first;
+    count += other.count;
+  }
+  // "N keypoint confidence(s) above 1 clamped to 1 (first: ...)", "" when none.
+  std::string Warning() const;
+};
+
 // Frames sorted by (track, frame). Throws InputError with file:line and the
 // column on malformed rows, unknown joints, non-numbers, NaN/inf, values
 // beyond 1e7 (kMaxAbsKeypointValue), frames outside 0 to kMaxFrameNumber
 // (util/limits.h), duplicates; ReadKeypointsCsv also for a file of more than
-// kMaxKeypointFileBytes.
-std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path);
-std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path);
+// kMaxKeypointFileBytes. Negative confidences are an error; those above 1
+// are clamped to 1 and counted in *clamps when given.
+std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path,
+                                          ConfidenceClamps* clamps = nullptr);
+std::vector<TrackFrame> ReadKeypointsCsv(const std::string& path, ConfidenceClamps* clamps = nullptr);
 
 }  // namespace plcr

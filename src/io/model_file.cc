@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <string_view>
 #include <limits>
 #include <optional>
 
@@ -353,7 +354,7 @@ std::vector<std::string> BundledModelNames() {
   std::vector<std::string> names;
   std::error_code ec;
   for (fs::directory_iterator it(BundledModelDir(), ec), end; !ec && it != end; it.increment(ec))
-    if (it->path().extension() == ".plcr") names.push_back(it->path().stem().string());
+    if (it->path().extension() == kModelExtension) names.push_back(it->path().stem().string());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -363,17 +364,25 @@ std::string DefaultModelPath() {
   return BundledModelDir() + "/default.plcr";
 }
 
+bool LooksLikeModelPath(const std::string& name_or_path) {
+  const std::string_view extension = kModelExtension;
+  return name_or_path.find('/') != std::string::npos ||
+         (name_or_path.size() > extension.size() &&
+          name_or_path.compare(name_or_path.size() - extension.size(), extension.size(), extension) == 0);
+}
+
 std::string ResolveModelPath(const std::string& name_or_path, const std::string& option) {
   namespace fs = std::filesystem;
   if (name_or_path.empty()) return DefaultModelPath();
   std::error_code ec;
-  if (fs::exists(name_or_path, ec)) return name_or_path;
-  const bool plain_name = name_or_path.find('/') == std::string::npos && name_or_path.find('.') == std::string::npos;
-  if (plain_name) {
+  // A bundled model's name means the bundled model, whatever the working
+  // folder holds: a file or folder "default" there is ./default.
+  if (!LooksLikeModelPath(name_or_path)) {
     if (name_or_path == "default") return DefaultModelPath();
-    const std::string bundled = BundledModelDir() + "/" + name_or_path + ".plcr";
-    if (fs::exists(bundled, ec)) return bundled;
+    const std::string bundled = BundledModelDir() + "/" + name_or_path + std::string(kModelExtension);
+    if (fs::is_regular_file(bundled, ec)) return bundled;
   }
+  if (fs::exists(name_or_path, ec)) return name_or_path;
   const std::vector<std::string> names = BundledModelNames();
   throw OptionError(option, fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})",
                                         name_or_path, BundledModelDir(),

@@ -34,9 +34,16 @@ std::string BundledModelDir();
 std::vector<std::string> BundledModelNames();
 // The default model: $PLCR_MODEL, else BundledModelDir()/default.plcr.
 std::string DefaultModelPath();
-// A --model value: "" = the default model; an existing file; or the name of a
-// bundled model ("default", "wide-research"). Throws OptionError(option) naming
-// the bundled models when it is neither.
+// The extension of model files (BundledModelNames() are the files of
+// BundledModelDir() with it, without it).
+inline constexpr const char* kModelExtension = ".plcr";
+// Whether a --model value is a path rather than a bundled model's name: it
+// holds a '/' or ends in kModelExtension.
+bool LooksLikeModelPath(const std::string& name_or_path);
+// A --model value: "" = the default model; the name of a bundled model
+// ("default", "wide-research"), which wins over a file or folder of that name
+// in the working folder (./default names that one); else an existing file.
+// Throws OptionError(option) naming the bundled models when it is neither.
 std::string ResolveModelPath(const std::string& name_or_path, const std::string& option = "--model");
 
 }  // namespace plcr

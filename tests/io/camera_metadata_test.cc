@@ -116,6 +116,14 @@ TEST(CameraMetadata, ValueTypesIsoMetaAndText) {
   // Out-of-range values are not taken.
   EXPECT_FALSE(FindFocalLength35mm(ParseCameraMetadata(Box("moov", Meta({{kFocalKey, Signed16(0)}})))).has_value());
   EXPECT_TRUE(FindFocalLength35mm(ParseCameraMetadata(Box("moov", Meta({{"x.FocalLengthIn35mmFilm", Text("35")}})))));
+  // ... and are found to be warned of, with their key and value; a valid one leaves nothing to warn of.
+  const std::optional<CameraMetadataItem> zero =
+      FindInvalidFocalLength35mm(ParseCameraMetadata(Box("moov", Meta({{kFocalKey, Signed16(0)}}))));
+  ASSERT_TRUE(zero.has_value());
+  EXPECT_EQ(zero->key, kFocalKey);
+  EXPECT_EQ(zero->value, "0");
+  EXPECT_FALSE(FindInvalidFocalLength35mm(ParseCameraMetadata(Box("moov", Meta({{kFocalKey, Signed16(26)}})))));
+  EXPECT_FALSE(FindInvalidFocalLength35mm(items));
 }
 
 TEST(CameraMetadata, ReadsTheFileWhereverMoovIs) {
