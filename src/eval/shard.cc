@@ -11,6 +11,30 @@ namespace {
 
 using nlohmann::json;
 
+// Where two JSON values first differ: the dotted path of the innermost field
+// ("options.seed", "methods[1]") and both values as JSON text ("none" where
+// one has no such field).
+struct Difference {
+  std::string field, first, here;
+};
+Difference FirstDifference(const json& first, const json& here, const std::string& field) {
+  auto text = [](const json& v) { return v.is_null() ? std::string("none") : v.dump(); };
+  if (first.is_object() && here.is_object()) {
+    for (auto it = here.begin(); it != here.end(); ++it) {
+      const std::string key = field.empty() ? it.key() : field + "." + it.key();
+      if (!first.contains(it.key())) return {key, "none", text(it.value())};
+      if (first.at(it.key()) != it.value()) return FirstDifference(first.at(it.key()), it.value(), key);
+    }
+    for (auto it = first.begin(); it != first.end(); ++it)
+      if (!here.contains(it.key())) return {field.empty() ? it.key() : field + "." + it.key(), text(it.value()), "none"};
+  }
+  if (first.is_array() && here.is_array() && first.size() == here.size()) {
+    for (size_t i = 0; i < first.size(); ++i)
+      if (first[i] != here[i]) return FirstDifference(first[i], here[i], fmt::format("{}[{}]", field, i));
+  }
+  return {field, text(first), text(here)};
+}
+
 json SumsToJson(const ErrorSums& s) {
   return json::array({s.error_sum, s.mean_joint_sum, s.pa_mpjpe_sum, s.hits, s.poses, s.failures});
 }
@@ -125,10 +149,9 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
           report.per_joint_sum[m].fill(0.0);
         }
       } else if (id != identity) {
-        for (auto it = id.begin(); it != id.end(); ++it)
-          if (identity.value(it.key(), json()) != it.value())
-            throw InputError(path, fmt::format("field '{}': differs from {}'s (shards of different runs)", it.key(),
-                                               paths[0]));
+        const Difference d = FirstDifference(identity, id, "");
+        throw InputError(path, fmt::format("field '{}': {} here, {} in {} (shards of different runs)", d.field,
+                                           d.here, d.first, paths[0]));
       }
       const int index = s.at("index").get<int>();
       if (!shard_indices.insert(index).second)

@@ -95,7 +95,10 @@ TEST(EvalShard, AMissingOrRepeatedShardIsRefused) {
     MergeShards({s0, other}, {"a.json", "b.json"});
     FAIL() << "shards of different seeds were merged";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("b.json: field 'options'"), std::string::npos) << e.what();
+    // The option by name, with both values (not only "options differ").
+    const std::string expected = "b.json: field 'options.seed': 2 here, " + s0["shard"]["options"]["seed"].dump() +
+                                 " in a.json";
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
   }
   EvalOptions bad = test::SmallEvalOptions();
   bad.shard_index = 2;

@@ -1,0 +1,17 @@
+#include "util/text.h"
+
+#include <fmt/format.h>
+
+namespace plcr {
+
+std::string Plural(int64_t n, const std::string& noun, const std::string& plural) {
+  return std::to_string(n) + " " + (n == 1 ? noun : plural.empty() ? noun + "s" : plural);
+}
+
+std::string FormatFixed(double v, int decimals) {
+  std::string text = fmt::format("{:.{}f}", v, decimals);
+  if (text[0] == '-' && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
+  return text;
+}
+
+}  // namespace plcr
