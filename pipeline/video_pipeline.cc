@@ -12,6 +12,7 @@
 #include "util/file.h"
 #include "util/limits.h"
 #include "util/stats.h"
+#include "util/text.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
@@ -101,7 +102,18 @@ struct TrackState {
   int body_frames = 0;
 };
 
-std::string CsvNumber(double v) { return std::isfinite(v) ? fmt::format("{:.4f}", v) : "nan"; }
+// A value that rounds to zero is 0.0000, never -0.0000.
+std::string CsvNumber(double v) { return std::isfinite(v) ? FormatFixed(v, 4) : "nan"; }
+
+// -0.0 in summary.json is 0 (a value whose sign is rounding noise).
+void ClearNegativeZeros(nlohmann::json* j) {
+  if (j->is_number_float()) {
+    if (j->get<double>() == 0) *j = 0.0;
+    return;
+  }
+  if (j->is_structured())
+    for (nlohmann::json& child : *j) ClearNegativeZeros(&child);
+}
 
 // The token of RequestVideoStop(): made before main, so the signal handler
 // only stores to its (lock-free) flag.
@@ -279,7 +291,8 @@ bool VideoOptions::Check(std::string* error) const {
   // A BVH frame lasts at most an hour (BvhWriteOptions), the video encoder takes up to 1000 fps.
   if (!(fps == 0 || (fps >= 1.0 / 3600 && fps <= 1000)))
     return fail(fmt::format("--fps must be 0 (the video's rate, or 25) or in [1/3600, 1000], got {}", fps));
-  if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
+  if (max_frames_in_flight < 1 || max_frames_in_flight > 1024)
+    return fail(fmt::format("--max-frames-in-flight must be in [1, 1024], got {}", max_frames_in_flight));
   if (follow && keypoints == "-") return fail("--follow reads a folder as it is written, not stdin (--keypoints -)");
   if (keypoints == "-" && video == "-") return fail("--keypoints - and --video - cannot both read stdin");
   if (stream_track_delay < 0 || stream_track_delay > 1000)
@@ -295,14 +308,17 @@ bool VideoOptions::Check(std::string* error) const {
   if (stream_input && video.empty() && canvas_width == 0)
     return fail("a keypoint stream (--keypoints - or --follow) without --video needs --canvas WxH, the size of the "
                 "images the keypoints are in (the outputs' origin is the image centre)");
-  if (threads < 0) return fail("--threads must be >= 0");
+  if (threads < 0 || threads > 1024) return fail(fmt::format("--threads must be in [0, 1024], got {}", threads));
   ReconstructOptions r;
   std::string why;
   if (!ReconstructOptionsForMethod(method, &r, &why)) return fail("--method: " + why);
   if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why) ||
       !stream.Check(&why))
     return fail(why);
-  if (!(one_euro.min_cutoff > 0) || !(one_euro.beta >= 0)) return fail("One Euro parameters must be positive");
+  if (!(one_euro.min_cutoff > 0 && one_euro.min_cutoff <= 1000))
+    return fail(fmt::format("--one-euro-min-cutoff must be in (0, 1000] Hz, got {:g}", one_euro.min_cutoff));
+  if (!(one_euro.beta >= 0 && one_euro.beta <= 1000))
+    return fail(fmt::format("--one-euro-beta must be in [0, 1000], got {:g}", one_euro.beta));
   return true;
 }
 
@@ -508,6 +524,7 @@ class VideoOutputs {
       it = bvh_.emplace(track, Bvh{frame, std::make_unique<BvhStreamWriter>(path, bone_lengths_, bvh_options_)}).first;
     }
     it->second.writer->Add(frame - it->second.first_frame, joints);
+    if (joints.allFinite()) it->second.reconstructed = true;
   }
 
   // The overlay and the CSV renamed into place (a failed one's temporary
@@ -540,6 +557,10 @@ class VideoOutputs {
   }
   void CloseBvhFiles(VideoSummary* summary, Failures* failures) {
     for (auto& [track, bvh] : bvh_) {
+      if (!bvh.reconstructed) {  // a BVH of the rest pose only would claim a motion; destroyed, nothing is left
+        summary->notes.push_back(fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
+        continue;
+      }
       try {
         bvh.writer->Close();
         summary->outputs.push_back(fmt::format("track_{}.bvh", track));
@@ -563,6 +584,7 @@ class VideoOutputs {
   struct Bvh {
     int first_frame = 0;  // the track's first frame: index 0 of its BVH
     std::unique_ptr<BvhStreamWriter> writer;
+    bool reconstructed = false;  // a frame with finite joints was added
   };
   std::map<int, Bvh> bvh_;
 };
@@ -616,6 +638,9 @@ class VideoRun {
       feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay);
     } else {
       KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
+      if (sequence.clamps.count > 0)
+        summary_.warnings.push_back(PrintableText(fmt::format("{}: {}", options_.keypoints, sequence.clamps.Warning())));
+      summary_.confidences_clamped = sequence.clamps.count;
       reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
           options_.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary_.mapping_path);
       offline_tracking_ = AssignTracks(&sequence, options_.tracking);
@@ -658,11 +683,18 @@ class VideoRun {
     if (world.focal_px <= 0 && world.focal_from_metadata && reader_) {
       std::error_code ec;
       // A regular file only: opening a named pipe would block (and take its bytes).
-      if (fs::is_regular_file(options_.video, ec))
-        if (const std::optional<Focal35mm> f = FindFocalLength35mm(ReadCameraMetadata(options_.video))) {
+      if (fs::is_regular_file(options_.video, ec)) {
+        const std::vector<CameraMetadataItem> metadata = ReadCameraMetadata(options_.video);
+        if (const std::optional<Focal35mm> f = FindFocalLength35mm(metadata)) {
           world.focal_35mm_mm = f->millimetres;
           focal_from_ = fmt::format("the video's metadata: {} = {:g} mm (35 mm equivalent)", f->key, f->millimetres);
+        } else if (const std::optional<CameraMetadataItem> bad = FindInvalidFocalLength35mm(metadata)) {
+          summary_.warnings.push_back(PrintableText(fmt::format(
+              "{}: the metadata's {} = '{}' is not a 35 mm-equivalent focal length ({:g} to {:g} mm): ignored, the "
+              "focal length is from {}",
+              options_.video, bad->key, bad->value, kMinFocalLength35mm, kMaxFocalLength35mm, focal_from_)));
         }
+      }
     }
     intrinsics_ = IntrinsicsFor(world, width_, height_);
     if (options_.world.frame == OutputFrame::kWorld && !options_.world.ground) world_ = LevelCameraFrame();
@@ -1078,19 +1110,24 @@ class VideoRun {
         !extent.isEmpty() && (extent.max().x() > width_ * 1.05 || extent.max().y() > height_ * 1.05 ||
                               extent.min().x() < -0.05 * width_ || extent.min().y() < -0.05 * height_);
     if (reader_ && !failed && !(feed_->streaming() && summary_.interrupted)) {
-      summary_.video_truncated = reader_->truncated();
+      // Interrupted, the video was not read to its end: nothing is known of its length, or of what lies beyond it.
+      const bool read_to_end = !summary_.interrupted;
+      summary_.video_truncated = read_to_end && reader_->truncated();
       int first_beyond = -1;
-      summary_.keypoint_frames_beyond_video = feed_->CountFramesFrom(summary_.video_frames, &first_beyond);
+      summary_.keypoint_frames_beyond_video =
+          read_to_end ? feed_->CountFramesFrom(summary_.video_frames, &first_beyond) : 0;
       if (summary_.video_truncated)
-        summary_.warnings.push_back(fmt::format("{}: the video ends early (the file is cut short?): {} frames read",
-                                                options_.video, summary_.video_frames));
-      if (summary_.video_frames == 1 && feed_->frames_read() > 1)
-        summary_.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {} frames",
-                                                options_.video, feed_->frames_read()));
+        summary_.warnings.push_back(fmt::format("{}: the video ends early (the file is cut short?): {} read",
+                                                options_.video, Plural(summary_.video_frames, "frame")));
+      if (read_to_end && summary_.video_frames == 1 && feed_->frames_read() > 1)
+        summary_.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {}",
+                                                options_.video, Plural(feed_->frames_read(), "frame")));
       if (summary_.keypoint_frames_beyond_video > 0)
-        summary_.warnings.push_back(fmt::format("{}: {} keypoint frames (from frame {}) are beyond the video's last "
+        summary_.warnings.push_back(fmt::format("{}: {} (from frame {}) {} beyond the video's last "
                                                 "frame ({}): ignored",
-                                                options_.keypoints, summary_.keypoint_frames_beyond_video, first_beyond,
+                                                options_.keypoints,
+                                                Plural(summary_.keypoint_frames_beyond_video, "keypoint frame"),
+                                                first_beyond, summary_.keypoint_frames_beyond_video == 1 ? "is" : "are",
                                                 summary_.video_frames - 1));
       for (const std::string& w : reader_->warnings()) summary_.warnings.push_back(w);
     }
@@ -1190,6 +1227,7 @@ class VideoRun {
                   {"video_frames", summary_.video_frames},
                   {"frames_without_keypoints", summary_.frames_without_keypoints},
                   {"keypoint_frames_beyond_video", summary_.keypoint_frames_beyond_video},
+                  {"confidences_clamped", summary_.confidences_clamped},
                   {"video_truncated", summary_.video_truncated},
                   {"keypoints_outside_frame", keypoints_outside_frame_},
                   {"width", width_}, {"height", height_},
@@ -1230,6 +1268,7 @@ class VideoRun {
     j["outputs"] = summary_.outputs;
     j["fingerprint"] = VideoFingerprint(options_, model_path_);  // what plcr batch compares to resume
     try {
+      ClearNegativeZeros(&j);
       WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(), j.dump(2) + "\n");
       summary_.outputs.push_back("summary.json");
     } catch (const std::exception& e) {

@@ -82,8 +82,8 @@ struct VideoOptions {
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool write_video = true;         // false: --no-video
-  // false: --no-bvh. A track's BVH frames are kept in memory until the end
-  // (18 joints, 440 bytes a frame and track): off for memory flat in a stream's length.
+  // false: --no-bvh. Each track's BVH is streamed to a temporary beside it
+  // as the frames come (BvhStreamWriter: memory flat in the video's length).
   bool write_bvh = true;
   double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
@@ -109,6 +109,7 @@ struct VideoSummary {
   int video_frames = 0;
   int frames_without_keypoints = 0;  // video frames beyond the keypoints or with no entry
   int keypoint_frames_beyond_video = 0;  // keypoint frames past the video's last frame (ignored)
+  int confidences_clamped = 0;  // keypoint confidences above 1 in a file, clamped to 1 (io/keypoints_csv.h)
   bool video_truncated = false;      // the video ended early (a cut file)
   std::map<int, TrackSummary> tracks;
   TrackingSummary tracking;

@@ -28,8 +28,10 @@ bool WorldOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (!(std::isfinite(focal_px) && focal_px >= 0))
-    return fail(fmt::format("--focal-px must be >= 0 pixels (0 = from --fov-deg), got {}", focal_px));
+  if (!(focal_px == 0 || (focal_px >= kMinFocalPx && focal_px <= kMaxFocalPx)))
+    return fail(fmt::format("--focal-px must be 0 (from the video's metadata or --fov-deg) or in [{:g}, {:g}] pixels, "
+                            "got {:g}",
+                            kMinFocalPx, kMaxFocalPx, focal_px));
   if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179) degrees, got {}", fov_deg));
   if (!(std::isfinite(focal_35mm_mm) && focal_35mm_mm >= 0))
     return fail(fmt::format("the 35 mm-equivalent focal length must be >= 0 mm, got {}", focal_35mm_mm));

@@ -24,8 +24,11 @@ std::optional<OutputFrame> OutputFrameFromName(const std::string& name);
 
 struct WorldOptions {
   OutputFrame frame = OutputFrame::kWorld;
-  // The camera's focal length in pixels; 0 = from fov_deg and the picture's width.
+  // The camera's focal length in pixels; 0 = from fov_deg and the picture's
+  // width. Else in [kMinFocalPx, kMaxFocalPx]: a 1-degree view of an 8K
+  // picture is 4.4e5 px, a 1 px focal length sees 176 degrees of a 64 px one.
   double focal_px = 0;
+  static constexpr double kMinFocalPx = 1, kMaxFocalPx = 1e6;
   // Horizontal field of view when focal_px is 0: 65 degrees, about a phone's
   // main camera (26 mm equivalent is 69 degrees; 16:9 video crops a little).
   double fov_deg = 65;

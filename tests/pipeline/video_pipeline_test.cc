@@ -203,6 +203,59 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
   EXPECT_NE(text.find("interrupted"), std::string::npos) << text;
 }
 
+// Keypoints for 8 frames more than the video: a run to the end counts them
+// beyond the video; a run interrupted after a few frames does not (it never
+// saw where the video ends), in summary.json and in the warnings.
+TEST(VideoPipeline, AnInterruptedRunClaimsNoKeypointFramesBeyondTheVideo) {
+  test::TempDir dir;
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 20 --width 160 "
+                          "--height 120 --out " + (dir / "s")).exit_code, 0);
+  auto reader = VideoReader::Open(dir / "s/video.mp4");
+  Image image;
+  int video_frames = 0;
+  while (reader->Read(&image)) ++video_frames;
+  ASSERT_GT(video_frames, 12);
+  const int extra = 8;
+  for (int i = video_frames; i < video_frames + extra; ++i) {
+    char source[64], name[64];
+    std::snprintf(source, sizeof source, "synth_%012d_keypoints.json", i - video_frames);
+    std::snprintf(name, sizeof name, "synth_%012d_keypoints.json", i);
+    fs::copy_file(dir / ("s/openpose/" + std::string(source)), dir / ("s/openpose/" + std::string(name)));
+  }
+  VideoOptions o;
+  o.keypoints = dir / "s/openpose";
+  o.video = dir / "s/video.mp4";
+  o.write_video = false;
+  o.threads = 1;
+  o.out_dir = dir / "whole";
+  o.cancel = CancelToken();
+  const VideoSummary whole = RunVideoPipeline(o);
+  EXPECT_FALSE(whole.interrupted);
+  EXPECT_EQ(whole.keypoint_frames_beyond_video, extra);
+  auto mentions_beyond = [](const VideoSummary& s) {
+    for (const std::string& w : s.warnings)
+      if (w.find("beyond the video") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_TRUE(mentions_beyond(whole));
+
+  o.out_dir = dir / "stopped";
+  o.cancel = CancelToken();
+  const CancelToken cancel = o.cancel;
+  const VideoSummary stopped = RunVideoPipeline(o, [&cancel](int done, int, double) {
+    if (done >= 3) cancel.Cancel();
+  });
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_LT(stopped.frames, video_frames);
+  EXPECT_EQ(stopped.keypoint_frames_beyond_video, 0);
+  EXPECT_FALSE(mentions_beyond(stopped));
+  std::ifstream in(dir / "stopped/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["status"], "interrupted");
+  EXPECT_EQ(j["input"]["keypoint_frames_beyond_video"], 0);
+  EXPECT_EQ(j["input"]["video_truncated"], false);
+}
+
 // Frames are reconstructed in parallel (no warm start): the output must not
 // depend on the threads, and the smoothing must still run in frame order.
 TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {

@@ -160,5 +160,33 @@ TEST(WorldFrame, FocalLengthFromTheVideosMetadata) {
   EXPECT_NEAR(fov["coordinates"]["focal_px"].get<double>(), width / 2.0 / std::tan(25 * 3.14159265358979 / 180), 0.01);
 }
 
+// A focal length in the metadata that no camera has (0, 1e6 mm, a text) is
+// not taken, and said: a warning naming the key and the value, and where the
+// focal length came from instead.
+TEST(WorldFrame, AnInvalidFocalLengthInTheMetadataIsWarnedOf) {
+  test::TempDir dir;
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 8 --width 160 "
+                          "--height 120 --out " + (dir / "s")).exit_code, 0);
+  const auto overlay = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --video " + (dir / "s/video.mp4") +
+                                     " --fragmented-mp4 --no-bvh --frame view --out " + (dir / "overlay") + " --quiet");
+  ASSERT_EQ(overlay.exit_code, 0) << overlay.output;
+  const std::string key = "com.apple.quicktime.camera.focal_length.35mm_equivalent";
+  int n = 0;
+  for (const std::string value : {"0", "1000000", "wide"}) {
+    const std::string phone = dir / ("phone" + std::to_string(n) + ".mp4");
+    std::ofstream(phone, std::ios::binary) << WithFocalLength(test::ReadFile(dir / "overlay/overlay.mp4"), value);
+    const std::string out = dir / ("out" + std::to_string(n++));
+    const auto r = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --video " + phone +
+                                 " --no-video --no-bvh --out " + out + " --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("plcr: warning: " + phone + ": the metadata's " + key + " = '" + value + "'"),
+              std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("--fov-deg 65"), std::string::npos) << r.output;
+    std::ifstream summary(out + "/summary.json");
+    const nlohmann::json j = nlohmann::json::parse(summary);
+    EXPECT_EQ(j["coordinates"]["focal_from"], "--fov-deg 65") << value;
+  }
+}
+
 }  // namespace
 }  // namespace plcr
