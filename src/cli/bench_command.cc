@@ -266,7 +266,7 @@ int RunBench(const BenchArgs& args) {
 
 CommandRunner AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
-  app.add_option("--model", args->model_path, "model file or bundled model name (default, wide-research; default: default)");
+  app.add_option("--model", args->model_path, ModelOptionHelp());
   app.add_option("--data", args->data, "held-out dataset: DIR or DIR:MANIFEST (as plcr train); repeatable")->required();
   app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
   app.add_option("--role", args->roles, "manifest roles of the held-out trials, comma separated")->delimiter(',')->capture_default_str();
@@ -283,7 +283,7 @@ CommandRunner AddBenchCommand(CLI::App& app) {
                  "sequence mode: also this method with the warm start and One Euro smoothing (3 Hz, 0.05); repeatable, "
                  "e.g. default:warm_fallback=0.5");
   app.add_option("--all-variants", args->all_variants,
-                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")->capture_default_str();
+                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")->check(BoolValue())->capture_default_str();
   return [args] { return RunBench(*args); };
 }
 

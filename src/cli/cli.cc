@@ -4,11 +4,30 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 namespace plcr {
+
+std::string ModelOptionHelp() {
+  return "a bundled model's name (default, wide-research; the bundled one even when a file or folder of that name "
+         "is in the working folder) or a model file: a path, holding a '/' or ending in .plcr (./default for a "
+         "file named default); default: default";
+}
+
+CLI::Validator BoolValue() {
+  return CLI::Validator(
+      [](std::string& value) -> std::string {
+        std::string lower = value;
+        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        for (const char* ok : {"true", "false", "1", "0", "yes", "no", "on", "off"})
+          if (lower == ok) return "";
+        return "expected true or false (or 1, 0, yes, no, on, off), got '" + value + "'";
+      },
+      "BOOL");
+}
 
 int RunCli(int argc, char** argv) {
   CLI::App app{"plcr: 3D human pose from 2D keypoints (Pose Locality Constrained Representation, Fan et al. 2014)",
@@ -32,6 +51,9 @@ int RunCli(int argc, char** argv) {
   add(AddEvalCommand, "eval", "the paper's evaluation protocol on CMU mocap: Tables 2-5 and Fig. 3a");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::ValidationError& e) {  // a value our checks refuse (BoolValue): a bad option value
+    std::fprintf(stderr, "plcr: error: %s\n", e.what());
+    return kExitBadOption;
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

@@ -49,6 +49,13 @@ int RunTrain(const TrainCommandArgs& args);
 int RunModelInfo(const std::string& path);
 std::string DescribeModel(const PoseModel& model, const std::string& path);
 
+// The help of --model (and of plcr model info's argument): how a name and a path are told apart.
+std::string ModelOptionHelp();
+
+// The check of an option that takes true or false (--perspective, --ground, ...): only true, false, 1, 0, yes,
+// no, on, off (any case), never CLI11's "any number > 0 is true" ("--perspective 2" is refused, exit 3).
+CLI::Validator BoolValue();
+
 // Runs the whole CLI on argv; returns the exit code (exceptions mapped).
 int RunCli(int argc, char** argv);
 

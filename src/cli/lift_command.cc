@@ -11,12 +11,15 @@
 #include "util/file.h"
 #include "util/limits.h"
 #include "util/parallel.h"
+#include "util/text.h"
 #include "util/timer.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -24,6 +27,11 @@
 
 namespace plcr {
 namespace {
+
+// SIGINT / SIGTERM: the threads stop after their current frame, nothing is written, exit 5.
+std::atomic<bool> g_lift_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler stores to it");
+extern "C" void OnLiftStopSignal(int) { g_lift_stop.store(true, std::memory_order_relaxed); }
 
 struct LiftArgs {
   std::string model_path;
@@ -61,7 +69,9 @@ int RunLift(const LiftArgs& args) {
   }
   const std::string model_path = ResolveModelPath(args.model_path);
   const ReconstructionModel model(ReadModel(model_path));
-  std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input);
+  ConfidenceClamps clamps;
+  std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input, &clamps);
+  if (clamps.count > 0) std::fprintf(stderr, "plcr: warning: %s: %s\n", args.input.c_str(), clamps.Warning().c_str());
   for (TrackFrame& f : frames)
     for (int l = 0; l < kNumJoints; ++l)
       if (f.observation.weights[l] < args.min_confidence || f.observation.weights[l] <= 0) f.observation.weights[l] = 0;
@@ -74,6 +84,12 @@ int RunLift(const LiftArgs& args) {
     i = j;
   }
   std::vector<ReconstructResult> results(frames.size());
+  struct sigaction action {};
+  action.sa_handler = OnLiftStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  std::atomic<int64_t> done{0};
   Timer timer;
   const int threads = ResolveThreads(args.threads);
   ProgressLine line("lift", "frames", args.quiet, args.progress_interval);
@@ -84,7 +100,9 @@ int RunLift(const LiftArgs& args) {
       const WarmStart* warm = nullptr;
       WarmStart previous;
       for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
+        if (g_lift_stop.load(std::memory_order_relaxed)) return;
         const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
+        done.fetch_add(1, std::memory_order_relaxed);
         line.Add(total);
         if (ok && args.warm_start) {
           previous.anchor_node = results[i].anchor_node;
@@ -97,6 +115,12 @@ int RunLift(const LiftArgs& args) {
     });
   });
   line.Finish();
+  if (g_lift_stop.load(std::memory_order_relaxed)) {
+    // The output is written whole or not at all: rows for some frames only would look like a complete result.
+    std::fprintf(stderr, "lift: interrupted after %lld of %lld frames: %s not written\n",
+                 static_cast<long long>(done.load()), static_cast<long long>(total), args.output.c_str());
+    return kExitInterrupted;
+  }
   std::string out = "frame,track,joint,x,y,z,reprojection_error,anchor,status\n";
   int failed = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -104,14 +128,17 @@ int RunLift(const LiftArgs& args) {
     failed += r.success ? 0 : 1;
     for (int l = 0; l < kNumJoints; ++l) {
       const Eigen::Vector3d p = r.joints_in_model.col(l);
-      out += fmt::format("{},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{}\n", frames[i].frame, frames[i].track, JointName(l),
-                         p.x(), p.y(), p.z(), r.reprojection_rmse, r.anchor_node, r.success ? "ok" : TerminationName(r.termination));
+      out += fmt::format("{},{},{},{},{},{},{},{},{}\n", frames[i].frame, frames[i].track, JointName(l),
+                         FormatFixed(p.x(), 4), FormatFixed(p.y(), 4), FormatFixed(p.z(), 4),
+                         FormatFixed(r.reprojection_rmse, 4), r.anchor_node,
+                         r.success ? "ok" : TerminationName(r.termination));
     }
   }
   WriteFileAtomically(args.output, out);
   if (!args.quiet)
-    std::fprintf(stderr, "lift: %zu frames in %zu tracks, %d failed, method %s, %.2f s (%.0f frames/s); wrote %s\n",
-                 frames.size(), tracks.size(), failed, args.method.c_str(), timer.Seconds(),
+    std::fprintf(stderr, "lift: %s in %s, %d failed, method %s, %.2f s (%.0f frames/s); wrote %s\n",
+                 Plural(static_cast<int64_t>(frames.size()), "frame").c_str(),
+                 Plural(static_cast<int64_t>(tracks.size()), "track").c_str(), failed, args.method.c_str(), timer.Seconds(),
                  frames.size() / std::max(timer.Seconds(), 1e-9), args.output.c_str());
   return kExitOk;
 }
@@ -120,12 +147,13 @@ int RunLift(const LiftArgs& args) {
 
 CommandRunner AddLiftCommand(CLI::App& app) {
   auto args = std::make_shared<LiftArgs>();
-  app.add_option("--model", args->model_path, "model file or bundled model name (default, wide-research; default: default)");
+  app.add_option("--model", args->model_path, ModelOptionHelp());
   app.add_option("--input,-i", args->input,
                  fmt::format("2D keypoints: CSV frame,track,joint,x,y,confidence (frames 0 to {}, at most {} MiB)",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
-  app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status")
+  app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status, written whole at the "
+                 "end (SIGINT/SIGTERM: stopped after the frames in hand, nothing written, exit 5)")
       ->required();
   std::vector<std::string> methods;
   for (const MethodPreset& m : MethodPresets()) methods.push_back(m.name);

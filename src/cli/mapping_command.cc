@@ -57,7 +57,7 @@ CommandRunner AddMappingCommand(CLI::App& app) {
       ->required();
   app.add_option("--out,-o", args->out, "the mapping file to write (JSON; the bundled ones: models/mapping-<layout>.json)")
       ->required();
-  app.add_option("--model", o.model, "model file or bundled model name (default: default)");
+  app.add_option("--model", o.model, ModelOptionHelp());
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--rounds", o.rounds, "fits, each after reconstructing every detection with the offsets so far")
       ->capture_default_str();

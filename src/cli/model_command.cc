@@ -14,7 +14,7 @@ CommandRunner AddModelCommand(CLI::App& app) {
   app.require_subcommand(1);
   auto path = std::make_shared<std::string>();
   CLI::App* info = app.add_subcommand("info", "print a model's tree, blocks, options and training data");
-  info->add_option("file", *path, "model file or bundled model name (default: the bundled default model)");
+  info->add_option("file", *path, ModelOptionHelp());
   return [path] { return RunModelInfo(ResolveModelPath(*path, "model info")); };
 }
 

@@ -39,7 +39,7 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--min-node-size", o.min_node_size, "do not split nodes with fewer poses")->capture_default_str();
   app.add_option("--min-child-size", o.min_child_size, "refuse a split that makes a smaller child")->capture_default_str();
   app.add_option("--use-subspace-count", o.use_subspace_count,
-                 "stop splitting when LRR's subspace-count estimate is < K")->capture_default_str();
+                 "stop splitting when LRR's subspace-count estimate is < K")->check(BoolValue())->capture_default_str();
   app.add_option("--subspace-tau", o.subspace_tau, "tau of the subspace-count estimate")->capture_default_str();
   app.add_option("--lrr-lambda", o.lrr.lambda, "LRR weight of the ||E||_2,1 term (data at unit mean column norm)")->capture_default_str();
   app.add_option("--lrr-rho", o.lrr.rho, "LRR inexact-ALM penalty growth")->capture_default_str();
@@ -50,7 +50,7 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--kmeans-restarts", o.kmeans_restarts, "k-means++ restarts in spectral clustering")->capture_default_str();
   app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")->capture_default_str();
   app.add_option("--max-bases", o.max_bases_per_node, "PCs per node: at most this many")->capture_default_str();
-  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")->capture_default_str();
+  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")->check(BoolValue())->capture_default_str();
   app.add_option("--category-explained-variance", o.category_explained_variance,
                  "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")->capture_default_str();
   app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")->capture_default_str();
@@ -76,7 +76,7 @@ void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options) {
       ->capture_default_str();
   app.add_option("--skeleton-per-rig", options->skeleton_per_rig, "training: normalize each rig's poses to its own "
                                                                    "mean skeleton (the blocks keep the bodies' proportions)")
-      ->capture_default_str();
+      ->check(BoolValue())->capture_default_str();
 }
 
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {

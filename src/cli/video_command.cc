@@ -5,18 +5,68 @@
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
 #include "util/limits.h"
+#include "util/text.h"
 
 #include <fmt/format.h>
 
+#include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <optional>
+#include <thread>
 #include <unistd.h>
 
 namespace plcr {
 namespace {
 
-extern "C" void OnStopSignal(int) { RequestVideoStop(); }
+// The first SIGINT / SIGTERM stops the run after the frames in flight; a
+// second one ends the process at once (ForceStopWatch).
+std::atomic<int> g_stop_signals{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler adds to it");
+extern "C" void OnStopSignal(int) {
+  if (g_stop_signals.fetch_add(1, std::memory_order_relaxed) == 0) RequestVideoStop();
+}
+
+// While a run lasts, watches for a second stop signal (frames in flight may
+// take long: 300 people a frame): then removes this process's temporaries
+// from --out (.part-<pid>, .tmp-<pid>: nothing complete was written yet) and
+// exits 130 at once. A thread, not the handler, so it may list and remove files.
+class ForceStopWatch {
+ public:
+  explicit ForceStopWatch(std::string out_dir) : out_dir_(std::move(out_dir)), thread_([this] { Watch(); }) {}
+  ~ForceStopWatch() {
+    done_.store(true);
+    thread_.join();
+  }
+
+ private:
+  void Watch() {
+    while (!done_.load()) {
+      if (g_stop_signals.load(std::memory_order_relaxed) >= 2) {
+        const std::string pid = std::to_string(::getpid());
+        std::error_code ec;
+        for (std::filesystem::directory_iterator it(out_dir_, ec), end; !ec && it != end; it.increment(ec)) {
+          const std::string name = it->path().filename().string();
+          auto ends_with = [&name](const std::string& suffix) {
+            return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+          };
+          if (ends_with(".part-" + pid) || ends_with(".tmp-" + pid)) std::filesystem::remove(it->path(), ec);
+        }
+        std::fprintf(stderr, "plcr: video: stopped at once by a second signal: the outputs in %s are not written\n",
+                     out_dir_.c_str());
+        std::fflush(stderr);
+        std::_Exit(128 + SIGINT);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  std::string out_dir_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
 
 struct VideoArgs {
   VideoOptions options;
@@ -48,6 +98,10 @@ int RunVideo(VideoArgs args) {
     if (std::sscanf(args.canvas.c_str(), "%d%c%d%n", &o.canvas_width, &x, &o.canvas_height, &consumed) != 3 ||
         x != 'x' || consumed != static_cast<int>(args.canvas.size()))
       throw OptionError("--canvas", "expected WxH (e.g. 1920x1080), got '" + args.canvas + "'");
+    // 0x0 is the options' "not given" (the keypoints' extent): given, a size is at least 1x1.
+    if (o.canvas_width < 1 || o.canvas_height < 1)
+      throw OptionError("--canvas", fmt::format("must be WxH with 1 <= W <= {} and 1 <= H <= {}, got '{}'",
+                                                kMaxCanvasWidth, kMaxCanvasHeight, args.canvas));
   }
   if (args.cold) o.warm_start = false;
   const std::optional<OutputFrame> frame = OutputFrameFromName(args.frame);
@@ -68,16 +122,19 @@ int RunVideo(VideoArgs args) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  std::optional<ForceStopWatch> watch(std::in_place, o.out_dir);
   const VideoSummary s = RunVideoPipeline(o, progress);
+  watch.reset();
   line.Finish();
   // Mismatches are printed even with --quiet: the outputs are complete, but perhaps not what was meant.
   for (const std::string& w : s.warnings) std::fprintf(stderr, "plcr: warning: %s\n", w.c_str());
   if (!args.quiet) {
     int failed = 0;
     for (const auto& [track, ts] : s.tracks) failed += ts.failed_frames;
-    std::fprintf(stderr, "video: %d frames (%dx%d, %.2f fps), %zu tracks, %d failed frames, %.1f s (%.1f frames/s)\n",
-                 s.frames, s.width, s.height, s.fps, s.tracks.size(), failed, s.total_seconds,
-                 s.frames / std::max(s.total_seconds, 1e-9));
+    std::fprintf(stderr, "video: %s (%dx%d, %.2f fps), %s, %s, %.1f s (%.1f frames/s)\n",
+                 Plural(s.frames, "frame").c_str(), s.width, s.height, s.fps,
+                 Plural(static_cast<int64_t>(s.tracks.size()), "track").c_str(),
+                 Plural(failed, "failed frame").c_str(), s.total_seconds, s.frames / std::max(s.total_seconds, 1e-9));
   }
   std::printf("wrote %s:", o.out_dir.c_str());
   int bvh = 0;
@@ -123,8 +180,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   app.add_option("--canvas", args->canvas,
                  "WxH: without --video, the size of the images the keypoints are in (needed for a stream; a file's "
                  "default is the keypoints' extent)");
-  app.add_flag("--no-bvh", args->no_bvh,
-               "skip track_<id>.bvh (their frames are kept in memory to the end: for a long stream)");
+  app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh");
   app.add_flag("--fragmented-mp4", o.encoder.fragmented,
                "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
   app.add_option("--video", o.video,
@@ -138,7 +194,7 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                  "leftover temporaries) are removed at the start, other files are kept; an input there under an "
                  "output's name is refused")
       ->required();
-  app.add_option("--model", o.model, "model file or bundled model name (default, wide-research; default: default)");
+  app.add_option("--model", o.model, ModelOptionHelp());
   app.add_option("--format", args->format, "keypoint format: auto, openpose, coco, csv")->capture_default_str();
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--mapping", o.mapping,
@@ -158,8 +214,10 @@ CommandRunner AddVideoCommand(CLI::App& app) {
       ->capture_default_str();
   CLI::Option* focal =
       app.add_option("--focal-px", o.world.focal_px,
-                     "the camera's focal length, pixels (0 = the video file's 35 mm-equivalent focal length when its "
-                     "metadata has one, as phones write it, else --fov-deg)")
+                     fmt::format("the camera's focal length, pixels, {:g} to {:g} (0 = the video file's 35 "
+                                 "mm-equivalent focal length when its metadata has one, as phones write it, else "
+                                 "--fov-deg)",
+                                 WorldOptions::kMinFocalPx, WorldOptions::kMaxFocalPx))
           ->capture_default_str();
   CLI::Option* fov = app.add_option("--fov-deg", o.world.fov_deg,
                                     "the camera's horizontal field of view when --focal-px is 0 and the video's "
@@ -168,18 +226,18 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                          ->capture_default_str();
   app.add_option("--perspective", o.world.perspective,
                  "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length")
-      ->capture_default_str();
+      ->check(BoolValue())->capture_default_str();
   app.add_option("--ground", o.world.ground,
                  "world: estimate the floor from the feet (false: y up along the camera's -y, the origin at the camera)")
-      ->capture_default_str();
+      ->check(BoolValue())->capture_default_str();
   app.add_option("--ground-frames", o.world.ground_frames,
                  "world: poses the floor is estimated from; the CSV rows wait for them (a stream's first rows too)")
       ->capture_default_str();
-  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->capture_default_str();
+  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->check(BoolValue())->capture_default_str();
   app.add_option("--track-body", o.track_body,
                  "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
                  "bone scales); for animation, at a cost in 2D fit (docs/wide-prior.md)")
-      ->capture_default_str();
+      ->check(BoolValue())->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
   app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one or when the stream has none)")
