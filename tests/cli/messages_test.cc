@@ -136,7 +136,7 @@ TEST(Confidences, AboveOneAreClampedToOneAndCounted) {
   EXPECT_EQ(test::ReadFile(dir / "five_3d.csv"), test::ReadFile(dir / "one_3d.csv"));
   // No value is printed as "-0.0000" (its sign is rounding noise).
   const std::regex negative_zero("(^|,)-0\\.0+(,|$)");
-  for (const std::string path : {dir / "five_3d.csv", dir / "v/trajectories.csv"}) {
+  for (const std::string& path : {dir / "five_3d.csv", dir / "v/trajectories.csv"}) {
     std::ifstream in(path);
     for (std::string line; std::getline(in, line);)
       EXPECT_FALSE(std::regex_search(line, negative_zero)) << path << ": " << line;
