@@ -23,7 +23,7 @@ namespace plcr {
 namespace {
 
 // The first SIGINT / SIGTERM stops the run after the frames in flight; a
-// second one ends the process at once (ForceStopWatch).
+// second one (half a second later or more) ends the process at once (ForceStopWatch).
 std::atomic<int> g_stop_signals{0};
 static_assert(std::atomic<int>::is_always_lock_free, "the signal handler adds to it");
 extern "C" void OnStopSignal(int) {
@@ -44,8 +44,20 @@ class ForceStopWatch {
 
  private:
   void Watch() {
+    // Signals within kSameStop of the first are that stop again (scancel
+    // signals the whole job while plcr batch forwards its own SIGTERM).
+    constexpr auto kSameStop = std::chrono::milliseconds(500);
+    int stops_seen = 0;
+    std::chrono::steady_clock::time_point first_seen;
     while (!done_.load()) {
-      if (g_stop_signals.load(std::memory_order_relaxed) >= 2) {
+      const int signals = g_stop_signals.load(std::memory_order_relaxed);
+      if (signals > 0 && stops_seen == 0) {
+        first_seen = std::chrono::steady_clock::now();
+        stops_seen = signals;
+      } else if (signals > stops_seen && std::chrono::steady_clock::now() - first_seen < kSameStop) {
+        stops_seen = signals;
+      }
+      if (stops_seen > 0 && signals > stops_seen) {
         const std::string pid = std::to_string(::getpid());
         std::error_code ec;
         for (std::filesystem::directory_iterator it(out_dir_, ec), end; !ec && it != end; it.increment(ec)) {

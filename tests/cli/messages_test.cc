@@ -173,14 +173,15 @@ TEST(Signals, LiftStopsCleanlyOnSigint) {
     EXPECT_EQ(e.path().filename().string().find("out.csv"), std::string::npos) << e.path();
 }
 
-// plcr video: the first SIGINT finishes the frames in flight (here 60 people a
-// frame, seconds of work); a second one ends the run at once, exit 130, and
-// leaves no temporary file.
+// plcr video: the first SIGINT finishes the frames in flight (here 150 people a
+// frame, seconds of work), and a SIGTERM right after it is the same stop; a
+// second one half a second later ends the run at once, exit 130, and leaves
+// no temporary file.
 TEST(Signals, ASecondSignalEndsPlcrVideoAtOnce) {
   test::TempDir dir;
   std::string rows;
   for (int f = 0; f < 40; ++f)
-    for (int t = 0; t < 60; ++t) rows += Figure(f, t, 60.0 * t);
+    for (int t = 0; t < 150; ++t) rows += Figure(f, t, 60.0 * t);
   const std::string input = WriteCsv(dir / "crowd.csv", rows), out = dir / "out", log_path = dir / "log";
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
@@ -197,7 +198,10 @@ TEST(Signals, ASecondSignalEndsPlcrVideoAtOnce) {
   ASSERT_TRUE(fs::exists(csv_temporary));
   ::usleep(200000);
   ASSERT_EQ(::kill(pid, SIGINT), 0);
-  ::usleep(100000);
+  ::usleep(50000);  // a signal this soon after the first is the same stop (a job-wide signal and a forwarded one)
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  ::usleep(700000);
+  ASSERT_EQ(::waitpid(pid, nullptr, WNOHANG), 0) << "the first signal alone ended the run: no test of the second";
   const auto second = std::chrono::steady_clock::now();
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int status = 0;
