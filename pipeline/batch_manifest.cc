@@ -107,129 +107,192 @@ bool IsBatchFileName(const std::string& name) {
          IsTemporaryOf(name, "batch_plan.json");
 }
 
+namespace {
+
+// The manifest's lines in order: the header (the columns), then a clip per line.
+class ManifestParser {
+ public:
+  ManifestParser(const std::string& path, const std::vector<std::string>& common_arguments,
+                 const VideoArgumentCheck& check, bool check_files)
+      : path_(path), base_(fs::absolute(fs::path(path)).parent_path()), common_(common_arguments), check_(check),
+        check_files_(check_files) {
+    CheckCommonArguments();
+  }
+
+  // One line, 1-based; blank lines and '#' comments are skipped.
+  void Line(std::string line, int number) {
+    // Excel's "CSV UTF-8" starts the file with a byte order mark.
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') return;
+    const std::string where = FileLine(path_, number);
+    std::vector<std::string> fields;
+    if (!SplitCsvLine(line, &fields)) throw InputError(where, "a quoted field is not closed");
+    for (std::string& f : fields) f = Trim(f);
+    if (header_.empty()) {
+      Header(fields, where);
+    } else {
+      clips_.push_back(Clip(fields, number, where));
+    }
+  }
+
+  std::vector<BatchClip> Finish() {
+    if (header_.empty())
+      throw InputError(path_, "empty manifest: expected a header line keypoints[,video][,out][,option...]");
+    if (clips_.empty()) throw InputError(path_, "the manifest lists no clips");
+    return std::move(clips_);
+  }
+
+ private:
+  // The options after --: none the batch sets itself, and valid for plcr video.
+  void CheckCommonArguments() {
+    for (const std::string& a : common_)
+      if (ReservedOption(a))
+        throw OptionError("--", fmt::format("'{}' is set by plcr batch for every clip (keypoints, video and out from "
+                                            "the manifest, --threads from --threads-per-clip)",
+                                            a));
+    common_names_ = OptionNames(common_);
+    if (check_ && !common_.empty()) {
+      if (const std::string why = check_(CheckedCommandLine("k.csv", "", common_)); !why.empty())
+        throw OptionError("--", "the plcr video options given to every clip: " + why);
+    }
+  }
+
+  void Header(const std::vector<std::string>& fields, const std::string& where) {
+    header_ = fields;
+    std::set<std::string> seen;
+    for (size_t c = 0; c < header_.size(); ++c) {
+      const std::string& h = header_[c];
+      if (!seen.insert(h).second) throw InputError(where, fmt::format("column '{}' appears twice", h));
+      if (h == "keypoints") keypoints_column_ = static_cast<int>(c);
+      else if (h == "video") video_column_ = static_cast<int>(c);
+      else if (h == "out") out_column_ = static_cast<int>(c);
+      else if (!ValidColumn(h))
+        throw InputError(where, fmt::format("column {} '{}': expected keypoints, video, out or a plcr video option "
+                                            "name (lower case, e.g. fps or one_euro_beta)",
+                                            c + 1, h));
+      else if (ReservedOption("--" + h) || h == "k" || h == "o" || h == "q")
+        throw InputError(where, fmt::format("column '{}': set by plcr batch, not per clip", h));
+      else if (h == "help" || h == "h" || h == "version")
+        throw InputError(where, fmt::format("column '{}': not a plcr video option of a clip", h));
+    }
+    if (keypoints_column_ < 0)
+      throw InputError(where, "the header has no 'keypoints' column (keypoints[,video][,out][,option...])");
+  }
+
+  BatchClip Clip(const std::vector<std::string>& fields, int number, const std::string& where) {
+    if (fields.size() != header_.size())
+      throw InputError(where, fmt::format("{} fields, the header has {} ({})", fields.size(), header_.size(),
+                                          fmt::join(header_, ",")));
+    BatchClip clip;
+    clip.line = number;
+    ClipInputs(fields, where, &clip);
+    clip.name = ClipName(fields, clip.keypoints, where);
+    if (auto [it, inserted] = names_.emplace(clip.name, number); !inserted)
+      throw InputError(where, fmt::format("field 'out': '{}' is also the folder of line {}", clip.name, it->second));
+    clip.arguments = ClipOptions(fields, where);
+    // The clip as a whole, as its plcr video will check it (options that only clash together).
+    if (check_) {
+      if (const std::string why = check_(CheckedCommandLine(clip.keypoints, clip.video, clip.arguments)); !why.empty())
+        throw InputError(where, fmt::format("the clip's plcr video options ({}): {}", fmt::join(clip.arguments, " "), why));
+    }
+    return clip;
+  }
+
+  std::string Resolve(const std::string& p) const {
+    return (fs::path(p).is_absolute() ? fs::path(p) : base_ / p).lexically_normal().string();
+  }
+
+  void ClipInputs(const std::vector<std::string>& fields, const std::string& where, BatchClip* clip) const {
+    const std::string& keypoints = fields[static_cast<size_t>(keypoints_column_)];
+    if (keypoints.empty()) throw InputError(where, "field 'keypoints': empty");
+    clip->keypoints = Resolve(keypoints);
+    std::error_code ec;
+    if (check_files_ && !fs::exists(clip->keypoints, ec))
+      throw InputError(where, fmt::format("field 'keypoints': {} does not exist", clip->keypoints));
+    if (video_column_ >= 0 && !fields[static_cast<size_t>(video_column_)].empty()) {
+      clip->video = Resolve(fields[static_cast<size_t>(video_column_)]);
+      if (check_files_ && !fs::is_regular_file(clip->video, ec))
+        throw InputError(where, fmt::format("field 'video': {} is not a file", clip->video));
+    }
+  }
+
+  // The "out" cell, else the keypoints' file or folder name.
+  std::string ClipName(const std::vector<std::string>& fields, const std::string& keypoints,
+                       const std::string& where) const {
+    std::string name;
+    if (out_column_ >= 0 && !fields[static_cast<size_t>(out_column_)].empty()) {
+      name = fields[static_cast<size_t>(out_column_)];
+      if (!IsClipFolderName(name))
+        throw InputError(where, fmt::format("field 'out': '{}' is not a folder name (letters, digits, '_', '-', '.'; "
+                                            "not starting with '.')",
+                                            name));
+    } else {
+      fs::path p(keypoints);
+      if (p.filename().empty()) p = p.parent_path();
+      std::error_code ec;
+      name = fs::is_directory(p, ec) ? p.filename().string() : p.stem().string();
+      if (!IsClipFolderName(name))
+        throw InputError(where, fmt::format("field 'out': empty, and the keypoints' name '{}' is not a folder name: "
+                                            "give out",
+                                            name));
+    }
+    if (IsBatchFileName(name))
+      throw InputError(where, fmt::format("field 'out': '{}' is a file of the batch's own in --out (batch_summary.json, "
+                                          "batch_summary.csv, batch_plan.json, slurm): give the clip another name",
+                                          name));
+    return name;
+  }
+
+  // "--<column>=<cell>" per non-empty option cell, each checked, then the options after --.
+  std::vector<std::string> ClipOptions(const std::vector<std::string>& fields, const std::string& where) const {
+    std::vector<std::string> arguments;
+    for (size_t c = 0; c < header_.size(); ++c) {
+      if (static_cast<int>(c) == keypoints_column_ || static_cast<int>(c) == video_column_ ||
+          static_cast<int>(c) == out_column_ || fields[c].empty())
+        continue;
+      std::string option = "--" + header_[c];
+      std::replace(option.begin(), option.end(), '_', '-');
+      if (auto it = common_names_.find(option); it != common_names_.end())
+        throw InputError(where, fmt::format("field '{}': {} is also given to every clip after -- ('{}'): give it in "
+                                            "one place (the column, or after --)",
+                                            header_[c], option, it->second));
+      const std::string argument = option + "=" + fields[c];
+      if (check_) {
+        std::vector<std::string> with_common = {argument};
+        with_common.insert(with_common.end(), common_.begin(), common_.end());
+        if (const std::string why = check_(CheckedCommandLine("k.csv", "", with_common)); !why.empty())
+          throw InputError(where, fmt::format("field '{}': {}", header_[c], why));
+      }
+      arguments.push_back(argument);
+    }
+    arguments.insert(arguments.end(), common_.begin(), common_.end());
+    return arguments;
+  }
+
+  const std::string path_;
+  const fs::path base_;
+  const std::vector<std::string>& common_;
+  const VideoArgumentCheck& check_;
+  const bool check_files_;
+  std::map<std::string, std::string> common_names_;
+  std::vector<std::string> header_;
+  int keypoints_column_ = -1, video_column_ = -1, out_column_ = -1;
+  std::map<std::string, int> names_;  // clip name -> line
+  std::vector<BatchClip> clips_;
+};
+
+}  // namespace
+
 std::vector<BatchClip> ParseBatchManifest(const std::string& text, const std::string& path,
                                           const std::vector<std::string>& common_arguments,
                                           const VideoArgumentCheck& check, bool check_files) {
-  const fs::path base = fs::absolute(fs::path(path)).parent_path();
-  auto resolve = [&](const std::string& p) {
-    return (fs::path(p).is_absolute() ? fs::path(p) : base / p).lexically_normal().string();
-  };
-  for (const std::string& a : common_arguments)
-    if (ReservedOption(a))
-      throw OptionError("--", fmt::format("'{}' is set by plcr batch for every clip (keypoints, video and out from the "
-                                          "manifest, --threads from --threads-per-clip)",
-                                          a));
-  const std::map<std::string, std::string> common_names = OptionNames(common_arguments);
-  if (check && !common_arguments.empty()) {
-    if (const std::string why = check(CheckedCommandLine("k.csv", "", common_arguments)); !why.empty())
-      throw OptionError("--", "the plcr video options given to every clip: " + why);
-  }
+  ManifestParser parser(path, common_arguments, check, check_files);
   std::istringstream in(text);
   std::string line;
-  int line_number = 0;
-  std::vector<std::string> header, fields;
-  int keypoints_column = -1, video_column = -1, out_column = -1;
-  std::vector<BatchClip> clips;
-  std::map<std::string, int> names;  // name -> line
-  while (std::getline(in, line)) {
-    ++line_number;
-    // Excel's "CSV UTF-8" starts the file with a byte order mark.
-    if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    const std::string where = FileLine(path, line_number);
-    if (!SplitCsvLine(line, &fields)) throw InputError(where, "a quoted field is not closed");
-    for (std::string& f : fields) f = Trim(f);
-    if (header.empty()) {
-      header = fields;
-      std::set<std::string> seen;
-      for (size_t c = 0; c < header.size(); ++c) {
-        const std::string& h = header[c];
-        if (!seen.insert(h).second) throw InputError(where, fmt::format("column '{}' appears twice", h));
-        if (h == "keypoints") keypoints_column = static_cast<int>(c);
-        else if (h == "video") video_column = static_cast<int>(c);
-        else if (h == "out") out_column = static_cast<int>(c);
-        else if (!ValidColumn(h))
-          throw InputError(where, fmt::format("column {} '{}': expected keypoints, video, out or a plcr video option "
-                                              "name (lower case, e.g. fps or one_euro_beta)",
-                                              c + 1, h));
-        else if (ReservedOption("--" + h) || h == "k" || h == "o" || h == "q")
-          throw InputError(where, fmt::format("column '{}': set by plcr batch, not per clip", h));
-        else if (h == "help" || h == "h" || h == "version")
-          throw InputError(where, fmt::format("column '{}': not a plcr video option of a clip", h));
-      }
-      if (keypoints_column < 0)
-        throw InputError(where, "the header has no 'keypoints' column (keypoints[,video][,out][,option...])");
-      continue;
-    }
-    if (fields.size() != header.size())
-      throw InputError(where, fmt::format("{} fields, the header has {} ({})", fields.size(), header.size(),
-                                          fmt::join(header, ",")));
-    BatchClip clip;
-    clip.line = line_number;
-    const std::string& keypoints = fields[static_cast<size_t>(keypoints_column)];
-    if (keypoints.empty()) throw InputError(where, "field 'keypoints': empty");
-    clip.keypoints = resolve(keypoints);
-    std::error_code ec;
-    if (check_files && !fs::exists(clip.keypoints, ec))
-      throw InputError(where, fmt::format("field 'keypoints': {} does not exist", clip.keypoints));
-    if (video_column >= 0 && !fields[static_cast<size_t>(video_column)].empty()) {
-      clip.video = resolve(fields[static_cast<size_t>(video_column)]);
-      if (check_files && !fs::is_regular_file(clip.video, ec))
-        throw InputError(where, fmt::format("field 'video': {} is not a file", clip.video));
-    }
-    if (out_column >= 0 && !fields[static_cast<size_t>(out_column)].empty()) {
-      clip.name = fields[static_cast<size_t>(out_column)];
-      if (!IsClipFolderName(clip.name))
-        throw InputError(where, fmt::format("field 'out': '{}' is not a folder name (letters, digits, '_', '-', '.'; "
-                                            "not starting with '.')",
-                                            clip.name));
-    } else {
-      fs::path p(clip.keypoints);
-      if (p.filename().empty()) p = p.parent_path();
-      clip.name = fs::is_directory(p, ec) ? p.filename().string() : p.stem().string();
-      if (!IsClipFolderName(clip.name))
-        throw InputError(where, fmt::format("field 'out': empty, and the keypoints' name '{}' is not a folder name: "
-                                            "give out",
-                                            clip.name));
-    }
-    if (IsBatchFileName(clip.name))
-      throw InputError(where, fmt::format("field 'out': '{}' is a file of the batch's own in --out (batch_summary.json, "
-                                          "batch_summary.csv, batch_plan.json, slurm): give the clip another name",
-                                          clip.name));
-    if (auto [it, inserted] = names.emplace(clip.name, line_number); !inserted)
-      throw InputError(where, fmt::format("field 'out': '{}' is also the folder of line {}", clip.name, it->second));
-    for (size_t c = 0; c < header.size(); ++c) {
-      if (static_cast<int>(c) == keypoints_column || static_cast<int>(c) == video_column ||
-          static_cast<int>(c) == out_column || fields[c].empty())
-        continue;
-      std::string option = "--" + header[c];
-      std::replace(option.begin(), option.end(), '_', '-');
-      if (auto it = common_names.find(option); it != common_names.end())
-        throw InputError(where, fmt::format("field '{}': {} is also given to every clip after -- ('{}'): give it in "
-                                            "one place (the column, or after --)",
-                                            header[c], option, it->second));
-      const std::string argument = option + "=" + fields[c];
-      if (check) {
-        std::vector<std::string> with_common = {argument};
-        with_common.insert(with_common.end(), common_arguments.begin(), common_arguments.end());
-        if (const std::string why = check(CheckedCommandLine("k.csv", "", with_common)); !why.empty())
-          throw InputError(where, fmt::format("field '{}': {}", header[c], why));
-      }
-      clip.arguments.push_back(argument);
-    }
-    clip.arguments.insert(clip.arguments.end(), common_arguments.begin(), common_arguments.end());
-    // The clip as a whole, as its plcr video will check it (options that only clash together).
-    if (check) {
-      if (const std::string why = check(CheckedCommandLine(clip.keypoints, clip.video, clip.arguments)); !why.empty())
-        throw InputError(where, fmt::format("the clip's plcr video options ({}): {}", fmt::join(clip.arguments, " "), why));
-    }
-    clips.push_back(std::move(clip));
-  }
-  if (header.empty()) throw InputError(path, "empty manifest: expected a header line keypoints[,video][,out][,option...]");
-  if (clips.empty()) throw InputError(path, "the manifest lists no clips");
-  return clips;
+  for (int number = 1; std::getline(in, line); ++number) parser.Line(line, number);
+  return parser.Finish();
 }
 
 std::vector<BatchClip> ReadBatchManifest(const std::string& path, const std::vector<std::string>& common_arguments,
