@@ -3,7 +3,7 @@
 // reader and swallows plcr::InputError only: the readers' contract is that bad
 // input is an InputError naming the file and the line/byte/field; any other
 // exception, a crash, a sanitizer report, a hang or a huge allocation is a
-// bug. Also compiled into plcr_tests (tests/io/fuzz_corpus_test.cc replays
+// bug. Also compiled into plcr_fuzz_tests (tests/fuzz/fuzz_corpus_test.cc replays
 // fuzz/corpus/ and fuzz/crashes/ through them), so nothing here may depend on
 // libFuzzer.
 #pragma once
