@@ -2,6 +2,7 @@
 // options checked as plcr video checks them, before any clip runs.
 #include "pipeline/batch.h"
 
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -11,50 +12,11 @@
 #include <filesystem>
 #include <map>
 #include <set>
-#include <sstream>
 
 namespace plcr {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Splits one CSV line (RFC 4180 quotes, no line breaks inside a field).
-// Returns false on an unterminated quote.
-bool SplitCsvLine(const std::string& line, std::vector<std::string>* fields) {
-  fields->clear();
-  std::string field;
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        field += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        field += c;
-      }
-    } else if (c == '"' && field.find_first_not_of(" \t") == std::string::npos) {
-      field.clear();
-      quoted = true;
-    } else if (c == ',') {
-      fields->push_back(field);
-      field.clear();
-    } else {
-      field += c;
-    }
-  }
-  if (quoted) return false;
-  fields->push_back(field);
-  return true;
-}
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  return s.substr(a, s.find_last_not_of(" \t\r") - a + 1);
-}
 
 bool ValidColumn(const std::string& name) {
   if (name.empty() || !std::islower(static_cast<unsigned char>(name[0]))) return false;
@@ -119,21 +81,13 @@ class ManifestParser {
     CheckCommonArguments();
   }
 
-  // One line, 1-based; blank lines and '#' comments are skipped.
-  void Line(std::string line, int number) {
-    // Excel's "CSV UTF-8" starts the file with a byte order mark.
-    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty() || trimmed[0] == '#') return;
-    const std::string where = FileLine(path_, number);
-    std::vector<std::string> fields;
-    if (!SplitCsvLine(line, &fields)) throw InputError(where, "a quoted field is not closed");
-    for (std::string& f : fields) f = Trim(f);
+  // One record of the CSV (comments and blank lines are skipped by the reader).
+  void Record(const CsvRecord& record) {
+    const std::string where = FileLine(path_, record.line);
     if (header_.empty()) {
-      Header(fields, where);
+      Header(record.fields, where);
     } else {
-      clips_.push_back(Clip(fields, number, where));
+      clips_.push_back(Clip(record.fields, record.line, where));
     }
   }
 
@@ -289,9 +243,9 @@ std::vector<BatchClip> ParseBatchManifest(const std::string& text, const std::st
                                           const std::vector<std::string>& common_arguments,
                                           const VideoArgumentCheck& check, bool check_files) {
   ManifestParser parser(path, common_arguments, check, check_files);
-  std::istringstream in(text);
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) parser.Line(line, number);
+  CsvReader reader(text, path, /*skip_comment_lines=*/true);
+  CsvRecord record;
+  while (reader.Next(&record)) parser.Record(record);
   return parser.Finish();
 }
 

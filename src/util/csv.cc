@@ -16,7 +16,8 @@ std::string Trim(std::string_view s) {
 
 }  // namespace
 
-CsvReader::CsvReader(std::string_view text, const std::string& path) : text_(text), path_(path) {
+CsvReader::CsvReader(std::string_view text, const std::string& path, bool skip_comment_lines)
+    : text_(text), path_(path), skip_comment_lines_(skip_comment_lines) {
   if (text_.size() >= 3 && static_cast<unsigned char>(text_[0]) == 0xEF &&
       static_cast<unsigned char>(text_[1]) == 0xBB && static_cast<unsigned char>(text_[2]) == 0xBF) {
     pos_ = 3;
@@ -25,6 +26,16 @@ CsvReader::CsvReader(std::string_view text, const std::string& path) : text_(tex
 
 bool CsvReader::Next(CsvRecord* record) {
   while (pos_ < text_.size()) {
+    if (skip_comment_lines_) {
+      size_t p = pos_;
+      while (p < text_.size() && IsBlank(text_[p])) ++p;
+      if (p < text_.size() && text_[p] == '#') {
+        const size_t end = text_.find('\n', p);
+        pos_ = end == std::string_view::npos ? text_.size() : end + 1;
+        ++line_;
+        continue;
+      }
+    }
     record->fields.clear();
     record->line = line_;
     bool blank = true;  // one unquoted field of whitespace only

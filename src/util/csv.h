@@ -1,8 +1,9 @@
 // The one CSV reader of plcr (manifest.csv, the keypoint CSV): RFC 4180-style
 // (double-quoted fields may hold commas, "" escapes and line breaks), LF or
 // CRLF, a UTF-8 byte order mark skipped, blank lines skipped, every field
-// trimmed of blanks (space, tab, CR, VT, FF). Errors are InputErrors naming
-// path:line.
+// trimmed of blanks (space, tab, CR, VT, FF); optionally lines whose first
+// non-blank character is '#' skipped as comments (plcr batch's manifest).
+// Errors are InputErrors naming path:line.
 #pragma once
 
 #include <string>
@@ -19,7 +20,7 @@ struct CsvRecord {
 // Reads records from text (not copied: it must outlive the reader).
 class CsvReader {
  public:
-  CsvReader(std::string_view text, const std::string& path);
+  CsvReader(std::string_view text, const std::string& path, bool skip_comment_lines = false);
   // Next non-blank record; false at the end of the text.
   bool Next(CsvRecord* record);
 
@@ -31,6 +32,7 @@ class CsvReader {
   std::string path_;
   size_t pos_ = 0;
   int line_ = 1;
+  bool skip_comment_lines_ = false;
 };
 
 }  // namespace plcr

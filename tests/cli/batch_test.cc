@@ -135,7 +135,7 @@ TEST_F(Batch, ManifestErrorsNameFileLineAndField) {
       {"keypoints,out,fps\nc0/openpose,a,30\nc1/openpose,b,fast\n", "bad.csv:3: field 'fps':"},
       {"keypoints,frobnicate\nc0/openpose,1\n", "bad.csv:2: field 'frobnicate':"},
       {"keypoints,threads\nc0/openpose,1\n", "bad.csv:1: column 'threads': set by plcr batch"},
-      {"keypoints,out\n\"c0/openpose,a\n", "bad.csv:2: a quoted field is not closed"},
+      {"keypoints,out\n\"c0/openpose,a\n", "bad.csv:2: expected a closing '\"' for the quoted field"},
   };
   for (const Case& c : cases) {
     const std::string manifest = Manifest("bad.csv", c.text);

@@ -48,3 +48,25 @@ TEST(Csv, ErrorsNameFileAndLine) {
 
 }  // namespace
 }  // namespace plcr
+
+namespace plcr {
+namespace {
+
+TEST(Csv, CommentLinesAreSkippedOnlyWhenAsked) {
+  const std::string text = "a,b\n# it's \"a comment, with a quote\n  # indented\nc,\"# not a comment\"\n";
+  CsvReader with(text, "t.csv", /*skip_comment_lines=*/true);
+  CsvRecord r;
+  ASSERT_TRUE(with.Next(&r));
+  EXPECT_EQ(r.fields, (std::vector<std::string>{"a", "b"}));
+  ASSERT_TRUE(with.Next(&r));
+  EXPECT_EQ(r.fields, (std::vector<std::string>{"c", "# not a comment"}));
+  EXPECT_EQ(r.line, 4);
+  EXPECT_FALSE(with.Next(&r));
+  CsvReader without("a\n# x\n", "t.csv");
+  ASSERT_TRUE(without.Next(&r));
+  ASSERT_TRUE(without.Next(&r));
+  EXPECT_EQ(r.fields, (std::vector<std::string>{"# x"}));
+}
+
+}  // namespace
+}  // namespace plcr
