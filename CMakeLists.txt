@@ -92,7 +92,9 @@ plcr_add_layer(video src/video PUBLIC plcr_skeleton
 target_include_directories(plcr_video SYSTEM PRIVATE ${OPENCV_INCLUDE_DIR})
 plcr_add_layer(eval src/eval PUBLIC plcr_io PRIVATE TBB::tbb)
 plcr_add_layer(pipeline pipeline PUBLIC plcr_io plcr_video PRIVATE TBB::tbb)
-plcr_add_layer(cli src/cli EXCLUDE main.cc PUBLIC plcr_pipeline plcr_eval CLI11::CLI11 PRIVATE TBB::tbb)
+# plcr batch: many plcr video runs as child processes, their records, resume, Slurm scripts.
+plcr_add_layer(batch src/batch PUBLIC plcr_pipeline)
+plcr_add_layer(cli src/cli EXCLUDE main.cc PUBLIC plcr_batch plcr_pipeline plcr_eval CLI11::CLI11 PRIVATE TBB::tbb)
 target_compile_definitions(plcr_cli PRIVATE PLCR_VERSION="${PROJECT_VERSION}")
 # Everything, for the tests and tools that use several layers.
 add_library(plcr_core INTERFACE)
@@ -162,7 +164,7 @@ if(PLCR_BUILD_TESTS)
     plcr_add_tests(pipeline LINK_LIBS plcr::pipeline)
     plcr_add_tests(cli LINK_LIBS plcr::cli)
     # The fuzz targets' bodies (fuzz/fuzz_targets.cc) replay fuzz/corpus and fuzz/crashes.
-    plcr_add_tests(fuzz LINK_LIBS plcr::pipeline SOURCES fuzz/fuzz_targets.cc)
+    plcr_add_tests(fuzz LINK_LIBS plcr::batch SOURCES fuzz/fuzz_targets.cc)
     target_include_directories(plcr_fuzz_tests PRIVATE ${PROJECT_SOURCE_DIR})
   endif()
   # plcr batch on a one-node Slurm started by the script (root and the Slurm
@@ -181,7 +183,7 @@ set(PLCR_FUZZ_TARGETS bvh manifest batch_manifest batch_json keypoints_csv openp
 if(PLCR_FUZZ)
   add_library(plcr_fuzz_targets STATIC fuzz/fuzz_targets.cc)
   target_include_directories(plcr_fuzz_targets PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(plcr_fuzz_targets PUBLIC plcr::pipeline)
+  target_link_libraries(plcr_fuzz_targets PUBLIC plcr::batch)
   add_custom_target(plcr_fuzzers)
   foreach(name ${PLCR_FUZZ_TARGETS})
     add_executable(plcr_fuzz_${name} fuzz/${name}_fuzzer.cc)

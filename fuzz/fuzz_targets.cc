@@ -7,8 +7,8 @@
 #include "io/manifest.h"
 #include "io/mapping_file.h"
 #include "io/model_file.h"
-#include "pipeline/batch.h"
-#include "pipeline/batch_record.h"
+#include "batch/batch.h"
+#include "batch/batch_record.h"
 #include "util/error.h"
 
 #include <array>

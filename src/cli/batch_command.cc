@@ -1,7 +1,7 @@
 // plcr batch: many clips, on this machine or as a Slurm array (docs/batch.md).
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
-#include "pipeline/batch.h"
+#include "batch/batch.h"
 #include "util/error.h"
 #include "util/file.h"
 

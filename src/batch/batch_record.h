@@ -8,7 +8,7 @@
 //                 were when the run ended
 #pragma once
 
-#include "pipeline/batch.h"
+#include "batch/batch.h"
 
 #include <nlohmann/json.hpp>
 

@@ -1,4 +1,4 @@
-#include "pipeline/batch_record.h"
+#include "batch/batch_record.h"
 
 #include "pipeline/fingerprint.h"
 #include "util/error.h"

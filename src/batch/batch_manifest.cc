@@ -1,6 +1,6 @@
 // The batch manifest (docs/batch.md "The manifest"): parsed, every clip's
 // options checked as plcr video checks them, before any clip runs.
-#include "pipeline/batch.h"
+#include "batch/batch.h"
 
 #include "util/csv.h"
 #include "util/error.h"

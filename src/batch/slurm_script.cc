@@ -1,5 +1,5 @@
 // The sbatch script of plcr batch --slurm-script (docs/batch.md "On a Slurm cluster").
-#include "pipeline/batch.h"
+#include "batch/batch.h"
 
 #include "util/error.h"
 #include "util/file.h"

@@ -1,6 +1,6 @@
-#include "pipeline/batch.h"
+#include "batch/batch.h"
 
-#include "pipeline/batch_record.h"
+#include "batch/batch_record.h"
 #include "pipeline/fingerprint.h"
 #include "util/error.h"
 #include "util/file.h"
