@@ -162,6 +162,7 @@ if(PLCR_BUILD_TESTS)
     plcr_add_tests(video LINK_LIBS plcr::video)
     plcr_add_tests(eval LINK_LIBS plcr::eval)
     plcr_add_tests(pipeline LINK_LIBS plcr::pipeline)
+    plcr_add_tests(batch LINK_LIBS plcr::batch)
     plcr_add_tests(cli LINK_LIBS plcr::cli)
     # The fuzz targets' bodies (fuzz/fuzz_targets.cc) replay fuzz/corpus and fuzz/crashes.
     plcr_add_tests(fuzz LINK_LIBS plcr::batch SOURCES fuzz/fuzz_targets.cc)
