@@ -109,23 +109,7 @@ class BatchTruth : public ::testing::Test {
                                    std::to_string(i * 4) + " --seed " + std::to_string(i + 1));
       ASSERT_EQ(r.exit_code, 0) << r.output;
     }
-    // A long keypoint CSV (400 frames): the sample's 2D truth, looped.
-    std::istringstream truth(ReadFile(std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30/truth_3d.csv"));
-    std::string line;
-    std::getline(truth, line);
-    std::vector<std::vector<std::string>> rows;
-    while (std::getline(truth, line)) {
-      std::vector<std::string> f;
-      std::stringstream ss(line);
-      std::string cell;
-      while (std::getline(ss, cell, ',')) f.push_back(cell);
-      rows.push_back(f);
-    }
-    std::string csv = "frame,track,joint,x,y,confidence\n";
-    for (int frame = 0; frame < 400; ++frame)
-      for (const auto& f : rows)
-        if (std::stoi(f[0]) == frame % 150) csv += std::to_string(frame) + ",0," + f[2] + "," + f[6] + "," + f[7] + ",1\n";
-    Write(*dir_ / "long.csv", csv);
+    Write(*dir_ / "long.csv", test::LoopedSampleKeypointCsv(400));  // the sample's 2D truth, looped
   }
   static void TearDownTestSuite() {
     delete dir_;

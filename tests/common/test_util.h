@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <cstdio>
 #include <cstdlib>
 #include <sys/wait.h>
@@ -96,5 +97,33 @@ inline CommandResult RunShell(const std::string& shell_command) {
 
 // Runs the plcr executable with arguments (a shell string).
 inline CommandResult RunPlcr(const std::string& args) { return RunShell(std::string(PLCR_BINARY) + " " + args); }
+
+// The rows of a simple CSV file (split at commas, no quotes), the header first.
+inline std::vector<std::vector<std::string>> ReadCsvRows(const std::string& path) {
+  std::istringstream in(ReadFile(path));
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// A long keypoint CSV (frame,track,joint,x,y,confidence) of `frames` frames, one
+// track: the bundled sample's 2D truth (150 frames) looped, confidence 1.
+inline std::string LoopedSampleKeypointCsv(int frames) {
+  const std::vector<std::vector<std::string>> truth =
+      ReadCsvRows(std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30/truth_3d.csv");
+  std::string csv = "frame,track,joint,x,y,confidence\n";
+  for (int frame = 0; frame < frames; ++frame)
+    for (size_t i = 1; i < truth.size(); ++i)
+      if (std::stoi(truth[i][0]) == frame % 150)
+        csv += std::to_string(frame) + ",0," + truth[i][2] + "," + truth[i][6] + "," + truth[i][7] + ",1\n";
+  return csv;
+}
 
 }  // namespace plcr::test

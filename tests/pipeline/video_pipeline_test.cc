@@ -25,19 +25,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
+std::vector<std::vector<std::string>> ReadCsv(const std::string& path) { return test::ReadCsvRows(path); }
 
 class VideoPipelineTest : public ::testing::Test {
  protected:
