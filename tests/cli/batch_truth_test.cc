@@ -50,22 +50,7 @@ std::string StatusOf(const std::string& out, const std::string& clip) {
   return r.is_null() ? "(absent)" : r["status"].get<std::string>();
 }
 
-// Starts plcr with argv in its own process group, output to log.
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::setpgid(0, 0);
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    std::vector<char*> argv = {const_cast<char*>(PLCR_BINARY)};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(PLCR_BINARY, argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
+pid_t Spawn(const std::vector<std::string>& args, const std::string& log) { return test::SpawnPlcr(args, log, true); }
 
 int WaitFor(pid_t pid) {
   int status = 0;

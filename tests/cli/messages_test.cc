@@ -149,16 +149,8 @@ TEST(Signals, LiftStopsCleanlyOnSigint) {
   std::string rows;
   for (int f = 0; f < 3000; ++f) rows += Figure(f, 0);
   const std::string input = WriteCsv(dir / "long.csv", rows), output = dir / "out.csv", log_path = dir / "log";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    FILE* log = std::fopen(log_path.c_str(), "w");
-    ::dup2(fileno(log), 1);
-    ::dup2(fileno(log), 2);
-    ::execl(PLCR_BINARY, PLCR_BINARY, "lift", "-i", input.c_str(), "-o", output.c_str(), "--threads", "1",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = test::SpawnPlcr({"lift", "-i", input, "-o", output, "--threads", "1"}, log_path);
+  ASSERT_GT(pid, 0);
   ::usleep(700000);
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int status = 0;
@@ -183,16 +175,8 @@ TEST(Signals, ASecondSignalEndsPlcrVideoAtOnce) {
   for (int f = 0; f < 40; ++f)
     for (int t = 0; t < 150; ++t) rows += Figure(f, t, 60.0 * t);
   const std::string input = WriteCsv(dir / "crowd.csv", rows), out = dir / "out", log_path = dir / "log";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    FILE* log = std::fopen(log_path.c_str(), "w");
-    ::dup2(fileno(log), 1);
-    ::dup2(fileno(log), 2);
-    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "-k", input.c_str(), "--out", out.c_str(), "--no-video", "--cold",
-            "--threads", "1", static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = test::SpawnPlcr({"video", "-k", input, "--out", out, "--no-video", "--cold", "--threads", "1"}, log_path);
+  ASSERT_GT(pid, 0);
   const fs::path csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);
   for (int i = 0; i < 500 && !fs::exists(csv_temporary); ++i) ::usleep(10000);
   ASSERT_TRUE(fs::exists(csv_temporary));

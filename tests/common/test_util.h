@@ -126,4 +126,25 @@ inline std::string LoopedSampleKeypointCsv(int frames) {
   return csv;
 }
 
+// Starts the plcr executable with args (no shell) in the background, its stdout
+// and stderr appended to log; own_group: in a process group of its own (so
+// that kill(-pid, ...) reaches it and its children). Returns its pid.
+inline pid_t SpawnPlcr(const std::vector<std::string>& args, const std::string& log, bool own_group = false) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (own_group) ::setpgid(0, 0);
+    FILE* out = std::fopen(log.c_str(), "a");
+    if (out) {
+      ::dup2(fileno(out), 1);
+      ::dup2(fileno(out), 2);
+    }
+    std::vector<char*> argv = {const_cast<char*>(PLCR_BINARY)};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(PLCR_BINARY, argv.data());
+    std::_Exit(127);
+  }
+  return pid;
+}
+
 }  // namespace plcr::test

@@ -152,16 +152,8 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
     fs::copy_file(dir / ("s/openpose/" + std::string(source)), dir / ("long/" + std::string(name)));
   }
   const std::string keypoints = dir / "long", out = dir / "out", log_path = dir / "log";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    FILE* log = std::fopen(log_path.c_str(), "w");
-    ::dup2(fileno(log), 1);
-    ::dup2(fileno(log), 2);
-    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", keypoints.c_str(), "--out", out.c_str(), "--fps", "30",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = test::SpawnPlcr({"video", "--keypoints", keypoints, "--out", out, "--fps", "30"}, log_path);
+  ASSERT_GT(pid, 0);
   // Wait until it is writing (the CSV's temporary file exists), then interrupt.
   const fs::path csv_temporary = dir / ("out/trajectories.csv.tmp-" + std::to_string(pid));
   for (int i = 0; i < 500 && !fs::exists(csv_temporary); ++i) ::usleep(20000);
