@@ -183,11 +183,10 @@ SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& 
   return out;
 }
 
-}  // namespace
+// The phases of TrainModel.
 
-PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
-                     TrainSummary* summary_out, const ProgressFn& progress,
-                     const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
+void CheckTrainingInput(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
+                        const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
   if (!body_groups.empty() && body_groups.size() != joints_in_world.size())
     throw InputError("training data", fmt::format("{} body groups for {} poses", body_groups.size(), joints_in_world.size()));
   if (!categories.empty() && categories.size() != joints_in_world.size())
@@ -197,17 +196,17 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
   if (joints_in_world.size() < 2) throw InputError("training data", "needs at least 2 poses");
   for (size_t i = 0; i < joints_in_world.size(); ++i)
     if (!joints_in_world[i].allFinite()) throw InputError("training data", fmt::format("pose {} has non-finite coordinates", i));
-  Timer total_timer;
-  TrainSummary summary;
-  PoseModel model;
-  model.training_options = options.ToMap();
+}
 
-  // Skeleton statistics from the canonical poses, then normalized poses.
+// Skeleton statistics from the canonical poses (model->skeleton), then the
+// normalized poses as columns (each body group normalized to its own mean
+// skeleton, bone proportions jittered when options ask).
+Eigen::MatrixXd NormalizedTrainingPoses(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
+                                        const std::vector<int>& body_groups, PoseModel* model) {
   std::vector<JointPositions> canonical(joints_in_world.size());
   for (size_t i = 0; i < joints_in_world.size(); ++i) canonical[i] = ToCanonicalFrame(joints_in_world[i]);
-  model.skeleton = SkeletonNormalizer::Fit(canonical);
+  model->skeleton = SkeletonNormalizer::Fit(canonical);
   const int n = static_cast<int>(joints_in_world.size());
-  // Each body group normalized to its own mean skeleton.
   std::map<int, SkeletonNormalizer> group_skeleton;
   if (!body_groups.empty()) {
     std::map<int, std::vector<JointPositions>> members;
@@ -217,7 +216,7 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
   }
   Eigen::MatrixXd poses(kPoseDim, n);
   for (int i = 0; i < n; ++i) {
-    const SkeletonNormalizer& skeleton = group_skeleton.empty() ? model.skeleton : group_skeleton.at(body_groups[i]);
+    const SkeletonNormalizer& skeleton = group_skeleton.empty() ? model->skeleton : group_skeleton.at(body_groups[i]);
     JointPositions normalized = ToCanonicalFrame(skeleton.Normalize(canonical[i]));
     if (options.proportion_jitter > 0) {
       std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(i));
@@ -230,17 +229,63 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
     }
     poses.col(i) = ToPoseVector(normalized);
   }
-  model.global_mean = poses.rowwise().mean();
-  summary.num_poses = n;
+  return poses;
+}
 
-  const int threads = ResolveThreads(options.threads);
-  // Breadth-first: nodes are numbered level by level, parents first.
+// What the progress line of a level reports.
+struct LevelStats {
+  int poses = 0, splits = 0;
+  double estimate_min = 1e300, estimate_max = -1e300;
+};
+
+// One level's split outcomes into the tree: each node's estimate and leaf
+// reason, the children appended (their members into *members_of); returns
+// the next level.
+std::vector<int> AddLevelToTree(const std::vector<int>& level, std::vector<SplitOutcome>& outcomes, int depth,
+                                PoseModel* model, std::vector<std::vector<int>>* members_of, TrainSummary* summary,
+                                LevelStats* stats) {
+  std::vector<int> next_level;
+  for (size_t k = 0; k < level.size(); ++k) {
+    const int id = level[k];
+    SplitOutcome& out = outcomes[k];
+    stats->poses += model->nodes[id].num_poses;
+    model->nodes[id].estimated_subspaces = out.estimated_subspaces;
+    if (out.estimated_subspaces >= 0) {
+      stats->estimate_min = std::min(stats->estimate_min, out.estimated_subspaces);
+      stats->estimate_max = std::max(stats->estimate_max, out.estimated_subspaces);
+    }
+    summary->lrr_iterations_max = std::max(summary->lrr_iterations_max, out.lrr_iterations);
+    if (!out.lrr_converged) ++summary->lrr_not_converged;
+    if (out.children.empty()) {
+      model->nodes[id].leaf_reason = out.leaf_reason;
+      continue;
+    }
+    ++stats->splits;
+    for (auto& child_members : out.children) {
+      const int child = static_cast<int>(model->nodes.size());
+      PoseTreeNode node;
+      node.parent = id;
+      node.depth = depth + 1;
+      node.num_poses = static_cast<int>(child_members.size());
+      model->nodes.push_back(node);
+      model->nodes[id].children.push_back(child);
+      members_of->push_back(std::move(child_members));
+      next_level.push_back(child);
+    }
+  }
+  return next_level;
+}
+
+// The pose tree, breadth-first: nodes are numbered level by level, parents
+// first, each level's splits in parallel. Returns each node's members.
+std::vector<std::vector<int>> GrowPoseTree(const Eigen::MatrixXd& poses, const TrainOptions& options, int threads,
+                                           const ProgressFn& progress, PoseModel* model, TrainSummary* summary) {
+  const int n = static_cast<int>(poses.cols());
   std::vector<std::vector<int>> members_of;
-  model.nodes.push_back(PoseTreeNode{});
-  model.nodes[0].num_poses = n;
+  model->nodes.push_back(PoseTreeNode{});
+  model->nodes[0].num_poses = n;
   members_of.emplace_back(n);
   for (int i = 0; i < n; ++i) members_of[0][i] = i;
-  Timer cluster_timer;
   std::vector<int> level = {0};
   for (int depth = 0; !level.empty(); ++depth) {
     Timer level_timer;
@@ -249,86 +294,90 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
       const int id = level[k];
       outcomes[k] = TrySplit(poses, members_of[id], depth, id, options);
     });
-    std::vector<int> next_level;
-    int level_poses = 0, splits = 0;
-    double estimate_min = 1e300, estimate_max = -1e300;
-    for (size_t k = 0; k < level.size(); ++k) {
-      const int id = level[k];
-      SplitOutcome& out = outcomes[k];
-      level_poses += model.nodes[id].num_poses;
-      model.nodes[id].estimated_subspaces = out.estimated_subspaces;
-      if (out.estimated_subspaces >= 0) {
-        estimate_min = std::min(estimate_min, out.estimated_subspaces);
-        estimate_max = std::max(estimate_max, out.estimated_subspaces);
-      }
-      summary.lrr_iterations_max = std::max(summary.lrr_iterations_max, out.lrr_iterations);
-      if (!out.lrr_converged) ++summary.lrr_not_converged;
-      if (out.children.empty()) {
-        model.nodes[id].leaf_reason = out.leaf_reason;
-        continue;
-      }
-      ++splits;
-      for (auto& child_members : out.children) {
-        const int child = static_cast<int>(model.nodes.size());
-        PoseTreeNode node;
-        node.parent = id;
-        node.depth = depth + 1;
-        node.num_poses = static_cast<int>(child_members.size());
-        model.nodes.push_back(node);
-        model.nodes[id].children.push_back(child);
-        members_of.push_back(std::move(child_members));
-        next_level.push_back(child);
-      }
-    }
+    LevelStats stats;
+    std::vector<int> next_level = AddLevelToTree(level, outcomes, depth, model, &members_of, summary, &stats);
     if (progress)
       progress(fmt::format("depth {}: {} nodes, {} poses, {} split, subspace estimate {}, {:.1f} s", depth,
-                           level.size(), level_poses, splits,
-                           estimate_max < 0 ? std::string("-")
-                                            : fmt::format("{:.2f}..{:.2f}", estimate_min, estimate_max),
+                           level.size(), stats.poses, stats.splits,
+                           stats.estimate_max < 0 ? std::string("-")
+                                                  : fmt::format("{:.2f}..{:.2f}", stats.estimate_min, stats.estimate_max),
                            level_timer.Seconds()));
     level = std::move(next_level);
   }
-  summary.cluster_seconds = cluster_timer.Seconds();
+  return members_of;
+}
 
-  Timer blocks_timer;
-  model.blocks.resize(model.nodes.size());
-  ParallelFor(static_cast<int>(model.nodes.size()), threads, [&](int id) {
+// Every node's block (in parallel), then one block per category.
+void FitBlocks(const Eigen::MatrixXd& poses, const std::vector<std::vector<int>>& members_of,
+               const std::vector<std::string>& categories, const TrainOptions& options, int threads, PoseModel* model) {
+  model->blocks.resize(model->nodes.size());
+  ParallelFor(static_cast<int>(model->nodes.size()), threads, [&](int id) {
     const std::vector<int>& members = members_of[id];
     Eigen::MatrixXd x(kPoseDim, members.size());
     for (size_t i = 0; i < members.size(); ++i) x.col(i) = poses.col(members[i]);
-    model.blocks[id] = MakeBlock(x, model.global_mean, options.node_mean_column, options.explained_variance,
-                                 options.max_bases_per_node);
+    model->blocks[id] = MakeBlock(x, model->global_mean, options.node_mean_column, options.explained_variance,
+                                  options.max_bases_per_node);
   });
   std::map<std::string, std::vector<int>> by_category;
   for (size_t i = 0; i < categories.size(); ++i) by_category[categories[i]].push_back(static_cast<int>(i));
   for (const auto& [category, members] : by_category) {
     Eigen::MatrixXd x(kPoseDim, members.size());
     for (size_t i = 0; i < members.size(); ++i) x.col(i) = poses.col(members[i]);
-    model.category_blocks.push_back({category, static_cast<int>(members.size()),
-                                     MakeBlock(x, model.global_mean, options.node_mean_column,
-                                               options.category_explained_variance, options.max_bases_per_category)});
+    model->category_blocks.push_back({category, static_cast<int>(members.size()),
+                                      MakeBlock(x, model->global_mean, options.node_mean_column,
+                                                options.category_explained_variance, options.max_bases_per_category)});
   }
+}
+
+// The tree's shape into the summary: counts per depth, leaf reasons, each pose's leaf.
+void SummarizeTree(const PoseModel& model, const std::vector<std::vector<int>>& members_of, int n,
+                   TrainSummary* summary) {
+  summary->num_nodes = model.NumNodes();
+  summary->num_leaves = model.NumLeaves();
+  summary->depth = model.Depth();
+  summary->num_bases = model.NumBases();
+  summary->nodes_per_depth.assign(summary->depth + 1, 0);
+  summary->leaves_per_depth.assign(summary->depth + 1, 0);
+  for (const PoseTreeNode& node : model.nodes) {
+    ++summary->nodes_per_depth[node.depth];
+    if (node.children.empty()) {
+      ++summary->leaves_per_depth[node.depth];
+      ++summary->leaf_reasons[node.leaf_reason];
+    }
+  }
+  summary->leaf_of_pose.assign(n, -1);
+  for (int id = 0; id < model.NumNodes(); ++id)
+    if (model.nodes[id].children.empty())
+      for (int i : members_of[id]) summary->leaf_of_pose[i] = id;
+}
+
+}  // namespace
+
+PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
+                     TrainSummary* summary_out, const ProgressFn& progress,
+                     const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
+  CheckTrainingInput(joints_in_world, options, categories, body_groups);
+  Timer total_timer;
+  TrainSummary summary;
+  PoseModel model;
+  model.training_options = options.ToMap();
+  const Eigen::MatrixXd poses = NormalizedTrainingPoses(joints_in_world, options, body_groups, &model);
+  const int n = static_cast<int>(joints_in_world.size());
+  model.global_mean = poses.rowwise().mean();
+  summary.num_poses = n;
+
+  const int threads = ResolveThreads(options.threads);
+  Timer cluster_timer;
+  const std::vector<std::vector<int>> members_of = GrowPoseTree(poses, options, threads, progress, &model, &summary);
+  summary.cluster_seconds = cluster_timer.Seconds();
+
+  Timer blocks_timer;
+  FitBlocks(poses, members_of, categories, options, threads, &model);
   summary.blocks_seconds = blocks_timer.Seconds();
 
   const std::string invalid = model.Validate();
   PLCR_CHECK_MSG(invalid.empty(), invalid);
-  summary.num_nodes = model.NumNodes();
-  summary.num_leaves = model.NumLeaves();
-  summary.depth = model.Depth();
-  summary.num_bases = model.NumBases();
-  summary.nodes_per_depth.assign(summary.depth + 1, 0);
-  summary.leaves_per_depth.assign(summary.depth + 1, 0);
-  for (const PoseTreeNode& node : model.nodes) {
-    ++summary.nodes_per_depth[node.depth];
-    if (node.children.empty()) {
-      ++summary.leaves_per_depth[node.depth];
-      ++summary.leaf_reasons[node.leaf_reason];
-    }
-  }
-  summary.leaf_of_pose.assign(n, -1);
-  for (int id = 0; id < model.NumNodes(); ++id)
-    if (model.nodes[id].children.empty())
-      for (int i : members_of[id]) summary.leaf_of_pose[i] = id;
+  SummarizeTree(model, members_of, n, &summary);
   summary.total_seconds = total_timer.Seconds();
   if (summary_out) *summary_out = summary;
   return model;
