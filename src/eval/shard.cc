@@ -108,6 +108,110 @@ json MergedEval::ToJson() const {
   return j;
 }
 
+namespace {
+
+// The first shard fixes the run: its options, methods, cells and training options.
+void ReadRunFromFirstShard(const json& j, const json& s, MergedEval* merged) {
+  EvalReport& report = merged->report;
+  const json& o = s.at("options");
+  EvalOptions& opt = report.options;
+  opt.protocol = o.at("protocol").get<std::string>();
+  opt.folds = o.at("folds").get<int>();
+  opt.pose_rate = o.at("pose_rate").get<double>();
+  opt.stride = o.at("stride").get<int>();
+  opt.seed = o.at("seed").get<uint64_t>();
+  opt.noise = o.at("noise").get<std::vector<double>>();
+  opt.max_poses_per_round = o.at("max_poses_per_round").get<int>();
+  opt.subject_height_px = o.at("subject_height_px").get<double>();
+  opt.threshold = o.at("threshold").get<double>();
+  report.methods = s.at("methods").get<std::vector<std::string>>();
+  report.noise_methods = s.at("noise_methods").get<std::vector<std::string>>();
+  report.planned_rounds = s.at("planned_rounds").get<int>();
+  report.categories = j.at("protocol").at("categories").get<std::vector<std::string>>();
+  for (const json& c : j.at("protocol").at("cells"))
+    report.cells.push_back({c.at("round").get<int>(), c.at("category").get<std::string>()});
+  report.anchor_method = j.at("anchor_method").get<std::string>();
+  merged->train_options = j.at("protocol").at("train_options");
+  for (const std::string& m : report.methods) {
+    report.by_round[m].assign(report.cells.size(), ErrorSums{});
+    report.per_joint_sum[m].fill(0.0);
+  }
+}
+
+// A shard's rounds into *rounds (each round in one shard only).
+void ReadShardRounds(const json& j, const json& s, const std::string& path, int planned_rounds,
+                     std::map<int, EvalRound>* rounds) {
+  const json& round_list = j.at("protocol").at("rounds");
+  const json& indices = s.at("round_indices");
+  if (round_list.size() != indices.size())
+    throw InputError(path, "field 'shard.round_indices': not one per protocol.rounds entry");
+  for (size_t i = 0; i < indices.size(); ++i) {
+    EvalRound r;
+    r.index = indices[i].get<int>();
+    const json& rj = round_list[i];
+    r.category = rj.at("category").get<std::string>();
+    r.subject = rj.at("subject").get<std::string>();
+    r.name = rj.at("name").get<std::string>();
+    r.train_poses = rj.at("train_poses").get<int>();
+    r.test_poses = rj.at("test_poses").get<int>();
+    r.train_seconds = rj.at("train_seconds").get<double>();
+    if (r.index < 0 || r.index >= planned_rounds || !rounds->emplace(r.index, r).second)
+      throw InputError(path, fmt::format("field 'shard.round_indices': round {} is out of range or in two shards",
+                                         r.index));
+  }
+}
+
+// A shard's sums added to the report: errors per cell and joint, noise
+// cells, timings, anchor depths and path distances, seconds.
+void AddShardSums(const json& s, const std::string& path, EvalReport* report) {
+  for (const std::string& m : report->methods) {
+    const json& cells = s.at("by_round").at(m);
+    if (cells.size() != report->cells.size())
+      throw InputError(path, fmt::format("field 'shard.by_round.{}': {} cells, expected {}", m, cells.size(),
+                                         report->cells.size()));
+    for (size_t c = 0; c < cells.size(); ++c) report->by_round[m][c].Add(SumsFromJson(cells[c]));
+    const json& joints = s.at("per_joint_sum").at(m);
+    for (int l = 0; l < kNumJoints; ++l) report->per_joint_sum[m][static_cast<size_t>(l)] += joints.at(l).get<double>();
+  }
+  if (s.contains("noise_by_round"))
+    for (auto mt = s["noise_by_round"].begin(); mt != s["noise_by_round"].end(); ++mt)
+      for (auto kt = mt.value().begin(); kt != mt.value().end(); ++kt) {
+        std::vector<ErrorSums>& into = report->noise_by_round[mt.key()][kt.key()];
+        into.resize(report->cells.size());
+        if (kt.value().size() != report->cells.size())
+          throw InputError(path, fmt::format("field 'shard.noise_by_round.{}.{}': wrong cell count", mt.key(), kt.key()));
+        for (size_t c = 0; c < report->cells.size(); ++c) into[c].Add(SumsFromJson(kt.value()[c]));
+      }
+  if (s.contains("timing_us"))
+    for (auto it = s["timing_us"].begin(); it != s["timing_us"].end(); ++it) {
+      std::vector<double>& t = report->timing_us[it.key()];
+      for (const json& v : it.value()) t.push_back(v.get<double>());
+    }
+  for (auto it = s.at("anchor_depth_count").begin(); it != s.at("anchor_depth_count").end(); ++it)
+    report->anchor_depth_count[std::stoi(it.key())] += it.value().get<int>();
+  for (auto it = s.at("node_path_distance_count").begin(); it != s.at("node_path_distance_count").end(); ++it)
+    report->node_path_distance_count[std::stoi(it.key())] += it.value().get<int>();
+  report->total_seconds += s.at("total_seconds").get<double>();
+}
+
+// Every shard and every round present once: the rounds into the report in index order.
+void FinishMerge(const json& identity, const std::set<int>& shard_indices, const std::map<int, EvalRound>& rounds,
+                 const std::vector<std::string>& paths, EvalReport* report) {
+  const int count = identity.at("count").get<int>();
+  for (int i = 0; i < count; ++i)
+    if (!shard_indices.count(i))
+      throw InputError(paths[0], fmt::format("shard {}/{} is missing from --merge", i, count));
+  if (static_cast<int>(rounds.size()) != report->planned_rounds)
+    throw InputError(paths[0], fmt::format("the shards have {} of the protocol's {} rounds", rounds.size(),
+                                           report->planned_rounds));
+  for (const auto& [index, r] : rounds) {
+    report->rounds.push_back(r);
+    report->test_poses += r.test_poses;
+  }
+}
+
+}  // namespace
+
 MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::string>& paths) {
   if (shards.empty()) throw OptionError("--merge", "no shard files given");
   MergedEval merged;
@@ -125,29 +229,7 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
       const json id = Identity(j);
       if (f == 0) {
         identity = id;
-        const json& o = s.at("options");
-        EvalOptions& opt = report.options;
-        opt.protocol = o.at("protocol").get<std::string>();
-        opt.folds = o.at("folds").get<int>();
-        opt.pose_rate = o.at("pose_rate").get<double>();
-        opt.stride = o.at("stride").get<int>();
-        opt.seed = o.at("seed").get<uint64_t>();
-        opt.noise = o.at("noise").get<std::vector<double>>();
-        opt.max_poses_per_round = o.at("max_poses_per_round").get<int>();
-        opt.subject_height_px = o.at("subject_height_px").get<double>();
-        opt.threshold = o.at("threshold").get<double>();
-        report.methods = s.at("methods").get<std::vector<std::string>>();
-        report.noise_methods = s.at("noise_methods").get<std::vector<std::string>>();
-        report.planned_rounds = s.at("planned_rounds").get<int>();
-        report.categories = j.at("protocol").at("categories").get<std::vector<std::string>>();
-        for (const json& c : j.at("protocol").at("cells"))
-          report.cells.push_back({c.at("round").get<int>(), c.at("category").get<std::string>()});
-        report.anchor_method = j.at("anchor_method").get<std::string>();
-        merged.train_options = j.at("protocol").at("train_options");
-        for (const std::string& m : report.methods) {
-          report.by_round[m].assign(report.cells.size(), ErrorSums{});
-          report.per_joint_sum[m].fill(0.0);
-        }
+        ReadRunFromFirstShard(j, s, &merged);
       } else if (id != identity) {
         const Difference d = FirstDifference(identity, id, "");
         throw InputError(path, fmt::format("field '{}': {} here, {} in {} (shards of different runs)", d.field,
@@ -156,67 +238,13 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
       const int index = s.at("index").get<int>();
       if (!shard_indices.insert(index).second)
         throw InputError(path, fmt::format("field 'shard.index': shard {} is given twice", index));
-      const json& round_list = j.at("protocol").at("rounds");
-      const json& indices = s.at("round_indices");
-      if (round_list.size() != indices.size())
-        throw InputError(path, "field 'shard.round_indices': not one per protocol.rounds entry");
-      for (size_t i = 0; i < indices.size(); ++i) {
-        EvalRound r;
-        r.index = indices[i].get<int>();
-        const json& rj = round_list[i];
-        r.category = rj.at("category").get<std::string>();
-        r.subject = rj.at("subject").get<std::string>();
-        r.name = rj.at("name").get<std::string>();
-        r.train_poses = rj.at("train_poses").get<int>();
-        r.test_poses = rj.at("test_poses").get<int>();
-        r.train_seconds = rj.at("train_seconds").get<double>();
-        if (r.index < 0 || r.index >= report.planned_rounds || !rounds.emplace(r.index, r).second)
-          throw InputError(path, fmt::format("field 'shard.round_indices': round {} is out of range or in two shards",
-                                             r.index));
-      }
-      for (const std::string& m : report.methods) {
-        const json& cells = s.at("by_round").at(m);
-        if (cells.size() != report.cells.size())
-          throw InputError(path, fmt::format("field 'shard.by_round.{}': {} cells, expected {}", m, cells.size(),
-                                             report.cells.size()));
-        for (size_t c = 0; c < cells.size(); ++c) report.by_round[m][c].Add(SumsFromJson(cells[c]));
-        const json& joints = s.at("per_joint_sum").at(m);
-        for (int l = 0; l < kNumJoints; ++l) report.per_joint_sum[m][static_cast<size_t>(l)] += joints.at(l).get<double>();
-      }
-      if (s.contains("noise_by_round"))
-        for (auto mt = s["noise_by_round"].begin(); mt != s["noise_by_round"].end(); ++mt)
-          for (auto kt = mt.value().begin(); kt != mt.value().end(); ++kt) {
-            std::vector<ErrorSums>& into = report.noise_by_round[mt.key()][kt.key()];
-            into.resize(report.cells.size());
-            if (kt.value().size() != report.cells.size())
-              throw InputError(path, fmt::format("field 'shard.noise_by_round.{}.{}': wrong cell count", mt.key(), kt.key()));
-            for (size_t c = 0; c < report.cells.size(); ++c) into[c].Add(SumsFromJson(kt.value()[c]));
-          }
-      if (s.contains("timing_us"))
-        for (auto it = s["timing_us"].begin(); it != s["timing_us"].end(); ++it) {
-          std::vector<double>& t = report.timing_us[it.key()];
-          for (const json& v : it.value()) t.push_back(v.get<double>());
-        }
-      for (auto it = s.at("anchor_depth_count").begin(); it != s.at("anchor_depth_count").end(); ++it)
-        report.anchor_depth_count[std::stoi(it.key())] += it.value().get<int>();
-      for (auto it = s.at("node_path_distance_count").begin(); it != s.at("node_path_distance_count").end(); ++it)
-        report.node_path_distance_count[std::stoi(it.key())] += it.value().get<int>();
-      report.total_seconds += s.at("total_seconds").get<double>();
+      ReadShardRounds(j, s, path, report.planned_rounds, &rounds);
+      AddShardSums(s, path, &report);
     } catch (const json::exception& e) {
       throw InputError(path, std::string("not a plcr eval shard: ") + e.what());
     }
   }
-  const int count = identity.at("count").get<int>();
-  for (int i = 0; i < count; ++i)
-    if (!shard_indices.count(i))
-      throw InputError(paths[0], fmt::format("shard {}/{} is missing from --merge", i, count));
-  if (static_cast<int>(rounds.size()) != report.planned_rounds)
-    throw InputError(paths[0], fmt::format("the shards have {} of the protocol's {} rounds", rounds.size(),
-                                           report.planned_rounds));
-  for (const auto& [index, r] : rounds) {
-    report.rounds.push_back(r);
-    report.test_poses += r.test_poses;
-  }
+  FinishMerge(identity, shard_indices, rounds, paths, &report);
   return merged;
 }
 
