@@ -596,104 +596,134 @@ EvalReport RunEvaluation(const Dataset& train_data, const Dataset& test_data, co
   return report;
 }
 
-std::string FormatMarkdown(const EvalReport& report) {
-  std::string s;
+namespace {
+
+// The Markdown report's sections, each appended to *s.
+
+void AppendProtocolLine(const EvalReport& report, std::string* s) {
   const EvalOptions& o = report.options;
   const char* kind = o.protocol == "paper" ? "the paper's leave-one-subject-out"
                      : o.protocol == "loso"  ? "leave-one-subject-out over the test set"
                                              : "cross-dataset (train on the training sets, test on the test set)";
-  s += fmt::format("Protocol: {}, {} rounds, {} test poses, {}, seed {}, threshold {}{}.\n\n", kind,
-                   report.rounds.size(), report.test_poses,
-                   o.stride > 0 ? fmt::format("stride {}", o.stride) : fmt::format("{} poses per second", o.pose_rate),
-                   o.seed, o.threshold,
-                   o.max_poses_per_round > 0 ? fmt::format(", at most {} test poses per round", o.max_poses_per_round)
-                                             : std::string());
+  *s += fmt::format("Protocol: {}, {} rounds, {} test poses, {}, seed {}, threshold {}{}.\n\n", kind,
+                    report.rounds.size(), report.test_poses,
+                    o.stride > 0 ? fmt::format("stride {}", o.stride) : fmt::format("{} poses per second", o.pose_rate),
+                    o.seed, o.threshold,
+                    o.max_poses_per_round > 0 ? fmt::format(", at most {} test poses per round", o.max_poses_per_round)
+                                              : std::string());
   if (o.protocol != "paper") {
-    s += "Rounds:";
+    *s += "Rounds:";
     for (const EvalRound& r : report.rounds)
-      s += fmt::format(" {} (train {}, test {});", r.name, r.train_poses, r.test_poses);
-    s += "\n\n";
+      *s += fmt::format(" {} (train {}, test {});", r.name, r.train_poses, r.test_poses);
+    *s += "\n\n";
   }
-  s += "Table 2: reconstruction error and rate per category (mean over the category's rounds); pa_mpjpe_mm: "
-       "PA-MPJPE over the 17 Human3.6M-style joints, mm\n\n";
-  s += "| category | metric |";
-  for (const std::string& m : report.methods) s += " " + m + " |";
-  s += "\n|---|---|";
-  for (size_t i = 0; i < report.methods.size(); ++i) s += "---|";
-  s += "\n";
+}
+
+// "| first | ... |" with a column per method, and its "|---|" line (`lead` columns before the methods).
+void AppendMethodHeader(const std::string& first, int lead, const std::vector<std::string>& methods, std::string* s) {
+  *s += first;
+  for (const std::string& m : methods) *s += " " + m + " |";
+  *s += "\n|";
+  for (int i = 0; i < lead; ++i) *s += "---|";
+  for (size_t i = 0; i < methods.size(); ++i) *s += "---|";
+  *s += "\n";
+}
+
+void AppendCategoryTable(const EvalReport& report, std::string* s) {
+  *s += "Table 2: reconstruction error and rate per category (mean over the category's rounds); pa_mpjpe_mm: "
+        "PA-MPJPE over the 17 Human3.6M-style joints, mm\n\n";
+  AppendMethodHeader("| category | metric |", 2, report.methods, s);
   std::vector<std::string> rows = report.categories;
   rows.push_back("all");
   rows.push_back("pooled");
   for (const std::string& c : rows) {
     const std::string label = c == "all" ? "mean of categories" : c == "pooled" ? "pooled (all poses)" : c;
     for (const char* metric : {"rec_error", "rec_rate", "mpjpe", "pa_mpjpe_mm"}) {
-      s += fmt::format("| {} | {} |", label, metric);
+      *s += fmt::format("| {} | {} |", label, metric);
       for (const std::string& m : report.methods) {
         const CategoryFigures f = report.Figures(m, c);
-        if (std::string(metric) == "rec_error") s += fmt::format(" {:.3f} |", f.rec_error);
-        else if (std::string(metric) == "rec_rate") s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
-        else if (std::string(metric) == "mpjpe") s += fmt::format(" {:.3f} |", f.mpjpe);
-        else s += fmt::format(" {:.1f} |", f.pa_mpjpe_mm);
+        if (std::string(metric) == "rec_error") *s += fmt::format(" {:.3f} |", f.rec_error);
+        else if (std::string(metric) == "rec_rate") *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
+        else if (std::string(metric) == "mpjpe") *s += fmt::format(" {:.3f} |", f.mpjpe);
+        else *s += fmt::format(" {:.1f} |", f.pa_mpjpe_mm);
       }
-      s += "\n";
+      *s += "\n";
     }
   }
-  if (!report.noise_by_round.empty()) {
-    s += "\nTable 3: mean over categories under 2D noise (std = k x bounding-box width)\n\n| method | metric |";
-    for (double k : o.noise) s += fmt::format(" k={} |", k);
-    s += "\n|---|---|";
-    for (size_t i = 0; i < o.noise.size(); ++i) s += "---|";
-    s += "\n";
-    for (const std::string& m : report.noise_methods)
-      for (const char* metric : {"rec_error", "rec_rate"}) {
-        s += fmt::format("| {} | {} |", m, metric);
-        for (double k : o.noise) {
-          const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
-          const bool have = f.poses > 0;
-          if (!have) s += " - |";
-          else if (std::string(metric) == "rec_error") s += fmt::format(" {:.3f} |", f.rec_error);
-          else s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
-        }
-        s += "\n";
+}
+
+void AppendNoiseTable(const EvalReport& report, std::string* s) {
+  const EvalOptions& o = report.options;
+  *s += "\nTable 3: mean over categories under 2D noise (std = k x bounding-box width)\n\n| method | metric |";
+  for (double k : o.noise) *s += fmt::format(" k={} |", k);
+  *s += "\n|---|---|";
+  for (size_t i = 0; i < o.noise.size(); ++i) *s += "---|";
+  *s += "\n";
+  for (const std::string& m : report.noise_methods)
+    for (const char* metric : {"rec_error", "rec_rate"}) {
+      *s += fmt::format("| {} | {} |", m, metric);
+      for (double k : o.noise) {
+        const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
+        const bool have = f.poses > 0;
+        if (!have) *s += " - |";
+        else if (std::string(metric) == "rec_error") *s += fmt::format(" {:.3f} |", f.rec_error);
+        else *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
       }
-  }
-  s += "\nFig. 3a: mean normalized error per joint (all test poses)\n\n| joint |";
-  for (const std::string& m : report.methods) s += " " + m + " |";
-  s += "\n|---|";
-  for (size_t i = 0; i < report.methods.size(); ++i) s += "---|";
-  s += "\n";
+      *s += "\n";
+    }
+}
+
+void AppendPerJointTable(const EvalReport& report, std::string* s) {
+  AppendMethodHeader("\nFig. 3a: mean normalized error per joint (all test poses)\n\n| joint |", 1, report.methods, s);
   for (int l = 0; l < kNumJoints; ++l) {
-    s += fmt::format("| {} |", JointName(l));
+    *s += fmt::format("| {} |", JointName(l));
     for (const std::string& m : report.methods)
-      s += fmt::format(" {:.3f} |", report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses));
-    s += "\n";
+      *s += fmt::format(" {:.3f} |", report.per_joint_sum.at(m)[l] / std::max(1, report.test_poses));
+    *s += "\n";
   }
-  auto distribution = [&](const char* title, const std::map<int, int>& counts) {
-    int total = 0, top = 0;
-    for (const auto& [d, c] : counts) {
-      total += c;
-      top = std::max(top, d);
-    }
-    s += fmt::format("\n{} ({}, {} poses)\n\n|", title, report.anchor_method, total);
-    for (int d = 0; d <= top; ++d) s += fmt::format(" {} |", d);
-    s += "\n|";
-    for (int d = 0; d <= top; ++d) s += "---|";
-    s += "\n|";
-    for (int d = 0; d <= top; ++d) {
-      auto it = counts.find(d);
-      s += fmt::format(" {:.1f}% |", total ? 100.0 * (it == counts.end() ? 0 : it->second) / total : 0.0);
-    }
-    s += "\n";
-  };
-  distribution("Table 4: node-path distance between the anchor and the pose's own path", report.node_path_distance_count);
-  distribution("Table 5: anchor depth", report.anchor_depth_count);
-  s += "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
-       "| method | median us | p95 us |\n|---|---|---|\n";
+}
+
+// A distribution over small integers as one row of percentages.
+void AppendDistribution(const EvalReport& report, const char* title, const std::map<int, int>& counts, std::string* s) {
+  int total = 0, top = 0;
+  for (const auto& [d, c] : counts) {
+    total += c;
+    top = std::max(top, d);
+  }
+  *s += fmt::format("\n{} ({}, {} poses)\n\n|", title, report.anchor_method, total);
+  for (int d = 0; d <= top; ++d) *s += fmt::format(" {} |", d);
+  *s += "\n|";
+  for (int d = 0; d <= top; ++d) *s += "---|";
+  *s += "\n|";
+  for (int d = 0; d <= top; ++d) {
+    auto it = counts.find(d);
+    *s += fmt::format(" {:.1f}% |", total ? 100.0 * (it == counts.end() ? 0 : it->second) / total : 0.0);
+  }
+  *s += "\n";
+}
+
+void AppendTimingTable(const EvalReport& report, std::string* s) {
+  *s += "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
+        "| method | median us | p95 us |\n|---|---|---|\n";
   for (const std::string& m : report.methods) {
     if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
-    s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Quantile(t, 0.5), Quantile(t, 0.95));
+    *s += fmt::format("| {} | {:.0f} | {:.0f} |\n", m, Quantile(t, 0.5), Quantile(t, 0.95));
   }
+}
+
+}  // namespace
+
+std::string FormatMarkdown(const EvalReport& report) {
+  std::string s;
+  AppendProtocolLine(report, &s);
+  AppendCategoryTable(report, &s);
+  if (!report.noise_by_round.empty()) AppendNoiseTable(report, &s);
+  AppendPerJointTable(report, &s);
+  AppendDistribution(report, "Table 4: node-path distance between the anchor and the pose's own path",
+                     report.node_path_distance_count, &s);
+  AppendDistribution(report, "Table 5: anchor depth", report.anchor_depth_count, &s);
+  AppendTimingTable(report, &s);
   s += fmt::format("\nEval wall time {:.1f} s.\n", report.total_seconds);
   return s;
 }
