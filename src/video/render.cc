@@ -93,6 +93,125 @@ OverlayRenderer::OverlayRenderer(int frame_width, int frame_height, const Overla
   }
 }
 
+namespace {
+
+// Over the frame: the detections (when drawn), each reconstructed track's
+// reprojected bones and number, and the frame's index and time.
+void DrawOverlay(cv::Mat& left, const std::vector<TrackDrawing>& tracks, bool draw_detections, int frame_index,
+                 double time_s, int thickness, double font) {
+  for (const TrackDrawing& t : tracks) {
+    if (draw_detections)
+      for (int l = 0; l < kNumJoints; ++l)
+        if (t.observed.weights[l] > 0)
+          cv::circle(left, ToPoint(t.observed.keypoints_in_image(0, l), t.observed.keypoints_in_image(1, l)),
+                     thickness * 16, cv::Scalar(200, 200, 200), -1, cv::LINE_AA, 4);
+    if (!t.reconstructed) continue;
+    for (const Bone& b : DrawnBones())
+      Line(left, t.reprojected(0, b.parent), t.reprojected(1, b.parent), t.reprojected(0, b.child),
+           t.reprojected(1, b.child), BoneColour(b), thickness);
+    const Eigen::Vector2d label = t.reprojected.col(kHeadTop) + Eigen::Vector2d(6, -12);
+    cv::putText(left, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
+                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  }
+  cv::putText(left, fmt::format("frame {}  {:.2f} s", frame_index, time_s), cv::Point(10, static_cast<int>(30 * font + 6)),
+              cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+}
+
+// The 3D panel's view: a virtual orthographic camera 35 degrees round and 20
+// degrees above, 260 cm of height in the panel, the ground a fifth from the
+// bottom, centred on the people (x; in the world frame also z, where they stand).
+struct PanelView {
+  double az = 35.0 * M_PI / 180, el = 20.0 * M_PI / 180;
+  double pw = 0, ph = 0, scale = 0;
+  double centre_x = 0, centre_z = 0;
+  double ground = 0;   // y = 0 in the world frame, else under the lowest joint
+  bool world = false;  // any track in the world frame
+  Eigen::Vector2d Project(const Eigen::Vector3d& p, double ground_y) const {
+    const double x = p.x() - centre_x, y = p.y() - ground_y, z = p.z() - centre_z;
+    const double xr = std::cos(az) * x + std::sin(az) * z, zr = -std::sin(az) * x + std::cos(az) * z;
+    const double yr = std::cos(el) * y - std::sin(el) * zr;
+    return Eigen::Vector2d(pw / 2 + scale * xr, ph * 0.8 - scale * yr);
+  }
+};
+
+PanelView FitPanelView(const cv::Mat& panel, const std::vector<TrackDrawing>& tracks) {
+  PanelView view;
+  view.pw = panel.cols;
+  view.ph = panel.rows;
+  view.scale = view.ph / 260.0;
+  int centred = 0;
+  for (const TrackDrawing& t : tracks)
+    if (t.reconstructed) {
+      view.centre_x += t.joints_in_view(0, kWaist);
+      if (t.in_world) view.centre_z += t.joints_in_view(2, kWaist);
+      ++centred;
+    }
+  if (centred) {
+    view.centre_x /= centred;
+    view.centre_z /= centred;
+  }
+  bool have_ground = false;
+  for (const TrackDrawing& t : tracks)
+    if (t.reconstructed) {
+      view.world = view.world || t.in_world;
+      const double lowest = t.joints_in_view.row(1).minCoeff();
+      view.ground = have_ground ? std::min(view.ground, lowest) : lowest;
+      have_ground = true;
+    }
+  if (view.world) view.ground = 0;
+  return view;
+}
+
+// A 50 cm grid, 4 m wide (in the world frame on 50 cm lines of the floor).
+void DrawFloorGrid(cv::Mat& panel, const PanelView& view) {
+  const double ground = view.ground;
+  const double grid_x = view.world ? 50.0 * std::round(view.centre_x / 50) : view.centre_x;
+  const double grid_z = view.world ? 50.0 * std::round(view.centre_z / 50) : 0.0;
+  for (int k = -4; k <= 4; ++k) {
+    const double v = 50.0 * k;
+    Eigen::Vector2d a = view.Project(Eigen::Vector3d(grid_x + v, ground, grid_z - 200), ground),
+                    b = view.Project(Eigen::Vector3d(grid_x + v, ground, grid_z + 200), ground);
+    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
+    a = view.Project(Eigen::Vector3d(grid_x - 200, ground, grid_z + v), ground);
+    b = view.Project(Eigen::Vector3d(grid_x + 200, ground, grid_z + v), ground);
+    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
+  }
+}
+
+// Where each person went: the waist's path on the floor.
+void DrawFloorPaths(cv::Mat& panel, const PanelView& view, const std::vector<TrackDrawing>& tracks, int thickness) {
+  for (const TrackDrawing& t : tracks) {
+    if (!t.reconstructed || !t.in_world) continue;
+    for (size_t i = 1; i < t.path_on_floor.size(); ++i) {
+      const Eigen::Vector2d& p0 = t.path_on_floor[i - 1];
+      const Eigen::Vector2d& p1 = t.path_on_floor[i];
+      const Eigen::Vector2d a = view.Project(Eigen::Vector3d(p0.x(), 0, p0.y()), view.ground);
+      const Eigen::Vector2d b = view.Project(Eigen::Vector3d(p1.x(), 0, p1.y()), view.ground);
+      Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(60, 200, 230), std::max(1, thickness / 2));
+    }
+  }
+}
+
+// Each reconstructed track's 3D bones and number, and the panel's title.
+void DrawFigures3D(cv::Mat& panel, const PanelView& view, const std::vector<TrackDrawing>& tracks, int thickness,
+                   double font) {
+  for (const TrackDrawing& t : tracks) {
+    if (!t.reconstructed) continue;
+    for (const Bone& b : DrawnBones()) {
+      const Eigen::Vector2d p = view.Project(t.joints_in_view.col(b.parent), view.ground);
+      const Eigen::Vector2d c = view.Project(t.joints_in_view.col(b.child), view.ground);
+      Line(panel, p.x(), p.y(), c.x(), c.y(), BoneColour(b), std::max(2, thickness));
+    }
+    const Eigen::Vector2d label = view.Project(t.joints_in_view.col(kHeadTop), view.ground) + Eigen::Vector2d(6, -8);
+    cv::putText(panel, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
+                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  }
+  cv::putText(panel, "3D (plcr)", cv::Point(10, static_cast<int>(30 * font + 6)), cv::FONT_HERSHEY_SIMPLEX, font,
+              cv::Scalar(180, 180, 180), std::max(1, thickness / 2), cv::LINE_AA);
+}
+
+}  // namespace
+
 void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>& tracks, int frame_index,
                              double time_s, Image* out) const {
   // Reuse the output buffer when it has the right size (frames come from a pool).
@@ -109,99 +228,17 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
   }
   const int thickness = std::max(2, frame_height_ / 270);
   const double font = std::max(0.5, frame_height_ / 900.0);
-  for (const TrackDrawing& t : tracks) {
-    if (options_.draw_detections)
-      for (int l = 0; l < kNumJoints; ++l)
-        if (t.observed.weights[l] > 0)
-          cv::circle(left, ToPoint(t.observed.keypoints_in_image(0, l), t.observed.keypoints_in_image(1, l)),
-                     thickness * 16, cv::Scalar(200, 200, 200), -1, cv::LINE_AA, 4);
-    if (!t.reconstructed) continue;
-    for (const Bone& b : DrawnBones())
-      Line(left, t.reprojected(0, b.parent), t.reprojected(1, b.parent), t.reprojected(0, b.child),
-           t.reprojected(1, b.child), BoneColour(b), thickness);
-    const Eigen::Vector2d label = t.reprojected.col(kHeadTop) + Eigen::Vector2d(6, -12);
-    cv::putText(left, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
-                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
-  }
-  cv::putText(left, fmt::format("frame {}  {:.2f} s", frame_index, time_s), cv::Point(10, static_cast<int>(30 * font + 6)),
-              cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  DrawOverlay(left, tracks, options_.draw_detections, frame_index, time_s, thickness, font);
 
-  // The 3D panel: a virtual orthographic camera 35 degrees round and 20 degrees above.
   cv::Mat panel = canvas(cv::Rect(panel_x_, panel_y_, inset_ ? panel_width_ : output_width_ - frame_width_, panel_height_));
   if (inset_)
     panel.convertTo(panel, -1, 0.3, 10);  // darken the frame under the panel
   else
     panel.setTo(cv::Scalar(28, 24, 22));
-  const double az = 35.0 * M_PI / 180, el = 20.0 * M_PI / 180;
-  const double pw = panel.cols, ph = panel.rows;
-  // Fit: 260 cm of height in the panel, the ground a fifth from the bottom.
-  const double scale = ph / 260.0;
-  // Centred on the people (x; in the world frame also z, where they stand).
-  double centre_x = 0, centre_z = 0;
-  int centred = 0;
-  for (const TrackDrawing& t : tracks)
-    if (t.reconstructed) {
-      centre_x += t.joints_in_view(0, kWaist);
-      if (t.in_world) centre_z += t.joints_in_view(2, kWaist);
-      ++centred;
-    }
-  if (centred) {
-    centre_x /= centred;
-    centre_z /= centred;
-  }
-  auto project = [&](const Eigen::Vector3d& p, double ground) {
-    const double x = p.x() - centre_x, y = p.y() - ground, z = p.z() - centre_z;
-    const double xr = std::cos(az) * x + std::sin(az) * z, zr = -std::sin(az) * x + std::cos(az) * z;
-    const double yr = std::cos(el) * y - std::sin(el) * zr;
-    return Eigen::Vector2d(pw / 2 + scale * xr, ph * 0.8 - scale * yr);
-  };
-  // The floor: y = 0 in the world frame, else under the lowest joint.
-  double ground = 0;
-  bool have_ground = false, world = false;
-  for (const TrackDrawing& t : tracks)
-    if (t.reconstructed) {
-      world = world || t.in_world;
-      const double lowest = t.joints_in_view.row(1).minCoeff();
-      ground = have_ground ? std::min(ground, lowest) : lowest;
-      have_ground = true;
-    }
-  if (world) ground = 0;
-  // A 50 cm grid, 4 m wide (in the world frame on 50 cm lines of the floor).
-  const double grid_x = world ? 50.0 * std::round(centre_x / 50) : centre_x;
-  const double grid_z = world ? 50.0 * std::round(centre_z / 50) : 0.0;
-  for (int k = -4; k <= 4; ++k) {
-    const double v = 50.0 * k;
-    Eigen::Vector2d a = project(Eigen::Vector3d(grid_x + v, ground, grid_z - 200), ground),
-                    b = project(Eigen::Vector3d(grid_x + v, ground, grid_z + 200), ground);
-    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
-    a = project(Eigen::Vector3d(grid_x - 200, ground, grid_z + v), ground);
-    b = project(Eigen::Vector3d(grid_x + 200, ground, grid_z + v), ground);
-    Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(70, 70, 70), 1);
-  }
-  // Where each person went: the waist's path on the floor.
-  for (const TrackDrawing& t : tracks) {
-    if (!t.reconstructed || !t.in_world) continue;
-    for (size_t i = 1; i < t.path_on_floor.size(); ++i) {
-      const Eigen::Vector2d& p0 = t.path_on_floor[i - 1];
-      const Eigen::Vector2d& p1 = t.path_on_floor[i];
-      const Eigen::Vector2d a = project(Eigen::Vector3d(p0.x(), 0, p0.y()), ground);
-      const Eigen::Vector2d b = project(Eigen::Vector3d(p1.x(), 0, p1.y()), ground);
-      Line(panel, a.x(), a.y(), b.x(), b.y(), cv::Scalar(60, 200, 230), std::max(1, thickness / 2));
-    }
-  }
-  for (const TrackDrawing& t : tracks) {
-    if (!t.reconstructed) continue;
-    for (const Bone& b : DrawnBones()) {
-      const Eigen::Vector2d p = project(t.joints_in_view.col(b.parent), ground);
-      const Eigen::Vector2d c = project(t.joints_in_view.col(b.child), ground);
-      Line(panel, p.x(), p.y(), c.x(), c.y(), BoneColour(b), std::max(2, thickness));
-    }
-    const Eigen::Vector2d label = project(t.joints_in_view.col(kHeadTop), ground) + Eigen::Vector2d(6, -8);
-    cv::putText(panel, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
-                cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
-  }
-  cv::putText(panel, "3D (plcr)", cv::Point(10, static_cast<int>(30 * font + 6)), cv::FONT_HERSHEY_SIMPLEX, font,
-              cv::Scalar(180, 180, 180), std::max(1, thickness / 2), cv::LINE_AA);
+  const PanelView view = FitPanelView(panel, tracks);
+  DrawFloorGrid(panel, view);
+  DrawFloorPaths(panel, view, tracks, thickness);
+  DrawFigures3D(panel, view, tracks, thickness, font);
 }
 
 void RenderFigure(const Eigen::Matrix<double, 3, kNumJoints>& j, double pixels_per_cm, Image* out) {
