@@ -93,115 +93,137 @@ DatasetSelection DatasetSelectionOf(const BenchArgs& args) {
   return selection;
 }
 
-// Sequence mode: held-out trials as sequences (at their pose rate) under one fixed camera
-// each, with 2D noise; cold vs warm start vs One Euro smoothing, and the
-// --warm-method variants (warm start + smoothing).
-int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
-  struct Variant {
-    std::string name;
-    ReconstructOptions options;
-    bool warm;
-    bool smooth;
-    OneEuroParameters p;
-  };
+// A variant of the sequence mode: a method, warm or cold, smoothed or not.
+struct SequenceVariant {
+  std::string name;
+  ReconstructOptions options;
+  bool warm;
+  bool smooth;
+  OneEuroParameters p;
+};
+
+// The variants: cold, warm and smoothed (only the last with --all-variants
+// off), then the --warm-method variants (warm start + smoothing).
+std::vector<SequenceVariant> SequenceVariants(const BenchArgs& args) {
   ReconstructOptions base;
   std::string why;
   if (!ReconstructOptionsForMethod(args.method, &base, &why)) throw OptionError("--method", why);
-  std::vector<Variant> variants = {{"cold", base, false, false, {}},
-                                   {"warm", base, true, false, {}},
-                                   {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
-                                   {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
-                                   {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
+  std::vector<SequenceVariant> variants = {{"cold", base, false, false, {}},
+                                           {"warm", base, true, false, {}},
+                                           {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
+                                           {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
+                                           {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
   if (!args.all_variants) variants.erase(variants.begin(), variants.end() - 1);
   for (const std::string& spec : args.warm_methods) {
     ReconstructOptions o;
     if (!ReconstructOptionsForMethod(spec, &o, &why)) throw OptionError("--warm-method", why);
     variants.push_back({"warm " + spec + " + One Euro (3.0 Hz, beta 0.05)", o, true, true, {3.0, 0.05, 1.0}});
   }
+  return variants;
+}
+
+// A variant's sums over the trials.
+struct SequenceTally {
+  int hits = 0, frames = 0, cold_searches = 0, anchor_changes = 0, anchor_pairs = 0;
+  long pmp_runs = 0;
+  double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
+  std::vector<double> times;
+};
+
+// One held-out trial (trial t of the dataset) as a sequence under its fixed
+// camera with 2D noise, reconstructed frame by frame as the variant says.
+void BenchTrialSequence(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset, size_t t,
+                        const SequenceVariant& v, SequenceTally* tally) {
+  const Eigen::Vector2d centre(320, 240);
+  const auto& all = dataset.trials[t].clip.joints_in_world;
+  const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(args.max_frames));
+  if (n < 3) return;
+  WeakPerspectiveCamera camera =
+      ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / StandingHeight(model.model().skeleton));
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
+  camera.translation = centre - camera.Projection() * (mean / n);
+  // The filter runs at the clip's pose rate (30 Hz for CMU, 10 Hz for Human3.6M).
+  const double dt = dataset.trials[t].clip.frame_time > 0 ? dataset.trials[t].clip.frame_time : 1.0 / 30;
+  std::mt19937_64 rng(args.seed * 7919 + t);
+  std::normal_distribution<double> noise(0.0, args.noise_px);
+  std::vector<JointPositions> estimate(n), truth(n);
+  std::vector<char> valid(n, 0);
+  std::array<OneEuroFilter, kPoseDim> filters;
+  for (auto& f : filters) f = OneEuroFilter(v.p);
+  WarmStart warm;
+  bool have_warm = false;
+  int previous_anchor = -1;
+  for (size_t f = 0; f < n; ++f) {
+    Observation o;
+    o.keypoints_in_image = camera.Project(all[f]);
+    for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
+    ReconstructResult r;
+    const double start = ThreadCpuSeconds();
+    const bool ok = Reconstruct(v.options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
+    tally->times.push_back(1e6 * (ThreadCpuSeconds() - start));
+    truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
+    ++tally->frames;
+    tally->pmp_runs += r.pmp_runs;
+    if (r.search != SearchKind::kWarm) ++tally->cold_searches;
+    if (!ok) {
+      have_warm = false;
+      previous_anchor = -1;
+      for (auto& fl : filters) fl.Reset();
+      tally->error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
+      continue;
+    }
+    if (previous_anchor >= 0) {
+      ++tally->anchor_pairs;
+      tally->anchor_changes += r.anchor_node != previous_anchor ? 1 : 0;
+    }
+    previous_anchor = r.anchor_node;
+    have_warm = true;
+    warm.anchor_node = r.anchor_node;
+    warm.camera = r.camera;
+    warm.score = r.score;
+    JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
+    if (v.smooth)
+      for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], dt);
+    estimate[f] = view;
+    valid[f] = 1;
+    const PoseError e = EvaluatePose(view, truth[f]);
+    tally->error_sum += e.max_joint;
+    tally->hits += e.max_joint < 0.3 ? 1 : 0;
+  }
+  tally->jitter_sum += MeanAcceleration(estimate, valid) * n;
+  tally->truth_jitter_sum += MeanAcceleration(truth, std::vector<char>(n, 1)) * n;
+}
+
+void PrintSequenceRow(const SequenceVariant& v, const SequenceTally& tally) {
+  double time_sum = 0;
+  for (double us : tally.times) time_sum += us;
+  const double per = 1.0 / std::max(tally.frames, 1);
+  std::printf("| %s | %.1f%% | %.3f | %.0f | %.0f | %.2f | %.2f | %.1f | %.1f%% | %.1f%% |\n", v.name.c_str(),
+              100.0 * tally.hits * per, tally.error_sum * per, Quantile(tally.times, 0.5), time_sum * per,
+              tally.jitter_sum * per, tally.truth_jitter_sum * per, static_cast<double>(tally.pmp_runs) * per,
+              100.0 * tally.cold_searches * per, 100.0 * tally.anchor_changes / std::max(tally.anchor_pairs, 1));
+  std::fflush(stdout);
+}
+
+// Sequence mode: held-out trials as sequences (at their pose rate) under one fixed camera
+// each, with 2D noise; cold vs warm start vs One Euro smoothing, and the
+// --warm-method variants (warm start + smoothing).
+int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
+  const std::vector<SequenceVariant> variants = SequenceVariants(args);
   std::printf("plcr bench --mode sequence: %zu held-out trials (%s), at most %d frames each, "
               "one camera per trial, 2D noise %.1f px, method %s, 1 thread (times: the thread's CPU time)\n\n",
               dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px,
               args.method.c_str());
   std::printf("| variant | rec_rate | rec_error | median CPU us/frame | mean CPU us/frame | jitter (cm/frame^2) | truth jitter "
               "| PMP runs/frame | cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|---|\n");
-  const Eigen::Vector2d centre(320, 240);
-  for (const Variant& v : variants) {
-    int hits = 0, frames = 0, cold_searches = 0, anchor_changes = 0, anchor_pairs = 0;
-    long pmp_runs = 0;
-    double error_sum = 0, jitter_sum = 0, truth_jitter_sum = 0;
-    std::vector<double> times;
-    for (size_t t = 0; t < dataset.trials.size(); ++t) {
-      const auto& all = dataset.trials[t].clip.joints_in_world;
-      const size_t n = std::min<size_t>(all.size(), static_cast<size_t>(args.max_frames));
-      if (n < 3) continue;
-      WeakPerspectiveCamera camera =
-          ProtocolCamera(args.seed, 1000 + static_cast<int>(t), 0, 300.0 / StandingHeight(model.model().skeleton));
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (size_t f = 0; f < n; ++f) mean += all[f].col(kWaist);
-      camera.translation = centre - camera.Projection() * (mean / n);
-      // The filter runs at the clip's pose rate (30 Hz for CMU, 10 Hz for Human3.6M).
-      const double dt = dataset.trials[t].clip.frame_time > 0 ? dataset.trials[t].clip.frame_time : 1.0 / 30;
-      std::mt19937_64 rng(args.seed * 7919 + t);
-      std::normal_distribution<double> noise(0.0, args.noise_px);
-      std::vector<JointPositions> estimate(n), truth(n);
-      std::vector<char> valid(n, 0);
-      std::array<OneEuroFilter, kPoseDim> filters;
-      for (auto& f : filters) f = OneEuroFilter(v.p);
-      WarmStart warm;
-      bool have_warm = false;
-      int previous_anchor = -1;
-      for (size_t f = 0; f < n; ++f) {
-        Observation o;
-        o.keypoints_in_image = camera.Project(all[f]);
-        for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
-        ReconstructResult r;
-        const double start = ThreadCpuSeconds();
-        const bool ok = Reconstruct(v.options, model, o, &r, v.warm && have_warm ? &warm : nullptr);
-        times.push_back(1e6 * (ThreadCpuSeconds() - start));
-        truth[f] = RootRelative(camera.rotation * (all[f].colwise() - all[f].col(kWaist)));
-        ++frames;
-        pmp_runs += r.pmp_runs;
-        if (r.search != SearchKind::kWarm) ++cold_searches;
-        if (!ok) {
-          have_warm = false;
-          previous_anchor = -1;
-          for (auto& fl : filters) fl.Reset();
-          error_sum += EvaluatePose(ToJointPositions(model.model().global_mean), all[f]).max_joint;
-          continue;
-        }
-        if (previous_anchor >= 0) {
-          ++anchor_pairs;
-          anchor_changes += r.anchor_node != previous_anchor ? 1 : 0;
-        }
-        previous_anchor = r.anchor_node;
-        have_warm = true;
-        warm.anchor_node = r.anchor_node;
-        warm.camera = r.camera;
-        warm.score = r.score;
-        JointPositions view = RootRelative(r.camera.rotation * r.joints_in_model);
-        if (v.smooth)
-          for (int i = 0; i < kPoseDim; ++i) view.data()[i] = filters[i].Filter(view.data()[i], dt);
-        estimate[f] = view;
-        valid[f] = 1;
-        const PoseError e = EvaluatePose(view, truth[f]);
-        error_sum += e.max_joint;
-        hits += e.max_joint < 0.3 ? 1 : 0;
-      }
-      jitter_sum += MeanAcceleration(estimate, valid) * n;
-      truth_jitter_sum += MeanAcceleration(truth, std::vector<char>(n, 1)) * n;
-    }
-    double time_sum = 0;
-    for (double us : times) time_sum += us;
-    const double per = 1.0 / std::max(frames, 1);
-    std::printf("| %s | %.1f%% | %.3f | %.0f | %.0f | %.2f | %.2f | %.1f | %.1f%% | %.1f%% |\n", v.name.c_str(),
-                100.0 * hits * per, error_sum * per, Quantile(times, 0.5), time_sum * per, jitter_sum * per,
-                truth_jitter_sum * per, static_cast<double>(pmp_runs) * per, 100.0 * cold_searches * per,
-                100.0 * anchor_changes / std::max(anchor_pairs, 1));
-    std::fflush(stdout);
+  for (const SequenceVariant& v : variants) {
+    SequenceTally tally;
+    for (size_t t = 0; t < dataset.trials.size(); ++t) BenchTrialSequence(args, model, dataset, t, v, &tally);
+    PrintSequenceRow(v, tally);
   }
   return kExitOk;
 }
-
 
 int RunBench(const BenchArgs& args) {
   namespace fs = std::filesystem;
