@@ -97,112 +97,157 @@ std::string DefaultMethodName() { return "plcr_hybrid"; }
 
 namespace {
 
+// One "key=value" of a method spec, read as the kind its key takes; each
+// reader returns false with *error saying why.
+struct OverrideValue {
+  std::string key, value;
+  double number = 0;
+  bool numeric = false;
+  std::string* error = nullptr;
+
+  bool Fail(const std::string& what) const {
+    if (error) *error = what;
+    return false;
+  }
+  // Integer keys take whole numbers only (E=2.7 is refused, not cut to 2).
+  bool Integer(int* field) const {
+    if (!numeric || number != std::floor(number) || std::abs(number) > 1e6)
+      return Fail(fmt::format("{}={}: expected a whole number", key, value));
+    *field = static_cast<int>(number);
+    return true;
+  }
+  bool Real(double* field) const {
+    if (!numeric) return Fail(fmt::format("{}={}: expected a number", key, value));
+    *field = number;
+    return true;
+  }
+  bool Flag(bool* field) const {
+    if (!numeric || (number != 0 && number != 1)) return Fail(fmt::format("{}={}: expected 0 or 1", key, value));
+    *field = number != 0;
+    return true;
+  }
+  // 0 for a, 1 for b, -1 (and *error) for anything else.
+  int Choice(const char* a, const char* b) const {
+    if (value == a) return 0;
+    if (value == b) return 1;
+    Fail(fmt::format("{}={}: expected {} or {}", key, value, a, b));
+    return -1;
+  }
+};
+
+struct OverrideEntry {
+  MethodOverrideKey key;
+  bool (*apply)(const OverrideValue& v, ReconstructOptions* o);
+};
+
+using V = const OverrideValue&;
+using O = ReconstructOptions*;
+
+// Every override key: the parser (ApplyOverride), the "unknown key" list and
+// MethodOverrideKeys() are made from this table.
+const std::vector<OverrideEntry>& OverrideTable() {
+  static const std::vector<OverrideEntry> table = {
+      {{"E", "12", "max_bases"}, [](V v, O o) { return v.Integer(&o->max_bases); }},
+      {{"lambda", "0.2", "locality_weight"}, [](V v, O o) { return v.Real(&o->locality_weight); }},
+      {{"sigma", "2", "locality_sigma"}, [](V v, O o) { return v.Real(&o->locality_sigma); }},
+      {{"dM", "3", "locality_max_distance"}, [](V v, O o) { return v.Integer(&o->locality_max_distance); }},
+      {{"widen", "1", "locality_widen"}, [](V v, O o) { return v.Real(&o->locality_widen); }},
+      {{"tau", "0.01", "tolerance"}, [](V v, O o) { return v.Real(&o->tolerance); }},
+      {{"inner", "5", "inner_iterations"}, [](V v, O o) { return v.Integer(&o->inner_iterations); }},
+      {{"inner_tol", "1e-3", "inner_tolerance"}, [](V v, O o) { return v.Real(&o->inner_tolerance); }},
+      {{"beta", "0.5", "prior_weight"}, [](V v, O o) { return v.Real(&o->prior_weight); }},
+      {{"cams", "2", "two_candidate_camera (1 or 2)"},
+       [](V v, O o) {
+         int cams = 0;
+         if (!v.Integer(&cams)) return false;
+         if (cams != 1 && cams != 2) return v.Fail(fmt::format("cams={}: expected 1 or 2", v.value));
+         o->two_candidate_camera = cams == 2;
+         return true;
+       }},
+      {{"freeze_scale", "1", "freeze_scale"}, [](V v, O o) { return v.Flag(&o->freeze_scale); }},
+      {{"limb", "1", "limb_constraint"}, [](V v, O o) { return v.Flag(&o->limb_constraint); }},
+      {{"min_joints", "5", "min_observed_joints"}, [](V v, O o) { return v.Integer(&o->min_observed_joints); }},
+      {{"anchors", "3", "anchor_candidates"}, [](V v, O o) { return v.Integer(&o->anchor_candidates); }},
+      {{"starts", "2", "sparse_starts"}, [](V v, O o) { return v.Integer(&o->sparse_starts); }},
+      {{"free", "1", "free_starts"}, [](V v, O o) { return v.Integer(&o->free_starts); }},
+      {{"refine", "2", "anchor_refine"}, [](V v, O o) { return v.Integer(&o->anchor_refine); }},
+      {{"refine_nodes", "10", "anchor_refine_nodes"}, [](V v, O o) { return v.Integer(&o->anchor_refine_nodes); }},
+      {{"joint", "1", "joint_anchors"}, [](V v, O o) { return v.Flag(&o->joint_anchors); }},
+      {{"anchor", "all", "anchor_search (topdown or all)"},
+       [](V v, O o) {
+         const int c = v.Choice("topdown", "all");
+         if (c < 0) return false;
+         o->anchor_search = c == 1 ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
+         return true;
+       }},
+      {{"score", "reprojection", "anchor_score (reprojection or ml)"},
+       [](V v, O o) {
+         const int c = v.Choice("reprojection", "ml");
+         if (c < 0) return false;
+         o->anchor_score = c == 1 ? AnchorScore::kMarginalLikelihood : AnchorScore::kReprojection;
+         return true;
+       }},
+      {{"select", "plausible", "run_selection (objective or plausible)"},
+       [](V v, O o) {
+         const int c = v.Choice("objective", "plausible");
+         if (c < 0) return false;
+         o->run_selection = c == 1 ? RunSelection::kPlausible : RunSelection::kObjective;
+         return true;
+       }},
+      {{"bone_w", "0.1", "bone_weight"}, [](V v, O o) { return v.Real(&o->bone_weight); }},
+      {{"density_w", "0.1", "density_weight"}, [](V v, O o) { return v.Real(&o->density_weight); }},
+      {{"hypotheses", "3", "max_hypotheses"}, [](V v, O o) { return v.Integer(&o->max_hypotheses); }},
+      {{"body", "1", "body_passes"}, [](V v, O o) { return v.Integer(&o->body_passes); }},
+      {{"body_prior", "2", "body.prior"}, [](V v, O o) { return v.Real(&o->body.prior); }},
+      {{"warm_anchors", "4", "warm_anchor_candidates"}, [](V v, O o) { return v.Integer(&o->warm_anchor_candidates); }},
+      {{"warm_free", "1", "warm_free_starts"}, [](V v, O o) { return v.Integer(&o->warm_free_starts); }},
+      {{"warm_fallback", "inf", "warm_fallback (a number or inf)"},
+       [](V v, O o) {
+         if (v.value == "inf") {
+           o->warm_fallback = std::numeric_limits<double>::infinity();
+           return true;
+         }
+         return v.Real(&o->warm_fallback);
+       }},
+      {{"warm_other_anchors", "2", "warm_other_anchors"}, [](V v, O o) { return v.Integer(&o->warm_other_anchors); }},
+      {{"warm_other_free", "1", "warm_other_free"}, [](V v, O o) { return v.Integer(&o->warm_other_free); }},
+      {{"warm_both", "1", "warm_both_torso_cameras"}, [](V v, O o) { return v.Flag(&o->warm_both_torso_cameras); }},
+  };
+  return table;
+}
+
 // "key=value" overrides after the preset name: "plcr_prior:E=12:sigma=2".
 // One "key=value" of a method spec; false with *error saying why.
 bool ApplyOverride(const std::string& item, ReconstructOptions* o, std::string* error) {
-  auto fail = [&](const std::string& what) {
-    if (error) *error = what;
-    return false;
-  };
+  OverrideValue v;
+  v.error = error;
   const size_t eq = item.find('=');
-  if (eq == std::string::npos) return fail(fmt::format("'{}' is not key=value", item));
-  const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+  if (eq == std::string::npos) return v.Fail(fmt::format("'{}' is not key=value", item));
+  v.key = item.substr(0, eq);
+  v.value = item.substr(eq + 1);
   char* end = nullptr;
-  const double number = std::strtod(value.c_str(), &end);
-  const bool numeric = !value.empty() && *end == '\0' && std::isfinite(number);
-  // Integer keys take whole numbers only (E=2.7 is refused, not cut to 2).
-  auto integer = [&](int* field) {
-    if (!numeric || number != std::floor(number) || std::abs(number) > 1e6)
-      return fail(fmt::format("{}={}: expected a whole number", key, value));
-    *field = static_cast<int>(number);
-    return true;
-  };
-  auto real = [&](double* field) {
-    if (!numeric) return fail(fmt::format("{}={}: expected a number", key, value));
-    *field = number;
-    return true;
-  };
-  auto flag = [&](bool* field) {
-    if (!numeric || (number != 0 && number != 1)) return fail(fmt::format("{}={}: expected 0 or 1", key, value));
-    *field = number != 0;
-    return true;
-  };
-  auto choice = [&](const char* a, const char* b) -> int {
-    if (value == a) return 0;
-    if (value == b) return 1;
-    fail(fmt::format("{}={}: expected {} or {}", key, value, a, b));
-    return -1;
-  };
-  if (key == "E") return integer(&o->max_bases);
-  if (key == "lambda") return real(&o->locality_weight);
-  if (key == "sigma") return real(&o->locality_sigma);
-  if (key == "widen") return real(&o->locality_widen);
-  if (key == "dM") return integer(&o->locality_max_distance);
-  if (key == "tau") return real(&o->tolerance);
-  if (key == "inner") return integer(&o->inner_iterations);
-  if (key == "inner_tol") return real(&o->inner_tolerance);
-  if (key == "beta") return real(&o->prior_weight);
-  if (key == "cams") {
-    int cams = 0;
-    if (!integer(&cams)) return false;
-    if (cams != 1 && cams != 2) return fail(fmt::format("cams={}: expected 1 or 2", value));
-    o->two_candidate_camera = cams == 2;
-    return true;
-  }
-  if (key == "freeze_scale") return flag(&o->freeze_scale);
-  if (key == "limb") return flag(&o->limb_constraint);
-  if (key == "min_joints") return integer(&o->min_observed_joints);
-  if (key == "anchors") return integer(&o->anchor_candidates);
-  if (key == "starts") return integer(&o->sparse_starts);
-  if (key == "free") return integer(&o->free_starts);
-  if (key == "joint") return flag(&o->joint_anchors);
-  if (key == "refine") return integer(&o->anchor_refine);
-  if (key == "refine_nodes") return integer(&o->anchor_refine_nodes);
-  if (key == "bone_w") return real(&o->bone_weight);
-  if (key == "density_w") return real(&o->density_weight);
-  if (key == "hypotheses") return integer(&o->max_hypotheses);
-  if (key == "body") return integer(&o->body_passes);
-  if (key == "body_prior") return real(&o->body.prior);
-  if (key == "warm_anchors") return integer(&o->warm_anchor_candidates);
-  if (key == "warm_free") return integer(&o->warm_free_starts);
-  if (key == "warm_other_anchors") return integer(&o->warm_other_anchors);
-  if (key == "warm_other_free") return integer(&o->warm_other_free);
-  if (key == "warm_both") return flag(&o->warm_both_torso_cameras);
-  if (key == "warm_fallback") {
-    if (value == "inf") {
-      o->warm_fallback = std::numeric_limits<double>::infinity();
-      return true;
-    }
-    return real(&o->warm_fallback);
-  }
-  if (key == "select") {
-    const int c = choice("objective", "plausible");
-    if (c < 0) return false;
-    o->run_selection = c == 1 ? RunSelection::kPlausible : RunSelection::kObjective;
-    return true;
-  }
-  if (key == "anchor") {
-    const int c = choice("topdown", "all");
-    if (c < 0) return false;
-    o->anchor_search = c == 1 ? AnchorSearch::kAllNodes : AnchorSearch::kTopDown;
-    return true;
-  }
-  if (key == "score") {
-    const int c = choice("reprojection", "ml");
-    if (c < 0) return false;
-    o->anchor_score = c == 1 ? AnchorScore::kMarginalLikelihood : AnchorScore::kReprojection;
-    return true;
-  }
-  return fail(fmt::format("unknown key '{}' (keys: E, lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, "
-                          "freeze_scale, limb, min_joints, anchors, starts, free, refine, refine_nodes, joint, anchor, "
-                          "score, select, bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, "
-                          "warm_fallback, warm_other_anchors, warm_other_free, warm_both)",
-                          key));
+  v.number = std::strtod(v.value.c_str(), &end);
+  v.numeric = !v.value.empty() && *end == '\0' && std::isfinite(v.number);
+  for (const OverrideEntry& entry : OverrideTable())
+    if (v.key == entry.key.key) return entry.apply(v, o);
+  return v.Fail(fmt::format("unknown key '{}' (keys: {})", v.key, MethodOverrideKeyList()));
 }
 
 bool PresetOptions(const std::string& name, ReconstructOptions* o);
 
 }  // namespace
+
+std::vector<MethodOverrideKey> MethodOverrideKeys() {
+  std::vector<MethodOverrideKey> keys;
+  for (const auto& entry : OverrideTable()) keys.push_back(entry.key);
+  return keys;
+}
+
+std::string MethodOverrideKeyList() {
+  std::string text;
+  for (const MethodOverrideKey& k : MethodOverrideKeys()) text += (text.empty() ? "" : ", ") + std::string(k.key);
+  return text;
+}
 
 bool ReconstructOptionsForMethod(const std::string& spec, ReconstructOptions* o, std::string* error) {
   const size_t colon = spec.find(':');

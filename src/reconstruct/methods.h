@@ -36,6 +36,21 @@ std::vector<std::string> ComparedMethodRows();
 // noise_row, in its order.
 std::vector<std::string> NoiseMethodNames();
 
+// A "key=value" override of a method spec ("plcr_prior:E=12:sigma=2"):
+// the key, a value it takes, and the ReconstructOptions field it sets.
+struct MethodOverrideKey {
+  const char* key;
+  const char* example;
+  const char* field;
+};
+
+// Every override key ReconstructOptionsForMethod takes, from the one table
+// its parser is made from (methods.cc).
+std::vector<MethodOverrideKey> MethodOverrideKeys();
+
+// "E, lambda, sigma, ...": the keys joined, for help texts and messages.
+std::string MethodOverrideKeyList();
+
 // "a, b, c": names joined for a --help text.
 std::string JoinMethodNames(const std::vector<std::string>& names);
 

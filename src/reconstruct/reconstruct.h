@@ -123,7 +123,9 @@ struct ReconstructOptions {
 // lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
-// bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, warm_fallback). Returns false for an unknown name or key,
+// bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, warm_fallback,
+// warm_other_anchors, warm_other_free, warm_both; the list is MethodOverrideKeys() of
+// methods.h, the one table the parser is made from). Returns false for an unknown name or key,
 // a value of the wrong kind (integer keys take whole numbers: E=2.7 is refused), or options
 // that fail Check(); *error (when given) then says which and why.
 bool ReconstructOptionsForMethod(const std::string& name, ReconstructOptions* options, std::string* error = nullptr);
