@@ -46,7 +46,9 @@ struct LiftArgs {
   double progress_interval = 5;
 };
 
-int RunLift(const LiftArgs& args) {
+// The flags checked, before the work (the output can be written and is not
+// the input), and the reconstruction options with the mapping file's offsets.
+ReconstructOptions LiftOptions(const LiftArgs& args) {
   ReconstructOptions options;
   std::string why;
   if (!ReconstructOptionsForMethod(args.method, &options, &why)) throw OptionError("--method", why);
@@ -55,7 +57,6 @@ int RunLift(const LiftArgs& args) {
   if (args.threads < 0) throw OptionError("--threads", "must be >= 0 (0 = all cores)");
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
     throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
-  // Before the work: the output can be written and is not the input.
   if (SamePath(args.input, args.output))
     throw OptionError("--output", fmt::format("{} is the --input {}: it would be overwritten; write to another file",
                                               args.output, args.input));
@@ -67,15 +68,22 @@ int RunLift(const LiftArgs& args) {
     KeypointMappingFile m = ReadKeypointMapping(args.mapping);
     options.keypoint_offsets = m.offsets;
   }
-  const std::string model_path = ResolveModelPath(args.model_path);
-  const ReconstructionModel model(ReadModel(model_path));
+  return options;
+}
+
+// The CSV's frames, the joints under --min-confidence missing.
+std::vector<TrackFrame> ReadLiftFrames(const LiftArgs& args) {
   ConfidenceClamps clamps;
   std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input, &clamps);
   if (clamps.count > 0) std::fprintf(stderr, "plcr: warning: %s: %s\n", args.input.c_str(), clamps.Warning().c_str());
   for (TrackFrame& f : frames)
     for (int l = 0; l < kNumJoints; ++l)
       if (f.observation.weights[l] < args.min_confidence || f.observation.weights[l] <= 0) f.observation.weights[l] = 0;
-  // Tracks are contiguous (sorted by track, then frame): serial within a track, parallel across.
+  return frames;
+}
+
+// Tracks are contiguous (sorted by track, then frame): each one's [begin, end) of frames.
+std::vector<std::pair<size_t, size_t>> TrackRanges(const std::vector<TrackFrame>& frames) {
   std::vector<std::pair<size_t, size_t>> tracks;
   for (size_t i = 0; i < frames.size();) {
     size_t j = i;
@@ -83,30 +91,40 @@ int RunLift(const LiftArgs& args) {
     tracks.emplace_back(i, j);
     i = j;
   }
-  std::vector<ReconstructResult> results(frames.size());
+  return tracks;
+}
+
+void InstallLiftStopHandler() {
   struct sigaction action {};
   action.sa_handler = OnLiftStopSignal;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+}
+
+// Every frame reconstructed: serial within a track (warm-started from the
+// previous frame with --warm-start), parallel across, in an arena of at
+// most `threads` (the PMP runs inside Reconstruct included). Returns the
+// frames done (all of them unless stopped).
+int64_t LiftTracks(const LiftArgs& args, const ReconstructOptions& options, const ReconstructionModel& model,
+                   const std::vector<TrackFrame>& frames, const std::vector<std::pair<size_t, size_t>>& tracks,
+                   std::vector<ReconstructResult>* results) {
   std::atomic<int64_t> done{0};
-  Timer timer;
   const int threads = ResolveThreads(args.threads);
   ProgressLine line("lift", "frames", args.quiet, args.progress_interval);
   const int64_t total = static_cast<int64_t>(frames.size());
-  // At most `threads` threads, the PMP runs inside Reconstruct included: an arena of that many.
   RunInArena(threads, [&] {
     ParallelForInCurrentArena(static_cast<int>(tracks.size()), [&](int t) {
       const WarmStart* warm = nullptr;
       WarmStart previous;
       for (size_t i = tracks[t].first; i < tracks[t].second; ++i) {
         if (g_lift_stop.load(std::memory_order_relaxed)) return;
-        const bool ok = Reconstruct(options, model, frames[i].observation, &results[i], warm);
+        const bool ok = Reconstruct(options, model, frames[i].observation, &(*results)[i], warm);
         done.fetch_add(1, std::memory_order_relaxed);
         line.Add(total);
         if (ok && args.warm_start) {
-          previous.anchor_node = results[i].anchor_node;
-          previous.camera = results[i].camera;
+          previous.anchor_node = (*results)[i].anchor_node;
+          previous.camera = (*results)[i].camera;
           warm = &previous;
         } else if (!ok) {
           warm = nullptr;  // start cold after a failed frame
@@ -115,17 +133,15 @@ int RunLift(const LiftArgs& args) {
     });
   });
   line.Finish();
-  if (g_lift_stop.load(std::memory_order_relaxed)) {
-    // The output is written whole or not at all: rows for some frames only would look like a complete result.
-    std::fprintf(stderr, "lift: interrupted after %lld of %lld frames: %s not written\n",
-                 static_cast<long long>(done.load()), static_cast<long long>(total), args.output.c_str());
-    return kExitInterrupted;
-  }
+  return done.load();
+}
+
+// The output CSV, one row per frame and joint; *failed counts the failed frames.
+std::string LiftCsv(const std::vector<TrackFrame>& frames, const std::vector<ReconstructResult>& results, int* failed) {
   std::string out = "frame,track,joint,x,y,z,reprojection_error,anchor,status\n";
-  int failed = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
     const ReconstructResult& r = results[i];
-    failed += r.success ? 0 : 1;
+    *failed += r.success ? 0 : 1;
     for (int l = 0; l < kNumJoints; ++l) {
       const Eigen::Vector3d p = r.joints_in_model.col(l);
       out += fmt::format("{},{},{},{},{},{},{},{},{}\n", frames[i].frame, frames[i].track, JointName(l),
@@ -134,7 +150,27 @@ int RunLift(const LiftArgs& args) {
                          r.success ? "ok" : TerminationName(r.termination));
     }
   }
-  WriteFileAtomically(args.output, out);
+  return out;
+}
+
+int RunLift(const LiftArgs& args) {
+  const ReconstructOptions options = LiftOptions(args);
+  const std::string model_path = ResolveModelPath(args.model_path);
+  const ReconstructionModel model(ReadModel(model_path));
+  const std::vector<TrackFrame> frames = ReadLiftFrames(args);
+  const std::vector<std::pair<size_t, size_t>> tracks = TrackRanges(frames);
+  std::vector<ReconstructResult> results(frames.size());
+  InstallLiftStopHandler();
+  Timer timer;
+  const int64_t done = LiftTracks(args, options, model, frames, tracks, &results);
+  if (g_lift_stop.load(std::memory_order_relaxed)) {
+    // The output is written whole or not at all: rows for some frames only would look like a complete result.
+    std::fprintf(stderr, "lift: interrupted after %lld of %lld frames: %s not written\n", static_cast<long long>(done),
+                 static_cast<long long>(frames.size()), args.output.c_str());
+    return kExitInterrupted;
+  }
+  int failed = 0;
+  WriteFileAtomically(args.output, LiftCsv(frames, results, &failed));
   if (!args.quiet)
     std::fprintf(stderr, "lift: %s in %s, %d failed, method %s, %.2f s (%.0f frames/s); wrote %s\n",
                  Plural(static_cast<int64_t>(frames.size()), "frame").c_str(),
