@@ -65,31 +65,53 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
   writer.Commit();
 }
 
-AtomicFileWriter::AtomicFileWriter(const std::string& path)
-    : path_(path), temporary_(path + ".tmp-" + std::to_string(::getpid())) {
+std::string AtomicTemporaryPath(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
+
+bool ReserveAtomicWrite(const std::string& path, int64_t bytes) {
+  const std::string temporary = AtomicTemporaryPath(path);
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return false;
+  const bool reserved = ::posix_fallocate(fd, 0, static_cast<off_t>(bytes)) == 0;
+  const bool closed = ::close(fd) == 0;
+  if (reserved && closed) return true;
+  std::remove(temporary.c_str());
+  return false;
+}
+
+AtomicFileWriter::AtomicFileWriter(const std::string& path) : path_(path), temporary_(AtomicTemporaryPath(path)) {
   file_ = std::fopen(temporary_.c_str(), "wb");
   if (!file_) throw OutputError(path_, std::string("cannot write: ") + std::strerror(errno));
 }
 
 AtomicFileWriter::~AtomicFileWriter() {
-  if (file_) {
-    std::fclose(file_);
-    std::remove(temporary_.c_str());
-  }
+  if (file_) std::fclose(file_);
+  if (file_ || kept_) std::remove(temporary_.c_str());
 }
 
 void AtomicFileWriter::Fail(const std::string& what, int error_number) {
+  const std::string message = what + std::strerror(error_number ? error_number : EIO);
+  if (file_ && keep_flushed_) {
+    // Keep the temporary as the last Flush left it: close it (the stream's
+    // buffer may still go out, in part), then cut it back there.
+    const int fd = ::dup(fileno(file_));
+    std::fclose(file_);
+    file_ = nullptr;
+    kept_ = fd >= 0 && ::ftruncate(fd, static_cast<off_t>(flushed_bytes_)) == 0;
+    if (fd >= 0) ::close(fd);
+    if (kept_) throw OutputError(path_, message);
+  }
   if (file_) {
     std::fclose(file_);
     file_ = nullptr;
   }
   std::remove(temporary_.c_str());
-  throw OutputError(path_, what + std::strerror(error_number ? error_number : EIO));
+  throw OutputError(path_, message);
 }
 
 void AtomicFileWriter::Write(std::string_view data) {
   PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Write after Commit or a failure");
   errno = 0;
+  written_bytes_ += static_cast<int64_t>(data.size());
   if (std::fwrite(data.data(), 1, data.size(), file_) != data.size()) Fail("write failed: ", errno);
 }
 
@@ -97,6 +119,19 @@ void AtomicFileWriter::Flush() {
   PLCR_CHECK_MSG(file_ != nullptr, "AtomicFileWriter::Flush after Commit or a failure");
   errno = 0;
   if (std::fflush(file_) != 0) Fail("write failed: ", errno);
+  flushed_bytes_ = written_bytes_;
+}
+
+int64_t AtomicFileWriter::CommitKept() {
+  PLCR_CHECK_MSG(file_ == nullptr, "AtomicFileWriter::CommitKept before a failure");
+  if (!kept_) throw OutputError(path_, "nothing was kept of it after the write that failed");
+  kept_ = false;
+  if (std::rename(temporary_.c_str(), path_.c_str()) != 0) {
+    const int saved = errno;
+    std::remove(temporary_.c_str());
+    throw OutputError(path_, std::string("cannot rename into place: ") + std::strerror(saved));
+  }
+  return flushed_bytes_;
 }
 
 void AtomicFileWriter::Commit() {

@@ -32,12 +32,34 @@ class AtomicFileWriter {
   // Hands what was written to the system (fflush): a reader of the temporary file sees it.
   void Flush();
   void Commit();
+  // A live output (rows that cannot be made again): a failed Write or Flush
+  // (a full disk) keeps the temporary, cut back to what the last successful
+  // Flush had written, instead of removing it; CommitKept() then renames it
+  // into place. Call before the first Write that may fail.
+  void KeepFlushedOnFailure() { keep_flushed_ = true; }
+  // After a failure with KeepFlushedOnFailure: the kept temporary renamed
+  // over path; returns the bytes kept. Throws OutputError naming path when
+  // nothing was kept (it could not be cut back) or the rename fails.
+  int64_t CommitKept();
 
  private:
   [[noreturn]] void Fail(const std::string& what, int error_number);
   std::string path_, temporary_;
   std::FILE* file_ = nullptr;
+  bool keep_flushed_ = false;
+  bool kept_ = false;           // failed, the temporary kept (cut at flushed_bytes_)
+  int64_t written_bytes_ = 0;   // handed to Write so far
+  int64_t flushed_bytes_ = 0;   // written_bytes_ at the last successful Flush
 };
+
+// The temporary WriteFileAtomically(path) and AtomicFileWriter(path) write:
+// path + ".tmp-<pid>".
+std::string AtomicTemporaryPath(const std::string& path);
+// Makes AtomicTemporaryPath(path) now, `bytes` long (allocated: posix_fallocate),
+// so that a later WriteFileAtomically(path) of up to that size, which reuses
+// those blocks, finds room on a disk that has filled up meanwhile. False (and
+// nothing left) when there is no room for it now.
+bool ReserveAtomicWrite(const std::string& path, int64_t bytes);
 
 // The temporary name of an output while it is written: path + ".part-<pid>"
 // (unique per process, so two runs never write the same temporary file).
