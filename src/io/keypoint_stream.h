@@ -24,8 +24,12 @@ struct KeypointStreamOptions {
   double idle_timeout_seconds = 30;
   // A line longer than this is skipped (counted) without being kept whole.
   int64_t max_line_bytes = int64_t{16} << 20;
-  // How often a followed folder is listed again, seconds.
+  // How often a followed folder is looked at again, seconds.
   double poll_seconds = 0.02;
+  // > 0: a frame more than this many frames after the stream's first frame
+  // is skipped (counted) like a bad line (plcr video without --video:
+  // kMaxFrameSpan); 0 = no bound.
+  int max_frame_span = 0;
   bool Check(std::string* error) const;
 };
 
@@ -40,6 +44,8 @@ struct KeypointStreamStats {
   bool ended_mid_line = false;  // the pipe ended without the last line's newline (that line was still parsed)
   bool idle_timeout = false;    // ended by idle_timeout_seconds without data
   bool sentinel = false;        // a followed folder ended by its END file
+  bool folder_removed = false;  // a followed folder was removed (or renamed away): the stream ended there
+  int64_t folder_listings = 0;  // a followed folder: times it was listed whole (once, unless inotify is missing)
   static constexpr size_t kMaxSkipMessages = 20;
 };
 
@@ -47,8 +53,9 @@ class KeypointStream {
  public:
   virtual ~KeypointStream() = default;
   // The next frame, or nullopt at the end of the stream (or once cancelled).
-  // Throws InputError only when the source itself fails (a read error, the
-  // folder disappears); bad content is skipped and counted.
+  // Throws InputError only when the source itself fails (a read error, a
+  // followed folder that cannot be listed or never appears); bad content is
+  // skipped and counted.
   virtual std::optional<KeypointFrame> Next() = 0;
   // The layout of the people seen so far (the first person sets it).
   std::optional<KeypointLayout> layout() const { return layout_.layout; }
@@ -60,6 +67,9 @@ class KeypointStream {
                  const CancelToken& cancel)
       : source_(std::move(source)), read_(read), options_(options), cancel_(cancel) {}
   void Skip(const std::string& reason, bool backwards = false);
+  // True (and the frame skipped, counted) when frame is beyond
+  // options_.max_frame_span from the first frame returned; `where` names it.
+  bool BeyondSpan(int frame, const std::string& where);
   std::string source_;
   KeypointReadOptions read_;
   KeypointStreamOptions options_;
@@ -67,6 +77,7 @@ class KeypointStream {
   OpenPoseFolderLayout layout_;
   KeypointStreamStats stats_;
   int last_frame_ = -1;
+  int first_frame_ = -1;  // the first frame returned (-1: none yet)
 };
 
 // Lines from the file descriptor fd (not closed; "-" on the command line is
@@ -82,9 +93,15 @@ std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string
 // *_<12 digits>_keypoints.json file that appears later, in frame order. A file
 // that does not parse yet is waited for (it may be half written) until a
 // later frame's file appears (then it is skipped, counted) or the stream
-// ends. Ends when the file END appears (after the files before it) or after
-// idle_timeout_seconds without a new file. Throws InputError when dir is not
-// a folder.
+// ends. Skipped and counted too, as a stream's bad lines are: a file whose
+// frame is at or before the last one returned or of a frame already waiting
+// (a duplicate; both counted in frames_backwards), a frame number above
+// kMaxFrameNumber. Ends when the file END appears (after the files before
+// it), after idle_timeout_seconds without a new file, or when the folder is
+// removed (stats().folder_removed). A folder that does not exist yet is
+// waited for, up to idle_timeout_seconds (then Next throws InputError).
+// New files are found by inotify, so a poll costs the same however many
+// files were consumed. Throws InputError when dir is a file.
 std::unique_ptr<KeypointStream> FollowOpenPoseFolder(const std::string& dir, const KeypointReadOptions& read,
                                                      const KeypointStreamOptions& options,
                                                      const CancelToken& cancel = CancelToken());
