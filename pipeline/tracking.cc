@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 #include <tuple>
+#include <utility>
 
 namespace plcr {
 
@@ -29,6 +30,8 @@ bool TrackingOptions::Check(std::string* error) const {
   if (!(stitch_max_cost > 0 && std::isfinite(stitch_max_cost)))
     return fail(fmt::format("stitch_max_cost must be > 0 and finite, got {}", stitch_max_cost));
   if (min_track_frames < 1) return fail(fmt::format("--min-track-frames must be >= 1, got {}", min_track_frames));
+  if (max_tracks < 0) return fail(fmt::format("--max-tracks must be >= 0 (0 = no cap), got {}", max_tracks));
+  if (max_live_tracks < 0) return fail(fmt::format("max_live_tracks must be >= 0 (0 = no cap), got {}", max_live_tracks));
   return true;
 }
 
@@ -147,11 +150,13 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
   summary_.deaths += static_cast<int>(live_.end() - dead);
   if (stitch_) {
     std::move(dead, live_.end(), std::back_inserter(dead_));
-    dead_.erase(std::remove_if(dead_.begin(), dead_.end(),
-                               [&](const LiveTrack& t) {
-                                 return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.stitch_max_gap;
-                               }),
-                dead_.end());
+    const auto gone = std::remove_if(dead_.begin(), dead_.end(), [&](const LiveTrack& t) {
+      return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.stitch_max_gap;
+    });
+    for (auto it = gone; it != dead_.end(); ++it) retired_.push_back(it->id);
+    dead_.erase(gone, dead_.end());
+  } else {
+    for (auto it = dead; it != live_.end(); ++it) retired_.push_back(it->id);
   }
   live_.erase(dead, live_.end());
 
@@ -195,12 +200,20 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
   }
   for (int d = 0; d < num_people; ++d) {
     if (matched[d]) continue;
+    if ((options_.max_tracks > 0 && summary_.tracks >= options_.max_tracks) ||
+        (options_.max_live_tracks > 0 && static_cast<int>(live_.size()) >= options_.max_live_tracks)) {
+      frame->people[d].track = -1;
+      ++summary_.capped_detections;
+      continue;
+    }
     frame->people[d].track = summary_.tracks;
     live_.push_back({summary_.tracks, frame->frame, frame->people[d]});
     ++summary_.tracks;
     ++summary_.births;
   }
 }
+
+std::vector<int> OnlineTracker::TakeRetired() { return std::exchange(retired_, {}); }
 
 namespace {
 

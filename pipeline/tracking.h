@@ -27,6 +27,12 @@ struct TrackingOptions {
   // Then tracks of fewer detections than this are dropped (never all of a
   // short sequence: the bound is at most the number of keypoint frames).
   int min_track_frames = 5;
+  // OnlineTracker only (a stream sets them; 0 = no cap): at most this many
+  // tracks in all, and at most max_live_tracks alive at once; a detection
+  // that would start a track beyond either cap gets track -1 (the caller
+  // drops it) and is counted in TrackingSummary::capped_detections.
+  int max_tracks = 0;
+  int max_live_tracks = 0;
   bool Check(std::string* error) const;
 };
 
@@ -36,7 +42,12 @@ struct TrackingSummary {
   int deaths = 0;  // tracks that died (unseen for more than max_gap frame indices) before the end
   int stitched = 0;            // CleanTracks: tracks joined to an earlier one
   int dropped_tracks = 0;      // CleanTracks: tracks shorter than min_track_frames, removed
-  int dropped_detections = 0;  // their detections
+  int dropped_detections = 0;  // their detections (a stream: also the poor and the capped detections below)
+  // A stream: detections dropped before tracking, too poor to reconstruct
+  // (fewer observed joints than the method needs), and detections refused a
+  // new track by TrackingOptions::max_tracks / max_live_tracks.
+  int poor_detections = 0;
+  int capped_detections = 0;
 };
 
 // Assigns Detection::track for every detection of every frame, in frame
@@ -65,9 +76,13 @@ TrackingSummary AssignTracks(KeypointSequence* sequence, const TrackingOptions& 
 class OnlineTracker {
  public:
   explicit OnlineTracker(const TrackingOptions& options, bool stitch = false);
-  // Sets frame->people[*].track. Frame numbers must increase from one call to
-  // the next (a bug otherwise: std::invalid_argument).
+  // Sets frame->people[*].track (-1: refused by a cap, see TrackingOptions).
+  // Frame numbers must increase from one call to the next (a bug otherwise:
+  // std::invalid_argument).
   void Assign(KeypointFrame* frame);
+  // The ids that can never be given again (dead, and past the stitching
+  // window), since the last call: their tracks are finished.
+  std::vector<int> TakeRetired();
   // births, deaths, stitched and tracks (the ids given so far) up to the last frame.
   const TrackingSummary& summary() const { return summary_; }
   int live_tracks() const { return static_cast<int>(live_.size()); }
@@ -88,6 +103,7 @@ class OnlineTracker {
   std::vector<LiveTrack> dead_;  // with stitch: died at most stitch_max_gap frame indices ago
   int last_frame_ = -1;
   TrackingSummary summary_;
+  std::vector<int> retired_;
 };
 
 // After AssignTracks (untracked input only; ids from the file are left
