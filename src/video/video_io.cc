@@ -23,6 +23,8 @@ extern "C" {
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdarg>
 #include <cstring>
@@ -31,6 +33,9 @@ extern "C" {
 #include <mutex>
 #include <stdexcept>
 #include <system_error>
+
+#include <poll.h>
+#include <unistd.h>
 
 namespace plcr {
 namespace {
@@ -182,9 +187,40 @@ constexpr std::array<const char*, 10> kX264Presets = {"ultrafast", "superfast", 
 // ---------------------------------------------------------------------------
 // VideoReader
 
+bool IsVideoPipeOrUrl(const std::string& path) {
+  return path == "-" || path.find("://") != std::string::npos || path.rfind("pipe:", 0) == 0;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// How long one wait on a pipe lasts at most: the cancel token is looked at between two.
+constexpr int kPipeWaitSliceMs = 50;
+
+// The file descriptor of "-" (0) or "pipe:N", -1 for anything else.
+int PipeDescriptor(const std::string& path) {
+  if (path == "-") return 0;
+  if (path.rfind("pipe:", 0) != 0) return -1;
+  const std::string digits = path.substr(5);
+  if (digits.empty()) return 0;  // FFmpeg's "pipe:" is stdin too
+  if (digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoi(digits);
+}
+
+}  // namespace
+
 struct VideoReader::Impl {
   std::string path;
   AVFormatContext* format = nullptr;
+  // Reads that wait (VideoReadOptions): a pipe through our own AVIOContext
+  // (poll in slices), a URL through libav's interrupt callback.
+  VideoReadOptions options;
+  bool timeout_applies = false;  // a pipe or URL
+  int pipe_fd = -1;
+  AVIOContext* pipe_io = nullptr;
+  Clock::time_point last_data = Clock::now();
+  bool timed_out = false, cancelled = false;
   AVCodecContext* decoder = nullptr;
   SwsContext* sws = nullptr;
   AVPacket* packet = nullptr;
@@ -217,12 +253,49 @@ struct VideoReader::Impl {
     av_packet_free(&packet);
     av_packet_free(&lookahead);
     avcodec_free_context(&decoder);
-    avformat_close_input(&format);
+    avformat_close_input(&format);  // leaves a custom AVIOContext alone
+    if (pipe_io) {
+      av_freep(&pipe_io->buffer);
+      avio_context_free(&pipe_io);
+    }
+  }
+
+  // True when a waiting read must stop: the cancel token, or no data for the idle timeout.
+  bool ShouldStop() {
+    if (options.cancel.cancelled()) cancelled = true;
+    else if (timeout_applies && options.idle_timeout_seconds > 0 &&
+             std::chrono::duration<double>(Clock::now() - last_data).count() >= options.idle_timeout_seconds)
+      timed_out = true;
+    return cancelled || timed_out;
+  }
+
+  static int Interrupt(void* opaque) { return static_cast<Impl*>(opaque)->ShouldStop() ? 1 : 0; }
+
+  // The pipe's bytes for libavformat, waiting in slices (a blocking read()
+  // would see neither a signal's cancel nor the timeout).
+  static int ReadPipe(void* opaque, uint8_t* buffer, int size) {
+    Impl& m = *static_cast<Impl*>(opaque);
+    for (;;) {
+      if (m.ShouldStop()) return AVERROR_EXIT;
+      pollfd p{m.pipe_fd, POLLIN, 0};
+      const int ready = ::poll(&p, 1, kPipeWaitSliceMs);
+      if (ready < 0 && errno != EINTR) return AVERROR(errno);
+      if (ready <= 0) continue;
+      const ssize_t n = ::read(m.pipe_fd, buffer, static_cast<size_t>(size));
+      if (n < 0) {
+        if (errno == EINTR || errno == EAGAIN) continue;
+        return AVERROR(errno);
+      }
+      if (n == 0) return AVERROR_EOF;
+      m.last_data = Clock::now();
+      return static_cast<int>(n);
+    }
   }
 
   // The next packet of our stream into p: 0, or the demuxer's error / AVERROR_EOF.
   int ReadStreamPacket(AVPacket* p) {
     while (true) {
+      if (pipe_fd < 0) last_data = Clock::now();  // a URL: the timeout counts from the read's start
       const int r = av_read_frame(format, p);
       if (r < 0) return r;
       if (p->stream_index == stream_index) return 0;
@@ -242,16 +315,27 @@ struct VideoReader::Impl {
     } else {
       const int r = ReadStreamPacket(packet);
       if (r < 0) {
-        // AVERROR_EOF is the normal end; anything else (I/O error, a cut file) ends early.
-        if (r != AVERROR_EOF) truncated = true;
+        // AVERROR_EOF is the normal end; anything else (I/O error, a cut file)
+        // ends early, but for a stop asked for (a cancel, the idle timeout).
+        if (r != AVERROR_EOF && !cancelled && !timed_out) truncated = true;
+        return false;
+      }
+      if (cancelled || timed_out) {  // the stop came within this packet's read: it may be cut short
+        av_packet_unref(packet);
         return false;
       }
     }
     if (packet->flags & AV_PKT_FLAG_CORRUPT) {
       if (ReadStreamPacket(lookahead) < 0) {
-        // The demuxer could read only part of the last packet: the file was cut short.
+        // The demuxer could read only part of the last packet: the file was
+        // cut short (or the read was stopped: a cancel, the idle timeout).
         av_packet_unref(packet);
-        truncated = true;
+        if (!cancelled && !timed_out) truncated = true;
+        return false;
+      }
+      if (cancelled || timed_out) {
+        av_packet_unref(lookahead);
+        av_packet_unref(packet);
         return false;
       }
       have_lookahead = true;
@@ -355,17 +439,21 @@ struct VideoReader::Impl {
 VideoReader::VideoReader() : impl_(std::make_unique<Impl>()) {}
 VideoReader::~VideoReader() = default;
 
-std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int threads) {
+std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int threads, const VideoReadOptions& options) {
   PLCR_CHECK_MSG(threads >= 0, "VideoReader::Open: threads must be >= 0");
   QuietLibavOnce();
   std::unique_ptr<VideoReader> reader(new VideoReader());
   Impl& m = *reader->impl_;
   m.path = path;
+  m.options = options;
   m.libav_errors_at_open = LibavErrorCount();
-  // "-" is stdin (FFmpeg's pipe:0); a URL ("scheme://...", "pipe:N") goes to
-  // libavformat as it is. Neither is seeked: the reader only reads forward.
-  const bool is_url = path == "-" || path.find("://") != std::string::npos || path.rfind("pipe:", 0) == 0;
-  const std::string url = path == "-" ? std::string("pipe:0") : path;
+  // "-" and "pipe:N" are read through our own AVIOContext (waits that see
+  // the cancel and the timeout); a URL ("scheme://...") goes to libavformat
+  // as it is, with the interrupt callback. Neither is seeked: the reader only
+  // reads forward.
+  const bool is_url = IsVideoPipeOrUrl(path);
+  m.timeout_applies = is_url;
+  m.pipe_fd = PipeDescriptor(path);
   if (!is_url) {
     std::error_code ec;
     const fs::file_status status = fs::status(path, ec);
@@ -373,10 +461,47 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
     if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
   }
 
-  int r = avformat_open_input(&m.format, url.c_str(), nullptr, nullptr);
+  m.format = avformat_alloc_context();
+  if (m.format == nullptr) throw std::bad_alloc();
+  m.format->interrupt_callback.callback = &Impl::Interrupt;
+  m.format->interrupt_callback.opaque = &m;
+  if (m.pipe_fd >= 0) {
+    constexpr int kPipeBufferBytes = 1 << 16;
+    auto* buffer = static_cast<unsigned char*>(av_malloc(kPipeBufferBytes));
+    if (buffer == nullptr) throw std::bad_alloc();
+    m.pipe_io = avio_alloc_context(buffer, kPipeBufferBytes, 0, &m, &Impl::ReadPipe, nullptr, nullptr);
+    if (m.pipe_io == nullptr) {
+      av_free(buffer);
+      throw std::bad_alloc();
+    }
+    m.pipe_io->seekable = 0;
+    m.format->pb = m.pipe_io;  // AVFMT_FLAG_CUSTOM_IO: avformat_close_input leaves it to us
+  }
+  m.last_data = Clock::now();
+  // On failure avformat_open_input frees the context (not a custom AVIOContext).
+  int r = avformat_open_input(&m.format, m.pipe_fd >= 0 ? "" : path.c_str(), nullptr, nullptr);
+  auto stopped = [&](const char* while_doing) {
+    if (m.cancelled) m.Fail(fmt::format("stopped (a signal) while {}", while_doing));
+    if (m.timed_out)
+      m.Fail(fmt::format("no data for {:g} s (--idle-timeout) while {}", m.options.idle_timeout_seconds, while_doing));
+  };
+  if (r < 0) stopped("reading the header");
   if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
   if (r < 0) m.Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
+  // An MP4 / MOV read from a pipe with its index (moov) after the media data:
+  // the demuxer had to read past the samples to find it, and cannot go back.
+  if (m.format->pb && !(m.format->pb->seekable & AVIO_SEEKABLE_NORMAL) && m.format->iformat &&
+      std::string(m.format->iformat->name).find("mp4") != std::string::npos) {
+    const int64_t position = avio_tell(m.format->pb);
+    for (unsigned i = 0; i < m.format->nb_streams; ++i) {
+      const AVIndexEntry* first = avformat_index_get_entry(m.format->streams[i], 0);
+      if (first && first->pos < position)
+        m.Fail("an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
+               "as --video, or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
+    }
+  }
   r = avformat_find_stream_info(m.format, nullptr);
+  if (r < 0) stopped("reading the stream parameters");
   if (r < 0) m.Fail("cannot read the stream parameters (" + AvError(r) + ")");
 
   const AVCodec* codec = nullptr;
@@ -439,6 +564,7 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
 const VideoInfo& VideoReader::info() const { return impl_->info; }
 int64_t VideoReader::frames_read() const { return impl_->frames_read; }
 bool VideoReader::truncated() const { return impl_->truncated; }
+bool VideoReader::timed_out() const { return impl_->timed_out; }
 double VideoReader::frame_time_seconds() const { return impl_->time_seconds; }
 
 std::vector<std::string> VideoReader::warnings() const {

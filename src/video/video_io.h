@@ -15,6 +15,7 @@
 // decoder's own error lines as VideoReader::warnings().
 #pragma once
 
+#include "util/cancel.h"
 #include "video/image.h"
 
 #include <cstdint>
@@ -40,6 +41,20 @@ struct VideoInfo {
   std::string codec;              // FFmpeg's codec name ("h264", "mpeg4", ...)
 };
 
+// True for "-" (stdin), "pipe:N" and URLs ("scheme://..."): sources read
+// forward only, that may stall.
+bool IsVideoPipeOrUrl(const std::string& path);
+
+struct VideoReadOptions {
+  // Cancel() breaks off a read that waits (libav's interrupt callback; a
+  // pipe is read in slices that look at it): Read then returns false.
+  CancelToken cancel;
+  // A pipe or URL: a read that gets no data for this long ends the video
+  // there (Read returns false, timed_out() says so; in Open: InputError).
+  // 0 = wait for ever. Regular files are never timed out.
+  double idle_timeout_seconds = 0;
+};
+
 class VideoReader {
  public:
   // Throws InputError naming the file: missing, a directory, not a video, no
@@ -47,7 +62,11 @@ class VideoReader {
   // a multiple of 90 degrees (mirrored or skewed). threads: the decoder's
   // threads, 0 = libavcodec's automatic (about one per core); plcr video
   // passes its --threads, so that --threads 1 uses one core.
-  static std::unique_ptr<VideoReader> Open(const std::string& path, int threads = 0);
+  // A pipe (stdin) holding an MP4/MOV whose index (moov) is after its media
+  // data cannot be read forward: InputError saying so. Open fails too when
+  // options.cancel stops it or the source stalls for idle_timeout_seconds.
+  static std::unique_ptr<VideoReader> Open(const std::string& path, int threads = 0,
+                                           const VideoReadOptions& options = VideoReadOptions());
   ~VideoReader();
   VideoReader(const VideoReader&) = delete;
   VideoReader& operator=(const VideoReader&) = delete;
@@ -70,6 +89,9 @@ class VideoReader {
   // True when the stream ended because the file was cut short (the demuxer
   // failed to read, or a packet was marked corrupt) rather than at its end.
   bool truncated() const;
+  // True when the stream ended because the source gave no data for
+  // VideoReadOptions::idle_timeout_seconds (a stalled pipe or URL).
+  bool timed_out() const;
   // What the reading met that a user should hear about, one line each: the
   // resolution changed (and from which frame), the decoder reported errors
   // (how many, the first one's text), the timestamps went backwards.
