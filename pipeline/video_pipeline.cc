@@ -78,6 +78,9 @@ struct FrameJob {
   Image image;
   std::vector<Detection> people;
   std::vector<TrackState*> states;  // people[k]'s track (pointers into VideoRun::states_)
+  // A stream: the tracks finished before this frame (no detection from it
+  // on), closed by the writer once it has written this frame.
+  std::vector<int> retired;
   std::vector<TrackResult> results;
   // --frame world: the world frame once the floor is estimated (set by the
   // serial smooth stage, in frame order; empty for the frames before).
@@ -282,6 +285,7 @@ bool VideoOptions::Check(std::string* error) const {
   if (max_frames_in_flight < 1) return fail("--max-frames-in-flight must be >= 1");
   if (follow && keypoints == "-") return fail("--follow reads a folder as it is written, not stdin (--keypoints -)");
   if (keypoints == "-" && video == "-") return fail("--keypoints - and --video - cannot both read stdin");
+  if (stream_max_tracks < 0) return fail(fmt::format("--max-tracks must be >= 0 (0 = no cap), got {}", stream_max_tracks));
   if (stream_track_delay < 0 || stream_track_delay > 1000)
     return fail(fmt::format("--stream-track-delay must be in [0, 1000] frames, got {}", stream_track_delay));
   const bool stream_input = follow || keypoints == "-";
@@ -323,9 +327,20 @@ class KeypointFeed {
   // frames have come, and a detection whose track has fewer than
   // tracking.min_track_frames detections by then is dropped (the online
   // --min-track-frames), the kept tracks renumbered 0, 1, ... in order.
-  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay)
-      : stream_(std::move(stream)), tracker_(std::in_place, tracking, /*stitch=*/true), track_delay_(track_delay),
-        min_track_frames_(tracking.min_track_frames) {
+  //
+  // Memory and files stay bounded whatever the detections: a detection with
+  // fewer than min_joints observed joints (too few to reconstruct) is
+  // dropped before tracking (it would start a track of its own every frame),
+  // at most max_tracks tracks are started (0 = no cap) and at most
+  // kMaxLiveTracks live at once; the detections refused are counted.
+  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay,
+               int min_joints, int max_tracks)
+      : stream_(std::move(stream)),
+        tracker_(std::in_place, StreamTracking(tracking, max_tracks), /*stitch=*/true),
+        track_delay_(track_delay),
+        min_track_frames_(tracking.min_track_frames),
+        min_joints_(min_joints),
+        max_tracks_(max_tracks) {
     extent_.setEmpty();
   }
   bool streaming() const { return stream_ != nullptr; }
@@ -341,9 +356,14 @@ class KeypointFeed {
         ended_ = true;
         break;
       }
-      tracker_->Assign(&*f);
       ++frames_read_;
       detections_ += static_cast<int>(f->people.size());
+      DropPoorDetections(&*f);
+      tracker_->Assign(&*f);
+      // Refused a track by a cap: dropped (counted by the tracker).
+      f->people.erase(std::remove_if(f->people.begin(), f->people.end(), [](const Detection& d) { return d.track < 0; }),
+                      f->people.end());
+      for (const int id : tracker_->TakeRetired()) retired_.emplace_back(f->frame, id);
       for (const Detection& d : f->people) {
         if (!d.box.isEmpty()) extent_.extend(d.box);
         if (track_delay_ > 0) ++seen_[d.track];
@@ -392,12 +412,37 @@ class KeypointFeed {
     if (!tracker_) return offline;
     TrackingSummary s = tracker_->summary();
     if (track_delay_ > 0) {
-      s.tracks = static_cast<int>(new_id_.size());
-      s.dropped_tracks = static_cast<int>(dropped_tracks_.size());
+      s.tracks = kept_tracks_;
+      s.dropped_tracks = dropped_tracks_count_;
       s.dropped_detections = dropped_detections_;
     }
+    s.poor_detections = poor_detections_;
+    s.dropped_detections += poor_detections_ + s.capped_detections;
     return s;
   }
+  // The output ids of the tracks finished (they have no detection from
+  // `frame` on) as of the keypoint frame `frame`, each once; their
+  // bookkeeping here is forgotten.
+  std::vector<int> TakeRetired(int frame) {
+    std::vector<int> out;
+    while (!retired_.empty() && retired_.front().first <= frame) {
+      const int id = retired_.front().second;
+      retired_.pop_front();
+      if (track_delay_ == 0) {
+        out.push_back(id);
+        continue;
+      }
+      seen_.erase(id);
+      dropped_tracks_.erase(id);
+      if (const auto it = new_id_.find(id); it != new_id_.end()) {
+        out.push_back(it->second);
+        new_id_.erase(it);
+      }
+    }
+    return out;
+  }
+  // The tracker's caps (summary.json).
+  int max_tracks() const { return max_tracks_; }
 
  private:
   KeypointSequence sequence_;
@@ -409,14 +454,33 @@ class KeypointFeed {
     std::vector<Detection> kept;
     for (Detection& d : frame->people) {
       if (seen_[d.track] < min_track_frames_) {
-        dropped_tracks_.insert(d.track);
+        if (dropped_tracks_.insert(d.track).second) ++dropped_tracks_count_;
         ++dropped_detections_;
         continue;
       }
-      d.track = new_id_.try_emplace(d.track, static_cast<int>(new_id_.size())).first->second;
+      const auto [it, inserted] = new_id_.try_emplace(d.track, kept_tracks_);
+      if (inserted) ++kept_tracks_;
+      d.track = it->second;
       kept.push_back(std::move(d));
     }
     frame->people = std::move(kept);
+  }
+
+  // Detections too poor to reconstruct: dropped, counted.
+  void DropPoorDetections(KeypointFrame* frame) {
+    const auto poor = std::remove_if(frame->people.begin(), frame->people.end(), [&](const Detection& d) {
+      int observed = 0;
+      for (int j = 0; j < kNumJoints; ++j) observed += d.observation.weights[j] > 0 ? 1 : 0;
+      return observed < min_joints_;
+    });
+    poor_detections_ += static_cast<int>(frame->people.end() - poor);
+    frame->people.erase(poor, frame->people.end());
+  }
+
+  static TrackingOptions StreamTracking(TrackingOptions tracking, int max_tracks) {
+    tracking.max_tracks = max_tracks;
+    tracking.max_live_tracks = kMaxLiveTracks;
+    return tracking;
   }
 
   std::unique_ptr<KeypointStream> stream_;
@@ -425,10 +489,16 @@ class KeypointFeed {
   bool front_filtered_ = false;
   bool ended_ = false;
   int track_delay_ = 0, min_track_frames_ = 1;
-  std::map<int, int> seen_;    // online --min-track-frames: detections per tracker id so far
-  std::map<int, int> new_id_;  // tracker id -> output id, in order of the first detection kept
+  // Online --min-track-frames, per tracker id of a track not yet finished:
+  // detections so far, the output id (in order of the first detection kept),
+  // dropped; their counts over all tracks.
+  std::map<int, int> seen_;
+  std::map<int, int> new_id_;
   std::set<int> dropped_tracks_;
+  int kept_tracks_ = 0, dropped_tracks_count_ = 0;
   int dropped_detections_ = 0;
+  int min_joints_ = 0, poor_detections_ = 0, max_tracks_ = 0;
+  std::deque<std::pair<int, int>> retired_;  // (keypoint frame, tracker id) of the tracks finished there
   int frames_read_ = 0, detections_ = 0;
   Eigen::AlignedBox2d extent_;
 };
@@ -449,12 +519,16 @@ struct Failures {
 // complete-looking is left: the temporaries are removed.
 class VideoOutputs {
  public:
+  // live: a run on a live source (a keypoint stream, a video pipe): a CSV
+  // write that fails keeps the rows written before it (see CloseVideoAndCsv).
   VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer,
-               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options)
+               const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options, bool live)
       : out_(out),
         csv_(std::make_unique<AtomicFileWriter>((out / "trajectories.csv").string())),
+        live_(live),
         bone_lengths_(bone_lengths),
         bvh_options_(bvh_options) {
+    if (live_) csv_->KeepFlushedOnFailure();
     // The view frame's columns are in cm (x, y, z), the world's and camera's in metres (x_m, y_m, z_m).
     const char* unit = options.world.frame == OutputFrame::kView ? "" : "_m";
     csv_->Write(options.csv_wide ? [unit] {
@@ -494,6 +568,7 @@ class VideoOutputs {
     try {
       csv_->Write(rows);
       csv_->Flush();
+      if (!rows.empty()) ++csv_frames_;
     } catch (...) {
       csv_failed_ = true;
       throw;
@@ -510,8 +585,22 @@ class VideoOutputs {
     it->second.writer->Add(frame - it->second.first_frame, joints);
   }
 
+  // A finished track's BVH, closed now (a stream: its buffer and temporary
+  // are not kept to the end). Throws OutputError naming it.
+  void CloseTrackBvh(int track, VideoSummary* summary) {
+    const auto it = bvh_.find(track);
+    if (it == bvh_.end()) return;
+    const std::unique_ptr<BvhStreamWriter> writer = std::move(it->second.writer);
+    bvh_.erase(it);
+    writer->Close();
+    summary->outputs.push_back(fmt::format("track_{}.bvh", track));
+  }
+
   // The overlay and the CSV renamed into place (a failed one's temporary
-  // removed first: on a full disk that makes room for the others).
+  // removed first: on a full disk that makes room for the others). A live
+  // run's CSV whose write failed is kept, complete up to the last frame
+  // whose rows were all flushed: those rows came from a source that cannot
+  // be read again.
   void CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
     closed_ = true;
     if (video_) {
@@ -532,6 +621,16 @@ class VideoOutputs {
       try {
         csv_->Commit();
         summary->outputs.push_back("trajectories.csv");
+      } catch (const std::exception& e) {
+        failures->Remember(e);
+      }
+    } else if (live_) {
+      try {
+        const int64_t bytes = csv_->CommitKept();
+        summary->outputs.push_back("trajectories.csv");
+        summary->notes.push_back(fmt::format("trajectories.csv kept up to the write that failed ({} bytes, {} frames' "
+                                             "rows, each frame whole)",
+                                             bytes, csv_frames_));
       } catch (const std::exception& e) {
         failures->Remember(e);
       }
@@ -557,6 +656,8 @@ class VideoOutputs {
   std::unique_ptr<VideoWriter> video_;
   bool video_failed_ = false, csv_failed_ = false;  // a write to it failed: it is not claimed
   bool closed_ = false;
+  bool live_ = false;
+  int64_t csv_frames_ = 0;  // the writes of rows that were flushed
   bool write_bvh_ = true;
   std::array<double, kNumBones> bone_lengths_;
   BvhWriteOptions bvh_options_;
@@ -573,6 +674,11 @@ class VideoOutputs {
 class VideoRun {
  public:
   VideoRun(const VideoOptions& options, const VideoProgress& progress) : options_(options), progress_(progress) {}
+  ~VideoRun() {
+    if (!summary_reservation_.empty()) std::remove(summary_reservation_.c_str());
+  }
+  VideoRun(const VideoRun&) = delete;
+  VideoRun& operator=(const VideoRun&) = delete;
 
   VideoSummary Run() {
     std::string why;
@@ -609,11 +715,15 @@ class VideoRun {
     reconstruct_options_.parallel_runs = options_.warm_start;
     Timer read_timer;
     if (streaming()) {
+      // Without --video a frame beyond the span from the first is skipped (counted), not fatal.
+      KeypointStreamOptions stream_options = options_.stream;
+      if (options_.video.empty()) stream_options.max_frame_span = kMaxFrameSpan;
       std::unique_ptr<KeypointStream> stream =
-          options_.follow ? FollowOpenPoseFolder(options_.keypoints, options_.read, options_.stream, options_.cancel)
-                          : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, options_.stream,
+          options_.follow ? FollowOpenPoseFolder(options_.keypoints, options_.read, stream_options, options_.cancel)
+                          : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, stream_options,
                                                    options_.cancel);
-      feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay);
+      feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay,
+                                             reconstruct_options_.min_observed_joints, options_.stream_max_tracks);
     } else {
       KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
       reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
@@ -623,7 +733,13 @@ class VideoRun {
       feed_ = std::make_unique<KeypointFeed>(std::move(sequence));
     }
     // --threads N: N for the decoder too (0: libavcodec's automatic).
-    if (!options_.video.empty()) reader_ = VideoReader::Open(options_.video, options_.threads);
+    // A pipe or URL that stalls ends after --idle-timeout; a signal stops every read.
+    if (!options_.video.empty()) {
+      VideoReadOptions read;
+      read.cancel = options_.cancel;
+      read.idle_timeout_seconds = options_.stream.idle_timeout_seconds;
+      reader_ = VideoReader::Open(options_.video, options_.threads, read);
+    }
     summary_.read_seconds = read_timer.Seconds();
 
     fps_ = options_.fps > 0 ? options_.fps : 25.0;
@@ -693,7 +809,21 @@ class VideoRun {
     RemoveEarlierOutputs(out);
     renderer_ = std::make_unique<OverlayRenderer>(width_, height_, options_.overlay);
     outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_, model_->model().skeleton.mean_bone_length(),
-                                             bvh_options_);
+                                             bvh_options_, live());
+    // A live run's summary.json must be written even when the disk fills up
+    // during the run (it says what was kept): its room is reserved now.
+    if (live()) {
+      const std::string summary = (out / "summary.json").string();
+      if (ReserveAtomicWrite(summary, SummaryReserveBytes())) summary_reservation_ = AtomicTemporaryPath(summary);
+    }
+  }
+
+  // A live source: rows lost on a failure could not be made again.
+  bool live() const { return streaming() || IsVideoPipeOrUrl(options_.video); }
+  // About what summary.json takes with every track the caps allow.
+  int64_t SummaryReserveBytes() const {
+    const int64_t tracks = options_.stream_max_tracks > 0 ? options_.stream_max_tracks : 1000;
+    return std::min<int64_t>(int64_t{1} << 20, (int64_t{16} << 10) + 200 * tracks);
   }
 
   // A stream's keypoint mapping, once its layout is known (the first person):
@@ -722,6 +852,7 @@ class VideoRun {
   // serial source, so that the later stages only follow the pointers).
   void AttachStates(FrameJob* job) {
     job->states.clear();
+    std::lock_guard<std::mutex> lock(states_mutex_);  // the writer erases the finished tracks' states
     for (const Detection& d : job->people) {
       auto [it, inserted] = states_.try_emplace(d.track);
       if (inserted) {
@@ -761,6 +892,7 @@ class VideoRun {
     JobPtr job = TakeJob();
     if (reader_) {
       if (!reader_->Read(&job->image)) {
+        if (options_.cancel.cancelled()) summary_.interrupted = true;  // a read the cancel broke off
         control.stop();
         return {};
       }
@@ -792,6 +924,8 @@ class VideoRun {
       AttachPeople(job->frame, job.get());
     }
     AttachStates(job.get());
+    job->retired.clear();
+    if (streaming()) job->retired = feed_->TakeRetired(job->frame);
     job->ordinal = job_count_++;
     return job;
   }
@@ -928,6 +1062,11 @@ class VideoRun {
   // counts; the frame's buffers back to the pool.
   tbb::flow::continue_msg WriteFrame(JobPtr job) {
     if (outputs_->has_video()) outputs_->WriteVideoFrame(job->rendered, video_has_rate_ ? &job->time_s : nullptr);
+    const double t = job->time_s;
+    rows_.clear();
+    for (const TrackResult& r : job->results) WriteCoordinates(job->frame, t, r, job->world);
+    outputs_->WriteCsvRows(rows_);
+    // Counted once its rows are out (a live run's kept CSV and the summary agree on a failure).
     if (!reader_) {  // the frames without keypoints the source skipped
       if (summary_.frames == 0) last_written_frame_ = first_frame_ - 1;
       summary_.frames += job->frame - last_written_frame_ - 1;
@@ -937,8 +1076,6 @@ class VideoRun {
     ++summary_.frames;
     if (reader_) ++summary_.video_frames;
     if (job->people.empty()) ++summary_.frames_without_keypoints;
-    const double t = job->time_s;
-    rows_.clear();
     for (const TrackResult& r : job->results) {
       TrackSummary& ts = summary_.tracks[r.track];
       if (ts.frames == 0) ts.first_frame = job->frame;
@@ -947,15 +1084,30 @@ class VideoRun {
       if (!r.ok) ++ts.failed_frames;
       else reprojection_sum_[r.track] += r.reprojection_error;
       summary_.reconstruct_seconds += r.seconds;
-      WriteCoordinates(job->frame, t, r, job->world);
     }
-    outputs_->WriteCsvRows(rows_);
+    RetireTracks(job->retired);
     if (progress_) progress_(summary_.frames, total_, run_timer_.Seconds());
     {
       std::lock_guard<std::mutex> lock(pool_mutex_);
       pool_.push_back(std::move(job));
     }
     return tbb::flow::continue_msg();
+  }
+
+  // A stream's finished tracks (writer, in frame order: every frame of theirs
+  // is written): their BVH closed and their state freed, so memory and open
+  // files follow the live tracks, not all the tracks of the stream. With
+  // --frame world they wait while rows wait for the floor.
+  void RetireTracks(const std::vector<int>& retired) {
+    retiring_.insert(retiring_.end(), retired.begin(), retired.end());
+    if (!pending_.empty() || retiring_.empty()) return;
+    std::vector<int> ids = std::move(retiring_);
+    retiring_.clear();
+    {
+      std::lock_guard<std::mutex> lock(states_mutex_);
+      for (const int id : ids) states_.erase(id);
+    }
+    for (const int id : ids) outputs_->CloseTrackBvh(id, &summary_);
   }
 
   // A track's CSV rows and BVH frame in the output frame. --frame world
@@ -1094,6 +1246,11 @@ class VideoRun {
                                                 summary_.video_frames - 1));
       for (const std::string& w : reader_->warnings()) summary_.warnings.push_back(w);
     }
+    if (reader_ && reader_->timed_out())
+      summary_.warnings.push_back(fmt::format("{}: no video data for {:g} s (--idle-timeout): the video was ended there "
+                                              "({} frames)",
+                                              options_.video, options_.stream.idle_timeout_seconds,
+                                              summary_.video_frames));
     if (reader_ && keypoints_outside_frame_)
       summary_.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
                                               "the {}x{} video: are they from a video of another size?",
@@ -1108,6 +1265,20 @@ class VideoRun {
         summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s (--idle-timeout): the stream was ended "
                                                 "there",
                                                 stream->source(), options_.stream.idle_timeout_seconds));
+      if (st.folder_removed)
+        summary_.warnings.push_back(fmt::format("{}: the followed folder was removed: the stream was ended there",
+                                                stream->source()));
+      const TrackingSummary tracking = feed_->tracking(offline_tracking_);
+      if (tracking.poor_detections > 0)
+        summary_.warnings.push_back(fmt::format("{}: {} detections with fewer than {} observed joints (too few to "
+                                                "reconstruct) dropped",
+                                                stream->source(), tracking.poor_detections,
+                                                reconstruct_options_.min_observed_joints));
+      if (tracking.capped_detections > 0)
+        summary_.warnings.push_back(fmt::format("{}: {} detections dropped: a new track would have been more than "
+                                                "--max-tracks {} in all or {} at once",
+                                                stream->source(), tracking.capped_detections,
+                                                options_.stream_max_tracks, kMaxLiveTracks));
       const std::string stitching =
           options_.tracking.stitch_max_gap > 0
               ? fmt::format("a new detection continues a track last seen at most --track-stitch-gap {} frames before",
@@ -1132,6 +1303,7 @@ class VideoRun {
   }
 
   void WriteSummary() {
+    summary_reservation_.clear();  // WriteFileAtomically reuses its blocks
     const bool failed = failures_.any();
     nlohmann::json j;
     j["status"] = failed ? "failed" : summary_.interrupted ? "interrupted" : "complete";
@@ -1205,9 +1377,15 @@ class VideoRun {
                               {"ended_mid_line", st.ended_mid_line},
                               {"ended_by", st.idle_timeout ? "idle_timeout"
                                            : st.sentinel   ? "sentinel"
+                                           : st.folder_removed ? "folder_removed"
                                            : summary_.interrupted ? "interrupted"
                                                                   : "end_of_input"}};
     }
+    if (reader_)
+      j["input"]["video_ended_by"] = summary_.interrupted     ? "interrupted"
+                                     : reader_->timed_out()   ? "idle_timeout"
+                                     : summary_.video_truncated ? "truncated"
+                                                                : "end_of_input";
     j["tracking"] = {{"tracks", summary_.tracking.tracks},           {"births", summary_.tracking.births},
                      {"deaths", summary_.tracking.deaths},           {"stitched", summary_.tracking.stitched},
                      {"dropped_tracks", summary_.tracking.dropped_tracks},
@@ -1215,6 +1393,10 @@ class VideoRun {
     if (feed_->streaming()) {
       j["tracking"]["mode"] = "online";
       j["tracking"]["stream_track_delay"] = options_.stream_track_delay;
+      j["tracking"]["poor_detections"] = summary_.tracking.poor_detections;
+      j["tracking"]["capped_detections"] = summary_.tracking.capped_detections;
+      j["tracking"]["max_tracks"] = options_.stream_max_tracks;
+      j["tracking"]["max_live_tracks"] = kMaxLiveTracks;
     }
     nlohmann::json tracks = nlohmann::json::object();
     for (const auto& [track, ts] : summary_.tracks)
@@ -1239,6 +1421,7 @@ class VideoRun {
 
   const VideoOptions& options_;
   const VideoProgress& progress_;
+  std::string summary_reservation_;  // summary.json's reserved temporary until WriteSummary
   Timer total_timer_, run_timer_;
   VideoSummary summary_;
   Failures failures_;
@@ -1265,6 +1448,8 @@ class VideoRun {
   // Graph state: the source's counters, the tracks' states, the writer's sums.
   int next_frame_ = 0, job_count_ = 0, last_written_frame_ = -1;
   std::map<int, TrackState> states_;
+  std::mutex states_mutex_;     // states_ between the source (inserts) and the writer (erases)
+  std::vector<int> retiring_;   // finished tracks waiting for the world frame's pending rows
   // --frame world / camera.
   PinholeIntrinsics intrinsics_;
   std::string focal_from_;  // where intrinsics_.focal_px came from (summary.json "coordinates")

@@ -43,6 +43,11 @@ struct VideoOptions {
   // detections by then is dropped (an online --min-track-frames, at a latency
   // of this many frames); 0 = no dropping. Streams are never stitched.
   int stream_track_delay = 0;
+  // A stream: at most this many tracks in all (0 = no cap; and at most
+  // kMaxLiveTracks at once, util/limits.h): a person who would start a track
+  // beyond it is dropped, counted in summary.json (tracking.capped_detections).
+  // Each track is a BVH file and an entry of summary.json.
+  int stream_max_tracks = 1000;
   // Stops the run after the frames in flight (outputs closed, summary.json
   // "interrupted"). By default the process-wide token of RequestVideoStop();
   // give a token of your own to stop one run only.

@@ -112,8 +112,14 @@ CommandRunner AddVideoCommand(CLI::App& app) {
                "--keypoints is an OpenPose folder still being written: files are read in frame order as they "
                "appear, tracked online (as for -); ends at a file named END or after --idle-timeout");
   app.add_option("--idle-timeout", o.stream.idle_timeout_seconds,
-                 "a stream (- or --follow) ends after this many seconds without new keypoints (0 = wait for ever); "
-                 "said in summary.json")
+                 "a stream (- or --follow) ends after this many seconds without new keypoints, a --video pipe or URL "
+                 "after this many without data (the frames so far kept, a warning); --follow waits this long for "
+                 "its folder to be made (0 = wait for ever); said in summary.json")
+      ->capture_default_str();
+  app.add_option("--max-tracks", o.stream_max_tracks,
+                 fmt::format("a stream: at most this many tracks (BVH files) in all, and {} at once; a person who "
+                             "would start one more is dropped, counted in summary.json (0 = no cap)",
+                             kMaxLiveTracks))
       ->capture_default_str();
   app.add_option("--stream-track-delay", o.stream_track_delay,
                  "a stream: hold each frame until this many later frames have come and drop the detections of "

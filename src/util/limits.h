@@ -19,6 +19,12 @@ inline constexpr int kMaxFrameNumber = 10'000'000;
 // track cost no memory (only their BVH lines).
 inline constexpr int kMaxFrameSpan = 1'000'000;
 
+// A keypoint stream (plcr video --keypoints - or --follow) tracks at most this
+// many people at once; a person who would start a track beyond it is dropped
+// (counted). With --max-tracks (tracks in all) it keeps memory, open files and
+// outputs bounded whatever the detections.
+inline constexpr int kMaxLiveTracks = 100;
+
 // Coordinates and confidences of keypoint files: |value| <= this.
 inline constexpr double kMaxAbsKeypointValue = 1e7;
 
