@@ -219,6 +219,52 @@ TEST_F(BadInput, UnwritableOutputAndFullDisk) {
   EXPECT_EQ(r.exit_code, 4) << r.output;
 }
 
+// A live run (a stream on stdin) whose disk fills up: the CSV it had
+// flushed frame by frame is kept, complete up to the last whole frame (it
+// used to be removed), exit 4 naming it, summary.json "failed" with the
+// error (its room was reserved at the start).
+TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
+  std::string lines;
+  for (int i = 0; i < 400; ++i) {
+    std::ifstream in(Dir("s/openpose") + "/synth_" + std::string(12 - std::to_string(i % 40).size(), '0') +
+                     std::to_string(i % 40) + "_keypoints.json");
+    nlohmann::json frame = nlohmann::json::parse(in);
+    frame["frame"] = i;
+    lines += frame.dump() + "\n";
+  }
+  std::ofstream(Dir("stream.jsonl")) << lines;
+  fs::create_directories(Dir("tiny_stream"));
+  if (::mount("tmpfs", Dir("tiny_stream").c_str(), "tmpfs", 0, "size=128k") != 0)
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root and mount rights)";
+  const std::string out = Dir("tiny_stream/out");
+  const auto r = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 "
+                               "--out " + out + " --quiet < " + Dir("stream.jsonl"));
+  const std::string csv = test::ReadFile(out + "/trajectories.csv");
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  nlohmann::json summary;
+  if (fs::exists(out + "/summary.json")) summary = Summary(out);
+  ::umount(Dir("tiny_stream").c_str());
+  Expect(r, 4, {out + "/trajectories.csv", "No space left on device"});
+  ASSERT_FALSE(csv.empty()) << "trajectories.csv was not kept; left: " << testing::PrintToString(left);
+  EXPECT_EQ(csv.back(), '\n');
+  const long rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  EXPECT_GT(rows, 18);
+  EXPECT_LT(rows, 400 * 18);
+  EXPECT_EQ(rows % 18, 0) << "a frame cut in the middle";
+  std::istringstream text(csv);
+  std::string line;
+  while (std::getline(text, line)) EXPECT_EQ(std::count(line.begin(), line.end(), ','), 8) << line;
+  for (const std::string& name : left) EXPECT_EQ(name.find(".tmp-"), std::string::npos) << name;
+  ASSERT_TRUE(summary.is_object()) << "no summary.json; left: " << testing::PrintToString(left);
+  EXPECT_EQ(summary["status"], "failed");
+  EXPECT_NE(summary["error"].get<std::string>().find("trajectories.csv: write failed: No space left on device"),
+            std::string::npos)
+      << summary["error"];
+  EXPECT_EQ(summary["timing"]["frames"].get<long>(), rows / 18);
+  EXPECT_NE(summary["outputs"].dump().find("trajectories.csv"), std::string::npos) << summary["outputs"];
+}
+
 // Frame numbers are 0 to 10,000,000 in every reader: near INT_MAX the frame
 // counter of plcr video wrapped and the run never ended; a negative CSV frame
 // was dropped with a video and gave a negative time_s without one.

@@ -14,6 +14,7 @@
 #include "../common/test_util.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -25,6 +26,7 @@
 #include <sstream>
 #include <thread>
 #include <csignal>
+#include <sys/inotify.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -309,6 +311,47 @@ TEST(OnlineTracking, FramesMustIncrease) {
   EXPECT_THROW(OnlineTracker{bad}, OptionError);
 }
 
+// The caps of a stream: a detection that would start a track beyond
+// max_live_tracks (or max_tracks in all) gets -1 and is counted; a track that
+// dies (no stitching) is reported once by TakeRetired.
+TEST(OnlineTracking, CapsRefuseNewTracksAndFinishedTracksAreReported) {
+  const Json person = SampleFrames()[0]["people"][0];
+  auto frame_of = [&](int number, std::initializer_list<double> shifts) {
+    Json f = {{"version", 1.3}, {"people", Json::array()}};
+    for (double dx : shifts) {
+      Json p = person;
+      auto& kp = p["pose_keypoints_2d"];
+      for (size_t k = 0; k + 2 < kp.size(); k += 3)
+        if (kp[k + 2].get<double>() > 0) kp[k] = kp[k].get<double>() + dx;
+      f["people"].push_back(p);
+    }
+    OpenPoseFolderLayout layout;
+    return ParseOpenPoseFrame(f.dump(), "frame", number, KeypointReadOptions{}, &layout);
+  };
+  TrackingOptions options;
+  options.max_gap = 2;
+  options.stitch_max_gap = 0;
+  options.max_live_tracks = 3;
+  options.max_tracks = 4;
+  OnlineTracker tracker(options, /*stitch=*/true);
+  KeypointFrame f0 = frame_of(0, {0, 1000, 2000, 3000, 4000});
+  tracker.Assign(&f0);
+  std::vector<int> ids;
+  for (const Detection& d : f0.people) ids.push_back(d.track);
+  EXPECT_EQ(ids, (std::vector<int>{0, 1, 2, -1, -1}));
+  EXPECT_EQ(tracker.summary().capped_detections, 2);
+  EXPECT_TRUE(tracker.TakeRetired().empty());
+  // Frame 4: the three died (unseen for 3 > max_gap frames); one more track fits max_tracks, not two.
+  KeypointFrame f4 = frame_of(4, {5000, 6000});
+  tracker.Assign(&f4);
+  EXPECT_EQ(f4.people[0].track, 3);
+  EXPECT_EQ(f4.people[1].track, -1);
+  EXPECT_EQ(tracker.TakeRetired(), (std::vector<int>{0, 1, 2}));
+  EXPECT_TRUE(tracker.TakeRetired().empty());
+  EXPECT_EQ(tracker.summary().tracks, 4);
+  EXPECT_EQ(tracker.summary().capped_detections, 3);
+}
+
 // ---- The line stream ----------------------------------------------------
 
 TEST(KeypointLineStream, ASlowWriterInSmallPiecesGivesEveryFrame) {
@@ -478,7 +521,103 @@ TEST(FollowedFolder, EndsAfterTheIdleTimeoutAndSkipsAFileLeftHalfWritten) {
   ASSERT_FALSE(stream->stats().skips.empty());
   EXPECT_NE(stream->stats().skips[0].find("clip_000000000002_keypoints.json"), std::string::npos);
   EXPECT_NE(stream->stats().skips[0].find("cut short"), std::string::npos);
-  EXPECT_THROW(FollowOpenPoseFolder(dir / "none", KeypointReadOptions{}, options), InputError);
+  // A folder that never appears: waited for up to the idle timeout, then an error naming it.
+  auto none = FollowOpenPoseFolder(dir / "none", KeypointReadOptions{}, options);
+  try {
+    none->Next();
+    ADD_FAILURE() << "no error for a folder that never appeared";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("none: no such folder after waiting 0.2 s"), std::string::npos) << e.what();
+  }
+}
+
+// 400 files written one by one while the follower reads: every frame in
+// order, and the folder listed once (at the start), not at every poll (a
+// listing per poll made following 6000 files take 42.6 s).
+TEST(FollowedFolder, APollDoesNotListTheFolderAgain) {
+  const int probe = ::inotify_init1(IN_CLOEXEC);
+  if (probe < 0) GTEST_SKIP() << "no inotify here: the follower lists the folder at every poll";
+  ::close(probe);
+  const std::vector<Json> frames = SampleFrames();
+  test::TempDir dir;
+  fs::create_directories(dir / "op");
+  constexpr int kFiles = 400;
+  std::thread writer([&] {
+    for (int i = 0; i < kFiles; ++i) {
+      Json f = frames[i % frames.size()];
+      f["frame"] = i;
+      WriteFolder({f}, dir / "op");
+    }
+    std::ofstream(dir / "op/END") << "";
+  });
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 10;
+  auto stream = FollowOpenPoseFolder(dir / "op", KeypointReadOptions{}, options);
+  const std::vector<KeypointFrame> read = Drain(stream.get());
+  writer.join();
+  ASSERT_EQ(read.size(), static_cast<size_t>(kFiles));
+  for (int i = 0; i < kFiles; ++i) ASSERT_EQ(read[i].frame, i);
+  EXPECT_TRUE(stream->stats().sentinel);
+  EXPECT_EQ(stream->stats().skipped, 0);
+  EXPECT_LE(stream->stats().folder_listings, 2);
+}
+
+// As on stdin: a second file of a frame and a frame number above the limit
+// are skipped and counted (the duplicate also as a frame not after the
+// previous); a frame beyond max_frame_span from the first is skipped too.
+TEST(FollowedFolder, DuplicatesFramesAboveTheLimitAndBeyondTheSpanAreCounted) {
+  const std::vector<Json> frames = SampleFrames();
+  test::TempDir dir;
+  WriteFolder({frames[0], frames[1], frames[2]}, dir / "op");
+  std::ofstream(dir / "op/other_000000000001_keypoints.json") << frames[1].dump();
+  std::ofstream(dir / "op/clip_000010000001_keypoints.json") << frames[3].dump();
+  std::ofstream(dir / "op/clip_000000000150_keypoints.json") << frames[4].dump();
+  std::ofstream(dir / "op/END") << "";
+  KeypointStreamOptions options;
+  options.max_frame_span = 100;
+  auto stream = FollowOpenPoseFolder(dir / "op", KeypointReadOptions{}, options);
+  const std::vector<KeypointFrame> read = Drain(stream.get());
+  ASSERT_EQ(read.size(), 3u);
+  EXPECT_EQ(read[2].frame, 2);
+  const KeypointStreamStats& st = stream->stats();
+  EXPECT_EQ(st.lines, 6);
+  EXPECT_EQ(st.skipped, 3);
+  EXPECT_EQ(st.frames_backwards, 1);
+  const std::string skips = fmt::format("{}", fmt::join(st.skips, "\n"));
+  EXPECT_NE(skips.find("frame 1 again (already"), std::string::npos) << skips;
+  EXPECT_NE(skips.find("clip_000010000001_keypoints.json: the frame number 10000001 of the file name is out of range"),
+            std::string::npos)
+      << skips;
+  EXPECT_NE(skips.find("clip_000000000150_keypoints.json: frame 150 is more than 99 frames after the stream's first "
+                       "frame 0"),
+            std::string::npos)
+      << skips;
+}
+
+// A folder made after the follower started is waited for; removed mid-run,
+// it ends the stream (as an idle timeout does, said in the stats), no error.
+TEST(FollowedFolder, WaitsForItsFolderAndEndsWhenItIsRemoved) {
+  const std::vector<Json> frames = SampleFrames();
+  test::TempDir dir;
+  std::atomic<int> read_count{0};
+  std::thread writer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    WriteFolder({frames[0], frames[1], frames[2]}, dir / "later");
+    for (int i = 0; i < 500 && read_count.load() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    fs::remove_all(dir / "later");
+  });
+  KeypointStreamOptions options;
+  options.idle_timeout_seconds = 5;
+  auto stream = FollowOpenPoseFolder(dir / "later", KeypointReadOptions{}, options);
+  std::vector<KeypointFrame> read;
+  while (auto f = stream->Next()) {
+    read.push_back(std::move(*f));
+    read_count.store(static_cast<int>(read.size()));
+  }
+  writer.join();
+  EXPECT_EQ(read.size(), 3u);
+  EXPECT_TRUE(stream->stats().folder_removed);
+  EXPECT_FALSE(stream->stats().idle_timeout);
 }
 
 // ---- plcr video on a stream ---------------------------------------------
@@ -757,6 +896,239 @@ TEST(VideoStream, AGapIsStitchedAsInAFile) {
   EXPECT_TRUE(fs::exists(dir / "stream/track_0.bvh"));
   EXPECT_FALSE(fs::exists(dir / "stream/track_1.bvh"));
   EXPECT_NE(s["notes"].dump().find("--track-stitch-gap 50"), std::string::npos) << s["notes"];
+}
+
+// The names in out that are temporaries (.part-<pid>, .tmp-<pid>).
+std::vector<std::string> Temporaries(const std::string& out) {
+  std::vector<std::string> found;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    if (name.find(".part") != std::string::npos || name.find(".tmp-") != std::string::npos) found.push_back(name);
+  }
+  return found;
+}
+
+long CountLines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
+
+// A --video pipe that stalls (half the sample's MP4, the pipe held open):
+// SIGTERM stops the run at once (exit 5, the rows so far, no temporary); and
+// without a signal the run ends at --idle-timeout (exit 0, a warning, the
+// frames decoded so far). Before, both waited for the source to close.
+TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
+  test::TempDir dir;
+  const std::string mp4 = ReadText(kSample + "/video.mp4");
+  const std::string half = mp4.substr(0, mp4.size() / 2);
+  // SIGTERM, no idle timeout: only the signal can end it.
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string out = dir / "term", log_path = dir / "term.log";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(fds[0], 0);
+    ::close(fds[1]);
+    FILE* log = std::fopen(log_path.c_str(), "w");
+    ::dup2(fileno(log), 1);
+    ::dup2(fileno(log), 2);
+    const std::string keypoints = kSample + "/openpose";
+    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", keypoints.c_str(), "--video", "-", "--no-video",
+            "--frame", "view", "--idle-timeout", "0", "--out", out.c_str(), static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(fds[0]);
+  WriteAll(fds[1], half);
+  const std::string csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);
+  for (int i = 0; i < 3000 && CountLines(ReadText(csv_temporary)) < 1 + 10 * kNumJoints; ++i) ::usleep(1000);
+  ASSERT_GE(CountLines(ReadText(csv_temporary)), 1 + 10 * kNumJoints) << ReadText(log_path);
+  // Let the decoder drain what there is: plcr then waits in the read.
+  ::usleep(200000);
+  const auto signalled = std::chrono::steady_clock::now();
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const double stop_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  ::close(fds[1]);
+  ASSERT_TRUE(WIFEXITED(status)) << ReadText(log_path);
+  EXPECT_EQ(WEXITSTATUS(status), 5) << ReadText(log_path);
+  EXPECT_LT(stop_seconds, 2.0);
+  const Json s = ReadJson(out + "/summary.json");
+  EXPECT_EQ(s["status"], "interrupted");
+  EXPECT_EQ(s["input"]["video_ended_by"], "interrupted");
+  const int frames = s["timing"]["frames"];
+  EXPECT_GE(frames, 10);
+  EXPECT_LT(frames, 150);
+  EXPECT_EQ(CountLines(ReadText(out + "/trajectories.csv")), 1 + frames * kNumJoints);
+  EXPECT_TRUE(Temporaries(out).empty()) << fmt::format("{}", fmt::join(Temporaries(out), " "));
+
+  // No signal: --idle-timeout 0.3 ends the video there.
+  std::ofstream(dir / "half.mp4") << half;
+  const auto run = RunShell("{ cat " + (dir / "half.mp4") + "; sleep 20 & echo $! > " + (dir / "sleep.pid") + "; } | " +
+                            PLCR_BINARY + " video --keypoints " + kSample + "/openpose --video - --no-video --frame view " +
+                            "--idle-timeout 0.3 --out " + (dir / "idle") + " --quiet; status=$?; kill $(cat " +
+                            (dir / "sleep.pid") + ") 2>/dev/null; exit $status");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("-: no video data for 0.3 s (--idle-timeout): the video was ended there"), std::string::npos)
+      << run.output;
+  const Json idle = ReadJson(dir / "idle/summary.json");
+  EXPECT_EQ(idle["status"], "complete");
+  EXPECT_EQ(idle["input"]["video_ended_by"], "idle_timeout");
+  EXPECT_EQ(idle["input"]["video_truncated"], false);
+  const int idle_frames = idle["input"]["video_frames"];
+  EXPECT_GE(idle_frames, 10);
+  EXPECT_LT(idle_frames, 150);
+  EXPECT_EQ(CountLines(ReadText(dir / "idle/trajectories.csv")), 1 + idle_frames * kNumJoints);
+}
+
+// The sample's MP4 with its moov box moved after mdat (the chunk offsets
+// moved with it): what an encoder without +faststart writes.
+std::string MoovAtTheEnd(const std::string& mp4) {
+  auto word = [&](size_t at) {
+    return (uint32_t(uint8_t(mp4[at])) << 24) | (uint32_t(uint8_t(mp4[at + 1])) << 16) |
+           (uint32_t(uint8_t(mp4[at + 2])) << 8) | uint32_t(uint8_t(mp4[at + 3]));
+  };
+  std::string before, moov;
+  for (size_t at = 0; at + 8 <= mp4.size();) {
+    const uint32_t size = word(at);
+    const std::string box = mp4.substr(at, size);
+    (box.compare(4, 4, "moov") == 0 ? moov : before) += box;
+    at += size;
+  }
+  EXPECT_FALSE(moov.empty());
+  const size_t stco = moov.find("stco");
+  EXPECT_NE(stco, std::string::npos);
+  EXPECT_EQ(moov.find("co64"), std::string::npos);
+  const size_t count_at = stco + 8, first = stco + 12;
+  const uint32_t count = (uint32_t(uint8_t(moov[count_at])) << 24) | (uint32_t(uint8_t(moov[count_at + 1])) << 16) |
+                         (uint32_t(uint8_t(moov[count_at + 2])) << 8) | uint32_t(uint8_t(moov[count_at + 3]));
+  for (uint32_t i = 0; i < count; ++i) {
+    const size_t at = first + 4 * i;
+    const uint32_t offset = (uint32_t(uint8_t(moov[at])) << 24) | (uint32_t(uint8_t(moov[at + 1])) << 16) |
+                            (uint32_t(uint8_t(moov[at + 2])) << 8) | uint32_t(uint8_t(moov[at + 3]));
+    moov.replace(at, 4, test::BigEndian32(offset - static_cast<uint32_t>(moov.size())));
+  }
+  return before + moov;
+}
+
+// --video - with an MP4 whose index is at the end: refused (exit 2) with the
+// way out, where it used to end "complete" with no frames. The same file
+// by its path reads every frame.
+TEST(VideoStream, AnMp4WithItsIndexAtTheEndIsRefusedFromAPipe) {
+  test::TempDir dir;
+  std::ofstream(dir / "moov_last.mp4", std::ios::binary) << MoovAtTheEnd(ReadText(kSample + "/video.mp4"));
+  auto reader = VideoReader::Open(dir / "moov_last.mp4");
+  Image image;
+  int frames = 0;
+  while (reader->Read(&image)) ++frames;
+  EXPECT_EQ(frames, 150);
+  const auto pipe = RunShell("cat " + (dir / "moov_last.mp4") + " | " + PLCR_BINARY + " video --keypoints " + kSample +
+                             "/openpose --video - --no-video --out " + (dir / "out") + " --quiet");
+  EXPECT_EQ(pipe.exit_code, 2) << pipe.output;
+  EXPECT_NE(pipe.output.find("-: an MP4 whose index (the moov box) is at the end cannot be read from a pipe"),
+            std::string::npos)
+      << pipe.output;
+  EXPECT_NE(pipe.output.find("-movflags +faststart"), std::string::npos) << pipe.output;
+  EXPECT_FALSE(fs::exists(dir / "out/trajectories.csv"));
+}
+
+// Without --video a line beyond the 1,000,000-frame span from the first
+// frame (a jumped frame number) is skipped and counted as a bad line; the
+// stream goes on. It used to end the run with exit 2, the rows lost.
+TEST(VideoStream, AFrameBeyondTheSpanIsSkippedAndCounted) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  std::string text;
+  for (int i = 0; i < 12; ++i) {
+    Json f = frames[i];
+    f["frame"] = i == 6 ? 5000000 : i < 6 ? i : i - 1;
+    text += f.dump() + "\n";
+  }
+  std::ofstream(dir / "lines.jsonl") << text;
+  const auto run = test::RunPlcr("video --keypoints - --canvas 640x480 --no-video --frame view --out " + (dir / "out") +
+                                 " < " + (dir / "lines.jsonl"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("<stdin>: 1 of 12 lines skipped (first: <stdin>: line 7: frame 5000000 is more than 999999 "
+                            "frames after the stream's first frame 0"),
+            std::string::npos)
+      << run.output;
+  const Json s = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(s["status"], "complete");
+  EXPECT_EQ(s["input"]["stream"]["skipped"], 1);
+  EXPECT_EQ(s["input"]["keypoint_frames"], 11);
+  EXPECT_EQ(CountLines(ReadText(dir / "out/trajectories.csv")), 1 + 11 * kNumJoints);
+}
+
+// A stream of detections that would each start a track: a MidHip-only
+// person (too few joints to reconstruct) and a whole person somewhere new in
+// every frame. The poor ones make no track, the new people stop at
+// --max-tracks; all counted, the BVH files (closed as their tracks end) and
+// summary.json bounded. Before: a track and a BVH file per detection.
+TEST(VideoStream, PoorDetectionsAndANewPersonEveryFrameStayBounded) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  constexpr int kFrames = 200, kMaxTracks = 25;
+  std::string text;
+  for (int i = 0; i < kFrames; ++i) {
+    Json person = frames[i % frames.size()]["people"][0];
+    auto& kp = person["pose_keypoints_2d"];
+    const double dx = (i % 12) * 400.0;  // never where a live track is (they die after 10 frames)
+    for (size_t k = 0; k + 2 < kp.size(); k += 3)
+      if (kp[k + 2].get<double>() > 0) kp[k] = kp[k].get<double>() + dx;
+    Json mid_hip = person;
+    mid_hip["pose_keypoints_2d"] = Json::array();
+    for (int k = 0; k < 75; ++k) mid_hip["pose_keypoints_2d"].push_back(0.0);
+    mid_hip["pose_keypoints_2d"][8 * 3] = 300.0;
+    mid_hip["pose_keypoints_2d"][8 * 3 + 1] = 200.0;
+    mid_hip["pose_keypoints_2d"][8 * 3 + 2] = 0.9;
+    text += Json{{"frame", i}, {"people", {mid_hip, person}}}.dump() + "\n";
+  }
+  std::ofstream(dir / "lines.jsonl") << text;
+  const auto ok = test::RunPlcr("video --keypoints - --canvas 3840x2000 --no-video --frame view --track-stitch-gap 0 "
+                                "--max-tracks " + std::to_string(kMaxTracks) + " --out " + (dir / "out") + " < " +
+                                (dir / "lines.jsonl"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find(fmt::format("{} detections with fewer than 5 observed joints", kFrames)), std::string::npos)
+      << ok.output;
+  const Json s = ReadJson(dir / "out/summary.json");
+  EXPECT_EQ(s["tracking"]["poor_detections"], kFrames);
+  EXPECT_EQ(s["tracking"]["tracks"], kMaxTracks);
+  EXPECT_EQ(s["tracking"]["capped_detections"], kFrames - kMaxTracks);
+  EXPECT_EQ(s["tracking"]["dropped_detections"], 2 * kFrames - kMaxTracks);
+  EXPECT_EQ(s["tracking"]["max_tracks"], kMaxTracks);
+  EXPECT_EQ(s["tracks"].size(), static_cast<size_t>(kMaxTracks));
+  int bvh = 0;
+  for (const auto& e : fs::directory_iterator(dir / "out")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("track_", 0) != 0) continue;
+    ++bvh;
+    EXPECT_NE(ReadText(e.path().string()).find("Frames: 1\n"), std::string::npos) << name;
+  }
+  EXPECT_EQ(bvh, kMaxTracks);
+  EXPECT_TRUE(Temporaries(dir / "out").empty());
+  EXPECT_EQ(CountLines(ReadText(dir / "out/trajectories.csv")), 1 + kMaxTracks * kNumJoints);
+}
+
+// --follow on a folder made only after the start (waited for, --idle-timeout),
+// then removed mid-run: the run ends complete with a warning, every row kept.
+TEST(VideoStream, AFollowedFolderMadeLateAndRemovedMidRunEndsComplete) {
+  test::TempDir dir;
+  const std::vector<Json> frames = SampleFrames();
+  WriteFolder(std::vector<Json>(frames.begin(), frames.begin() + 5), dir / "staged");
+  const std::string out = dir / "out";
+  // In the background: make the folder after 0.3 s, wait (bounded) for the five frames' rows, remove it.
+  const std::string producer = "( sleep 0.3; mkdir " + (dir / "op") + "; cp " + (dir / "staged") + "/* " + (dir / "op") +
+                               "; for i in $(seq 300); do [ \"$(cat " + out + "/trajectories.csv.tmp-* 2>/dev/null | "
+                               "wc -l)\" -ge " + std::to_string(1 + 5 * kNumJoints) + " ] && break; sleep 0.01; done; "
+                               "rm -rf " + (dir / "op") + " ) &";
+  const auto run = RunShell(producer + " " + PLCR_BINARY + " video --keypoints " + (dir / "op") +
+                            " --follow --canvas 640x480 --no-video --frame view --idle-timeout 20 --out " + out +
+                            " --quiet; status=$?; wait; exit $status");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("the followed folder was removed: the stream was ended there"), std::string::npos)
+      << run.output;
+  const Json s = ReadJson(out + "/summary.json");
+  EXPECT_EQ(s["status"], "complete");
+  EXPECT_EQ(s["input"]["stream"]["ended_by"], "folder_removed");
+  EXPECT_EQ(CountLines(ReadText(out + "/trajectories.csv")), 1 + 5 * kNumJoints);
 }
 
 TEST(VideoStream, OptionsAreChecked) {
