@@ -143,15 +143,18 @@ void OnlineTracker::Assign(KeypointFrame* frame) {
   if (frame->frame <= last_frame_)
     throw std::invalid_argument(fmt::format("OnlineTracker: frame {} after frame {}", frame->frame, last_frame_));
   last_frame_ = frame->frame;
-  // Tracks unseen for more than max_gap frame indices die.
-  const auto dead = std::remove_if(live_.begin(), live_.end(), [&](const LiveTrack& t) {
-    return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.max_gap;
+  // Tracks unseen for more than max_gap frame indices die: moved to the end,
+  // intact (std::remove_if would leave unspecified elements there, and those
+  // went to dead_: copies of live tracks, whose ids a stitch then reused),
+  // the live ones in their order.
+  const auto dead = std::stable_partition(live_.begin(), live_.end(), [&](const LiveTrack& t) {
+    return static_cast<int64_t>(frame->frame) - t.last_frame - 1 <= options_.max_gap;
   });
   summary_.deaths += static_cast<int>(live_.end() - dead);
   if (stitch_) {
     std::move(dead, live_.end(), std::back_inserter(dead_));
-    const auto gone = std::remove_if(dead_.begin(), dead_.end(), [&](const LiveTrack& t) {
-      return static_cast<int64_t>(frame->frame) - t.last_frame - 1 > options_.stitch_max_gap;
+    const auto gone = std::stable_partition(dead_.begin(), dead_.end(), [&](const LiveTrack& t) {
+      return static_cast<int64_t>(frame->frame) - t.last_frame - 1 <= options_.stitch_max_gap;
     });
     for (auto it = gone; it != dead_.end(); ++it) retired_.push_back(it->id);
     dead_.erase(gone, dead_.end());

@@ -314,20 +314,62 @@ TEST(OnlineTracking, FramesMustIncrease) {
 // The caps of a stream: a detection that would start a track beyond
 // max_live_tracks (or max_tracks in all) gets -1 and is counted; a track that
 // dies (no stitching) is reported once by TakeRetired.
+// Keypoint frame `number`: the sample's first person once per shift, moved right by it (px).
+KeypointFrame PeopleAt(int number, std::initializer_list<double> shifts) {
+  static const Json person = SampleFrames()[0]["people"][0];
+  Json f = {{"version", 1.3}, {"people", Json::array()}};
+  for (double dx : shifts) {
+    Json p = person;
+    auto& kp = p["pose_keypoints_2d"];
+    for (size_t k = 0; k + 2 < kp.size(); k += 3)
+      if (kp[k + 2].get<double>() > 0) kp[k] = kp[k].get<double>() + dx;
+    f["people"].push_back(p);
+  }
+  OpenPoseFolderLayout layout;
+  return ParseOpenPoseFrame(f.dump(), "frame", number, KeypointReadOptions{}, &layout);
+}
+
+std::vector<int> TrackIds(const KeypointFrame& frame) {
+  std::vector<int> ids;
+  for (const Detection& d : frame.people) ids.push_back(d.track);
+  return ids;
+}
+
+// A track that dies before a live one (listed after it) is the one kept for
+// stitching, and the one reported finished past the gap. Both used to be the
+// live one's copy (std::remove_if leaves unspecified elements at the end):
+// the dead one's detection started a new track, and finishing a track still
+// alive freed its state under the pipeline (a crash on the adversarial soak).
+TEST(OnlineTracking, ADeadTrackIsStitchedAndFinishedByItsOwnId) {
+  TrackingOptions options;
+  options.max_gap = 0;
+  options.stitch_max_gap = 3;
+  OnlineTracker tracker(options, /*stitch=*/true);
+  KeypointFrame f0 = PeopleAt(0, {0, 1000});  // A = 0, B = 1
+  tracker.Assign(&f0);
+  for (int i = 1; i <= 3; ++i) {
+    KeypointFrame f = PeopleAt(i, {1000});  // A dies at frame 2
+    tracker.Assign(&f);
+    EXPECT_EQ(TrackIds(f), (std::vector<int>{1}));
+  }
+  KeypointFrame f4 = PeopleAt(4, {0});  // A again, 3 frames after its last: stitched to 0
+  tracker.Assign(&f4);
+  EXPECT_EQ(TrackIds(f4), (std::vector<int>{0}));
+  EXPECT_EQ(tracker.summary().stitched, 1);
+  EXPECT_TRUE(tracker.TakeRetired().empty());
+  // Now B (last seen at 3) dies at 5, A (last seen at 4) at 6; each is finished 3 frames after.
+  for (int i = 5; i <= 9; ++i) {
+    KeypointFrame f = PeopleAt(i, {});
+    tracker.Assign(&f);
+    const std::vector<int> retired = tracker.TakeRetired();
+    if (i == 8) EXPECT_EQ(retired, (std::vector<int>{1})) << "frame " << i;
+    else if (i == 9) EXPECT_EQ(retired, (std::vector<int>{0})) << "frame " << i;
+    else EXPECT_TRUE(retired.empty()) << "frame " << i;
+  }
+}
+
 TEST(OnlineTracking, CapsRefuseNewTracksAndFinishedTracksAreReported) {
-  const Json person = SampleFrames()[0]["people"][0];
-  auto frame_of = [&](int number, std::initializer_list<double> shifts) {
-    Json f = {{"version", 1.3}, {"people", Json::array()}};
-    for (double dx : shifts) {
-      Json p = person;
-      auto& kp = p["pose_keypoints_2d"];
-      for (size_t k = 0; k + 2 < kp.size(); k += 3)
-        if (kp[k + 2].get<double>() > 0) kp[k] = kp[k].get<double>() + dx;
-      f["people"].push_back(p);
-    }
-    OpenPoseFolderLayout layout;
-    return ParseOpenPoseFrame(f.dump(), "frame", number, KeypointReadOptions{}, &layout);
-  };
+  auto frame_of = [](int number, std::initializer_list<double> shifts) { return PeopleAt(number, shifts); };
   TrackingOptions options;
   options.max_gap = 2;
   options.stitch_max_gap = 0;
