@@ -6,11 +6,19 @@ temporary trajectories.csv (flushed per frame); or, for the soak, peak RSS
 and frames per second over the run.
 
   stream_feed.py latency PLCR --people N --frames F --fps R [--threads T]
-  stream_feed.py soak PLCR --frames F [--interval S] [--method M] [--no-bvh]
+  stream_feed.py soak PLCR --frames F [--interval S] [--method M] [--no-bvh] [--adversarial]
 
 People beyond the first are the sample's person at other frames, moved
 sideways (they do not overlap). Frame i of the stream is sample frame
 i mod 150 (the soak repeats the clip).
+
+--adversarial: every line is a detection with one joint (MidHip), a whole
+person somewhere new (a 16 x 9 grid of small people on 1280x720, visited
+in turn: 144 places, more than the stitching gap), frame numbers that jump
+(40 frames every 7th line) and, every 1000th line, a frame number 5,000,000
+beyond the span a stream may have without --video. Printed per interval:
+the lines sent, the CSV rows, plcr's RSS, its open files (/proc/PID/fd) and
+the files in --out.
 """
 import argparse, glob, json, os, subprocess, sys, tempfile, threading, time
 
@@ -41,6 +49,87 @@ def make_line(people, i, n_people):
     else:  # five people side by side at 0.4x size on a 1280x720 canvas
         ps = [shifted(people[(i + 30 * k) % n], 250 * k - 100, 0.4) for k in range(n_people)]
     return json.dumps({"frame": i, "people": ps}, separators=(",", ":")) + "\n"
+
+
+def adversarial_line(people, i, frame):
+    """Line i of the adversarial stream at frame number `frame`."""
+    n = len(people)
+    cell = i % 144
+    person = shifted(people[i % n], 80 * (cell % 16) - 20, 0.15)
+    kp = person["pose_keypoints_2d"]
+    for k in range(0, len(kp), 3):
+        if kp[k + 2] > 0:
+            kp[k + 1] = kp[k + 1] - 120 + 80 * (cell // 16)
+    mid_hip = {"pose_keypoints_2d": [0.0] * 75}
+    mid_hip["pose_keypoints_2d"][24:27] = [300.0 + i % 50, 200.0, 0.9]
+    return json.dumps({"frame": frame, "people": [mid_hip, person]}, separators=(",", ":")) + "\n"
+
+
+def adversarial_frames(count):
+    """The frame numbers: +1, +41 every 7th line, 5,000,000 + i every 1000th."""
+    frame = 0
+    for i in range(count):
+        if i % 1000 == 999:
+            yield i, 5_000_000 + i
+            continue
+        yield i, frame
+        frame += 41 if i % 7 == 6 else 1
+
+
+def open_files(pid):
+    try:
+        return len(os.listdir(f"/proc/{pid}/fd"))
+    except OSError:
+        return 0
+
+
+def soak_adversarial(a):
+    people = sample_people()
+    out = tempfile.mkdtemp(prefix="plcr-soak-adv-")
+    extra = ["--canvas", "1280x720", "--method", a.method] + (["--no-bvh"] if a.no_bvh else [])
+    proc = start(a.plcr, out, extra)
+    sent = [0]
+
+    def writer():
+        try:
+            for i, frame in adversarial_frames(a.frames):
+                proc.stdin.write(adversarial_line(people, i, frame).encode())
+                sent[0] = i + 1
+            proc.stdin.close()
+        except BrokenPipeError:
+            pass
+
+    w = threading.Thread(target=writer)
+    w.start()
+    csv = find_csv(out, proc)
+    t0 = time.monotonic()
+    f = open(csv, "rb")
+    rows = -1
+    peak_rss = peak_fds = peak_files = 0
+    print("elapsed_s  lines_sent  csv_rows   rss_kb  open_fds  out_files")
+    while True:
+        done = proc.poll() is not None
+        rows += f.read().count(b"\n")
+        rss, fds, files = rss_kb(proc.pid), open_files(proc.pid), len(os.listdir(out))
+        if not done:
+            peak_rss, peak_fds, peak_files = max(peak_rss, rss), max(peak_fds, fds), max(peak_files, files)
+            print(f"{time.monotonic() - t0:9.1f}  {sent[0]:10d}  {rows:8d}  {rss:7d}  {fds:8d}  {files:9d}", flush=True)
+        if done:
+            break
+        time.sleep(a.interval)
+    w.join()
+    summary = json.load(open(os.path.join(out, "summary.json")))
+    st, tr = summary["input"]["stream"], summary["tracking"]
+    outputs = sorted(os.listdir(out))
+    if summary["status"] == "failed":
+        print(f"status failed  error {summary.get('error')}")
+    print(f"status {summary['status']}  lines {st['lines']}  skipped {st['skipped']}  keypoint_frames "
+          f"{summary['input']['keypoint_frames']}  detections {summary['input']['detections']}  tracks {tr['tracks']}  "
+          f"poor {tr.get('poor_detections', '-')}  capped {tr.get('capped_detections', '-')}  BVH files "
+          f"{sum(1 for n in outputs if n.endswith('.bvh'))}  files in --out {len(outputs)}  summary.json "
+          f"{os.path.getsize(os.path.join(out, 'summary.json'))} bytes  wall {time.monotonic() - t0:.1f} s  "
+          f"sampled peaks: RSS {peak_rss} kB, open files {peak_fds}, files in --out {peak_files}")
+    subprocess.run(["rm", "-rf", out])
 
 
 def start(plcr, out, extra):
@@ -215,8 +304,14 @@ def main():
     p.add_argument("--interval", type=float, default=10)
     p.add_argument("--no-bvh", action="store_true")
     p.add_argument("--method", default="default")
+    p.add_argument("--adversarial", action="store_true")
     a = p.parse_args()
-    latency(a) if a.mode == "latency" else soak(a)
+    if a.mode == "latency":
+        latency(a)
+    elif a.adversarial:
+        soak_adversarial(a)
+    else:
+        soak(a)
 
 
 if __name__ == "__main__":

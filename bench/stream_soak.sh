@@ -9,10 +9,18 @@
 # runs 100,000 frames in a few minutes: the stream, tracking, smoothing and
 # writers are the same, only the per-pose solve is cheaper).
 #
-#   [BVH=0] [METHOD=plcr] [INTERVAL=10] bench/stream_soak.sh [FRAMES]
+# ADVERSARIAL=1 feeds the adversarial stream instead (bench/stream_feed.py
+# --adversarial: a one-joint detection and a new person in every line,
+# jumping frame numbers) and prints, per interval, RSS, open files and the
+# files in --out: all three stay flat (the tracks are capped, --max-tracks).
+#
+#   [BVH=0] [METHOD=plcr] [INTERVAL=10] [ADVERSARIAL=1] [PLCR=build/plcr] bench/stream_soak.sh [FRAMES]
 set -eu
 cd "$(dirname "$0")/.."
 frames=${1:-100000}
 bvh=""
 [ "${BVH:-1}" = 0 ] && bvh=--no-bvh
-python3 bench/stream_feed.py soak build/plcr --frames "$frames" --method "${METHOD:-default}" --interval "${INTERVAL:-10}" $bvh
+adversarial=""
+[ "${ADVERSARIAL:-0}" = 1 ] && adversarial=--adversarial
+python3 bench/stream_feed.py soak "${PLCR:-build/plcr}" --frames "$frames" --method "${METHOD:-default}" \
+  --interval "${INTERVAL:-10}" $bvh $adversarial
