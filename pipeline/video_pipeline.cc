@@ -738,7 +738,14 @@ class VideoRun {
       VideoReadOptions read;
       read.cancel = options_.cancel;
       read.idle_timeout_seconds = options_.stream.idle_timeout_seconds;
-      reader_ = VideoReader::Open(options_.video, options_.threads, read);
+      try {
+        reader_ = VideoReader::Open(options_.video, options_.threads, read);
+      } catch (const InputError&) {
+        if (!options_.cancel.cancelled()) throw;
+        // Stopped before the video's header came: a run of no frames, "interrupted"
+        // (the canvas stands in for the picture's size).
+        summary_.interrupted = true;
+      }
     }
     summary_.read_seconds = read_timer.Seconds();
 

@@ -481,7 +481,7 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
   // On failure avformat_open_input frees the context (not a custom AVIOContext).
   int r = avformat_open_input(&m.format, m.pipe_fd >= 0 ? "" : path.c_str(), nullptr, nullptr);
   auto stopped = [&](const char* while_doing) {
-    if (m.cancelled) m.Fail(fmt::format("stopped (a signal) while {}", while_doing));
+    if (m.cancelled) m.Fail(fmt::format("stopped (a cancel: SIGINT or SIGTERM) while {}", while_doing));
     if (m.timed_out)
       m.Fail(fmt::format("no data for {:g} s (--idle-timeout) while {}", m.options.idle_timeout_seconds, while_doing));
   };

@@ -64,7 +64,8 @@ class VideoReader {
   // passes its --threads, so that --threads 1 uses one core.
   // A pipe (stdin) holding an MP4/MOV whose index (moov) is after its media
   // data cannot be read forward: InputError saying so. Open fails too when
-  // options.cancel stops it or the source stalls for idle_timeout_seconds.
+  // the source stalls for idle_timeout_seconds or options.cancel stops it
+  // (InputError; the caller tells the two apart by its token).
   static std::unique_ptr<VideoReader> Open(const std::string& path, int threads = 0,
                                            const VideoReadOptions& options = VideoReadOptions());
   ~VideoReader();

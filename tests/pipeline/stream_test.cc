@@ -1002,6 +1002,34 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
   EXPECT_EQ(CountLines(ReadText(out + "/trajectories.csv")), 1 + frames * kNumJoints);
   EXPECT_TRUE(Temporaries(out).empty()) << fmt::format("{}", fmt::join(Temporaries(out), " "));
 
+  // SIGTERM before the header has come: exit 5 at once, a run of no frames.
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string early = dir / "early";
+  const pid_t waiting = ::fork();
+  ASSERT_GE(waiting, 0);
+  if (waiting == 0) {
+    ::dup2(fds[0], 0);
+    ::close(fds[1]);
+    FILE* log = std::fopen((dir / "early.log").c_str(), "w");
+    ::dup2(fileno(log), 1);
+    ::dup2(fileno(log), 2);
+    const std::string keypoints = kSample + "/openpose";
+    ::execl(PLCR_BINARY, PLCR_BINARY, "video", "--keypoints", keypoints.c_str(), "--video", "-", "--no-video",
+            "--idle-timeout", "0", "--out", early.c_str(), static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  ::close(fds[0]);
+  ::usleep(300000);
+  ASSERT_EQ(::kill(waiting, SIGTERM), 0);
+  ASSERT_EQ(::waitpid(waiting, &status, 0), waiting);
+  ::close(fds[1]);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 5) << ReadText(dir / "early.log");
+  const Json e = ReadJson(early + "/summary.json");
+  EXPECT_EQ(e["status"], "interrupted");
+  EXPECT_EQ(e["timing"]["frames"], 0);
+  EXPECT_TRUE(Temporaries(early).empty());
+
   // No signal: --idle-timeout 0.3 ends the video there.
   std::ofstream(dir / "half.mp4") << half;
   const auto run = RunShell("{ cat " + (dir / "half.mp4") + "; sleep 20 & echo $! > " + (dir / "sleep.pid") + "; } | " +
