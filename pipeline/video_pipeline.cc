@@ -575,14 +575,22 @@ class VideoOutputs {
     }
   }
   // A track's frame, to its BVH (written as it goes: memory does not grow with the stream).
+  // A BVH whose write failed is dropped (its temporary removed) and not made
+  // again: its error is reported once, no later frame starts it anew.
   void AddBvhFrame(int track, int frame, const JointPositions& joints) {
-    if (!write_bvh_) return;
-    auto it = bvh_.find(track);
-    if (it == bvh_.end()) {
-      const std::string path = (out_ / fmt::format("track_{}.bvh", track)).string();
-      it = bvh_.emplace(track, Bvh{frame, std::make_unique<BvhStreamWriter>(path, bone_lengths_, bvh_options_)}).first;
+    if (!write_bvh_ || failed_bvh_.count(track)) return;
+    try {
+      auto it = bvh_.find(track);
+      if (it == bvh_.end()) {
+        const std::string path = (out_ / fmt::format("track_{}.bvh", track)).string();
+        it = bvh_.emplace(track, Bvh{frame, std::make_unique<BvhStreamWriter>(path, bone_lengths_, bvh_options_)}).first;
+      }
+      it->second.writer->Add(frame - it->second.first_frame, joints);
+    } catch (...) {
+      failed_bvh_.insert(track);
+      bvh_.erase(track);
+      throw;
     }
-    it->second.writer->Add(frame - it->second.first_frame, joints);
   }
 
   // A finished track's BVH, closed now (a stream: its buffer and temporary
@@ -666,6 +674,7 @@ class VideoOutputs {
     std::unique_ptr<BvhStreamWriter> writer;
   };
   std::map<int, Bvh> bvh_;
+  std::set<int> failed_bvh_;  // tracks whose BVH write failed (at most one per track, and it ends the run)
 };
 
 // One run of plcr video, phase by phase: OpenInputs, OpenOutputs, Process

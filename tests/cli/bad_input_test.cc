@@ -237,14 +237,29 @@ TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
   if (::mount("tmpfs", Dir("tiny_stream").c_str(), "tmpfs", 0, "size=128k") != 0)
     GTEST_SKIP() << "cannot mount a small tmpfs here (needs root and mount rights)";
   const std::string out = Dir("tiny_stream/out");
-  const auto r = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 "
+  const auto r = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 --method plcr "
                                "--out " + out + " --quiet < " + Dir("stream.jsonl"));
   const std::string csv = test::ReadFile(out + "/trajectories.csv");
   std::vector<std::string> left;
   for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
   nlohmann::json summary;
   if (fs::exists(out + "/summary.json")) summary = Summary(out);
+  // With the BVH too (whichever fills the disk first): every error said once, the CSV's frames whole.
+  const std::string out_bvh = Dir("tiny_stream/bvh");
+  fs::remove_all(out);
+  const auto with_bvh = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --frame view --max-tracks 10 --method plcr "
+                                      "--out " + out_bvh + " --quiet < " + Dir("stream.jsonl"));
+  const std::string csv_bvh = test::ReadFile(out_bvh + "/trajectories.csv");
   ::umount(Dir("tiny_stream").c_str());
+  EXPECT_EQ(with_bvh.exit_code, 4) << with_bvh.output;
+  for (const std::string file : {"/trajectories.csv: write failed", "/track_0.bvh: write failed"}) {
+    const size_t first = with_bvh.output.find(file);
+    if (first != std::string::npos) {
+      EXPECT_EQ(with_bvh.output.find(file, first + 1), std::string::npos) << with_bvh.output;
+    }
+  }
+  ASSERT_FALSE(csv_bvh.empty());
+  EXPECT_EQ((std::count(csv_bvh.begin(), csv_bvh.end(), '\n') - 1) % 18, 0);
   Expect(r, 4, {out + "/trajectories.csv", "No space left on device"});
   ASSERT_FALSE(csv.empty()) << "trajectories.csv was not kept; left: " << testing::PrintToString(left);
   EXPECT_EQ(csv.back(), '\n');
