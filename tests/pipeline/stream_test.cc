@@ -1005,6 +1005,7 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
   // SIGTERM before the header has come: exit 5 at once, a run of no frames.
   ASSERT_EQ(::pipe(fds), 0);
   const std::string early = dir / "early";
+  fs::create_directories(early);  // its lock gets plcr's pid once the signal handler is in place
   const pid_t waiting = ::fork();
   ASSERT_GE(waiting, 0);
   if (waiting == 0) {
@@ -1019,7 +1020,10 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
     std::_Exit(127);
   }
   ::close(fds[0]);
-  ::usleep(300000);
+  const std::string pid_text = std::to_string(waiting);
+  for (int i = 0; i < 5000 && ReadText(early + "/.plcr.lock").find(pid_text) == std::string::npos; ++i) ::usleep(1000);
+  ASSERT_NE(ReadText(early + "/.plcr.lock").find(pid_text), std::string::npos) << ReadText(dir / "early.log");
+  ::usleep(100000);  // on into the wait for the header (a signal before it is seen at its start)
   ASSERT_EQ(::kill(waiting, SIGTERM), 0);
   ASSERT_EQ(::waitpid(waiting, &status, 0), waiting);
   ::close(fds[1]);
