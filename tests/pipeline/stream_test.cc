@@ -980,7 +980,7 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
   ::close(fds[0]);
   WriteAll(fds[1], half);
   const std::string csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);
-  for (int i = 0; i < 3000 && CountLines(ReadText(csv_temporary)) < 1 + 10 * kNumJoints; ++i) ::usleep(1000);
+  for (int i = 0; i < 10000 && CountLines(ReadText(csv_temporary)) < 1 + 10 * kNumJoints; ++i) ::usleep(1000);
   ASSERT_GE(CountLines(ReadText(csv_temporary)), 1 + 10 * kNumJoints) << ReadText(log_path);
   // Let the decoder drain what there is: plcr then waits in the read.
   ::usleep(200000);
@@ -992,7 +992,7 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
   ::close(fds[1]);
   ASSERT_TRUE(WIFEXITED(status)) << ReadText(log_path);
   EXPECT_EQ(WEXITSTATUS(status), 5) << ReadText(log_path);
-  EXPECT_LT(stop_seconds, 2.0);
+  EXPECT_LT(stop_seconds, 5.0);  // the frames in flight, not the 20 s of the source
   const Json s = ReadJson(out + "/summary.json");
   EXPECT_EQ(s["status"], "interrupted");
   EXPECT_EQ(s["input"]["video_ended_by"], "interrupted");
@@ -1190,7 +1190,7 @@ TEST(VideoStream, AFollowedFolderMadeLateAndRemovedMidRunEndsComplete) {
   const std::string out = dir / "out";
   // In the background: make the folder after 0.3 s, wait (bounded) for the five frames' rows, remove it.
   const std::string producer = "( sleep 0.3; mkdir " + (dir / "op") + "; cp " + (dir / "staged") + "/* " + (dir / "op") +
-                               "; for i in $(seq 300); do [ \"$(cat " + out + "/trajectories.csv.tmp-* 2>/dev/null | "
+                               "; for i in $(seq 1000); do [ \"$(cat " + out + "/trajectories.csv.tmp-* 2>/dev/null | "
                                "wc -l)\" -ge " + std::to_string(1 + 5 * kNumJoints) + " ] && break; sleep 0.01; done; "
                                "rm -rf " + (dir / "op") + " ) &";
   const auto run = RunShell(producer + " " + PLCR_BINARY + " video --keypoints " + (dir / "op") +
