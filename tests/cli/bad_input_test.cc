@@ -236,12 +236,17 @@ TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
   fs::create_directories(Dir("tiny_stream"));
   if (::mount("tmpfs", Dir("tiny_stream").c_str(), "tmpfs", 0, "size=128k") != 0)
     GTEST_SKIP() << "cannot mount a small tmpfs here (needs root and mount rights)";
+  struct Unmount {  // also when an assertion ends the test early
+    std::string path;
+    ~Unmount() { ::umount(path.c_str()); }
+  } unmount{Dir("tiny_stream")};
   const std::string out = Dir("tiny_stream/out");
   const auto r = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 --method plcr "
                                "--out " + out + " --quiet < " + Dir("stream.jsonl"));
   const std::string csv = test::ReadFile(out + "/trajectories.csv");
   std::vector<std::string> left;
-  for (const auto& e : fs::directory_iterator(out)) left.push_back(e.path().filename().string());
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(out, ec)) left.push_back(e.path().filename().string());
   nlohmann::json summary;
   if (fs::exists(out + "/summary.json")) summary = Summary(out);
   // With the BVH too (whichever fills the disk first): every error said once, the CSV's frames whole.
@@ -250,7 +255,6 @@ TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
   const auto with_bvh = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --frame view --max-tracks 10 --method plcr "
                                       "--out " + out_bvh + " --quiet < " + Dir("stream.jsonl"));
   const std::string csv_bvh = test::ReadFile(out_bvh + "/trajectories.csv");
-  ::umount(Dir("tiny_stream").c_str());
   EXPECT_EQ(with_bvh.exit_code, 4) << with_bvh.output;
   for (const std::string file : {"/trajectories.csv: write failed", "/track_0.bvh: write failed"}) {
     const size_t first = with_bvh.output.find(file);
