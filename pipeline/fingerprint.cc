@@ -88,6 +88,7 @@ std::string VideoOptionsText(const VideoOptions& o) {
   if (!o.write_bvh) add("bvh", "false");
   if (o.stream_track_delay > 0) add("stream_track_delay", std::to_string(o.stream_track_delay));
   if (o.encoder.fragmented) add("fragmented_mp4", "true");
+  if (o.stream_max_tracks != VideoOptions().stream_max_tracks) add("stream_max_tracks", std::to_string(o.stream_max_tracks));
   return s;
 }
 
