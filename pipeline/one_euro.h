@@ -2,6 +2,7 @@
 // filter, smoothing hard when a signal is slow and little when it is fast.
 #pragma once
 
+#include <numbers>
 #include <cmath>
 
 namespace plcr {
@@ -32,7 +33,7 @@ class OneEuroFilter {
 
  private:
   static double Alpha(double cutoff, double dt) {
-    const double tau = 1.0 / (2 * M_PI * cutoff);
+    const double tau = 1.0 / (2 * std::numbers::pi * cutoff);
     return 1.0 / (1.0 + tau / dt);
   }
   static double Smooth(double x, double previous, double alpha) { return alpha * x + (1 - alpha) * previous; }

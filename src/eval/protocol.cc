@@ -7,6 +7,7 @@
 #include "util/stats.h"
 #include "util/timer.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -96,9 +97,9 @@ double StandingHeight(const SkeletonNormalizer& s) {
 
 WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale) {
   std::mt19937_64 rng(SplitMix(seed * 0x100000001B3ULL ^ SplitMix(static_cast<uint64_t>(round) << 32 | index)));
-  std::uniform_real_distribution<double> azimuth_dist(0.0, 2 * M_PI);
+  std::uniform_real_distribution<double> azimuth_dist(0.0, 2 * std::numbers::pi);
   std::normal_distribution<double> elevation_dist(10.0, 10.0), roll_dist(0.0, 5.0), centre_dist(0.0, 20.0);
-  const double az = azimuth_dist(rng), el = elevation_dist(rng) * M_PI / 180, roll = roll_dist(rng) * M_PI / 180;
+  const double az = azimuth_dist(rng), el = elevation_dist(rng) * std::numbers::pi / 180, roll = roll_dist(rng) * std::numbers::pi / 180;
   // From the subject towards the camera, y up; the camera looks back along -u.
   const Eigen::Vector3d u(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
   const Eigen::Vector3d forward = -u;

@@ -2,6 +2,7 @@
 
 #include "util/error.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
@@ -86,7 +87,7 @@ std::vector<JointPositions> PlaceOnPath(const std::vector<JointPositions>& poses
   if (a.path == SynthPath::kAcross) direction = Eigen::Vector2d(1, 0);
   const double turn =
       a.path == SynthPath::kNone ? 0.0 : std::atan2(direction.x(), direction.y()) - std::atan2(travel.x(), travel.y());
-  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(turn + a.azimuth * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(turn + a.azimuth * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const JointPositions& p : poses) centre += p.col(kWaist);
   centre /= static_cast<double>(poses.size());
@@ -113,14 +114,14 @@ std::vector<JointPositions> PlaceOnPath(const std::vector<JointPositions>& poses
 
 PinholeScene MakePinhole(const SynthSceneOptions& a) {
   PinholeScene scene;
-  const double pitch = a.elevation * M_PI / 180;
+  const double pitch = a.elevation * std::numbers::pi / 180;
   const Eigen::Vector3d forward(0, -std::sin(pitch), -std::cos(pitch));
   const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();
   scene.camera_from_world.row(0) = right;
   scene.camera_from_world.row(1) = forward.cross(right);
   scene.camera_from_world.row(2) = forward;
   scene.camera_in_world = Eigen::Vector3d(0, a.camera_height_m * 100, 0);
-  scene.focal_px = a.focal_px > 0 ? a.focal_px : 0.5 * a.width / std::tan(0.5 * a.fov_deg * M_PI / 180);
+  scene.focal_px = a.focal_px > 0 ? a.focal_px : 0.5 * a.width / std::tan(0.5 * a.fov_deg * std::numbers::pi / 180);
   scene.principal_point = Eigen::Vector2d(a.width / 2.0, a.height / 2.0);
   return scene;
 }
@@ -128,7 +129,7 @@ PinholeScene MakePinhole(const SynthSceneOptions& a) {
 // A fixed camera looking at the figure; scale and centre fit its motion to
 // 70% of the height (and at most 80% of the width).
 WeakPerspectiveCamera FitWeakCamera(const std::vector<JointPositions>& poses, const SynthSceneOptions& a) {
-  const double az = a.azimuth * M_PI / 180, el = a.elevation * M_PI / 180;
+  const double az = a.azimuth * std::numbers::pi / 180, el = a.elevation * std::numbers::pi / 180;
   const Eigen::Vector3d towards(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
   const Eigen::Vector3d forward = -towards;
   const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized();

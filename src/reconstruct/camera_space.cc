@@ -1,5 +1,6 @@
 #include "reconstruct/camera_space.h"
 
+#include <numbers>
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -22,7 +23,7 @@ bool PinholeIntrinsics::Check(std::string* error) const {
 }
 
 double FocalFromHorizontalFov(double fov_deg, int width_px) {
-  return 0.5 * width_px / std::tan(0.5 * fov_deg * M_PI / 180);
+  return 0.5 * width_px / std::tan(0.5 * fov_deg * std::numbers::pi / 180);
 }
 
 PoseInCamera PoseInCameraFromWeak(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,

@@ -1,5 +1,6 @@
 #include "skeleton/synthetic.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -45,7 +46,7 @@ JointPositions SyntheticPose(const SyntheticPoseAngles& a, const Eigen::Vector3d
 }
 
 std::vector<JointPositions> SyntheticMotion(SyntheticFamily family, int n, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> phase_dist(0.0, 2.0 * M_PI), heading_dist(0.0, 2.0 * M_PI);
+  std::uniform_real_distribution<double> phase_dist(0.0, 2.0 * std::numbers::pi), heading_dist(0.0, 2.0 * std::numbers::pi);
   std::normal_distribution<double> jitter(0.0, 0.03);
   std::vector<JointPositions> poses;
   poses.reserve(n);

@@ -1,5 +1,6 @@
 #include "video/render.h"
 
+#include <numbers>
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -121,7 +122,7 @@ void DrawOverlay(cv::Mat& left, const std::vector<TrackDrawing>& tracks, bool dr
 // degrees above, 260 cm of height in the panel, the ground a fifth from the
 // bottom, centred on the people (x; in the world frame also z, where they stand).
 struct PanelView {
-  double az = 35.0 * M_PI / 180, el = 20.0 * M_PI / 180;
+  double az = 35.0 * std::numbers::pi / 180, el = 20.0 * std::numbers::pi / 180;
   double pw = 0, ph = 0, scale = 0;
   double centre_x = 0, centre_z = 0;
   double ground = 0;   // y = 0 in the world frame, else under the lowest joint

@@ -5,6 +5,7 @@
 #include "../common/synthetic_model.h"
 #include "../common/synthetic_eval.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -31,7 +32,7 @@ TEST(Protocol, CamerasAreSeededOrthonormalAndLookAtTheSubject) {
     // World up projects upwards in the image (image y grows down) unless the camera is far above.
     const Eigen::Vector2d up = c.Projection() * Eigen::Vector3d::UnitY();
     EXPECT_LT(up.y(), 0.0);
-    elevation_sum += std::asin(-c.rotation(2, 1)) * 180 / M_PI;  // forward . up = -sin(elevation)
+    elevation_sum += std::asin(-c.rotation(2, 1)) * 180 / std::numbers::pi;  // forward . up = -sin(elevation)
   }
   EXPECT_NEAR(elevation_sum / 2000, 10.0, 1.0);  // N(10, 10) degrees
 }

@@ -7,6 +7,7 @@
 #include "video/video_io.h"
 #include "../common/test_util.h"
 
+#include <numbers>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -94,7 +95,7 @@ TEST_F(VideoPipelineTest, BvhReadsBackWithTheRootPositionsAndBoneDirections) {
     for (const Bone& b : Bones()) {
       const Eigen::Vector3d a = (world[index[b.child]] - world[index[b.parent]]).normalized();
       const Eigen::Vector3d e = (csv.col(b.child) - csv.col(b.parent)).normalized();
-      worst_angle = std::max(worst_angle, std::acos(std::clamp(a.dot(e), -1.0, 1.0)) * 180 / M_PI);
+      worst_angle = std::max(worst_angle, std::acos(std::clamp(a.dot(e), -1.0, 1.0)) * 180 / std::numbers::pi);
     }
   }
   EXPECT_LT(worst_root, 0.02);  // the CSV's 4 decimals of a metre

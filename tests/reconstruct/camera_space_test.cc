@@ -1,6 +1,7 @@
 #include "reconstruct/camera_space.h"
 #include "skeleton/synthetic.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 #include "../common/eigen_matchers.h"
 
@@ -74,7 +75,7 @@ TEST(CameraSpace, PerspectiveFitRecoversAClosePose) {
 TEST(CameraSpace, GroundEstimatorFindsTheFloorOfAWalkTowardsTheCamera) {
   // A person walking from 8 m to 2 m in front of a camera 1.6 m above the floor, pitched down 12 degrees.
   const double camera_height = 1.6;
-  const Eigen::Matrix3d camera_from_world = CameraFromWorld(12 * M_PI / 180);
+  const Eigen::Matrix3d camera_from_world = CameraFromWorld(12 * std::numbers::pi / 180);
   const Eigen::Vector3d camera_position(0, camera_height, 0);
   std::mt19937_64 rng(3);
   const std::vector<JointPositions> walk = SyntheticMotion(SyntheticFamily::kWalk, 60, rng);

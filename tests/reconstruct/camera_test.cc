@@ -2,6 +2,7 @@
 #include "reconstruct/constrained_lsq.h"
 #include "skeleton/synthetic.h"
 
+#include <numbers>
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -103,7 +104,7 @@ TEST(ConstrainedLsq, SphereMatchesBruteForce) {
     double best = 1e300;
     Eigen::Vector2d best_x = Eigen::Vector2d::Zero();
     for (int k = 0; k < 200000; ++k) {
-      const double t = 2 * M_PI * k / 200000.0;
+      const double t = 2 * std::numbers::pi * k / 200000.0;
       const Eigen::Vector2d x(radius * std::cos(t), radius * std::sin(t));
       const double f = (a * x - b).squaredNorm();
       if (f < best) {
