@@ -80,6 +80,8 @@ nlohmann::json ParseJson(const std::string& text, const std::string& path) {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(path, fmt::format("byte {}: not JSON ({})", e.byte, e.what()));
+  } catch (const nlohmann::json::exception& e) {  // a number out of a double's range (1e400): out_of_range
+    throw InputError(path, fmt::format("not JSON that can be read ({})", e.what()));
   }
 }
 
