@@ -711,7 +711,7 @@ class VideoRun {
  public:
   VideoRun(const VideoOptions& options, const VideoProgress& progress) : options_(options), progress_(progress) {}
   ~VideoRun() {
-    if (!summary_reservation_.empty()) std::remove(summary_reservation_.c_str());
+    if (!summary_reservation_.empty()) RemoveTemporaryFile(summary_reservation_);
   }
   VideoRun(const VideoRun&) = delete;
   VideoRun& operator=(const VideoRun&) = delete;

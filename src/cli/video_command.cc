@@ -5,6 +5,7 @@
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
 #include "util/limits.h"
+#include "util/file.h"
 #include "util/text.h"
 
 #include <fmt/format.h>
@@ -32,8 +33,9 @@ extern "C" void OnStopSignal(int) {
 
 // While a run lasts, watches for a second stop signal (frames in flight may
 // take long: 300 people a frame): then removes this process's temporaries
-// from --out (.part-<pid>, .tmp-<pid>: nothing complete was written yet) and
-// exits 130 at once. A thread, not the handler, so it may list and remove files.
+// (util/file.h RemoveTemporaryFilesAndExit: .part-<pid>, .tmp-<pid>; no
+// writer can make one after) and exits 130 at once. A thread, not the
+// handler, so it may take a lock and remove files.
 class ForceStopWatch {
  public:
   explicit ForceStopWatch(std::string out_dir) : out_dir_(std::move(out_dir)), thread_([this] { Watch(); }) {}
@@ -57,21 +59,9 @@ class ForceStopWatch {
       } else if (signals > stops_seen && std::chrono::steady_clock::now() - first_seen < kSameStop) {
         stops_seen = signals;
       }
-      if (stops_seen > 0 && signals > stops_seen) {
-        const std::string pid = std::to_string(::getpid());
-        std::error_code ec;
-        for (std::filesystem::directory_iterator it(out_dir_, ec), end; !ec && it != end; it.increment(ec)) {
-          const std::string name = it->path().filename().string();
-          auto ends_with = [&name](const std::string& suffix) {
-            return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
-          };
-          if (ends_with(".part-" + pid) || ends_with(".tmp-" + pid)) std::filesystem::remove(it->path(), ec);
-        }
-        std::fprintf(stderr, "plcr: video: stopped at once by a second signal: the outputs in %s are not written\n",
-                     out_dir_.c_str());
-        std::fflush(stderr);
-        std::_Exit(128 + SIGINT);
-      }
+      if (stops_seen > 0 && signals > stops_seen)
+        RemoveTemporaryFilesAndExit(128 + SIGINT, "plcr: video: stopped at once by a second signal: the outputs in " +
+                                                      out_dir_ + " are not written");
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }

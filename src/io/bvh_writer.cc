@@ -334,11 +334,12 @@ BvhStreamWriter::BvhStreamWriter(const std::string& path, const std::array<doubl
 }
 
 BvhStreamWriter::~BvhStreamWriter() {
-  if (!closed_) std::remove(motion_path_.c_str());
+  if (!closed_) RemoveTemporaryFile(motion_path_);
 }
 
 void BvhStreamWriter::AppendToMotionFile(const char* mode) {
-  std::FILE* file = std::fopen(motion_path_.c_str(), mode);
+  std::FILE* file = nullptr;
+  CreateTemporaryFile(motion_path_, [&] { return (file = std::fopen(motion_path_.c_str(), mode)) != nullptr; });
   if (!file) throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", motion_path_, std::strerror(errno)));
   errno = 0;
   const bool written = std::fwrite(motion_.data(), 1, motion_.size(), file) == motion_.size();
@@ -393,7 +394,7 @@ BvhWriteSummary BvhStreamWriter::Close() {
   if (read_failed) throw OutputError(path_, "cannot read back its temporary " + motion_path_);
   file.Commit();
   closed_ = true;
-  std::remove(motion_path_.c_str());
+  RemoveTemporaryFile(motion_path_);
   return formatter_->counts();
 }
 

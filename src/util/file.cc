@@ -9,6 +9,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -22,7 +24,44 @@ std::string Bytes(int64_t bytes) {
   return bytes % (int64_t{1} << 20) == 0 ? fmt::format("{} MiB", bytes >> 20) : fmt::format("{} bytes", bytes);
 }
 
+// The list of CreateTemporaryFile: never destroyed, so that a thread making a
+// file while the process exits finds it alive.
+struct TemporaryFiles {
+  std::mutex mutex;
+  std::set<std::string> paths;
+};
+TemporaryFiles& Temporaries() {
+  static TemporaryFiles* const list = new TemporaryFiles;
+  return *list;
+}
+
 }  // namespace
+
+void CreateTemporaryFile(const std::string& path, const std::function<bool()>& create) {
+  TemporaryFiles& list = Temporaries();
+  const std::lock_guard<std::mutex> lock(list.mutex);
+  if (create()) list.paths.insert(path);
+}
+
+void ForgetTemporaryFile(const std::string& path) {
+  TemporaryFiles& list = Temporaries();
+  const std::lock_guard<std::mutex> lock(list.mutex);
+  list.paths.erase(path);
+}
+
+void RemoveTemporaryFile(const std::string& path) {
+  std::remove(path.c_str());
+  ForgetTemporaryFile(path);
+}
+
+void RemoveTemporaryFilesAndExit(int status, const std::string& message) {
+  TemporaryFiles& list = Temporaries();
+  list.mutex.lock();  // held until _Exit: no temporary is made after this
+  for (const std::string& path : list.paths) std::remove(path.c_str());
+  if (!message.empty()) std::fprintf(stderr, "%s\n", message.c_str());
+  std::fflush(stderr);
+  std::_Exit(status);
+}
 
 std::string ReadFileToString(const std::string& path, int64_t max_bytes) {
   namespace fs = std::filesystem;
@@ -69,23 +108,27 @@ std::string AtomicTemporaryPath(const std::string& path) { return path + ".tmp-"
 
 bool ReserveAtomicWrite(const std::string& path, int64_t bytes) {
   const std::string temporary = AtomicTemporaryPath(path);
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  int fd = -1;
+  CreateTemporaryFile(temporary, [&] {
+    fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    return fd >= 0;
+  });
   if (fd < 0) return false;
   const bool reserved = ::posix_fallocate(fd, 0, static_cast<off_t>(bytes)) == 0;
   const bool closed = ::close(fd) == 0;
   if (reserved && closed) return true;
-  std::remove(temporary.c_str());
+  RemoveTemporaryFile(temporary);
   return false;
 }
 
 AtomicFileWriter::AtomicFileWriter(const std::string& path) : path_(path), temporary_(AtomicTemporaryPath(path)) {
-  file_ = std::fopen(temporary_.c_str(), "wb");
+  CreateTemporaryFile(temporary_, [this] { return (file_ = std::fopen(temporary_.c_str(), "wb")) != nullptr; });
   if (!file_) throw OutputError(path_, std::string("cannot write: ") + std::strerror(errno));
 }
 
 AtomicFileWriter::~AtomicFileWriter() {
   if (file_) std::fclose(file_);
-  if (file_ || kept_) std::remove(temporary_.c_str());
+  if (file_ || kept_) RemoveTemporaryFile(temporary_);
 }
 
 void AtomicFileWriter::Fail(const std::string& what, int error_number) {
@@ -104,7 +147,7 @@ void AtomicFileWriter::Fail(const std::string& what, int error_number) {
     std::fclose(file_);
     file_ = nullptr;
   }
-  std::remove(temporary_.c_str());
+  RemoveTemporaryFile(temporary_);
   throw OutputError(path_, message);
 }
 
@@ -128,9 +171,10 @@ int64_t AtomicFileWriter::CommitKept() {
   kept_ = false;
   if (std::rename(temporary_.c_str(), path_.c_str()) != 0) {
     const int saved = errno;
-    std::remove(temporary_.c_str());
+    RemoveTemporaryFile(temporary_);
     throw OutputError(path_, std::string("cannot rename into place: ") + std::strerror(saved));
   }
+  ForgetTemporaryFile(temporary_);
   return flushed_bytes_;
 }
 
@@ -143,6 +187,7 @@ void AtomicFileWriter::Commit() {
   file_ = nullptr;
   if (!flushed || !closed) Fail("write failed: ", saved_errno ? saved_errno : errno);
   if (std::rename(temporary_.c_str(), path_.c_str()) != 0) Fail("cannot rename into place: ", errno);
+  ForgetTemporaryFile(temporary_);
 }
 
 std::string PartPath(const std::string& path) { return path + ".part-" + std::to_string(::getpid()); }

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -68,6 +69,25 @@ std::string PartPath(const std::string& path);
 // (output_name + ".part", ".part-<pid>" or ".tmp-<pid>"): left behind only by
 // a run that was killed.
 bool IsTemporaryOf(const std::string& file_name, const std::string& output_name);
+
+// The temporary files this process is making: every temporary of an output
+// (AtomicFileWriter's .tmp-<pid>, ReserveAtomicWrite's, the BVH and video
+// writers' .part-<pid>) is made through CreateTemporaryFile, which adds it to
+// one process-wide list, and leaves it by ForgetTemporaryFile (renamed into
+// place) or RemoveTemporaryFile. RemoveTemporaryFilesAndExit (plcr video's
+// second stop signal) removes every file of the list and ends the process;
+// from the moment it begins no thread can make a temporary any more, so none
+// is left behind by a writer that was just opening one.
+//
+// Runs create() (which makes the file `path`: fopen, open, avio_open) under
+// the list's lock and adds path when it returns true (the file was made).
+void CreateTemporaryFile(const std::string& path, const std::function<bool()>& create);
+void ForgetTemporaryFile(const std::string& path);
+// std::remove(path), then ForgetTemporaryFile(path).
+void RemoveTemporaryFile(const std::string& path);
+// Removes the listed temporaries (holding the lock until the end), writes
+// message (when not empty) and a newline to stderr, and _Exit(status)s.
+[[noreturn]] void RemoveTemporaryFilesAndExit(int status, const std::string& message);
 
 // Throws OutputError naming path unless a file can be written there: path is
 // not a directory, its folder exists and is writable. For checking an output

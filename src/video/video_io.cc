@@ -687,10 +687,7 @@ struct VideoWriter::Impl {
     }
   }
 
-  void RemovePart() {
-    std::error_code ec;
-    fs::remove(part_path, ec);
-  }
+  void RemovePart() { RemoveTemporaryFile(part_path); }
 
   [[noreturn]] void Fail(const std::string& what) {
     failed = true;
@@ -740,6 +737,7 @@ struct VideoWriter::Impl {
     FreeAll();
     std::error_code ec;
     fs::rename(part_path, path, ec);
+    if (!ec) ForgetTemporaryFile(part_path);
     if (ec) {
       RemovePart();
       failed = true;
@@ -821,7 +819,7 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   r = avcodec_parameters_from_context(m.stream->codecpar, enc);
   if (r < 0) throw OutputError(path, "cannot set the stream parameters: " + AvError(r));
 
-  r = avio_open(&m.format->pb, m.part_path.c_str(), AVIO_FLAG_WRITE);
+  CreateTemporaryFile(m.part_path, [&] { return (r = avio_open(&m.format->pb, m.part_path.c_str(), AVIO_FLAG_WRITE)) >= 0; });
   if (r < 0) throw OutputError(path, "cannot create " + m.part_path + ": " + AvError(r));
   m.file_open = true;
 

@@ -165,21 +165,24 @@ TEST(Signals, LiftStopsCleanlyOnSigint) {
     EXPECT_EQ(e.path().filename().string().find("out.csv"), std::string::npos) << e.path();
 }
 
-// plcr video: the first SIGINT finishes the frames in flight (here 150 people a
+// plcr video: the first SIGINT finishes the frames in flight (here 600 people a
 // frame, seconds of work), and a SIGTERM right after it is the same stop; a
 // second one half a second later ends the run at once, exit 130, and leaves
 // no temporary file.
 TEST(Signals, ASecondSignalEndsPlcrVideoAtOnce) {
   test::TempDir dir;
   std::string rows;
-  for (int f = 0; f < 40; ++f)
-    for (int t = 0; t < 150; ++t) rows += Figure(f, t, 60.0 * t);
+  for (int f = 0; f < 4; ++f)
+    for (int t = 0; t < 600; ++t) rows += Figure(f, t, 60.0 * t);
   const std::string input = WriteCsv(dir / "crowd.csv", rows), out = dir / "out", log_path = dir / "log";
   const pid_t pid = test::SpawnPlcr({"video", "-k", input, "--out", out, "--no-video", "--cold", "--threads", "1"}, log_path);
   ASSERT_GT(pid, 0);
+  // The CSV's header is written once the input is read; then the first
+  // frame is in flight (with one thread the stop finishes that frame: 600
+  // people, seconds of work).
   const fs::path csv_temporary = out + "/trajectories.csv.tmp-" + std::to_string(pid);
-  for (int i = 0; i < 500 && !fs::exists(csv_temporary); ++i) ::usleep(10000);
-  ASSERT_TRUE(fs::exists(csv_temporary));
+  for (int i = 0; i < 3000 && !fs::exists(csv_temporary); ++i) ::usleep(10000);
+  ASSERT_TRUE(fs::exists(csv_temporary)) << test::ReadFile(log_path);
   ::usleep(200000);
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   ::usleep(50000);  // a signal this soon after the first is the same stop (a job-wide signal and a forwarded one)

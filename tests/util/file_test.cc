@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace plcr {
 namespace {
@@ -50,6 +53,37 @@ TEST(File, AtomicFileWriterWithoutCommitRemovesItsTemporary) {
     writer.Commit();
   }
   EXPECT_EQ(ReadFileToString(path), "ab");
+}
+
+// Writers open and commit temporaries on 4 threads while another ends the
+// process: what is left is complete files only, never a .tmp-<pid>.
+TEST(File, RemoveTemporaryFilesAndExitLeavesNoTemporaryWhileWritersRun) {
+  test::TempDir dir;
+  const std::string folder = dir.path().string();
+  EXPECT_EXIT(
+      {
+        std::atomic<int> opened{0};
+        std::vector<std::thread> writers;
+        for (int t = 0; t < 4; ++t)
+          writers.emplace_back([&, t] {
+            for (int n = 0;; ++n) {
+              AtomicFileWriter writer(folder + "/w" + std::to_string(t) + "_" + std::to_string(n % 50));
+              writer.Write("piece");
+              ++opened;
+              if (n % 2 == 0) writer.Commit();
+            }
+          });
+        while (opened.load() < 400) std::this_thread::yield();
+        RemoveTemporaryFilesAndExit(7, "stopped");
+      },
+      ::testing::ExitedWithCode(7), "stopped");
+  int complete = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp-"), std::string::npos) << name;
+    complete += ReadFileToString(e.path().string()) == "piece";
+  }
+  EXPECT_GT(complete, 0);
 }
 
 TEST(File, TemporaryNames) {
