@@ -1,137 +1,21 @@
 // `plcr video`: keypoint tracks (+ the video) in; overlay.mp4,
-// trajectories.csv, track_<id>.bvh and summary.json out. A oneTBB flow graph:
-//   source (decode + keypoints) -> limiter -> reconstruct (frames in
-//   parallel, and a frame's tracks in parallel; with the warm start, in frame
-//   order, each track from its previous frame) -> sequencer -> smooth (in
-//   frame order) -> render (parallel) -> sequencer -> write (video, CSV, BVH).
+// trajectories.csv, track_<id>.bvh and summary.json out. A oneTBB flow graph
+// (docs/architecture.md, "plcr video's parts"):
+//   source (KeypointFeed + the video's decoding) -> limiter -> reconstruct
+//   (ReconstructStage: frames in parallel, and a frame's tracks in parallel;
+//   with the warm start, in frame order, each track from its previous frame)
+//   -> sequencer -> smooth (SmoothStage, in frame order) -> render
+//   (RenderStage, parallel) -> sequencer -> write (VideoOutputs: video, CSV, BVH).
 // Frames in flight are bounded by the limiter, so memory does not grow with
 // the video's length.
 #pragma once
 
-#include "io/keypoint_stream.h"
-#include "io/keypoints.h"
-#include "pipeline/one_euro.h"
-#include "pipeline/tracking.h"
-#include "pipeline/world_trajectory.h"
-#include "reconstruct/reconstruct.h"
-#include "util/cancel.h"
-#include "video/render.h"
-#include "video/video_io.h"
+#include "pipeline/video_options.h"
+#include "pipeline/video_summary.h"
 
 #include <functional>
-#include <map>
-#include <string>
 
 namespace plcr {
-
-// The token RequestVideoStop() cancels (the default of VideoOptions::cancel).
-CancelToken ProcessVideoStopToken();
-
-struct VideoOptions {
-  // OpenPose folder, COCO results JSON or long CSV; "-" = OpenPose JSON lines
-  // on stdin as they arrive (docs/formats.md "Keypoint streams").
-  std::string keypoints;
-  KeypointFormat format = KeypointFormat::kAuto;
-  // keypoints is an OpenPose folder still being written: new files are read
-  // in frame order as they appear; the stream ends at the file END or after
-  // stream.idle_timeout_seconds without a new file.
-  bool follow = false;
-  // A stream (stdin or --follow): the idle timeout, the longest line.
-  KeypointStreamOptions stream;
-  // A stream: > 0 = every frame waits for this many later frames, and a
-  // detection whose track has fewer than tracking.min_track_frames
-  // detections by then is dropped (an online --min-track-frames, at a latency
-  // of this many frames); 0 = no dropping. Streams are never stitched.
-  int stream_track_delay = 0;
-  // A stream: at most this many tracks in all (0 = no cap; and at most
-  // kMaxLiveTracks at once, util/limits.h): a person who would start a track
-  // beyond it is dropped, counted in summary.json (tracking.capped_detections).
-  // Each track is a BVH file and an entry of summary.json.
-  int stream_max_tracks = 1000;
-  // Stops the run after the frames in flight (outputs closed, summary.json
-  // "interrupted"). By default the process-wide token of RequestVideoStop();
-  // give a token of your own to stop one run only.
-  CancelToken cancel = ProcessVideoStopToken();
-  // Without a video: the size of the images the keypoints are in (0 x 0 = a
-  // robust extent of the keypoints, files only; a stream needs it).
-  int canvas_width = 0, canvas_height = 0;
-  // "" = draw on a blank canvas sized to the keypoints (a robust extent, at
-  // most kMaxCanvasWidth x kMaxCanvasHeight; the keypoint frames then span at
-  // most kMaxFrameSpan: util/limits.h).
-  std::string video;
-  std::string out_dir;
-  std::string model;               // "" = the bundled model
-  std::string method = "default";
-  // Detector keypoint offsets (io/mapping_file.h): "auto" = the bundled
-  // mapping of the keypoints' layout (models/mapping-<layout>.json) if there
-  // is one, "none", or a mapping file.
-  std::string mapping = "auto";
-  KeypointReadOptions read;
-  TrackingOptions tracking;
-  // Each frame starts from its track's previous anchor and camera (the
-  // method's warm search, ReconstructOptions::warm_*: about half the PMP runs
-  // of a cold frame, as accurate after smoothing: docs/results.md "Warm start
-  // and smoothing, measured"). Frames are then reconstructed one at a time, a
-  // frame's runs in parallel; false = every frame cold, frames in parallel.
-  bool warm_start = true;
-  // The frame of the CSV and BVH coordinates (pipeline/world_trajectory.h):
-  // world (default: y up, metres, the floor at y = 0), camera, or view (cm, no depth).
-  WorldOptions world;
-  // One body per track: each frame's bone scales (reconstruct/body.h) fitted
-  // to its 2D joints, their running mean over the track's frames so far, and
-  // every output pose's bones set to the model's lengths times them (constant
-  // bone lengths once the estimate settles; the reprojection error reported is then of these joints).
-  // Off by default: it trades 2D fit for constant bones (docs/wide-prior.md, "One body per track").
-  bool track_body = false;
-  // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (docs/results.md).
-  bool smoothing = true;
-  OneEuroParameters one_euro{3.0, 0.05, 1.0};
-  bool write_video = true;         // false: --no-video
-  // false: --no-bvh. Each track's BVH is streamed to a temporary beside it
-  // as the frames come (BvhStreamWriter: memory flat in the video's length).
-  bool write_bvh = true;
-  double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
-  EncoderOptions encoder;
-  OverlayOptions overlay;
-  bool csv_wide = false;           // one row per frame and track instead of per joint
-  int max_frames_in_flight = 8;
-  int threads = 0;
-  bool Check(std::string* error) const;
-};
-
-struct TrackSummary {
-  int frames = 0;
-  int failed_frames = 0;
-  double mean_reprojection_error = 0;  // pixels, over the reconstructed frames
-  int first_frame = 0, last_frame = 0;
-};
-
-struct VideoSummary {
-  bool interrupted = false;   // stopped by RequestVideoStop() (SIGINT/SIGTERM in the CLI)
-  int frames = 0;             // frames processed (video frames, or keypoint frame indices)
-  int keypoint_frames = 0;
-  int detections = 0;
-  int video_frames = 0;
-  int frames_without_keypoints = 0;  // video frames beyond the keypoints or with no entry
-  int keypoint_frames_beyond_video = 0;  // keypoint frames past the video's last frame (ignored)
-  int confidences_clamped = 0;  // keypoint confidences above 1 in a file, clamped to 1 (io/keypoints_csv.h)
-  bool video_truncated = false;      // the video ended early (a cut file)
-  std::map<int, TrackSummary> tracks;
-  TrackingSummary tracking;
-  double fps = 0;
-  int width = 0, height = 0;
-  double read_seconds = 0, total_seconds = 0;
-  double reconstruct_seconds = 0;  // summed over frames (all tracks)
-  std::string model_id;
-  std::string mapping_path;          // the keypoint mapping used ("" = none)
-  std::vector<std::string> outputs;  // the files written (and only those), in --out
-  std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")
-  // Mismatches between the inputs, and what the video decoder met, one line
-  // each (the CLI prints them on stderr): keypoint frames beyond the video, a
-  // video cut short or of one frame, keypoints outside the picture, a change
-  // of resolution, decoder errors.
-  std::vector<std::string> warnings;
-};
 
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;
 
@@ -149,10 +33,5 @@ bool VideoStopRequested();
 // summary.json, track_<id>.bvh and leftover temporaries), nothing else. When
 // outputs fail, every one is named in the error and in summary.json.
 VideoSummary RunVideoPipeline(const VideoOptions& options, const VideoProgress& progress = nullptr);
-
-// The view frame of the outputs: x right, y up, z towards the camera, cm, the
-// origin at the image centre at the subject's depth (weak perspective: no depth).
-JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
-                           const Eigen::Vector2d& image_centre);
 
 }  // namespace plcr
