@@ -133,6 +133,28 @@ class VideoRun {
     // With the warm start frames go one at a time: a frame's PMP runs in parallel instead.
     reconstruct_options_.parallel_runs = options_.warm_start;
     Timer read_timer;
+    OpenKeypoints();
+    OpenVideo();
+    summary_.read_seconds = read_timer.Seconds();
+    ResolvePicture();
+    ResolveCamera();
+    settings_.world = options_.world;
+    settings_.warm_start = options_.warm_start;
+    settings_.track_body = options_.track_body;
+    settings_.smoothing = options_.smoothing;
+    const KeypointSequence& sequence = feed_->sequence();
+    if (!sequence.frames.empty()) {
+      first_frame_ = reader_ ? 0 : sequence.frames.front().frame;
+      last_frame_ = sequence.frames.back().frame;
+    }
+    total_ = reader_ && reader_->info().frame_count > 0 ? static_cast<int>(reader_->info().frame_count)
+             : streaming()                               ? 0
+                                                         : last_frame_ - first_frame_ + 1;
+  }
+
+  // The keypoints: a stream opened (tracked online as it is read), or a file
+  // read whole, its mapping resolved and its tracks made.
+  void OpenKeypoints() {
     if (streaming()) {
       // Without --video a frame beyond the span from the first is skipped (counted), not fatal.
       KeypointStreamOptions stream_options = options_.stream;
@@ -154,8 +176,11 @@ class VideoRun {
       CleanTracks(&sequence, options_.tracking, &offline_tracking_);
       feed_ = std::make_unique<KeypointFeed>(std::move(sequence));
     }
-    // --threads N: N for the decoder too (0: libavcodec's automatic).
-    // A pipe or URL that stalls ends after --idle-timeout; a signal stops every read.
+  }
+
+  // The video, if any. --threads N: N for the decoder too (0: libavcodec's automatic).
+  // A pipe or URL that stalls ends after --idle-timeout; a signal stops every read.
+  void OpenVideo() {
     if (!options_.video.empty()) {
       VideoReadOptions read;
       read.cancel = options_.cancel;
@@ -169,8 +194,11 @@ class VideoRun {
         summary_.interrupted = true;
       }
     }
-    summary_.read_seconds = read_timer.Seconds();
+  }
 
+  // The picture's size and rate: the video's, --canvas or the keypoints'
+  // extent; --fps, the video's or 25.
+  void ResolvePicture() {
     fps_ = options_.fps > 0 ? options_.fps : 25.0;
     if (reader_) {
       width_ = reader_->info().width;
@@ -198,6 +226,11 @@ class VideoRun {
     summary_.height = height_;
     summary_.fps = fps_;
     settings_.image_centre = Eigen::Vector2d(width_ / 2.0, height_ / 2.0);
+  }
+
+  // --frame world / camera: the focal length from --focal-px, the video's
+  // metadata (a 35 mm-equivalent focal length) or --fov-deg.
+  void ResolveCamera() {
     WorldOptions world = options_.world;
     std::string& focal_from = summary_.coordinates.focal_from;
     focal_from = world.focal_px > 0 ? std::string("--focal-px") : fmt::format("--fov-deg {:g}", world.fov_deg);
@@ -218,18 +251,7 @@ class VideoRun {
       }
     }
     settings_.intrinsics = IntrinsicsFor(world, width_, height_);
-    settings_.world = options_.world;
-    settings_.warm_start = options_.warm_start;
-    settings_.track_body = options_.track_body;
-    settings_.smoothing = options_.smoothing;
     summary_.coordinates.focal_px = settings_.intrinsics.focal_px;
-    if (!sequence.frames.empty()) {
-      first_frame_ = reader_ ? 0 : sequence.frames.front().frame;
-      last_frame_ = sequence.frames.back().frame;
-    }
-    total_ = reader_ && reader_->info().frame_count > 0 ? static_cast<int>(reader_->info().frame_count)
-             : streaming()                               ? 0
-                                                         : last_frame_ - first_frame_ + 1;
   }
 
   void CheckFrameSpan(int first, int last) const {
