@@ -2,6 +2,7 @@
 
 #include "io/model_file.h"
 #include "reconstruct/reconstruct.h"
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/timer.h"
 
@@ -20,14 +21,15 @@ bool MappingFitOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (keypoints.empty()) return fail("--keypoints is required (one or more)");
-  if (rounds < 1 || rounds > 20) return fail(fmt::format("--rounds must be in [1, 20], got {}", rounds));
-  if (max_detections < 0) return fail(fmt::format("--max-detections must be >= 0, got {}", max_detections));
+  if (keypoints.empty()) return fail(OptionName("mapping.keypoints") + " is required (one or more)");
+  if (rounds < 1 || rounds > 20) return fail(fmt::format("{} must be in [1, 20], got {}", OptionName("mapping.rounds"), rounds));
+  if (max_detections < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("mapping.max_detections"), max_detections));
   if (min_observed_joints < 6 || min_observed_joints > kNumJoints)
-    return fail(fmt::format("--min-joints must be in [6, {}], got {}", kNumJoints, min_observed_joints));
+    return fail(fmt::format("{} must be in [6, {}], got {}", OptionName("mapping.min_observed_joints"), kNumJoints,
+                            min_observed_joints));
   ReconstructOptions r;
   std::string why;
-  if (!ReconstructOptionsForMethod(method, &r, &why)) return fail("--method: " + why);
+  if (!ReconstructOptionsForMethod(method, &r, &why)) return fail(OptionName("mapping.method") + ": " + why);
   if (!fit.Check(&why) || !read.Check(&why)) return fail(why);
   return true;
 }

@@ -1,5 +1,6 @@
 #include "pipeline/tracking.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 
 #include <fmt/format.h>
@@ -22,16 +23,17 @@ bool TrackingOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (!(max_cost > 0 && std::isfinite(max_cost))) return fail(fmt::format("max_cost must be > 0 and finite, got {}", max_cost));
-  if (max_gap < 0) return fail(fmt::format("max_gap must be >= 0, got {}", max_gap));
+  if (!(max_cost > 0 && std::isfinite(max_cost))) return fail(fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.max_cost"), max_cost));
+  if (max_gap < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("tracking.max_gap"), max_gap));
   if (min_common_joints < 1 || min_common_joints > kNumJoints)
-    return fail(fmt::format("min_common_joints must be in [1, {}], got {}", kNumJoints, min_common_joints));
-  if (stitch_max_gap < 0) return fail(fmt::format("--track-stitch-gap must be >= 0, got {}", stitch_max_gap));
+    return fail(fmt::format("{} must be in [1, {}], got {}", OptionName("tracking.min_common_joints"), kNumJoints,
+                            min_common_joints));
+  if (stitch_max_gap < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("tracking.stitch_max_gap"), stitch_max_gap));
   if (!(stitch_max_cost > 0 && std::isfinite(stitch_max_cost)))
-    return fail(fmt::format("stitch_max_cost must be > 0 and finite, got {}", stitch_max_cost));
-  if (min_track_frames < 1) return fail(fmt::format("--min-track-frames must be >= 1, got {}", min_track_frames));
-  if (max_tracks < 0) return fail(fmt::format("--max-tracks must be >= 0 (0 = no cap), got {}", max_tracks));
-  if (max_live_tracks < 0) return fail(fmt::format("max_live_tracks must be >= 0 (0 = no cap), got {}", max_live_tracks));
+    return fail(fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.stitch_max_cost"), stitch_max_cost));
+  if (min_track_frames < 1) return fail(fmt::format("{} must be >= 1, got {}", OptionName("tracking.min_track_frames"), min_track_frames));
+  if (max_tracks < 0) return fail(fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_tracks"), max_tracks));
+  if (max_live_tracks < 0) return fail(fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_live_tracks"), max_live_tracks));
   return true;
 }
 

@@ -1,6 +1,7 @@
 #include "pipeline/video_outputs.h"
 
 #include "reconstruct/camera_space.h"
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/text.h"
 
@@ -48,14 +49,14 @@ void CheckInputsAreNotOutputs(const VideoOptions& options) {
   std::error_code ec;
   const fs::path out = fs::weakly_canonical(fs::absolute(options.out_dir), ec);
   if (ec) return;
-  for (const auto& [option, path] : {std::pair<std::string, std::string>{"--keypoints", options.keypoints},
-                                     {"--video", options.video}}) {
+  for (const auto& [option, path] : {std::pair<std::string, std::string>{OptionName("video.keypoints"), options.keypoints},
+                                     {OptionName("video.video"), options.video}}) {
     if (path.empty()) continue;
     const fs::path input = fs::weakly_canonical(fs::absolute(path), ec);
     if (ec || input.parent_path() != out || !IsVideoOutputOrTemporary(input.filename().string())) continue;
-    throw OptionError(option, fmt::format("{} is {}, an output plcr video writes into --out {}: it would be "
+    throw OptionError(option, fmt::format("{} is {}, an output plcr video writes into {} {}: it would be "
                                           "overwritten; write into another folder or move the input",
-                                          path, input.string(), options.out_dir));
+                                          path, input.string(), OptionName("video.out_dir"), options.out_dir));
   }
 }
 
@@ -257,7 +258,7 @@ void VideoOutputs::CloseBvhFiles(VideoSummary* summary, Failures* failures) {
     }
   }
   bvh_.clear();
-  if (!write_bvh_) summary->notes.push_back("--no-bvh, so no track_<id>.bvh");
+  if (!write_bvh_) summary->notes.push_back(OptionName("video.no_bvh") + ", so no track_<id>.bvh");
 }
 
 void VideoOutputs::WriteCoordinates(const FrameJob& job) {

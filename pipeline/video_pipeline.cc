@@ -13,6 +13,7 @@
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
+#include "util/option_names.h"
 #include "util/stats.h"
 #include "util/text.h"
 #include "util/timer.h"
@@ -221,19 +222,21 @@ class VideoRun {
     bvh_options_.frame_time = 1.0 / fps_;
     std::string why;
     if (!bvh_options_.Check(&why))
-      throw InputError(options_.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give --fps", fps_));
+      throw InputError(options_.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give {}", fps_,
+                                                   OptionName("video.fps")));
     summary_.width = width_;
     summary_.height = height_;
     summary_.fps = fps_;
     settings_.image_centre = Eigen::Vector2d(width_ / 2.0, height_ / 2.0);
   }
 
-  // --frame world / camera: the focal length from --focal-px, the video's
-  // metadata (a 35 mm-equivalent focal length) or --fov-deg.
+  // The world and camera frames: the focal length from world.focal_px, the
+  // video's metadata (a 35 mm-equivalent focal length) or world.fov_deg.
   void ResolveCamera() {
     WorldOptions world = options_.world;
     std::string& focal_from = summary_.coordinates.focal_from;
-    focal_from = world.focal_px > 0 ? std::string("--focal-px") : fmt::format("--fov-deg {:g}", world.fov_deg);
+    focal_from = world.focal_px > 0 ? OptionName("world.focal_px")
+                                    : fmt::format("{} {:g}", OptionName("world.fov_deg"), world.fov_deg);
     if (world.focal_px <= 0 && world.focal_from_metadata && reader_) {
       std::error_code ec;
       // A regular file only: opening a named pipe would block (and take its bytes).
@@ -259,8 +262,9 @@ class VideoRun {
     if (span > kMaxFrameSpan)
       throw InputError(options_.keypoints,
                        fmt::format("the keypoint frames {} to {} span {} frames, more than the {} a clip may span "
-                                   "without --video ({:.1f} h at {:g} fps): give the video, or split the keypoints",
-                                   first, last, span, kMaxFrameSpan, kMaxFrameSpan / fps_ / 3600, fps_));
+                                   "without {} ({:.1f} h at {:g} fps): give the video, or split the keypoints",
+                                   first, last, span, kMaxFrameSpan, OptionName("video.video"),
+                                   kMaxFrameSpan / fps_ / 3600, fps_));
   }
 
   // The folder (locked, the outputs of an earlier run removed), temporary
@@ -539,10 +543,9 @@ class VideoRun {
       for (const std::string& w : reader_->warnings()) summary_.warnings.push_back(w);
     }
     if (reader_ && reader_->timed_out())
-      summary_.warnings.push_back(fmt::format("{}: no video data for {:g} s (--idle-timeout): the video was ended there "
-                                              "({} frames)",
+      summary_.warnings.push_back(fmt::format("{}: no video data for {:g} s ({}): the video was ended there ({} frames)",
                                               options_.video, options_.stream.idle_timeout_seconds,
-                                              summary_.video_frames));
+                                              OptionName("stream.idle_timeout_seconds"), summary_.video_frames));
     if (reader_ && summary_.keypoints_outside_frame)
       summary_.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
                                               "the {}x{} video: are they from a video of another size?",
@@ -555,9 +558,9 @@ class VideoRun {
         summary_.warnings.push_back(fmt::format("{}: {} of {} {} skipped (first: {})", stream->source(), st.skipped,
                                                 st.lines, options_.follow ? "files" : "lines", st.skips.front()));
       if (st.idle_timeout)
-        summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s (--idle-timeout): the stream was ended "
-                                                "there",
-                                                stream->source(), options_.stream.idle_timeout_seconds));
+        summary_.warnings.push_back(fmt::format("{}: no new keypoints for {:g} s ({}): the stream was ended there",
+                                                stream->source(), options_.stream.idle_timeout_seconds,
+                                                OptionName("stream.idle_timeout_seconds")));
       if (st.folder_removed)
         summary_.warnings.push_back(fmt::format("{}: the followed folder was removed: the stream was ended there",
                                                 stream->source()));
@@ -569,19 +572,21 @@ class VideoRun {
                                                 reconstruct_options_.min_observed_joints));
       if (tracking.capped_detections > 0)
         summary_.warnings.push_back(fmt::format("{}: {} detections dropped: a new track would have been more than "
-                                                "--max-tracks {} in all or {} at once",
+                                                "{} {} in all or {} at once",
                                                 stream->source(), tracking.capped_detections,
-                                                options_.stream_max_tracks, kMaxLiveTracks));
+                                                OptionName("video.stream_max_tracks"), options_.stream_max_tracks,
+                                                kMaxLiveTracks));
       const std::string stitching =
           options_.tracking.stitch_max_gap > 0
-              ? fmt::format("a new detection continues a track last seen at most --track-stitch-gap {} frames before",
-                            options_.tracking.stitch_max_gap)
+              ? fmt::format("a new detection continues a track last seen at most {} {} frames before",
+                            OptionName("tracking.stitch_max_gap"), options_.tracking.stitch_max_gap)
               : std::string("no stitching");
       summary_.notes.push_back(
           options_.stream_track_delay > 0
-              ? fmt::format("tracking online (a stream): {}; --min-track-frames within --stream-track-delay {} frames",
-                            stitching, options_.stream_track_delay)
-              : fmt::format("tracking online (a stream): {}; no --min-track-frames", stitching));
+              ? fmt::format("tracking online (a stream): {}; {} within {} {} frames", stitching,
+                            OptionName("tracking.min_track_frames"), OptionName("video.stream_track_delay"),
+                            options_.stream_track_delay)
+              : fmt::format("tracking online (a stream): {}; no {}", stitching, OptionName("tracking.min_track_frames")));
     }
     summary_.keypoint_frames = feed_->frames_read();
     summary_.detections = feed_->detections();

@@ -30,7 +30,7 @@ struct TrackSummary {
 // the world frame, the floor found.
 struct CoordinatesSummary {
   double focal_px = 0;
-  std::string focal_from;  // "--focal-px", "--fov-deg 60", "the video's metadata: ..."
+  std::string focal_from;  // OptionName("world.focal_px"), OptionName("world.fov_deg") + " 60", "the video's metadata: ..."
   int ground_poses = 0;    // the poses the floor was estimated from (--frame world with the ground)
   std::optional<double> camera_height_m;
   std::optional<Eigen::Vector3d> up_in_camera;  // the world's y axis in camera coordinates

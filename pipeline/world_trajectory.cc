@@ -1,5 +1,7 @@
 #include "pipeline/world_trajectory.h"
 
+#include "util/option_names.h"
+
 #include "io/camera_metadata.h"
 
 #include <fmt/format.h>
@@ -29,14 +31,14 @@ bool WorldOptions::Check(std::string* error) const {
     return false;
   };
   if (!(focal_px == 0 || (focal_px >= kMinFocalPx && focal_px <= kMaxFocalPx)))
-    return fail(fmt::format("--focal-px must be 0 (from the video's metadata or --fov-deg) or in [{:g}, {:g}] pixels, "
-                            "got {:g}",
-                            kMinFocalPx, kMaxFocalPx, focal_px));
-  if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179) degrees, got {}", fov_deg));
+    return fail(fmt::format("{} must be 0 (from the video's metadata or {}) or in [{:g}, {:g}] pixels, got {:g}",
+                            OptionName("world.focal_px"), OptionName("world.fov_deg"), kMinFocalPx, kMaxFocalPx,
+                            focal_px));
+  if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("{} must be in (1, 179) degrees, got {}", OptionName("world.fov_deg"), fov_deg));
   if (!(std::isfinite(focal_35mm_mm) && focal_35mm_mm >= 0))
     return fail(fmt::format("the 35 mm-equivalent focal length must be >= 0 mm, got {}", focal_35mm_mm));
   if (ground_frames < 1 || ground_frames > 100000)
-    return fail(fmt::format("--ground-frames must be in [1, 100000], got {}", ground_frames));
+    return fail(fmt::format("{} must be in [1, 100000], got {}", OptionName("world.ground_frames"), ground_frames));
   return true;
 }
 

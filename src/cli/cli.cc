@@ -1,5 +1,6 @@
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
+#include "cli/option_names.h"
 #include "util/error.h"
 
 #include <fmt/format.h>
@@ -30,6 +31,7 @@ CLI::Validator BoolValue() {
 }
 
 int RunCli(int argc, char** argv) {
+  NameOptionsAsOnTheCommandLine();  // the layers' messages name options as typed here
   CLI::App app{"plcr: 3D human pose from 2D keypoints (Pose Locality Constrained Representation, Fan et al. 2014)",
                "plcr"};
   app.require_subcommand(1);

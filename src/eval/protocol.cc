@@ -2,6 +2,7 @@
 #include "reconstruct/methods.h"
 
 #include "skeleton/pose_error.h"
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/parallel.h"
 #include "util/stats.h"
@@ -45,29 +46,29 @@ bool EvalOptions::Check(std::string* error) const {
     return false;
   };
   if (protocol != "paper" && protocol != "loso" && protocol != "cross")
-    return fail(fmt::format("--protocol must be paper, loso or cross, got '{}'", protocol));
-  if (folds < 2 || folds > 100) return fail(fmt::format("--folds must be in [2, 100], got {}", folds));
-  if (stride < 0) return fail(fmt::format("--stride must be >= 0 (0 = by --pose-rate), got {}", stride));
+    return fail(fmt::format("{} must be paper, loso or cross, got '{}'", OptionName("eval.protocol"), protocol));
+  if (folds < 2 || folds > 100) return fail(fmt::format("{} must be in [2, 100], got {}", OptionName("eval.folds"), folds));
+  if (stride < 0) return fail(fmt::format("{} must be >= 0 (0 = by {}), got {}", OptionName("eval.stride"), OptionName("eval.pose_rate"), stride));
   if (stride == 0 && !(pose_rate > 0 && pose_rate <= 1000))
-    return fail(fmt::format("--pose-rate must be in (0, 1000] Hz, got {}", pose_rate));
-  if (max_poses_per_round < 0) return fail("--max-poses-per-round must be >= 0");
-  if (threads < 0) return fail("--threads must be >= 0");
+    return fail(fmt::format("{} must be in (0, 1000] Hz, got {}", OptionName("eval.pose_rate"), pose_rate));
+  if (max_poses_per_round < 0) return fail(OptionName("eval.max_poses_per_round") + " must be >= 0");
+  if (threads < 0) return fail(OptionName("eval.threads") + " must be >= 0");
   if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
-    return fail(fmt::format("--shard must be I/N with 0 <= I < N, got {}/{}", shard_index, shard_count));
+    return fail(fmt::format("{} must be I/N with 0 <= I < N, got {}/{}", OptionName("eval.shard"), shard_index, shard_count));
   for (double k : noise)
-    if (!(k >= 0 && k <= 1)) return fail(fmt::format("--noise levels must be in [0, 1], got {}", k));
+    if (!(k >= 0 && k <= 1)) return fail(fmt::format("{} levels must be in [0, 1], got {}", OptionName("eval.noise"), k));
   for (double l : lambdas)
-    if (!(l >= 0)) return fail(fmt::format("--lambdas must be >= 0, got {}", l));
+    if (!(l >= 0)) return fail(fmt::format("{} must be >= 0, got {}", OptionName("eval.lambdas"), l));
   if (!(subject_height_px > 0)) return fail("subject_height_px must be > 0");
   for (const std::string& m : EffectiveMethods()) {
     ReconstructOptions o;
     std::string why;
-    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail("--methods: " + why);
+    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail(OptionName("eval.methods") + ": " + why);
   }
   for (const std::string& m : EffectiveNoiseMethods()) {
     ReconstructOptions o;
     std::string why;
-    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail("--noise-methods: " + why);
+    if (!ReconstructOptionsForMethod(m, &o, &why)) return fail(OptionName("eval.noise_methods") + ": " + why);
   }
   std::string train_error;
   if (!train.Check(&train_error)) return fail("training options: " + train_error);

@@ -1,5 +1,6 @@
 #include "eval/shard.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 
 #include <fmt/format.h>
@@ -200,7 +201,7 @@ void FinishMerge(const json& identity, const std::set<int>& shard_indices, const
   const int count = identity.at("count").get<int>();
   for (int i = 0; i < count; ++i)
     if (!shard_indices.count(i))
-      throw InputError(paths[0], fmt::format("shard {}/{} is missing from --merge", i, count));
+      throw InputError(paths[0], fmt::format("shard {}/{} is missing from {}", i, count, OptionName("eval.merge")));
   if (static_cast<int>(rounds.size()) != report->planned_rounds)
     throw InputError(paths[0], fmt::format("the shards have {} of the protocol's {} rounds", rounds.size(),
                                            report->planned_rounds));
@@ -213,7 +214,7 @@ void FinishMerge(const json& identity, const std::set<int>& shard_indices, const
 }  // namespace
 
 MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::string>& paths) {
-  if (shards.empty()) throw OptionError("--merge", "no shard files given");
+  if (shards.empty()) throw OptionError(OptionName("eval.merge"), "no shard files given");
   MergedEval merged;
   EvalReport& report = merged.report;
   json identity;
@@ -224,7 +225,8 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
     const std::string& path = paths.at(f);
     try {
       if (!j.is_object() || !j.contains("shard"))
-        throw InputError(path, "field 'shard': missing (not the --json of a plcr eval --shard run)");
+        throw InputError(path, fmt::format("field 'shard': missing (not the {} of a sharded evaluation: {})",
+                                           OptionName("eval.json"), OptionName("eval.shard")));
       const json& s = j.at("shard");
       const json id = Identity(j);
       if (f == 0) {

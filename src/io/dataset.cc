@@ -1,5 +1,6 @@
 #include "io/dataset.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 
 #include <fmt/format.h>
@@ -88,7 +89,7 @@ Dataset LoadDatasets(const std::vector<DatasetSource>& sources, const DatasetSel
   namespace fs = std::filesystem;
   std::string why;
   if (!selection.Check(&why)) throw OptionError("dataset selection", why);
-  if (sources.empty()) throw OptionError("--data", "no dataset given");
+  if (sources.empty()) throw OptionError(OptionName("data.sources"), "no dataset given");
   Dataset dataset;
   dataset.sources = sources;
   for (size_t s = 0; s < sources.size(); ++s) {
@@ -122,7 +123,7 @@ Dataset LoadDatasets(const std::vector<DatasetSource>& sources, const DatasetSel
       ++kept_here;
     }
     if (kept_here == 0)
-      throw OptionError("--data " + source.ToString(),
+      throw OptionError(OptionName("data.sources") + " " + source.ToString(),
                         fmt::format("{} lists no trials with {} (its roles and categories: see the manifest)",
                                     manifest_path, selection.Describe()));
   }

@@ -1,5 +1,6 @@
 #include "io/keypoint_stream.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
@@ -263,12 +264,13 @@ class FolderFollower final : public KeypointStream {
     std::error_code ec;
     const fs::file_status status = fs::status(source_, ec);
     if (fs::exists(status) && !fs::is_directory(status))
-      throw InputError(source_, "is a file, --follow expects a folder of OpenPose files");
+      throw InputError(source_, "is a file, " + OptionName("video.follow") + " expects a folder of OpenPose files");
     if (!fs::exists(status)) {
       if (options_.idle_timeout_seconds > 0 && SecondsSince(created_) >= options_.idle_timeout_seconds)
-        throw InputError(source_, fmt::format("no such folder after waiting {:g} s (--idle-timeout) for it to be made "
-                                              "(--follow expects the folder OpenPose writes into)",
-                                              options_.idle_timeout_seconds));
+        throw InputError(source_, fmt::format("no such folder after waiting {:g} s ({}) for it to be made ({} "
+                                              "expects the folder OpenPose writes into)",
+                                              options_.idle_timeout_seconds, OptionName("stream.idle_timeout_seconds"),
+                                              OptionName("video.follow")));
       std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_seconds));
       return false;
     }
@@ -454,7 +456,8 @@ bool KeypointStreamOptions::Check(std::string* error) const {
     return false;
   };
   if (!(idle_timeout_seconds >= 0 && std::isfinite(idle_timeout_seconds)))
-    return fail(fmt::format("--idle-timeout must be >= 0 seconds (0 = wait for ever), got {}", idle_timeout_seconds));
+    return fail(fmt::format("{} must be >= 0 seconds (0 = wait for ever), got {}",
+                            OptionName("stream.idle_timeout_seconds"), idle_timeout_seconds));
   if (max_line_bytes < 2) return fail(fmt::format("max_line_bytes must be >= 2, got {}", max_line_bytes));
   if (!(poll_seconds > 0 && poll_seconds <= 10)) return fail(fmt::format("poll_seconds must be in (0, 10], got {}", poll_seconds));
   if (max_frame_span < 0) return fail(fmt::format("max_frame_span must be >= 0, got {}", max_frame_span));
@@ -472,8 +475,8 @@ bool KeypointStream::BeyondSpan(int frame, const std::string& where) {
       int64_t{frame} - first_frame_ < int64_t{options_.max_frame_span})
     return false;
   Skip(fmt::format("{}: frame {} is more than {} frames after the stream's first frame {} (the span a stream may "
-                   "have without --video): skipped",
-                   where, frame, options_.max_frame_span - 1, first_frame_));
+                   "have without {}): skipped",
+                   where, frame, options_.max_frame_span - 1, first_frame_, OptionName("video.video")));
   return true;
 }
 
@@ -499,7 +502,7 @@ std::unique_ptr<KeypointStream> FollowOpenPoseFolder(const std::string& dir, con
   CheckStreamOptions(read, options);
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw InputError(dir, "is a file, --follow expects a folder of OpenPose files");
+    throw InputError(dir, "is a file, " + OptionName("video.follow") + " expects a folder of OpenPose files");
   return std::make_unique<FolderFollower>(dir, read, options, cancel);
 }
 

@@ -2,6 +2,7 @@
 // Columns are found by name in the header row (case-insensitive).
 #include "io/manifest.h"
 
+#include "util/option_names.h"
 #include "util/csv.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -97,7 +98,7 @@ std::string FindManifest(const std::string& data_dir, const std::string& given) 
   if (!given.empty()) return given;
   for (const fs::path& candidate : {fs::path(data_dir) / "manifest.csv", fs::path(data_dir) / ".." / "manifest.csv"})
     if (fs::exists(candidate)) return candidate.string();
-  throw OptionError("--manifest", "not given, and there is no manifest.csv in " + data_dir + " or its parent");
+  throw OptionError(OptionName("data.manifest"), "not given, and there is no manifest.csv in " + data_dir + " or its parent");
 }
 
 }  // namespace plcr

@@ -1,6 +1,7 @@
 #include "io/mapping_file.h"
 
 #include "io/model_file.h"
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -93,10 +94,10 @@ std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, 
   }
   std::error_code ec;
   if (!std::filesystem::exists(file, ec))
-    throw OptionError("--mapping", fmt::format("'{}' is not auto, none or an existing mapping file", value));
+    throw OptionError(OptionName("keypoint_mapping"), fmt::format("'{}' is not auto, none or an existing mapping file", value));
   KeypointMappingFile m = ReadKeypointMapping(file);
   if (!m.offsets.layout.empty() && m.offsets.layout != layout)
-    throw OptionError("--mapping", fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file,
+    throw OptionError(OptionName("keypoint_mapping"), fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file,
                                                m.offsets.layout, layout));
   if (path) *path = file;
   return m.offsets;

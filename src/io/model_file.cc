@@ -1,5 +1,6 @@
 #include "io/model_file.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -384,7 +385,7 @@ std::string ResolveModelPath(const std::string& name_or_path, const std::string&
   }
   if (fs::exists(name_or_path, ec)) return name_or_path;
   const std::vector<std::string> names = BundledModelNames();
-  throw OptionError(option, fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})",
+  throw OptionError(option.empty() ? OptionName("model") : option, fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})",
                                         name_or_path, BundledModelDir(),
                                         names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
 }

@@ -44,6 +44,7 @@ bool LooksLikeModelPath(const std::string& name_or_path);
 // ("default", "wide-research"), which wins over a file or folder of that name
 // in the working folder (./default names that one); else an existing file.
 // Throws OptionError(option) naming the bundled models when it is neither.
-std::string ResolveModelPath(const std::string& name_or_path, const std::string& option = "--model");
+// option: what the error calls the value ("" = OptionName("model")).
+std::string ResolveModelPath(const std::string& name_or_path, const std::string& option = "");
 
 }  // namespace plcr

@@ -1,3 +1,4 @@
+#include "util/option_names.h"
 #include "util/file.h"
 
 #include "util/error.h"
@@ -270,8 +271,8 @@ FolderLock::FolderLock(const std::string& dir) {
       throw OutputError(dir, std::string("cannot lock the output folder: ") + std::strerror(error_number));
     const std::string pid = n > 0 ? std::string(buffer, static_cast<size_t>(n)).substr(0, std::string(buffer).find('\n')) : "";
     throw OutputError(dir, fmt::format("the output folder is in use by another plcr run{}; wait for it to end or "
-                                       "give another --out",
-                                       pid.empty() ? std::string() : " (pid " + pid + ")"));
+                                       "give another {}",
+                                       pid.empty() ? std::string() : " (pid " + pid + ")", OptionName("out_dir")));
   }
   // The pid of the holder, for the message of a run that finds it locked.
   const std::string pid = std::to_string(::getpid()) + "\n";

@@ -1,5 +1,7 @@
 #include "video/render.h"
 
+#include "util/option_names.h"
+
 #include <numbers>
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -61,7 +63,7 @@ bool OverlayOptions::Check(std::string* error) const {
     return false;
   }
   if (!(panel_scale >= 1 && panel_scale <= 3)) {
-    if (error) *error = fmt::format("--panel-scale must be in [1, 3], got {}", panel_scale);
+    if (error) *error = fmt::format("{} must be in [1, 3], got {}", OptionName("overlay.panel_scale"), panel_scale);
     return false;
   }
   if (panel_width < 0) {

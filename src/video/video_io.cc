@@ -2,6 +2,7 @@
 // libswscale and libavutil, as packaged in Debian 12 (FFmpeg 5.1).
 #include "video/video_io.h"
 
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -483,7 +484,8 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
   auto stopped = [&](const char* while_doing) {
     if (m.cancelled) m.Fail(fmt::format("stopped (a cancel: SIGINT or SIGTERM) while {}", while_doing));
     if (m.timed_out)
-      m.Fail(fmt::format("no data for {:g} s (--idle-timeout) while {}", m.options.idle_timeout_seconds, while_doing));
+      m.Fail(fmt::format("no data for {:g} s ({}) while {}", m.options.idle_timeout_seconds,
+                         OptionName("stream.idle_timeout_seconds"), while_doing));
   };
   if (r < 0) stopped("reading the header");
   if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
@@ -497,7 +499,8 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
       const AVIndexEntry* first = avformat_index_get_entry(m.format->streams[i], 0);
       if (first && first->pos < position)
         m.Fail("an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
-               "as --video, or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
+               "as " + OptionName("video.video") +
+               ", or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
     }
   }
   r = avformat_find_stream_info(m.format, nullptr);

@@ -105,7 +105,7 @@ TEST(EvalShard, AMissingOrRepeatedShardIsRefused) {
   bad.shard_count = 2;
   std::string why;
   EXPECT_FALSE(bad.Check(&why));
-  EXPECT_NE(why.find("--shard"), std::string::npos);
+  EXPECT_NE(why.find("eval.shard"), std::string::npos);
 }
 
 }  // namespace

@@ -1211,7 +1211,7 @@ TEST(VideoStream, OptionsAreChecked) {
   o.out_dir = "/tmp/x";
   std::string why;
   EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("--canvas"), std::string::npos) << why;
+  EXPECT_NE(why.find("video.canvas"), std::string::npos) << why;
   o.canvas_width = 640;
   EXPECT_FALSE(o.Check(&why));
   o.canvas_height = 480;
@@ -1228,7 +1228,7 @@ TEST(VideoStream, OptionsAreChecked) {
   o.format = KeypointFormat::kAuto;
   o.stream.idle_timeout_seconds = -1;
   EXPECT_FALSE(o.Check(&why));
-  EXPECT_NE(why.find("--idle-timeout"), std::string::npos) << why;
+  EXPECT_NE(why.find("stream.idle_timeout_seconds"), std::string::npos) << why;
   const auto cli = test::RunPlcr("video --keypoints - --canvas 640by480 --out /tmp/plcr-none");
   EXPECT_NE(cli.exit_code, 0);
   EXPECT_NE(cli.output.find("--canvas"), std::string::npos) << cli.output;

@@ -140,7 +140,7 @@ TEST(OverlayRenderer, PanelScaleMakesTheSidePanelWider) {
   std::string why;
   side.panel_scale = 5;
   EXPECT_FALSE(side.Check(&why));
-  EXPECT_NE(why.find("panel-scale"), std::string::npos) << why;
+  EXPECT_NE(why.find("overlay.panel_scale"), std::string::npos) << why;
 }
 
 TEST(RenderFigure, DrawsTheFigureOverTheBackdrop) {
