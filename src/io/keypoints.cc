@@ -1,6 +1,8 @@
 #include "io/keypoints.h"
 
 #include "io/keypoints_csv.h"
+#include "io/keypoints_detectors.h"
+#include "io/keypoints_internal.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
@@ -15,20 +17,24 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 namespace plcr {
+
+using namespace keypoints_internal;
+
 namespace {
 
-using Json = nlohmann::json;
+// The most keypoints of a layout OpenPose JSON holds (HALPE_26).
+constexpr int kMaxOpenPoseLayoutSize = 26;
 
-constexpr int kMaxLayoutSize = 25;
-
-// Where a plcr joint comes from: one keypoint (a), the midpoint of two (a, b),
-// or nothing (a = -1).
+// Where a plcr joint comes from: one keypoint (a), the point between two
+// (a, b) at b_weight from a (0.5: the midpoint), or nothing (a = -1).
 struct Source {
   int a = -1;
   int b = -1;
+  double b_weight = 0.5;
 };
 // The primary source, and the one used when the primary is missing.
 struct JointRule {
@@ -40,6 +46,10 @@ using LayoutTable = std::array<JointRule, kNumJoints>;
 constexpr JointRule Direct(int a) { return {{a, -1}, {}}; }
 constexpr JointRule Mid(int a, int b) { return {{a, b}, {}}; }
 constexpr JointRule None() { return {}; }
+// a, else (when a is missing) b.
+constexpr JointRule DirectOr(int a, int b) { return {{a, -1}, {b, -1}}; }
+// The midpoint of a and b, else (when either is missing) c.
+constexpr JointRule MidOr(int a, int b, int c) { return {{a, b}, {c, -1}}; }
 
 // Rows in plcr joint order: waist, spine, chest, neck, head, head_top,
 // r_shoulder, r_elbow, r_wrist, l_shoulder, l_elbow, l_wrist, r_hip, r_knee,
@@ -91,6 +101,61 @@ constexpr LayoutTable kCoco17Table = {{
     Direct(11), Direct(13), Direct(15), // left leg
 }};
 
+// HALPE_26 (AlphaPose's Halpe body; RTMLib, Sports2D, Pose2Sim): 0 nose,
+// 1 left_eye, 2 right_eye, 3 left_ear, 4 right_ear, 5-16 the COCO-17 body
+// (shoulders, elbows, wrists, hips, knees, ankles; left, right), 17 head,
+// 18 neck, 19 hip, 20-25 big toes, small toes, heels (left, right). The
+// torso and head as COCO-17's (so that its learnt mapping fits: docs/formats.md);
+// Halpe's own neck and hip only when a shoulder or a hip is missing.
+constexpr LayoutTable kHalpe26Table = {{
+    MidOr(11, 12, 19),  // waist = midpoint of the hips, else hip
+    None(), None(),
+    MidOr(5, 6, 18),    // neck = midpoint of the shoulders, else neck
+    Mid(3, 4),          // head = ears
+    Mid(1, 2),          // head_top = eyes
+    Direct(6), Direct(8), Direct(10),
+    Direct(5), Direct(7), Direct(9),
+    Direct(12), Direct(14), Direct(16),
+    Direct(11), Direct(13), Direct(15),
+}};
+
+// Human3.6M-17 (MMPose's h36m): 0 root (pelvis), 1 right_hip, 2 right_knee,
+// 3 right_foot, 4 left_hip, 5 left_knee, 6 left_foot, 7 spine, 8 thorax,
+// 9 neck_base (neck/nose), 10 head (its top), 11 left_shoulder,
+// 12 left_elbow, 13 left_wrist, 14 right_shoulder, 15 right_elbow,
+// 16 right_wrist. Motion-capture joints, as the h36m BVH rig (io/bvh.cc)
+// takes them: thorax = the neck base, neck_base = the skull base, head = the
+// top; chest on the spine-thorax bone at the rig's 0.3444.
+constexpr LayoutTable kH36m17Table = {{
+    Direct(0),                       // waist = root
+    Direct(7),                       // spine
+    {{7, 8, 0.3444}, {}},            // chest
+    Direct(8),                       // neck = thorax
+    Direct(9),                       // head = neck_base
+    Direct(10),                      // head_top = head
+    Direct(14), Direct(15), Direct(16),
+    Direct(11), Direct(12), Direct(13),
+    Direct(1), Direct(2), Direct(3),
+    Direct(4), Direct(5), Direct(6),
+}};
+
+// MediaPipe Pose (BlazePose, 33): 0 nose, 1-3 left eye (inner, centre,
+// outer), 4-6 right eye, 7 left_ear, 8 right_ear, 9-10 mouth, 11
+// left_shoulder, 12 right_shoulder, 13-14 elbows, 15-16 wrists, 17-22 hands,
+// 23 left_hip, 24 right_hip, 25-26 knees, 27-28 ankles, 29-32 heels and feet.
+// The torso and head as COCO-17's.
+constexpr LayoutTable kMediapipe33Table = {{
+    Mid(23, 24),  // waist = midpoint of the hips
+    None(), None(),
+    Mid(11, 12),  // neck = midpoint of the shoulders
+    Mid(7, 8),    // head = ears
+    Mid(2, 5),    // head_top = eye centres
+    Direct(12), Direct(14), Direct(16),
+    Direct(11), Direct(13), Direct(15),
+    Direct(24), Direct(26), Direct(28),
+    Direct(23), Direct(25), Direct(27),
+}};
+
 constexpr LayoutTable kPlcr18Table = {{
     Direct(0), Direct(1), Direct(2), Direct(3), Direct(4), Direct(5),
     Direct(6), Direct(7), Direct(8), Direct(9), Direct(10), Direct(11),
@@ -103,6 +168,10 @@ const LayoutTable& TableOf(KeypointLayout layout) {
     case KeypointLayout::kCoco18: return kCoco18Table;
     case KeypointLayout::kCoco17: return kCoco17Table;
     case KeypointLayout::kPlcr18: return kPlcr18Table;
+    case KeypointLayout::kHalpe26: return kHalpe26Table;
+    case KeypointLayout::kWholeBody133: return kCoco17Table;  // the body: COCO-17's first 17
+    case KeypointLayout::kH36m17: return kH36m17Table;
+    case KeypointLayout::kMediapipe33: return kMediapipe33Table;
   }
   PLCR_CHECK_MSG(false, "unknown keypoint layout");
   return kPlcr18Table;
@@ -127,8 +196,13 @@ std::optional<Point> Evaluate(const Source& s, const double* xyc, double min_con
   if (s.b < 0 || !a) return a;
   const std::optional<Point> b = KeypointAt(xyc, s.b, min_confidence);
   if (!b) return std::nullopt;
-  return Point{0.5 * (a->xy + b->xy), std::min(a->confidence, b->confidence)};
+  return Point{(1 - s.b_weight) * a->xy + s.b_weight * b->xy, std::min(a->confidence, b->confidence)};
 }
+
+}  // namespace
+
+namespace keypoints_internal {
+namespace {
 
 // "[json.exception.parse_error.101] parse error at ..." -> "parse error at ...".
 std::string StripJsonPrefix(const char* what) {
@@ -205,6 +279,8 @@ class PositionedDomParser : public nlohmann::json_sax<Json> {
   std::string key_;
 };
 
+}  // namespace
+
 Json ParseJson(const std::string& text, const std::string& path) {
   Json root;
   PositionedDomParser sax(root);
@@ -216,6 +292,8 @@ Json ParseJson(const std::string& text, const std::string& path) {
   }
   return root;
 }
+
+namespace {
 
 // Appends v's compact JSON text (as v.dump()) to *out, but stops once *out is
 // longer than limit: the text of a huge value is never built, and the
@@ -239,7 +317,8 @@ void AppendJsonPrefix(const Json& v, size_t limit, std::string* out) {
   *out += v.dump();
 }
 
-// A short description of a JSON value for error messages: its type and text.
+}  // namespace
+
 std::string Describe(const Json& v) {
   std::string text;
   AppendJsonPrefix(v, 40, &text);
@@ -247,35 +326,14 @@ std::string Describe(const Json& v) {
   return fmt::format("{} {}", v.type_name(), text);
 }
 
-// The number at v, checked: a JSON number, finite, |v| <= 1e7
-// (kMaxAbsKeypointValue: beyond, not a pixel coordinate or a confidence but a
-// broken file). field() names
-// it (built only when there is an error).
-template <typename FieldFn>
-double CheckedNumber(const Json& v, const std::string& path, const FieldFn& field) {
-  if (!v.is_number()) throw InputError(path, fmt::format("{}: expected a number, got {}", field(), Describe(v)));
-  const double d = v.get<double>();
-  if (!std::isfinite(d)) throw InputError(path, fmt::format("{}: {} is not a finite number", field(), v.dump()));
-  if (std::abs(d) > kMaxAbsKeypointValue)
-    throw InputError(path, fmt::format("{}: {} is out of range (|value| > 1e7)", field(), v.dump()));
-  return d;
-}
-
-// Reads an array of x, y, c triples into xyc (size 3 * count); checks every
-// number and that confidences are not negative; clamps those above 1 to 1,
-// counted in *clamps.
-template <typename FieldFn>
-void ReadTriples(const Json& array, int count, const std::string& path, const FieldFn& field, double* xyc,
-                 ConfidenceClamps* clamps) {
-  for (int i = 0; i < 3 * count; ++i) {
-    xyc[i] = CheckedNumber(array[i], path, [&] { return fmt::format("{}[{}]", field(), i); });
-    if (i % 3 != 2) continue;
-    if (xyc[i] < 0) throw InputError(path, fmt::format("{}[{}]: confidence {} is negative", field(), i, xyc[i]));
-    if (xyc[i] > 1) {
-      if (clamps->count++ == 0) clamps->first = fmt::format("{}: {}[{}]: {}", path, field(), i, array[i].dump());
-      xyc[i] = 1;
-    }
+double CheckedConfidence(double c, const std::string& path, const std::string& where, const std::string& shown,
+                         ConfidenceClamps* clamps) {
+  if (c < 0) throw InputError(path, fmt::format("{}: confidence {} is negative", where, c));
+  if (c > 1) {
+    if (clamps->count++ == 0) clamps->first = fmt::format("{}: {}: {}", path, where, shown);
+    return 1;
   }
+  return c;
 }
 
 Detection MakeDetection(KeypointLayout layout, const double* xyc, int count, double min_confidence) {
@@ -285,6 +343,7 @@ Detection MakeDetection(KeypointLayout layout, const double* xyc, int count, dou
   return d;
 }
 
+namespace {
 void Finish(KeypointSequence* sequence) {
   sequence->extent.setEmpty();
   for (const KeypointFrame& frame : sequence->frames)
@@ -292,10 +351,16 @@ void Finish(KeypointSequence* sequence) {
       if (!d.box.isEmpty()) sequence->extent.extend(d.box);
 }
 
+}  // namespace
+
 void CheckOptions(const KeypointReadOptions& options) {
   std::string why;
   if (!options.Check(&why)) throw OptionError("keypoint options", why);
 }
+
+}  // namespace keypoints_internal
+
+namespace {
 
 // Parses one OpenPose frame file (text, named path) into frame->people;
 // *layout is set by the first person seen in the folder and must be the same
@@ -308,7 +373,7 @@ void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_con
   const auto people = root.find("people");
   if (people == root.end()) throw InputError(path, "no \"people\" array (not an OpenPose keypoints file?)");
   if (!people->is_array()) throw InputError(path, fmt::format("people: expected an array, got {}", Describe(*people)));
-  std::array<double, 3 * kMaxLayoutSize> xyc{};
+  std::array<double, 3 * kMaxOpenPoseLayoutSize> xyc{};
   frame->people.reserve(people->size());
   for (size_t p = 0; p < people->size(); ++p) {
     const Json& person = (*people)[p];
@@ -323,9 +388,11 @@ void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_con
       this_layout = KeypointLayout::kBody25;
     } else if (pose->size() == 54) {
       this_layout = KeypointLayout::kCoco18;
+    } else if (pose->size() == 78) {
+      this_layout = KeypointLayout::kHalpe26;
     } else {
-      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d has {} numbers, expected 75 (BODY_25) or 54 "
-                                         "(COCO-18)",
+      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d has {} numbers, expected 75 (BODY_25), 54 "
+                                         "(COCO-18) or 78 (HALPE_26)",
                                          p, pose->size()));
     }
     if (!*layout) {
@@ -350,19 +417,15 @@ int FrameOfImageId(const Json& id, const std::string& path, size_t index) {
   int64_t v = -1;
   if (id.is_string()) {
     const std::string& s = id.get_ref<const std::string&>();
-    size_t end = s.size();
-    while (end > 0 && !std::isdigit(static_cast<unsigned char>(s[end - 1]))) --end;
-    size_t begin = end;
-    while (begin > 0 && std::isdigit(static_cast<unsigned char>(s[begin - 1]))) --begin;
-    if (begin == end)
+    const std::optional<int64_t> number = LastNumberOf(s);
+    if (!number)
       throw InputError(path, fmt::format("[{}].image_id: \"{}\" has no frame number (expected a name like "
                                          "\"35.jpg\" or \"frame_000035.png\", or a number)",
                                          index, s));
-    while (begin + 1 < end && s[begin] == '0') ++begin;  // leading zeros
-    if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() ||
-        v > kMaxFrameNumber)
+    if (*number > kMaxFrameNumber)
       throw InputError(path, fmt::format("[{}].image_id: the frame number of \"{}\" is out of range (0 to {})", index,
                                          s, kMaxFrameNumber));
+    v = *number;
     return static_cast<int>(v);
   }
   if (id.is_number_integer()) {
@@ -458,13 +521,88 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
   return sequence;
 }
 
+}  // namespace
+
+namespace keypoints_internal {
+
 std::string LowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
-}  // namespace
+std::optional<int64_t> LastNumberOf(std::string_view s) {
+  size_t end = s.size();
+  while (end > 0 && !std::isdigit(static_cast<unsigned char>(s[end - 1]))) --end;
+  size_t begin = end;
+  while (begin > 0 && std::isdigit(static_cast<unsigned char>(s[begin - 1]))) --begin;
+  if (begin == end) return std::nullopt;
+  while (begin + 1 < end && s[begin] == '0') ++begin;  // leading zeros
+  int64_t v = 0;
+  if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() ||
+      v > kMaxFrameNumber)
+    return int64_t{kMaxFrameNumber} + 1;
+  return v;
+}
+
+std::map<int, std::string> NumberedFiles(const std::string& dir, std::string_view ext, int frame_offset,
+                                         std::string_view offset_note) {
+  namespace fs = std::filesystem;
+  std::map<int, std::string> files;  // frame -> path
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec), end;
+  if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+  for (; it != end; it.increment(ec)) {
+    if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+    const fs::path& p = it->path();
+    if (LowerExtension(p.string()) != ext) continue;
+    const std::optional<int64_t> number = LastNumberOf(p.stem().string());
+    if (!number) continue;
+    std::error_code type_ec;
+    if (!it->is_regular_file(type_ec)) continue;
+    const int64_t frame = *number + frame_offset;
+    if (frame < 0 || frame > kMaxFrameNumber)
+      throw InputError(p.string(), fmt::format("the number {} of the file name makes frame {}, out of range (0 to {}){}",
+                                               *number, frame, kMaxFrameNumber,
+                                               offset_note.empty() ? "" : fmt::format(" ({})", offset_note)));
+    const auto [slot, inserted] = files.emplace(static_cast<int>(frame), p.string());
+    if (!inserted) throw InputError(p.string(), fmt::format("frame {} appears twice, also in {}", frame, slot->second));
+  }
+  if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
+  return files;
+}
+
+void CheckLayoutOption(const std::string& path, KeypointLayout layout, const KeypointReadOptions& options) {
+  if (options.layout && *options.layout != layout)
+    throw InputError(path, fmt::format("the keypoints are {} ({} keypoints), not the {} asked for",
+                                       KeypointLayoutName(layout), KeypointLayoutSize(layout),
+                                       KeypointLayoutName(*options.layout)));
+}
+
+KeypointSequence MakeSequence(const std::string& path, KeypointFormat format, KeypointLayout layout, bool tracked,
+                              std::map<int, std::vector<Detection>> frames, const ConfidenceClamps& clamps,
+                              const KeypointReadOptions& options) {
+  CheckLayoutOption(path, layout, options);
+  KeypointSequence sequence;
+  sequence.source = path;
+  sequence.format = format;
+  sequence.layout = layout;
+  sequence.tracked = tracked;
+  sequence.frames.reserve(frames.size());
+  for (auto& [frame, people] : frames) sequence.frames.push_back({frame, std::move(people)});
+  Finish(&sequence);
+  sequence.clamps = clamps;
+  return sequence;
+}
+
+void RequireImageSize(const std::string& path, KeypointFormat format, const KeypointReadOptions& options) {
+  if (options.image_width > 0 && options.image_height > 0) return;
+  throw InputError(path, fmt::format("{} keypoints are fractions of the image: the image size is needed to turn them "
+                                     "into pixels (give the video, or the image size: plcr video --image-size WxH)",
+                                     KeypointFormatName(format)));
+}
+
+}  // namespace keypoints_internal
 
 std::optional<int64_t> OpenPoseFrameNumber(std::string_view name) {
   static constexpr std::string_view kSuffix = "_keypoints.json";
@@ -482,6 +620,15 @@ bool KeypointReadOptions::Check(std::string* error) const {
     if (error) *error = fmt::format("min_confidence must be in [0, 1], got {}", min_confidence);
     return false;
   }
+  const bool none = image_width == 0 && image_height == 0;
+  const bool valid = image_width >= 1 && image_width <= kMaxKeypointImageSide && image_height >= 1 &&
+                     image_height <= kMaxKeypointImageSide;
+  if (!none && !valid) {
+    if (error)
+      *error = fmt::format("image_width x image_height must be 0 x 0 (not known) or within 1 to {} each, got {}x{}",
+                           kMaxKeypointImageSide, image_width, image_height);
+    return false;
+  }
   return true;
 }
 
@@ -497,6 +644,9 @@ std::string_view KeypointFormatName(KeypointFormat format) {
     case KeypointFormat::kOpenPose: return "openpose";
     case KeypointFormat::kCoco: return "coco";
     case KeypointFormat::kCsv: return "csv";
+    case KeypointFormat::kMmpose: return "mmpose";
+    case KeypointFormat::kMediapipe: return "mediapipe";
+    case KeypointFormat::kYolo: return "yolo";
   }
   return "unknown";
 }
@@ -507,14 +657,49 @@ std::string_view KeypointLayoutName(KeypointLayout layout) {
     case KeypointLayout::kCoco18: return "coco18";
     case KeypointLayout::kCoco17: return "coco17";
     case KeypointLayout::kPlcr18: return "plcr18";
+    case KeypointLayout::kHalpe26: return "halpe26";
+    case KeypointLayout::kWholeBody133: return "wholebody133";
+    case KeypointLayout::kH36m17: return "h36m17";
+    case KeypointLayout::kMediapipe33: return "mediapipe33";
   }
   return "unknown";
 }
 
+namespace {
+constexpr KeypointFormat kFormats[] = {KeypointFormat::kAuto,   KeypointFormat::kOpenPose,  KeypointFormat::kCoco,
+                                       KeypointFormat::kCsv,    KeypointFormat::kMmpose,    KeypointFormat::kMediapipe,
+                                       KeypointFormat::kYolo};
+constexpr KeypointLayout kLayouts[] = {KeypointLayout::kBody25,  KeypointLayout::kCoco18,       KeypointLayout::kCoco17,
+                                       KeypointLayout::kPlcr18,  KeypointLayout::kHalpe26,     KeypointLayout::kWholeBody133,
+                                       KeypointLayout::kH36m17,  KeypointLayout::kMediapipe33};
+}  // namespace
+
 std::optional<KeypointFormat> KeypointFormatFromName(std::string_view name) {
-  for (KeypointFormat f : {KeypointFormat::kAuto, KeypointFormat::kOpenPose, KeypointFormat::kCoco, KeypointFormat::kCsv})
+  for (KeypointFormat f : kFormats)
     if (KeypointFormatName(f) == name) return f;
   return std::nullopt;
+}
+
+std::optional<KeypointLayout> KeypointLayoutFromName(std::string_view name) {
+  for (KeypointLayout l : kLayouts)
+    if (KeypointLayoutName(l) == name) return l;
+  return std::nullopt;
+}
+
+std::string KeypointFormatNames() {
+  std::string s;
+  for (KeypointFormat f : kFormats) s += (s.empty() ? "" : ", ") + std::string(KeypointFormatName(f));
+  return s;
+}
+
+std::string KeypointLayoutNames() {
+  std::string s;
+  for (KeypointLayout l : kLayouts) s += (s.empty() ? "" : ", ") + std::string(KeypointLayoutName(l));
+  return s;
+}
+
+bool KeypointFormatIsNormalized(KeypointFormat format) {
+  return format == KeypointFormat::kMediapipe || format == KeypointFormat::kYolo;
 }
 
 int KeypointLayoutSize(KeypointLayout layout) {
@@ -523,6 +708,10 @@ int KeypointLayoutSize(KeypointLayout layout) {
     case KeypointLayout::kCoco18: return 18;
     case KeypointLayout::kCoco17: return 17;
     case KeypointLayout::kPlcr18: return kNumJoints;
+    case KeypointLayout::kHalpe26: return 26;
+    case KeypointLayout::kWholeBody133: return 133;
+    case KeypointLayout::kH36m17: return 17;
+    case KeypointLayout::kMediapipe33: return 33;
   }
   return 0;
 }
@@ -577,7 +766,10 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
       throw InputError(path, fmt::format("frame {} appears twice, also in {}", *number, slot->second));
   }
   if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
-  if (files.empty()) throw InputError(dir, fmt::format("no *_<12 digits>_keypoints.json files in {}", dir));
+  // RTMLib, Sports2D and Pose2Sim name their OpenPose files <video>_<6 digits>.json.
+  if (files.empty()) files = NumberedFiles(dir, ".json", 0);
+  if (files.empty())
+    throw InputError(dir, fmt::format("no *_<12 digits>_keypoints.json files in {} (nor numbered *.json files)", dir));
 
   KeypointSequence sequence;
   sequence.source = dir;
@@ -591,6 +783,7 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
                            &sequence.clamps));
   sequence.layout = folder_layout.layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
   Finish(&sequence);
+  if (folder_layout.layout) CheckLayoutOption(dir, sequence.layout, options);
   return sequence;
 }
 
@@ -674,35 +867,181 @@ KeypointSequence ReadKeypointCsvSequence(const std::string& path, const Keypoint
   return sequence;
 }
 
-KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, const KeypointReadOptions& options) {
-  namespace fs = std::filesystem;
-  switch (format) {
-    case KeypointFormat::kOpenPose: return ReadOpenPoseFolder(path, options);
-    case KeypointFormat::kCoco: return ReadCocoResults(path, options);
-    case KeypointFormat::kCsv: return ReadKeypointCsvSequence(path, options);
-    case KeypointFormat::kAuto: break;
+namespace {
+
+// The format a JSON text's structure shows, from the keys of the top object
+// or of an array's first element: a SAX pass that stops at the first key
+// that decides (a COCO results array's first result is read, not the array).
+class FormatSniffer : public nlohmann::json_sax<Json> {
+ public:
+  std::optional<KeypointFormat> format;
+  bool failed = false;  // not JSON (or cut short before anything decided)
+
+  bool null() override { return Value(); }
+  bool boolean(bool) override { return Value(); }
+  bool number_integer(number_integer_t) override { return Value(); }
+  bool number_unsigned(number_unsigned_t) override { return Value(); }
+  bool number_float(number_float_t, const string_t&) override { return Value(); }
+  bool string(string_t&) override { return Value(); }
+  bool binary(binary_t&) override { return Value(); }
+  bool start_object(std::size_t) override {
+    ++depth_;
+    return true;
   }
-  CheckOptions(options);
+  bool end_object() override {
+    --depth_;
+    if (top_array_ && depth_ == 1) return Decide(KeypointFormat::kCoco);  // a first result without a deciding key
+    if (depth_ == 0) return false;  // an object without a deciding key: nothing known
+    return true;
+  }
+  bool start_array(std::size_t) override {
+    if (depth_ == 0) top_array_ = true;
+    else if (top_array_ && depth_ == 1) return Decide(KeypointFormat::kCoco);  // not objects: COCO's reader says so
+    ++depth_;
+    return true;
+  }
+  bool end_array() override {
+    --depth_;
+    if (depth_ == 0) return Decide(KeypointFormat::kCoco);  // an empty array: no results
+    return true;
+  }
+  bool key(string_t& name) override {
+    if (depth_ != (top_array_ ? 2 : 1)) return true;
+    if (name == "image_id") return Decide(KeypointFormat::kCoco);
+    if (name == "people") return Decide(KeypointFormat::kOpenPose);
+    if (name == "instances" || name == "frame_id" || name == "keypoint_scores" || name == "instance_info" ||
+        name == "meta_info" || name == "predictions")
+      return Decide(KeypointFormat::kMmpose);
+    if (name == "landmark" || name == "pose_landmarks") return Decide(KeypointFormat::kMediapipe);
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const Json::exception&) override {
+    failed = true;
+    return false;
+  }
+
+ private:
+  bool Value() { return top_array_ && depth_ == 1 ? Decide(KeypointFormat::kCoco) : true; }
+  bool Decide(KeypointFormat f) {
+    format = f;
+    return false;
+  }
+  int depth_ = 0;
+  bool top_array_ = false;
+};
+
+std::optional<KeypointFormat> SniffJson(const std::string& text) {
+  FormatSniffer sniffer;
+  Json::sax_parse(text, &sniffer);
+  return sniffer.failed ? std::nullopt : sniffer.format;
+}
+
+// The header line of a CSV (at most 64 KiB of it).
+std::string FirstLine(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line(size_t{64} << 10, '\0');
+  in.read(line.data(), static_cast<std::streamsize>(line.size()));
+  line.resize(static_cast<size_t>(in.gcount()));
+  return line.substr(0, line.find('\n'));
+}
+
+KeypointFormat DetectFolderFormat(const std::string& dir) {
+  namespace fs = std::filesystem;
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return ReadOpenPoseFolder(path, options);
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (OpenPoseFrameNumber(it->path().filename().string())) return KeypointFormat::kOpenPose;
+  const std::map<int, std::string> json = NumberedFiles(dir, ".json", 0);
+  const std::map<int, std::string> txt = NumberedFiles(dir, ".txt", 0);
+  if (!json.empty() && !txt.empty())
+    throw InputError(dir, fmt::format("numbered .json files ({}) and .txt files ({}) in one folder: cannot tell the "
+                                      "keypoint format (give it)",
+                                      json.begin()->second, txt.begin()->second));
+  if (!txt.empty()) return KeypointFormat::kYolo;
+  if (json.empty()) return KeypointFormat::kOpenPose;  // its reader says what is missing
+  const std::string& first = json.begin()->second;
+  const std::string text = ReadFileToString(first, kMaxKeypointFileBytes);
+  const std::optional<KeypointFormat> f = SniffJson(text);
+  if (!f) ParseJson(text, first);  // a parse error, with its byte
+  if (f == KeypointFormat::kOpenPose || f == KeypointFormat::kMmpose || f == KeypointFormat::kMediapipe) return *f;
+  throw InputError(first, "cannot tell the keypoint format: expected an OpenPose frame (\"people\"), MMPose "
+                          "predictions (instances with keypoints and keypoint_scores) or MediaPipe landmarks "
+                          "(\"landmark\", \"pose_landmarks\") (or give the format)");
+}
+
+// DetectKeypointFormat; *text gets a .json file's text (read once for the sniff and the reader).
+KeypointFormat DetectFormat(const std::string& path, std::string* text) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return DetectFolderFormat(path);
   if (!fs::exists(path, ec)) throw InputError(path, "no such file or folder");
   const std::string ext = LowerExtension(path);
-  if (ext == ".csv") return ReadKeypointCsvSequence(path, options);
-  if (ext != ".json")
-    throw InputError(path, "cannot tell the keypoint format from the name: expected a folder of OpenPose "
-                           "*_keypoints.json files, a COCO results .json or a .csv (or give the format)");
-  const std::string text = ReadFileToString(path, kMaxKeypointFileBytes);
-  const size_t first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '[') return ParseCocoResultsText(text, path, options);
-  const Json root = ParseJson(text, path);
-  if (root.is_object() && root.contains("people")) {
-    const std::string folder = fs::path(path).parent_path().string();
-    throw InputError(path, fmt::format("a single OpenPose frame file: pass the folder that holds the "
-                                       "*_<12 digits>_keypoints.json files ({}) to read the sequence",
-                                       folder.empty() ? "." : folder));
+  if (ext == ".csv") {
+    const std::string header = FirstLine(path);
+    return header.find("landmark") != std::string::npos && header.find("visibility") != std::string::npos
+               ? KeypointFormat::kMediapipe
+               : KeypointFormat::kCsv;
   }
-  throw InputError(path, fmt::format("expected a JSON array of COCO results or an OpenPose folder, got {}",
+  if (ext == ".txt") return KeypointFormat::kYolo;
+  if (ext != ".json")
+    throw InputError(path, "cannot tell the keypoint format from the name: expected a folder (OpenPose, MMPose, "
+                           "MediaPipe, YOLO labels), a .json (COCO results, MMPose, MediaPipe), a .csv (plcr's, "
+                           "MediaPipe's) or a YOLO label .txt (or give the format)");
+  *text = ReadFileToString(path, kMaxKeypointFileBytes);
+  const std::optional<KeypointFormat> f = SniffJson(*text);
+  if (f) return *f;
+  const size_t first = text->find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && (*text)[first] == '[') return KeypointFormat::kCoco;  // its reader says what is wrong
+  const Json root = ParseJson(*text, path);
+  throw InputError(path, fmt::format("expected a JSON array of COCO results, MMPose predictions, MediaPipe landmarks "
+                                     "or an OpenPose folder, got {}",
                                      Describe(root)));
+}
+
+// The number in a single file's name (a frame of its own), 0 without one.
+int FrameOfSingleFile(const std::string& path) {
+  const std::optional<int64_t> n = LastNumberOf(std::filesystem::path(path).stem().string());
+  return n && *n <= kMaxFrameNumber ? static_cast<int>(*n) : 0;
+}
+
+}  // namespace
+
+KeypointFormat DetectKeypointFormat(const std::string& path, KeypointFormat format) {
+  if (format != KeypointFormat::kAuto) return format;
+  std::string text;
+  return DetectFormat(path, &text);
+}
+
+KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, const KeypointReadOptions& options) {
+  namespace fs = std::filesystem;
+  CheckOptions(options);
+  std::string text;  // a .json file's, when auto-detection read it
+  if (format == KeypointFormat::kAuto) format = DetectFormat(path, &text);
+  KeypointSequence sequence;
+  switch (format) {
+    case KeypointFormat::kOpenPose:
+      if (!text.empty()) {
+        const std::string folder = fs::path(path).parent_path().string();
+        throw InputError(path, fmt::format("a single OpenPose frame file: pass the folder that holds the "
+                                           "*_<12 digits>_keypoints.json files ({}) to read the sequence",
+                                           folder.empty() ? "." : folder));
+      }
+      return ReadOpenPoseFolder(path, options);
+    case KeypointFormat::kCoco:
+      sequence = text.empty() ? ReadCocoResults(path, options) : ParseCocoResults(text, path, options);
+      break;
+    case KeypointFormat::kCsv: sequence = ReadKeypointCsvSequence(path, options); break;
+    case KeypointFormat::kMmpose:
+      sequence = text.empty() ? ReadMmpose(path, options) : ParseMmpose(text, path, FrameOfSingleFile(path), options);
+      break;
+    case KeypointFormat::kMediapipe:
+      sequence = text.empty() ? ReadMediapipe(path, options)
+                              : ParseMediapipeJson(text, path, FrameOfSingleFile(path), options);
+      break;
+    case KeypointFormat::kYolo: sequence = ReadYoloLabels(path, options); break;
+    case KeypointFormat::kAuto: break;
+  }
+  CheckLayoutOption(path, sequence.layout, options);
+  return sequence;
 }
 
 }  // namespace plcr

@@ -1,6 +1,9 @@
 // Readers of 2D detector output into one sequence type: an OpenPose folder of
-// per-frame JSON files (BODY_25 or COCO-18), a COCO results file
-// (AlphaPose, MMPose; COCO-17) and the long keypoint CSV of `plcr lift`.
+// per-frame JSON files (BODY_25, COCO-18, or HALPE_26 as RTMLib, Sports2D and
+// Pose2Sim write it), a COCO results file (AlphaPose, MMPose; COCO-17), the
+// long keypoint CSV of `plcr lift`, and (io/keypoints_detectors.h) MMPose's
+// inferencer JSON, MediaPipe Pose landmarks and Ultralytics YOLO pose labels
+// (docs/formats.md).
 // Every detector's keypoints are mapped to the 18 plcr joints (README
 // "Skeleton, frames and units") through one table per layout (keypoints.cc); joints a detector
 // lacks (spine, chest) stay unobserved. Throws InputError naming the file,
@@ -22,11 +25,24 @@
 
 namespace plcr {
 
-enum class KeypointFormat { kAuto, kOpenPose, kCoco, kCsv };
-enum class KeypointLayout { kBody25, kCoco18, kCoco17, kPlcr18 };
+enum class KeypointFormat { kAuto, kOpenPose, kCoco, kCsv, kMmpose, kMediapipe, kYolo };
+// kWholeBody133: COCO-WholeBody, of which the body (the first 17, COCO-17's) is read.
+enum class KeypointLayout { kBody25, kCoco18, kCoco17, kPlcr18, kHalpe26, kWholeBody133, kH36m17, kMediapipe33 };
+
+// The largest image side a normalized keypoint may be scaled to, pixels.
+inline constexpr int kMaxKeypointImageSide = 65536;
 
 struct KeypointReadOptions {
   double min_confidence = 0.05;  // a keypoint with a lower confidence is missing (weight 0)
+  // The layout the file is in, when the file cannot say: MMPose's 17
+  // keypoints are COCO-17 or Human3.6M-17 (kCoco17 or kH36m17). nullopt =
+  // from the file alone (17 MMPose keypoints without meta_info are then
+  // refused). Given, a file of another layout is an error.
+  std::optional<KeypointLayout> layout;
+  // The size of the images that normalized keypoints (MediaPipe, YOLO: x, y
+  // in [0, 1]) are fractions of, pixels; 0 x 0 = not known (those formats are
+  // then refused). Both 0, or both 1 to kMaxKeypointImageSide.
+  int image_width = 0, image_height = 0;
   bool Check(std::string* error) const;
 };
 
@@ -55,11 +71,19 @@ struct KeypointSequence {
   int NumDetections() const;
 };
 
-std::string_view KeypointFormatName(KeypointFormat format);  // "auto", "openpose", "coco", "csv"
-std::string_view KeypointLayoutName(KeypointLayout layout);  // "body25", "coco18", "coco17", "plcr18"
+// "auto", "openpose", "coco", "csv", "mmpose", "mediapipe", "yolo".
+std::string_view KeypointFormatName(KeypointFormat format);
+// "body25", "coco18", "coco17", "plcr18", "halpe26", "wholebody133", "h36m17", "mediapipe33".
+std::string_view KeypointLayoutName(KeypointLayout layout);
 std::optional<KeypointFormat> KeypointFormatFromName(std::string_view name);
-// Number of keypoints of a detector's layout (25, 18, 17, 18).
+std::optional<KeypointLayout> KeypointLayoutFromName(std::string_view name);
+// The names of every format (every layout), comma separated, for messages and help.
+std::string KeypointFormatNames();
+std::string KeypointLayoutNames();
+// Number of keypoints of a detector's layout (25, 18, 17, 18, 26, 133, 17, 33).
 int KeypointLayoutSize(KeypointLayout layout);
+// True for the formats whose coordinates are fractions of the image (MediaPipe, YOLO).
+bool KeypointFormatIsNormalized(KeypointFormat format);
 
 // Maps a detector's keypoint array (x, y, c triples, `count` of them; count
 // must be KeypointLayoutSize(layout)) to the 18 plcr joints through the
@@ -73,9 +97,11 @@ Observation MapKeypoints(KeypointLayout layout, const double* xyc, int count, do
 Eigen::AlignedBox2d ObservedBox(const Observation& observation);
 
 // A folder of OpenPose files `*_<12 digits>_keypoints.json` (other files are
-// ignored); frame index = the number; pose_keypoints_2d of 75 numbers =
-// BODY_25, 54 = COCO-18 (one layout per folder). person_id is ignored:
-// the sequence is untracked.
+// ignored); frame index = the number. Without any, the numbered `*.json`
+// files (frame = the last run of digits of the name, as RTMLib, Sports2D and
+// Pose2Sim name them: `clip_000042.json`). pose_keypoints_2d of 75 numbers =
+// BODY_25, 54 = COCO-18, 78 = HALPE_26 (one layout per folder). person_id is
+// ignored: the sequence is untracked.
 KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options);
 
 // The frame number in "clip_000000000042_keypoints.json", or nullopt when the
@@ -119,9 +145,19 @@ KeypointSequence ParseCocoResults(const std::string& text, const std::string& pa
 // frame sorted by track.
 KeypointSequence ReadKeypointCsvSequence(const std::string& path, const KeypointReadOptions& options);
 
-// kAuto: a folder = OpenPose, *.csv = CSV, *.json with an array at the top =
-// COCO results; a single OpenPose frame file (an object with "people") is an
-// error that says to pass its folder.
+// The format kAuto resolves to for path (docs/formats.md "Telling the
+// formats apart"): a folder by its files (*_keypoints.json: OpenPose; *.txt:
+// YOLO; numbered *.json by the first one's structure: OpenPose, MMPose or
+// MediaPipe); a *.csv by its header (plcr's joint/confidence or MediaPipe's
+// landmark/visibility columns); a *.json by its structure (an array of
+// image_id results: COCO; MMPose instances or frames; MediaPipe landmarks).
+// A format other than kAuto is returned as it is. Throws InputError when
+// path is missing or says nothing known.
+KeypointFormat DetectKeypointFormat(const std::string& path, KeypointFormat format);
+
+// Reads path in format (kAuto: DetectKeypointFormat). A single OpenPose frame
+// file (an object with "people") is an error that says to pass its folder.
+// With options.layout, a sequence of another layout is an error.
 KeypointSequence ReadKeypoints(const std::string& path, KeypointFormat format, const KeypointReadOptions& options);
 
 }  // namespace plcr

@@ -76,10 +76,24 @@ void WriteKeypointMapping(const std::string& path, const KeypointMappingFile& ma
   WriteFileAtomically(path, SerializeKeypointMapping(mapping));
 }
 
+std::string BorrowedMappingLayout(const std::string& layout) {
+  // Their torso and head joints are made as COCO-17's (io/keypoints.cc): the
+  // midpoints of the shoulders, hips, ears and eyes. No real clip to learn
+  // their own from yet (docs/formats.md).
+  if (layout == "halpe26" || layout == "wholebody133" || layout == "mediapipe33") return "coco17";
+  return "";
+}
+
 std::string BundledMappingPath(const std::string& layout) {
-  const std::filesystem::path p = std::filesystem::path(BundledModelDir()) / ("mapping-" + layout + ".json");
-  std::error_code ec;
-  return std::filesystem::is_regular_file(p, ec) ? p.string() : std::string();
+  auto bundled = [](const std::string& name) {
+    const std::filesystem::path p = std::filesystem::path(BundledModelDir()) / ("mapping-" + name + ".json");
+    std::error_code ec;
+    return std::filesystem::is_regular_file(p, ec) ? p.string() : std::string();
+  };
+  std::string path = bundled(layout);
+  const std::string borrowed = BorrowedMappingLayout(layout);
+  if (path.empty() && !borrowed.empty()) path = bundled(borrowed);
+  return path;
 }
 
 std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, const std::string& layout,
@@ -95,7 +109,7 @@ std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, 
   if (!std::filesystem::exists(file, ec))
     throw OptionError("--mapping", fmt::format("'{}' is not auto, none or an existing mapping file", value));
   KeypointMappingFile m = ReadKeypointMapping(file);
-  if (!m.offsets.layout.empty() && m.offsets.layout != layout)
+  if (!m.offsets.layout.empty() && m.offsets.layout != layout && m.offsets.layout != BorrowedMappingLayout(layout))
     throw OptionError("--mapping", fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file,
                                                m.offsets.layout, layout));
   if (path) *path = file;

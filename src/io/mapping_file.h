@@ -29,11 +29,16 @@ KeypointMappingFile ParseKeypointMapping(const std::string& text, const std::str
 void WriteKeypointMapping(const std::string& path, const KeypointMappingFile& mapping);
 std::string SerializeKeypointMapping(const KeypointMappingFile& mapping);
 
-// The bundled mapping of a layout ("body25" -> BundledModelDir()/mapping-body25.json), "" when there is none.
+// The layout whose mapping a layout without one of its own uses ("halpe26",
+// "wholebody133", "mediapipe33" -> "coco17": the same torso and head
+// keypoints), "" for none.
+std::string BorrowedMappingLayout(const std::string& layout);
+// The bundled mapping of a layout ("body25" -> BundledModelDir()/mapping-body25.json), else that of
+// its BorrowedMappingLayout, "" when there is none.
 std::string BundledMappingPath(const std::string& layout);
 // A --mapping value for keypoints of `layout`: "none" -> no offsets; "auto" ->
 // the bundled mapping of the layout, if any; else a file, whose layout must
-// be `layout`. *path gets the file used ("" for none). Throws OptionError / InputError.
+// be `layout` (or its BorrowedMappingLayout). *path gets the file used ("" for none). Throws OptionError / InputError.
 std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, const std::string& layout,
                                                       std::string* path);
 
