@@ -180,7 +180,7 @@ if(PLCR_BUILD_TESTS)
   set_tests_properties(install.bundled_model PROPERTIES TIMEOUT 120 LABELS "unit")
 endif()
 
-set(PLCR_FUZZ_TARGETS bvh manifest batch_manifest batch_json keypoints_csv openpose coco model model_payload mapping camera_metadata)
+set(PLCR_FUZZ_TARGETS bvh manifest batch_manifest batch_json keypoints_csv openpose coco mmpose yolo mediapipe model model_payload mapping camera_metadata)
 if(PLCR_FUZZ)
   add_library(plcr_fuzz_targets STATIC fuzz/fuzz_targets.cc)
   target_include_directories(plcr_fuzz_targets PUBLIC ${PROJECT_SOURCE_DIR})

@@ -3,6 +3,7 @@
 #include "io/bvh.h"
 #include "io/camera_metadata.h"
 #include "io/keypoints.h"
+#include "io/keypoints_detectors.h"
 #include "io/keypoints_csv.h"
 #include "io/manifest.h"
 #include "io/mapping_file.h"
@@ -123,6 +124,33 @@ void FuzzCameraMetadata(const uint8_t* data, size_t size) {
   FindFocalLength35mm(items);
 }
 
+void FuzzMmpose(const uint8_t* data, size_t size) {
+  const std::string text = Text(data, size);
+  SwallowInputError([&] { ParseMmpose(text, "frame_000001.json", 1, KeypointReadOptions{}); });
+  KeypointReadOptions coco;
+  coco.layout = KeypointLayout::kCoco17;
+  SwallowInputError([&] { ParseMmpose(text, "frame_000001.json", 1, coco); });
+}
+
+namespace {
+KeypointReadOptions Sized640x480() {
+  KeypointReadOptions o;
+  o.image_width = 640;
+  o.image_height = 480;
+  return o;
+}
+}  // namespace
+
+void FuzzYolo(const uint8_t* data, size_t size) {
+  SwallowInputError([&] { ParseYoloLabels(Text(data, size), "labels/clip_1.txt", 0, Sized640x480()); });
+}
+
+void FuzzMediapipe(const uint8_t* data, size_t size) {
+  const std::string text = Text(data, size);
+  SwallowInputError([&] { ParseMediapipeJson(text, "landmarks.json", 0, Sized640x480()); });
+  SwallowInputError([&] { ParseMediapipeCsv(text, "landmarks.csv", Sized640x480()); });
+}
+
 const std::vector<FuzzTarget>& FuzzTargets() {
   static const std::vector<FuzzTarget> kTargets = {
       {"bvh", "bvh", FuzzBvh},
@@ -132,6 +160,9 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"keypoints_csv", "keypoints_csv", FuzzKeypointsCsv},
       {"openpose", "openpose", FuzzOpenPose},
       {"coco", "coco", FuzzCoco},
+      {"mmpose", "mmpose", FuzzMmpose},
+      {"yolo", "yolo", FuzzYolo},
+      {"mediapipe", "mediapipe", FuzzMediapipe},
       {"model", "model", FuzzModel},
       {"model_payload", "model", FuzzModelPayload},
       {"mapping", "mapping", FuzzMapping},

@@ -31,6 +31,13 @@ void FuzzKeypointsCsv(const uint8_t* data, size_t size);
 void FuzzOpenPose(const uint8_t* data, size_t size);
 // ParseCocoResults: a COCO results JSON array.
 void FuzzCoco(const uint8_t* data, size_t size);
+// ParseMmpose: an MMPose inferencer / demo JSON file, with and without the
+// COCO-17 layout given (17 keypoints need it or meta_info).
+void FuzzMmpose(const uint8_t* data, size_t size);
+// ParseYoloLabels: one Ultralytics YOLO pose label file (a 640 x 480 image).
+void FuzzYolo(const uint8_t* data, size_t size);
+// ParseMediapipeJson and ParseMediapipeCsv on the same bytes (a 640 x 480 image).
+void FuzzMediapipe(const uint8_t* data, size_t size);
 // ParseKeypointMapping (a `--mapping` file), then its serialization.
 void FuzzMapping(const uint8_t* data, size_t size);
 // DeserializeModel on the bytes as they are (mostly exercises the header
