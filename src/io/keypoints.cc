@@ -767,7 +767,15 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
   }
   if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
   // RTMLib, Sports2D and Pose2Sim name their OpenPose files <video>_<6 digits>.json.
-  if (files.empty()) files = NumberedFiles(dir, ".json", 0);
+  // A *_keypoints.json name without its 12 digits is not OpenPose's: not read.
+  if (files.empty()) {
+    files = NumberedFiles(dir, ".json", 0);
+    std::erase_if(files, [](const auto& file) {
+      static constexpr std::string_view kSuffix = "_keypoints.json";
+      const std::string name = std::filesystem::path(file.second).filename().string();
+      return name.size() >= kSuffix.size() && name.compare(name.size() - kSuffix.size(), kSuffix.size(), kSuffix) == 0;
+    });
+  }
   if (files.empty())
     throw InputError(dir, fmt::format("no *_<12 digits>_keypoints.json files in {} (nor numbered *.json files)", dir));
 

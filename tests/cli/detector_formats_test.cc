@@ -7,9 +7,12 @@
 // BODY_25 (Human3.6M-17, without a mapping).
 #include "../common/test_util.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <string>

@@ -10,6 +10,7 @@
 
 #include "util/error.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -269,6 +270,7 @@ TEST(Mmpose, MalformedInputsNameTheField) {
   ExpectError([&] { ParseMmpose(bad.dump(), "b.json", 0, coco); }, {"[0].keypoint_scores[2]: confidence -0.5 is negative"});
   bad = Json::array({MmposeInstance(KeypointLayout::kHalpe26, 0)});
   bad[0]["keypoints"].erase(0);
+  bad[0]["keypoint_scores"].erase(0);
   ExpectError([&] { ParseMmpose(bad.dump(), "b.json", 0, {}); }, {"[0].keypoints has 25 keypoints, expected 17"});
   ExpectError([&] { ParseMmpose(R"([{"frame_id": -1, "instances": []}])", "v.json", 0, {}); },
               {"v.json", "[0].frame_id: expected a frame number"});

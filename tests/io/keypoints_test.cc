@@ -25,6 +25,12 @@ namespace {
 const std::string kSharedDir = test::SharedDir();
 const std::string kData = test::TestData("keypoints");
 
+KeypointReadOptions MinConfidence(double min_confidence) {
+  KeypointReadOptions o;
+  o.min_confidence = min_confidence;
+  return o;
+}
+
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
@@ -151,10 +157,10 @@ TEST(KeypointsMapping, NamesAndOptions) {
   EXPECT_EQ(KeypointLayoutSize(KeypointLayout::kCoco18), 18);
   std::string why;
   EXPECT_TRUE(KeypointReadOptions{}.Check(&why));
-  EXPECT_FALSE(KeypointReadOptions{-0.1}.Check(&why));
+  EXPECT_FALSE(MinConfidence(-0.1).Check(&why));
   EXPECT_NE(why.find("min_confidence"), std::string::npos) << why;
-  EXPECT_FALSE(KeypointReadOptions{std::nan("")}.Check(&why));
-  ExpectError([] { ReadCocoResults(kData + "/coco17_tracked.json", KeypointReadOptions{2.0}); },
+  EXPECT_FALSE(MinConfidence(std::nan("")).Check(&why));
+  ExpectError([] { ReadCocoResults(kData + "/coco17_tracked.json", MinConfidence(2.0)); },
               {"min_confidence", "2"});
 }
 
@@ -204,7 +210,7 @@ TEST(KeypointsOpenPose, Body25FolderFramesMappingAndExtent) {
   ExpectBox(s.extent, 5, 45, 335, 401);
 
   // A lower threshold keeps the RAnkle of frame 5.
-  const KeypointSequence low = ReadOpenPoseFolder(kData + "/openpose_body25", KeypointReadOptions{0.01});
+  const KeypointSequence low = ReadOpenPoseFolder(kData + "/openpose_body25", MinConfidence(0.01));
   ExpectJoint(low.frames[0].people[0].observation, kRAnkle, 87, 260, 0.02);
   // ReadKeypoints recognizes the folder.
   const KeypointSequence autodetected = ReadKeypoints(kData + "/openpose_body25", KeypointFormat::kAuto, {});
@@ -332,8 +338,8 @@ TEST(KeypointsErrors, FoldersAndFiles) {
   ExpectError([&] { ReadKeypoints(kData + "/openpose_coco18/solo_000000000000_keypoints.json", KeypointFormat::kAuto, {}); },
               {"solo_000000000000_keypoints.json", "single OpenPose frame file", "pass the folder", "openpose_coco18"});
   // Unknown extension, and a JSON object that is neither.
-  WriteText(dir / "k.txt", "hello");
-  ExpectError([&] { ReadKeypoints(dir / "k.txt", KeypointFormat::kAuto, {}); }, {"k.txt", "cannot tell the keypoint format"});
+  WriteText(dir / "k.yaml", "hello");
+  ExpectError([&] { ReadKeypoints(dir / "k.yaml", KeypointFormat::kAuto, {}); }, {"k.yaml", "cannot tell the keypoint format"});
   WriteText(dir / "other.json", R"({"frames": []})");
   ExpectError([&] { ReadKeypoints(dir / "other.json", KeypointFormat::kAuto, {}); },
               {"other.json", "expected a JSON array of COCO results"});
@@ -378,7 +384,7 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   };
   ExpectError(openpose(OpenPoseText("1,2,\"0.5\"," + Triples(24))),
               {file, "people[0].pose_keypoints_2d[2]", "expected a number", "string \"0.5\""});
-  ExpectError(openpose(OpenPoseText(Triples(20))), {file, "people[0]", "has 60 numbers", "75 (BODY_25) or 54"});
+  ExpectError(openpose(OpenPoseText(Triples(20))), {file, "people[0]", "has 60 numbers", "75 (BODY_25), 54 (COCO-18) or 78 (HALPE_26)"});
   ExpectError(openpose(R"({"version":1.3,"people":[{"pose_keypoints_2d":[)" + Triples(25) +
                        R"(]},{"pose_keypoints_2d":[]}]})"),
               {file, "people[1]", "has 0 numbers"});
