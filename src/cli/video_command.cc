@@ -219,6 +219,21 @@ struct VideoCommandLine {
   void Parsed() const { args->options.world.focal_from_metadata = focal->count() == 0 && fov->count() == 0; }
 };
 
+// --format, --keypoint-layout, --image-size: how the keypoint file is read.
+void AddKeypointFormatOptions(CLI::App& app, VideoArgs& args) {
+  app.add_option("--format", args.format,
+                 "keypoint format: " + KeypointFormatNames() +
+                     " (auto: by the file name, structure and number of keypoints; docs/formats.md)")
+      ->capture_default_str();
+  app.add_option("--keypoint-layout", args.keypoint_layout,
+                 "the keypoints' layout when the file cannot say (MMPose's 17 keypoints: coco17 or h36m17); given, "
+                 "keypoints of another layout are refused: auto, " + KeypointLayoutNames())
+      ->capture_default_str();
+  app.add_option("--image-size", args.image_size,
+                 "WxH: the size of the images normalized keypoints (MediaPipe, YOLO) are fractions of (default: "
+                 "--canvas, else the --video file's frame size)");
+}
+
 VideoCommandLine AddVideoOptions(CLI::App& app) {
   auto args = std::make_shared<VideoArgs>();
   VideoOptions& o = args->options;
@@ -266,17 +281,7 @@ VideoCommandLine AddVideoOptions(CLI::App& app) {
                  "output's name is refused")
       ->required();
   app.add_option("--model", o.model, ModelOptionHelp());
-  app.add_option("--format", args->format,
-                 "keypoint format: " + KeypointFormatNames() +
-                     " (auto: by the file name, structure and number of keypoints; docs/formats.md)")
-      ->capture_default_str();
-  app.add_option("--keypoint-layout", args->keypoint_layout,
-                 "the keypoints' layout when the file cannot say (MMPose's 17 keypoints: coco17 or h36m17); given, "
-                 "keypoints of another layout are refused: auto, " + KeypointLayoutNames())
-      ->capture_default_str();
-  app.add_option("--image-size", args->image_size,
-                 "WxH: the size of the images normalized keypoints (MediaPipe, YOLO) are fractions of (default: "
-                 "--canvas, else the --video file's frame size)");
+  AddKeypointFormatOptions(app, *args);
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--mapping", o.mapping,
                  "detector keypoint offsets: auto (the bundled mapping of the keypoints' layout, "
