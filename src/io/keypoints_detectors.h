@@ -53,9 +53,9 @@ KeypointSequence ParseYoloLabels(const std::string& text, const std::string& pat
 // "frame". path is a folder of numbered per-frame .json files, a .json of
 // one frame, a .json array of frames (frame = "frame", else the index), or a
 // long .csv: frame,person?,landmark,x,y,z?,visibility,presence? (landmark =
-// its index 0-32 or its name, "left_shoulder"). Confidence = visibility
-// (times nothing: the lower of visibility and presence when both are given).
-// Untracked.
+// its index 0-32 or its name, "left_shoulder"). Confidence = visibility, the
+// lower of visibility and presence when both are given. In a folder the
+// frame is the number of the file name. Untracked.
 KeypointSequence ReadMediapipe(const std::string& path, const KeypointReadOptions& options);
 // One MediaPipe .json (a frame or an array of frames; a frame without
 // "frame" in a one-frame file is frame `frame`), or a long CSV, in memory.

@@ -132,6 +132,7 @@ KeypointSequence AssembleYolo(const std::string& path, std::vector<YoloLine> lin
   std::map<int, std::vector<Detection>> frames;
   for (int f : frame_set) frames[f];
   std::map<std::pair<int, int>, std::string> line_of_track;
+  std::string duplicate_where, duplicate;  // the first track id seen twice in a frame
   bool tracked = !lines.empty();
   ConfidenceClamps own = clamps;
   for (YoloLine& l : lines) {
@@ -144,14 +145,18 @@ KeypointSequence AssembleYolo(const std::string& path, std::vector<YoloLine> lin
       if (*track < 0 || *track != std::floor(*track) || *track > INT32_MAX)
         throw InputError(l.where, fmt::format("track id {} is not a whole number >= 0", *track));
       d.track = static_cast<int>(*track);
+      // Once per frame; checked below, as the ids only count when every line has one.
       const auto [at, inserted] = line_of_track.try_emplace({l.frame, d.track}, l.where);
-      if (!inserted)
-        throw InputError(l.where, fmt::format("track id {} is already in frame {} ({})", d.track, l.frame, at->second));
+      if (!inserted && duplicate_where.empty()) {
+        duplicate_where = l.where;
+        duplicate = fmt::format("track id {} is already in frame {} ({})", d.track, l.frame, at->second);
+      }
     } else {
       tracked = false;
     }
     frames[l.frame].push_back(std::move(d));
   }
+  if (tracked && !duplicate.empty()) throw InputError(duplicate_where, duplicate);
   if (!tracked)
     for (auto& [frame, people] : frames)
       for (Detection& d : people) d.track = -1;

@@ -348,6 +348,9 @@ TEST(Yolo, NeedsTheImageSizeAndNamesTheLineOfAnError) {
   ExpectError([&] { ParseYoloLabels("2" + line.substr(1), "c_1.txt", 0, o); }, {"c_1.txt:1", "class 2"});
   ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 640, 480, true, " 0.9 -4"), "c_1.txt", 0, o); },
               {"c_1.txt:1", "track id -4"});
+  ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 640, 480, true, " 5") + YoloLine(TruthPose(9), 640, 480, true, " 5"),
+                                   "c_1.txt", 0, o); },
+              {"c_1.txt:2", "track id 5 is already in frame 0 (c_1.txt:1)"});
   ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 6.4, 4.8, true), "c_1.txt", 0, o); },
               {"c_1.txt:1", "keypoint 1 x", "not a fraction of the image"});
   WriteText(dir / "c_0.txt", line);
