@@ -92,6 +92,9 @@ std::string VideoOptionsText(const VideoOptions& o) {
   // The focal length's sources besides focal_px and fov_deg (the video's metadata is its input fingerprint).
   if (!o.world.focal_from_metadata) add("focal_from_metadata", "false");
   if (o.world.focal_35mm_mm > 0) add("focal_35mm_mm", num(o.world.focal_35mm_mm));
+  // The detector layouts' reading (only when given).
+  if (o.read.layout) add("keypoint_layout", std::string(KeypointLayoutName(*o.read.layout)));
+  if (o.read.image_width > 0) add("image_size", fmt::format("{}x{}", o.read.image_width, o.read.image_height));
   return s;
 }
 

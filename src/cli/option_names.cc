@@ -32,6 +32,8 @@ const std::vector<std::pair<std::string_view, std::string_view>>& CommandLineOpt
       {"model", "--model"},
       {"out_dir", "--out"},
       {"overlay.panel_scale", "--panel-scale"},
+      {"read.image_size", "--image-size"},
+      {"read.layout", "--keypoint-layout"},
       {"stream.idle_timeout_seconds", "--idle-timeout"},
       {"tracking.max_gap", "--track-max-gap"},
       {"tracking.max_tracks", "--max-tracks"},

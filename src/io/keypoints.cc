@@ -3,6 +3,7 @@
 #include "io/keypoints_csv.h"
 #include "io/keypoints_detectors.h"
 #include "io/keypoints_internal.h"
+#include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/limits.h"
@@ -598,8 +599,8 @@ KeypointSequence MakeSequence(const std::string& path, KeypointFormat format, Ke
 void RequireImageSize(const std::string& path, KeypointFormat format, const KeypointReadOptions& options) {
   if (options.image_width > 0 && options.image_height > 0) return;
   throw InputError(path, fmt::format("{} keypoints are fractions of the image: the image size is needed to turn them "
-                                     "into pixels (give the video, or the image size: plcr video --image-size WxH)",
-                                     KeypointFormatName(format)));
+                                     "into pixels (give the video, or the image size: {} WxH)",
+                                     KeypointFormatName(format), OptionName("read.image_size")));
 }
 
 }  // namespace keypoints_internal

@@ -1,6 +1,7 @@
 // MMPose's inferencer and demo JSON (io/keypoints_detectors.h, docs/formats.md "MMPose").
 #include "io/keypoints_detectors.h"
 #include "io/keypoints_internal.h"
+#include "util/option_names.h"
 #include "util/file.h"
 
 #include <array>
@@ -77,9 +78,8 @@ KeypointLayout LayoutOfCount(size_t count, const std::string& path, const std::s
   } else if (count == 17) {
     if (!state->layout17)
       throw InputError(path, fmt::format("{} has 17 keypoints: COCO-17 or Human3.6M-17? The file has no meta_info "
-                                         "that says (dataset_name); give the layout (plcr video --keypoint-layout "
-                                         "coco17 or h36m17)",
-                                         field));
+                                         "that says (dataset_name); give the layout ({} coco17 or h36m17)",
+                                         field, OptionName("read.layout")));
     layout = *state->layout17;
   } else {
     throw InputError(path, fmt::format("{} has {} keypoints, expected 17 (COCO-17 or Human3.6M-17), 26 (HALPE_26) or "

@@ -245,7 +245,7 @@ TEST(Mmpose, EveryLayoutAndFileFormRoundTrips) {
 TEST(Mmpose, SeventeenKeypointsNeedMetaInfoOrTheOptionAndTheyMustAgree) {
   const std::string per_image = Json::array({MmposeInstance(KeypointLayout::kCoco17, 0)}).dump();
   ExpectError([&] { ParseMmpose(per_image, "f.json", 0, {}); },
-              {"f.json", "[0].keypoints has 17 keypoints: COCO-17 or Human3.6M-17?", "--keypoint-layout"});
+              {"f.json", "[0].keypoints has 17 keypoints: COCO-17 or Human3.6M-17?", "read.layout coco17 or h36m17"});
   KeypointReadOptions h36m;
   h36m.layout = KeypointLayout::kH36m17;
   EXPECT_EQ(ParseMmpose(per_image, "f.json", 0, h36m).layout, KeypointLayout::kH36m17);
@@ -339,7 +339,7 @@ TEST(Yolo, NeedsTheImageSizeAndNamesTheLineOfAnError) {
   test::TempDir dir;
   WriteText(dir / "c_1.txt", YoloLine(TruthPose(), 640, 480, true));
   ExpectError([&] { ReadKeypoints(dir.path().string(), KeypointFormat::kAuto, {}); },
-              {dir.path().string(), "yolo keypoints are fractions of the image", "--image-size"});
+              {dir.path().string(), "yolo keypoints are fractions of the image", "read.image_size WxH"});
   const KeypointReadOptions o = Sized(640, 480);
   ExpectError([&] { ParseYoloLabels("0 0.5 0.5 0.1\n", "c_1.txt", 0, o); }, {"c_1.txt:1", "4 numbers, expected"});
   const std::string line = YoloLine(TruthPose(), 640, 480, true);

@@ -513,6 +513,8 @@ TEST(VideoFingerprint, EveryOutputChangingOptionChangesItAndOnlyThose) {
       {"canvas", [](VideoOptions& o) { o.canvas_width = o.canvas_height = 100; }},
       {"stream_track_delay", [](VideoOptions& o) { o.stream_track_delay = 5; }},
       {"stream_max_tracks", [](VideoOptions& o) { o.stream_max_tracks = 3; }},
+      {"read.layout", [](VideoOptions& o) { o.read.layout = KeypointLayout::kH36m17; }},
+      {"read.image_size", [](VideoOptions& o) { o.read.image_width = o.read.image_height = 640; }},
   };
   std::set<std::string> hashes{reference};
   for (const auto& [name, change] : changes) {
