@@ -234,9 +234,10 @@ void AddKeypointFormatOptions(CLI::App& app, VideoArgs& args) {
                  "--canvas, else the --video file's frame size)");
 }
 
-VideoCommandLine AddVideoOptions(CLI::App& app) {
-  auto args = std::make_shared<VideoArgs>();
-  VideoOptions& o = args->options;
+// The keypoints, the stream, the video, --out, the model, method and mapping.
+void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
+  VideoArgs* args = &a;
+  VideoOptions& o = a.options;
   app.add_option("--keypoints,-k", o.keypoints,
                  fmt::format("2D keypoints: an OpenPose JSON folder (BODY_25, COCO-18, HALPE_26), a COCO results "
                              "JSON (AlphaPose, MMPose), MMPose inferencer JSON, MediaPipe Pose landmarks, YOLO pose "
@@ -288,6 +289,12 @@ VideoCommandLine AddVideoOptions(CLI::App& app) {
                  "models/mapping-<layout>.json, if any), none, or a file made by plcr mapping")
       ->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
+}
+
+// --no-video, the warm start, the output frame and the camera's focal length.
+std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoArgs& a) {
+  VideoArgs* args = &a;
+  VideoOptions& o = a.options;
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
   app.add_flag("--warm-start", o.warm_start,
                "start each frame from its track's previous anchor and camera (the default): about half the PMP runs "
@@ -319,6 +326,13 @@ VideoCommandLine AddVideoOptions(CLI::App& app) {
   app.add_option("--ground-frames", o.world.ground_frames,
                  "world: poses the floor is estimated from; the CSV rows wait for them (a stream's first rows too)")
       ->capture_default_str();
+  return {focal, fov};
+}
+
+// Smoothing, one body, the encoder and panel, the CSV layout, tracking, threads, progress.
+void AddVideoRunOptions(CLI::App& app, VideoArgs& a) {
+  VideoArgs* args = &a;
+  VideoOptions& o = a.options;
   app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->check(BoolValue())->capture_default_str();
   app.add_option("--track-body", o.track_body,
                  "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
@@ -351,6 +365,13 @@ VideoCommandLine AddVideoOptions(CLI::App& app) {
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();
   app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr (warnings are still printed)");
+}
+
+VideoCommandLine AddVideoOptions(CLI::App& app) {
+  auto args = std::make_shared<VideoArgs>();
+  AddVideoInputOptions(app, *args);
+  const auto [focal, fov] = AddVideoFrameOptions(app, *args);
+  AddVideoRunOptions(app, *args);
   return {args, focal, fov};
 }
 

@@ -346,6 +346,13 @@ struct VideoReader::Impl {
   }
 
   // The decoder's own first error line (if it logged one since Open) is added: it says what was wrong.
+  // VideoReader::Open's phases: the container (and its header), the decoder, the stream's info.
+  void OpenContainer();
+  void OpenDecoder(int threads);
+  void ReadInfo();
+  // Fails with the cancel's or the timeout's reason when one stopped the read.
+  void FailIfStopped(const char* while_doing) const;
+
   [[noreturn]] void Fail(const std::string& what) const {
     const std::string libav = FirstLibavErrorAfter(libav_errors_at_open);
     throw InputError(path, libav.empty() ? what : what + " (" + libav + ")");
@@ -437,6 +444,113 @@ struct VideoReader::Impl {
   }
 };
 
+void VideoReader::Impl::FailIfStopped(const char* while_doing) const {
+  if (cancelled) Fail(fmt::format("stopped (a cancel: SIGINT or SIGTERM) while {}", while_doing));
+  if (timed_out)
+    Fail(fmt::format("no data for {:g} s ({}) while {}", options.idle_timeout_seconds,
+                     OptionName("stream.idle_timeout_seconds"), while_doing));
+}
+
+void VideoReader::Impl::OpenContainer() {
+  format = avformat_alloc_context();
+  if (format == nullptr) throw std::bad_alloc();
+  format->interrupt_callback.callback = &Impl::Interrupt;
+  format->interrupt_callback.opaque = this;
+  if (pipe_fd >= 0) {
+    constexpr int kPipeBufferBytes = 1 << 16;
+    auto* buffer = static_cast<unsigned char*>(av_malloc(kPipeBufferBytes));
+    if (buffer == nullptr) throw std::bad_alloc();
+    pipe_io = avio_alloc_context(buffer, kPipeBufferBytes, 0, this, &Impl::ReadPipe, nullptr, nullptr);
+    if (pipe_io == nullptr) {
+      av_free(buffer);
+      throw std::bad_alloc();
+    }
+    pipe_io->seekable = 0;
+    format->pb = pipe_io;  // AVFMT_FLAG_CUSTOM_IO: avformat_close_input leaves it to us
+  }
+  last_data = Clock::now();
+  // On failure avformat_open_input frees the context (not a custom AVIOContext).
+  int r = avformat_open_input(&format, pipe_fd >= 0 ? "" : path.c_str(), nullptr, nullptr);
+  if (r < 0) FailIfStopped("reading the header");
+  if (r == AVERROR_EOF) Fail("the file ends before its header does (truncated?)");
+  if (r < 0) Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
+  // An MP4 / MOV read from a pipe with its index (moov) after the media data:
+  // the demuxer had to read past the samples to find it, and cannot go back.
+  if (format->pb && !(format->pb->seekable & AVIO_SEEKABLE_NORMAL) && format->iformat &&
+      std::string(format->iformat->name).find("mp4") != std::string::npos) {
+    const int64_t position = avio_tell(format->pb);
+    for (unsigned i = 0; i < format->nb_streams; ++i) {
+      const AVIndexEntry* first = avformat_index_get_entry(format->streams[i], 0);
+      if (first && first->pos < position)
+        Fail("an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
+               "as " + OptionName("video.video") +
+               ", or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
+    }
+  }
+  r = avformat_find_stream_info(format, nullptr);
+  if (r < 0) FailIfStopped("reading the stream parameters");
+  if (r < 0) Fail("cannot read the stream parameters (" + AvError(r) + ")");
+}
+
+void VideoReader::Impl::OpenDecoder(int threads) {
+  const AVCodec* codec = nullptr;
+  int r = av_find_best_stream(format, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+  if (r == AVERROR_STREAM_NOT_FOUND) Fail("has no video stream");
+  if (r == AVERROR_DECODER_NOT_FOUND || (r >= 0 && codec == nullptr)) {
+    std::string name = "unknown";
+    for (unsigned i = 0; i < format->nb_streams; ++i) {
+      if (format->streams[i]->codecpar->codec_type == AVMEDIA_TYPE_VIDEO) {
+        name = avcodec_get_name(format->streams[i]->codecpar->codec_id);
+        break;
+      }
+    }
+    Fail("unsupported video codec '" + name + "' (no decoder in this FFmpeg build)");
+  }
+  if (r < 0) Fail("cannot find a video stream (" + AvError(r) + ")");
+  stream_index = r;
+  AVStream* stream = format->streams[r];
+
+  decoder = avcodec_alloc_context3(codec);
+  if (decoder == nullptr) throw std::bad_alloc();
+  r = avcodec_parameters_to_context(decoder, stream->codecpar);
+  if (r < 0) Fail("cannot set up the decoder (" + AvError(r) + ")");
+  decoder->thread_count = threads;  // 0: automatic; frame threads hold at most a few frames
+  decoder->pkt_timebase = stream->time_base;
+  r = avcodec_open2(decoder, codec, nullptr);
+  if (r < 0) Fail(fmt::format("unsupported video codec '{}' ({})", codec->name, AvError(r)));
+  if (stream->codecpar->width <= 0 || stream->codecpar->height <= 0)
+    Fail(fmt::format("the video stream has no valid size ({}x{})", stream->codecpar->width,
+                       stream->codecpar->height));
+
+  packet = av_packet_alloc();
+  lookahead = av_packet_alloc();
+  frame = av_frame_alloc();
+  if (packet == nullptr || lookahead == nullptr || frame == nullptr) throw std::bad_alloc();
+}
+
+void VideoReader::Impl::ReadInfo() {
+  AVStream* stream = format->streams[stream_index];
+  info.coded_width = stream->codecpar->width;
+  info.coded_height = stream->codecpar->height;
+  info.rotation_degrees = DisplayRotation(stream, [&](const std::string& why) { Fail(why); });
+  const bool turned = info.rotation_degrees == 90 || info.rotation_degrees == 270;
+  info.width = turned ? info.coded_height : info.coded_width;
+  info.height = turned ? info.coded_width : info.coded_height;
+  AVRational rate = stream->avg_frame_rate;
+  if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
+  info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
+  // Above 1000 fps it is a time base, not a rate (a raw H.264 pipe's r_frame_rate is
+  // its VUI tick rate, 30000 for x264's 30 fps): unknown.
+  if (info.fps > 1000) info.fps = 0;
+  info.frame_count = stream->nb_frames > 0 ? stream->nb_frames : -1;
+  if (stream->duration != AV_NOPTS_VALUE && stream->duration > 0) {
+    info.duration_seconds = static_cast<double>(stream->duration) * av_q2d(stream->time_base);
+  } else if (format->duration != AV_NOPTS_VALUE && format->duration > 0) {
+    info.duration_seconds = static_cast<double>(format->duration) / AV_TIME_BASE;
+  }
+  info.codec = avcodec_get_name(stream->codecpar->codec_id);
+}
+
 VideoReader::VideoReader() : impl_(std::make_unique<Impl>()) {}
 VideoReader::~VideoReader() = default;
 
@@ -462,105 +576,9 @@ std::unique_ptr<VideoReader> VideoReader::Open(const std::string& path, int thre
     if (fs::is_directory(status)) throw InputError(path, "is a directory, expected a video file");
   }
 
-  m.format = avformat_alloc_context();
-  if (m.format == nullptr) throw std::bad_alloc();
-  m.format->interrupt_callback.callback = &Impl::Interrupt;
-  m.format->interrupt_callback.opaque = &m;
-  if (m.pipe_fd >= 0) {
-    constexpr int kPipeBufferBytes = 1 << 16;
-    auto* buffer = static_cast<unsigned char*>(av_malloc(kPipeBufferBytes));
-    if (buffer == nullptr) throw std::bad_alloc();
-    m.pipe_io = avio_alloc_context(buffer, kPipeBufferBytes, 0, &m, &Impl::ReadPipe, nullptr, nullptr);
-    if (m.pipe_io == nullptr) {
-      av_free(buffer);
-      throw std::bad_alloc();
-    }
-    m.pipe_io->seekable = 0;
-    m.format->pb = m.pipe_io;  // AVFMT_FLAG_CUSTOM_IO: avformat_close_input leaves it to us
-  }
-  m.last_data = Clock::now();
-  // On failure avformat_open_input frees the context (not a custom AVIOContext).
-  int r = avformat_open_input(&m.format, m.pipe_fd >= 0 ? "" : path.c_str(), nullptr, nullptr);
-  auto stopped = [&](const char* while_doing) {
-    if (m.cancelled) m.Fail(fmt::format("stopped (a cancel: SIGINT or SIGTERM) while {}", while_doing));
-    if (m.timed_out)
-      m.Fail(fmt::format("no data for {:g} s ({}) while {}", m.options.idle_timeout_seconds,
-                         OptionName("stream.idle_timeout_seconds"), while_doing));
-  };
-  if (r < 0) stopped("reading the header");
-  if (r == AVERROR_EOF) m.Fail("the file ends before its header does (truncated?)");
-  if (r < 0) m.Fail("not a video file FFmpeg can read (" + AvError(r) + ")");
-  // An MP4 / MOV read from a pipe with its index (moov) after the media data:
-  // the demuxer had to read past the samples to find it, and cannot go back.
-  if (m.format->pb && !(m.format->pb->seekable & AVIO_SEEKABLE_NORMAL) && m.format->iformat &&
-      std::string(m.format->iformat->name).find("mp4") != std::string::npos) {
-    const int64_t position = avio_tell(m.format->pb);
-    for (unsigned i = 0; i < m.format->nb_streams; ++i) {
-      const AVIndexEntry* first = avformat_index_get_entry(m.format->streams[i], 0);
-      if (first && first->pos < position)
-        m.Fail("an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
-               "as " + OptionName("video.video") +
-               ", or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
-    }
-  }
-  r = avformat_find_stream_info(m.format, nullptr);
-  if (r < 0) stopped("reading the stream parameters");
-  if (r < 0) m.Fail("cannot read the stream parameters (" + AvError(r) + ")");
-
-  const AVCodec* codec = nullptr;
-  r = av_find_best_stream(m.format, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
-  if (r == AVERROR_STREAM_NOT_FOUND) m.Fail("has no video stream");
-  if (r == AVERROR_DECODER_NOT_FOUND || (r >= 0 && codec == nullptr)) {
-    std::string name = "unknown";
-    for (unsigned i = 0; i < m.format->nb_streams; ++i) {
-      if (m.format->streams[i]->codecpar->codec_type == AVMEDIA_TYPE_VIDEO) {
-        name = avcodec_get_name(m.format->streams[i]->codecpar->codec_id);
-        break;
-      }
-    }
-    m.Fail("unsupported video codec '" + name + "' (no decoder in this FFmpeg build)");
-  }
-  if (r < 0) m.Fail("cannot find a video stream (" + AvError(r) + ")");
-  m.stream_index = r;
-  AVStream* stream = m.format->streams[r];
-
-  m.decoder = avcodec_alloc_context3(codec);
-  if (m.decoder == nullptr) throw std::bad_alloc();
-  r = avcodec_parameters_to_context(m.decoder, stream->codecpar);
-  if (r < 0) m.Fail("cannot set up the decoder (" + AvError(r) + ")");
-  m.decoder->thread_count = threads;  // 0: automatic; frame threads hold at most a few frames
-  m.decoder->pkt_timebase = stream->time_base;
-  r = avcodec_open2(m.decoder, codec, nullptr);
-  if (r < 0) m.Fail(fmt::format("unsupported video codec '{}' ({})", codec->name, AvError(r)));
-  if (stream->codecpar->width <= 0 || stream->codecpar->height <= 0)
-    m.Fail(fmt::format("the video stream has no valid size ({}x{})", stream->codecpar->width,
-                       stream->codecpar->height));
-
-  m.packet = av_packet_alloc();
-  m.lookahead = av_packet_alloc();
-  m.frame = av_frame_alloc();
-  if (m.packet == nullptr || m.lookahead == nullptr || m.frame == nullptr) throw std::bad_alloc();
-
-  VideoInfo& info = m.info;
-  info.coded_width = stream->codecpar->width;
-  info.coded_height = stream->codecpar->height;
-  info.rotation_degrees = DisplayRotation(stream, [&](const std::string& why) { m.Fail(why); });
-  const bool turned = info.rotation_degrees == 90 || info.rotation_degrees == 270;
-  info.width = turned ? info.coded_height : info.coded_width;
-  info.height = turned ? info.coded_width : info.coded_height;
-  AVRational rate = stream->avg_frame_rate;
-  if (rate.num <= 0 || rate.den <= 0) rate = stream->r_frame_rate;
-  info.fps = (rate.num > 0 && rate.den > 0) ? av_q2d(rate) : 0.0;
-  // Above 1000 fps it is a time base, not a rate (a raw H.264 pipe's r_frame_rate is
-  // its VUI tick rate, 30000 for x264's 30 fps): unknown.
-  if (info.fps > 1000) info.fps = 0;
-  info.frame_count = stream->nb_frames > 0 ? stream->nb_frames : -1;
-  if (stream->duration != AV_NOPTS_VALUE && stream->duration > 0) {
-    info.duration_seconds = static_cast<double>(stream->duration) * av_q2d(stream->time_base);
-  } else if (m.format->duration != AV_NOPTS_VALUE && m.format->duration > 0) {
-    info.duration_seconds = static_cast<double>(m.format->duration) / AV_TIME_BASE;
-  }
-  info.codec = avcodec_get_name(stream->codecpar->codec_id);
+  m.OpenContainer();
+  m.OpenDecoder(threads);
+  m.ReadInfo();
   return reader;
 }
 
