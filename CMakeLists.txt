@@ -64,9 +64,10 @@ find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 
 # The layers (docs/architecture.md), one static library each, bottom up; each links only the
 # layers below it. A layer's headers are seen through its own include root, a folder in the build
-# tree holding only a link named after the layer (build/include/<layer>/<layer> -> src/<layer>),
-# so `#include "model/train.h"` resolves only in targets that link plcr_model: an include the
-# wrong way up fails to compile.
+# tree (build/include/<layer>/<layer>/) holding a link to each of its public headers
+# (src/<layer>/*.h), so `#include "model/train.h"` resolves only in targets that link plcr_model:
+# an include the wrong way up fails to compile. Headers in src/<layer>/internal/ are the layer's
+# own: its sources include them as "internal/x.h", nothing else sees them.
 set(PLCR_INCLUDE_ROOT ${PROJECT_BINARY_DIR}/include)
 function(plcr_add_layer layer dir)
   cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "PUBLIC;PRIVATE;EXCLUDE")
@@ -74,11 +75,24 @@ function(plcr_add_layer layer dir)
   foreach(excluded ${arg_EXCLUDE})
     list(REMOVE_ITEM sources ${PROJECT_SOURCE_DIR}/${dir}/${excluded})
   endforeach()
-  file(MAKE_DIRECTORY ${PLCR_INCLUDE_ROOT}/${layer})
-  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir} ${PLCR_INCLUDE_ROOT}/${layer}/${layer} SYMBOLIC)
+  set(root ${PLCR_INCLUDE_ROOT}/${layer}/${layer})
+  if(IS_SYMLINK ${root})  # a build tree of before the per-header links: the folder's link
+    file(REMOVE ${root})
+  endif()
+  file(MAKE_DIRECTORY ${root})
+  file(GLOB headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${dir}/*.h)
+  foreach(header ${headers})
+    get_filename_component(name ${header} NAME)
+    file(CREATE_LINK ${header} ${root}/${name} SYMBOLIC)
+  endforeach()
   add_library(plcr_${layer} STATIC ${sources})
   add_library(plcr::${layer} ALIAS plcr_${layer})
   target_include_directories(plcr_${layer} PUBLIC ${PLCR_INCLUDE_ROOT}/${layer})
+  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/internal)  # its own root: "internal/x.h" for its sources only
+    file(MAKE_DIRECTORY ${PLCR_INCLUDE_ROOT}/${layer}-internal)
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir}/internal ${PLCR_INCLUDE_ROOT}/${layer}-internal/internal SYMBOLIC)
+    target_include_directories(plcr_${layer} PRIVATE ${PLCR_INCLUDE_ROOT}/${layer}-internal)
+  endif()
   target_link_libraries(plcr_${layer} PUBLIC ${arg_PUBLIC} PRIVATE ${arg_PRIVATE})
 endfunction()
 
@@ -178,6 +192,12 @@ if(PLCR_BUILD_TESTS)
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/install/run_installed.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(install.bundled_model PROPERTIES TIMEOUT 120 LABELS "unit")
+  # The layering of the include roots: the wrong way up and a layer's internal/ headers do not compile.
+  add_test(NAME layers.includes
+           COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DROOT=${PLCR_INCLUDE_ROOT}
+                   -DEIGEN=${EIGEN3_INCLUDE_DIR} -DWORK=${PROJECT_BINARY_DIR}/layers_check
+                   -P ${PROJECT_SOURCE_DIR}/tests/layers/check_includes.cmake)
+  set_tests_properties(layers.includes PROPERTIES TIMEOUT 120 LABELS "unit")
 endif()
 
 set(PLCR_FUZZ_TARGETS bvh manifest batch_manifest batch_json keypoints_csv openpose coco mmpose yolo mediapipe model model_payload mapping camera_metadata)

@@ -19,9 +19,7 @@
 namespace plcr::fuzz {
 namespace {
 
-std::string Text(const uint8_t* data, size_t size) {
-  return std::string(reinterpret_cast<const char*>(data), size);
-}
+std::string Text(const uint8_t* data, size_t size) { return std::string(reinterpret_cast<const char*>(data), size); }
 
 // Runs parse() and swallows InputError only; everything else escapes to the
 // fuzzer (or the test), which reports it. The message must be printable (no
@@ -83,9 +81,8 @@ void FuzzKeypointsCsv(const uint8_t* data, size_t size) {
 }
 
 void FuzzOpenPose(const uint8_t* data, size_t size) {
-  SwallowInputError([&] {
-    ParseOpenPoseFrame(Text(data, size), "fuzz_000000000000_keypoints.json", 0, KeypointReadOptions{});
-  });
+  SwallowInputError(
+      [&] { ParseOpenPoseFrame(Text(data, size), "fuzz_000000000000_keypoints.json", 0, KeypointReadOptions{}); });
 }
 
 void FuzzCoco(const uint8_t* data, size_t size) {

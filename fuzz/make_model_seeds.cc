@@ -34,7 +34,8 @@ SkeletonNormalizer UnitSkeleton() {
   std::array<Eigen::Vector3d, kNumBones> directions;
   for (int b = 0; b < kNumBones; ++b) {
     lengths[b] = 10.0 + b;
-    directions[b] = SkeletonNormalizer::IsRigidBone(b + 1) ? Eigen::Vector3d(Eigen::Vector3d::UnitY()) : Eigen::Vector3d::Zero();
+    directions[b] =
+        SkeletonNormalizer::IsRigidBone(b + 1) ? Eigen::Vector3d(Eigen::Vector3d::UnitY()) : Eigen::Vector3d::Zero();
   }
   return SkeletonNormalizer(lengths, directions);
 }

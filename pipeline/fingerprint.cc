@@ -88,7 +88,8 @@ std::string VideoOptionsText(const VideoOptions& o) {
   if (!o.write_bvh) add("bvh", "false");
   if (o.stream_track_delay > 0) add("stream_track_delay", std::to_string(o.stream_track_delay));
   if (o.encoder.fragmented) add("fragmented_mp4", "true");
-  if (o.stream_max_tracks != VideoOptions().stream_max_tracks) add("stream_max_tracks", std::to_string(o.stream_max_tracks));
+  if (o.stream_max_tracks != VideoOptions().stream_max_tracks)
+    add("stream_max_tracks", std::to_string(o.stream_max_tracks));
   // The focal length's sources besides focal_px and fov_deg (the video's metadata is its input fingerprint).
   if (!o.world.focal_from_metadata) add("focal_from_metadata", "false");
   if (o.world.focal_35mm_mm > 0) add("focal_35mm_mm", num(o.world.focal_35mm_mm));

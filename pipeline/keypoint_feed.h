@@ -35,8 +35,8 @@ class KeypointFeed {
   // dropped before tracking (it would start a track of its own every frame),
   // at most max_tracks tracks are started (0 = no cap) and at most
   // kMaxLiveTracks live at once; the detections refused are counted.
-  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay,
-               int min_joints, int max_tracks);
+  KeypointFeed(std::unique_ptr<KeypointStream> stream, const TrackingOptions& tracking, int track_delay, int min_joints,
+               int max_tracks);
 
   bool streaming() const { return stream_ != nullptr; }
   // A file's frames (empty for a stream).

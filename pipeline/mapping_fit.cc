@@ -22,8 +22,10 @@ bool MappingFitOptions::Check(std::string* error) const {
     return false;
   };
   if (keypoints.empty()) return fail(OptionName("mapping.keypoints") + " is required (one or more)");
-  if (rounds < 1 || rounds > 20) return fail(fmt::format("{} must be in [1, 20], got {}", OptionName("mapping.rounds"), rounds));
-  if (max_detections < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("mapping.max_detections"), max_detections));
+  if (rounds < 1 || rounds > 20)
+    return fail(fmt::format("{} must be in [1, 20], got {}", OptionName("mapping.rounds"), rounds));
+  if (max_detections < 0)
+    return fail(fmt::format("{} must be >= 0, got {}", OptionName("mapping.max_detections"), max_detections));
   if (min_observed_joints < 6 || min_observed_joints > kNumJoints)
     return fail(fmt::format("{} must be in [6, {}], got {}", OptionName("mapping.min_observed_joints"), kNumJoints,
                             min_observed_joints));
@@ -60,7 +62,8 @@ MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const Map
       for (const Detection& d : f.people)
         if (d.observation.NumObserved() >= options.min_observed_joints && !d.box.isEmpty() && d.box.sizes().y() > 0)
           usable.push_back(&d);
-    const size_t n = options.max_detections > 0 ? std::min<size_t>(usable.size(), options.max_detections) : usable.size();
+    const size_t n =
+        options.max_detections > 0 ? std::min<size_t>(usable.size(), options.max_detections) : usable.size();
     for (size_t i = 0; i < n; ++i) {
       const Detection* d = usable[i * usable.size() / std::max<size_t>(n, 1)];
       detections.push_back(d->observation);
@@ -69,8 +72,8 @@ MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const Map
     sources.push_back({{"keypoints", path}, {"detections", n}, {"usable", usable.size()}});
   }
   if (detections.empty())
-    throw InputError(options.keypoints.front(), fmt::format("no detection has {} or more observed joints",
-                                                            options.min_observed_joints));
+    throw InputError(options.keypoints.front(),
+                     fmt::format("no detection has {} or more observed joints", options.min_observed_joints));
   summary.detections = static_cast<int>(detections.size());
 
   KeypointOffsets offsets;
@@ -116,9 +119,13 @@ MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const Map
                       {"mean_reprojection_per_box", std::round(r.mean_reprojection_per_box * 1e4) / 1e4},
                       {"detections", r.detections}});
   summary.seconds = timer.Seconds();
-  summary.mapping.fit = {{"model", ModelId(model.model())}, {"model_name", options.model.empty() ? std::string("default") : options.model}, {"method", options.method},
-                         {"rounds", options.rounds}, {"ridge", options.fit.ridge},
-                         {"min_observed_joints", options.min_observed_joints}, {"sources", sources},
+  summary.mapping.fit = {{"model", ModelId(model.model())},
+                         {"model_name", options.model.empty() ? std::string("default") : options.model},
+                         {"method", options.method},
+                         {"rounds", options.rounds},
+                         {"ridge", options.fit.ridge},
+                         {"min_observed_joints", options.min_observed_joints},
+                         {"sources", sources},
                          {"per_round", rounds}};
   return summary;
 }

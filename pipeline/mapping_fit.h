@@ -18,9 +18,9 @@ struct MappingFitOptions {
   std::vector<std::string> keypoints;  // OpenPose folders / COCO JSON / CSV, all of one layout
   std::string model;                   // "" = the bundled default
   std::string method = "default";
-  int rounds = 3;                      // fits (each after a reconstruction of every detection)
-  int max_detections = 1500;           // per input, evenly spread over its frames (0 = all)
-  int min_observed_joints = 12;        // detections with fewer observed joints are not used
+  int rounds = 3;                // fits (each after a reconstruction of every detection)
+  int max_detections = 1500;     // per input, evenly spread over its frames (0 = all)
+  int min_observed_joints = 12;  // detections with fewer observed joints are not used
   OffsetFitOptions fit;
   KeypointReadOptions read;
   bool Check(std::string* error) const;
@@ -38,9 +38,9 @@ struct MappingFitRound {
 
 struct MappingFitSummary {
   std::string layout;
-  int detections = 0;                  // used per round
+  int detections = 0;                   // used per round
   std::vector<MappingFitRound> rounds;  // rounds + 1: the last one only evaluates the final offsets
-  KeypointMappingFile mapping;         // the final offsets and how they were made
+  KeypointMappingFile mapping;          // the final offsets and how they were made
   double seconds = 0;
 };
 

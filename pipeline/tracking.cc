@@ -23,17 +23,24 @@ bool TrackingOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (!(max_cost > 0 && std::isfinite(max_cost))) return fail(fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.max_cost"), max_cost));
+  if (!(max_cost > 0 && std::isfinite(max_cost)))
+    return fail(fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.max_cost"), max_cost));
   if (max_gap < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("tracking.max_gap"), max_gap));
   if (min_common_joints < 1 || min_common_joints > kNumJoints)
     return fail(fmt::format("{} must be in [1, {}], got {}", OptionName("tracking.min_common_joints"), kNumJoints,
                             min_common_joints));
-  if (stitch_max_gap < 0) return fail(fmt::format("{} must be >= 0, got {}", OptionName("tracking.stitch_max_gap"), stitch_max_gap));
+  if (stitch_max_gap < 0)
+    return fail(fmt::format("{} must be >= 0, got {}", OptionName("tracking.stitch_max_gap"), stitch_max_gap));
   if (!(stitch_max_cost > 0 && std::isfinite(stitch_max_cost)))
-    return fail(fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.stitch_max_cost"), stitch_max_cost));
-  if (min_track_frames < 1) return fail(fmt::format("{} must be >= 1, got {}", OptionName("tracking.min_track_frames"), min_track_frames));
-  if (max_tracks < 0) return fail(fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_tracks"), max_tracks));
-  if (max_live_tracks < 0) return fail(fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_live_tracks"), max_live_tracks));
+    return fail(
+        fmt::format("{} must be > 0 and finite, got {}", OptionName("tracking.stitch_max_cost"), stitch_max_cost));
+  if (min_track_frames < 1)
+    return fail(fmt::format("{} must be >= 1, got {}", OptionName("tracking.min_track_frames"), min_track_frames));
+  if (max_tracks < 0)
+    return fail(fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_tracks"), max_tracks));
+  if (max_live_tracks < 0)
+    return fail(
+        fmt::format("{} must be >= 0 (0 = no cap), got {}", OptionName("tracking.max_live_tracks"), max_live_tracks));
   return true;
 }
 

@@ -37,9 +37,9 @@ struct TrackingOptions {
 };
 
 struct TrackingSummary {
-  int tracks = 0;  // distinct track ids in the sequence
-  int births = 0;  // tracks started by AssignTracks (0 for an already tracked sequence)
-  int deaths = 0;  // tracks that died (unseen for more than max_gap frame indices) before the end
+  int tracks = 0;              // distinct track ids in the sequence
+  int births = 0;              // tracks started by AssignTracks (0 for an already tracked sequence)
+  int deaths = 0;              // tracks that died (unseen for more than max_gap frame indices) before the end
   int stitched = 0;            // CleanTracks: tracks joined to an earlier one
   int dropped_tracks = 0;      // CleanTracks: tracks shorter than min_track_frames, removed
   int dropped_detections = 0;  // their detections (a stream: also the poor and the capped detections below)

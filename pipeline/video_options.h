@@ -51,7 +51,7 @@ struct VideoOptions {
   // most kMaxFrameSpan: util/limits.h).
   std::string video;
   std::string out_dir;
-  std::string model;               // "" = the bundled model
+  std::string model;  // "" = the bundled model
   std::string method = "default";
   // Detector keypoint offsets (io/mapping_file.h): "auto" = the bundled
   // mapping of the keypoints' layout (models/mapping-<layout>.json) if there
@@ -77,14 +77,14 @@ struct VideoOptions {
   // One Euro filter on the 3D joints; defaults chosen by `plcr bench --mode sequence` (docs/results.md).
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
-  bool write_video = true;         // false: --no-video
+  bool write_video = true;  // false: --no-video
   // false: --no-bvh. Each track's BVH is streamed to a temporary beside it
   // as the frames come (BvhStreamWriter: memory flat in the video's length).
   bool write_bvh = true;
-  double fps = 0;                  // without a video: the keypoints' frame rate (0 = 25)
+  double fps = 0;  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
   OverlayOptions overlay;
-  bool csv_wide = false;           // one row per frame and track instead of per joint
+  bool csv_wide = false;  // one row per frame and track instead of per joint
   int max_frames_in_flight = 8;
   int threads = 0;
   bool Check(std::string* error) const;

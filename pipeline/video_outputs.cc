@@ -49,8 +49,9 @@ void CheckInputsAreNotOutputs(const VideoOptions& options) {
   std::error_code ec;
   const fs::path out = fs::weakly_canonical(fs::absolute(options.out_dir), ec);
   if (ec) return;
-  for (const auto& [option, path] : {std::pair<std::string, std::string>{OptionName("video.keypoints"), options.keypoints},
-                                     {OptionName("video.video"), options.video}}) {
+  for (const auto& [option, path] :
+       {std::pair<std::string, std::string>{OptionName("video.keypoints"), options.keypoints},
+        {OptionName("video.video"), options.video}}) {
     if (path.empty()) continue;
     const fs::path input = fs::weakly_canonical(fs::absolute(path), ec);
     if (ec || input.parent_path() != out || !IsVideoOutputOrTemporary(input.filename().string())) continue;
@@ -110,7 +111,8 @@ std::string TrajectoryCsvHeader(bool wide, OutputFrame frame) {
   const char* unit = frame == OutputFrame::kView ? "" : "_m";
   if (!wide) return fmt::format("frame,time_s,track,joint,x{0},y{0},z{0},confidence,reprojection_error\n", unit);
   std::string h = "frame,time_s,track,status,reprojection_error";
-  for (int l = 0; l < kNumJoints; ++l) h += fmt::format(",{0}_x{1},{0}_y{1},{0}_z{1},{0}_confidence", JointName(l), unit);
+  for (int l = 0; l < kNumJoints; ++l)
+    h += fmt::format(",{0}_x{1},{0}_y{1},{0}_z{1},{0}_confidence", JointName(l), unit);
   return h + "\n";
 }
 
@@ -119,20 +121,20 @@ void AppendTrajectoryCsvRows(bool wide, int frame, double t, const TrackResult& 
   if (wide) {
     *rows += fmt::format("{},{:.4f},{},{},{}", frame, t, r.track, r.status, CsvNumber(r.reprojection_error));
     for (int l = 0; l < kNumJoints; ++l)
-      *rows += fmt::format(",{},{},{},{:.3f}", CsvNumber(joints(0, l)), CsvNumber(joints(1, l)), CsvNumber(joints(2, l)),
-                           r.observed.weights[l]);
+      *rows += fmt::format(",{},{},{},{:.3f}", CsvNumber(joints(0, l)), CsvNumber(joints(1, l)),
+                           CsvNumber(joints(2, l)), r.observed.weights[l]);
     *rows += "\n";
     return;
   }
   for (int l = 0; l < kNumJoints; ++l)
-    *rows += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", frame, t, r.track, JointName(l), CsvNumber(joints(0, l)),
-                         CsvNumber(joints(1, l)), CsvNumber(joints(2, l)), r.observed.weights[l],
-                         CsvNumber(r.reprojection_error));
+    *rows += fmt::format("{},{:.4f},{},{},{},{},{},{:.3f},{}\n", frame, t, r.track, JointName(l),
+                         CsvNumber(joints(0, l)), CsvNumber(joints(1, l)), CsvNumber(joints(2, l)),
+                         r.observed.weights[l], CsvNumber(r.reprojection_error));
 }
 
-VideoOutputs::VideoOutputs(const fs::path& out, const VideoOptions& options, double fps, const OverlayRenderer& renderer,
-                           const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& bvh_options,
-                           bool live)
+VideoOutputs::VideoOutputs(const fs::path& out, const VideoOptions& options, double fps,
+                           const OverlayRenderer& renderer, const std::array<double, kNumBones>& bone_lengths,
+                           const BvhWriteOptions& bvh_options, bool live)
     : out_(out),
       frame_(options.world.frame),
       csv_wide_(options.csv_wide),
@@ -157,8 +159,10 @@ VideoOutputs::~VideoOutputs() {
 }
 void VideoOutputs::WriteVideoFrame(const Image& rendered, const double* time_s) {
   try {
-    if (time_s) video_->Write(rendered, *time_s);
-    else video_->Write(rendered);
+    if (time_s)
+      video_->Write(rendered, *time_s);
+    else
+      video_->Write(rendered);
   } catch (...) {
     video_failed_ = true;
     throw;
@@ -200,7 +204,8 @@ void VideoOutputs::CloseTrackBvh(int track, VideoSummary* summary) {
   const bool reconstructed = it->second.reconstructed;
   bvh_.erase(it);
   if (!reconstructed) {  // a BVH of the rest pose only would claim a motion; destroyed, nothing is left
-    summary->notes.push_back(fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
+    summary->notes.push_back(
+        fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
     return;
   }
   writer->Close();
@@ -234,9 +239,10 @@ void VideoOutputs::CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
     try {
       const int64_t bytes = csv_->CommitKept();
       summary->outputs.push_back("trajectories.csv");
-      summary->notes.push_back(fmt::format("trajectories.csv kept up to the write that failed ({} bytes, {} frames' "
-                                           "rows, each frame whole)",
-                                           bytes, csv_frames_));
+      summary->notes.push_back(
+          fmt::format("trajectories.csv kept up to the write that failed ({} bytes, {} frames' "
+                      "rows, each frame whole)",
+                      bytes, csv_frames_));
     } catch (const std::exception& e) {
       failures->Remember(e);
     }
@@ -247,7 +253,8 @@ void VideoOutputs::CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
 void VideoOutputs::CloseBvhFiles(VideoSummary* summary, Failures* failures) {
   for (auto& [track, bvh] : bvh_) {
     if (!bvh.reconstructed) {  // a BVH of the rest pose only would claim a motion; destroyed, nothing is left
-      summary->notes.push_back(fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
+      summary->notes.push_back(
+          fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
       continue;
     }
     try {

@@ -149,8 +149,8 @@ class VideoRun {
       last_frame_ = sequence.frames.back().frame;
     }
     total_ = reader_ && reader_->info().frame_count > 0 ? static_cast<int>(reader_->info().frame_count)
-             : streaming()                               ? 0
-                                                         : last_frame_ - first_frame_ + 1;
+             : streaming()                              ? 0
+                                                        : last_frame_ - first_frame_ + 1;
   }
 
   // The keypoints: a stream opened (tracked online as it is read), or a file
@@ -161,15 +161,16 @@ class VideoRun {
       KeypointStreamOptions stream_options = options_.stream;
       if (options_.video.empty()) stream_options.max_frame_span = kMaxFrameSpan;
       std::unique_ptr<KeypointStream> stream =
-          options_.follow ? FollowOpenPoseFolder(options_.keypoints, options_.read, stream_options, options_.cancel)
-                          : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, stream_options,
-                                                   options_.cancel);
+          options_.follow
+              ? FollowOpenPoseFolder(options_.keypoints, options_.read, stream_options, options_.cancel)
+              : OpenKeypointLineStream(STDIN_FILENO, "<stdin>", options_.read, stream_options, options_.cancel);
       feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay,
                                              reconstruct_options_.min_observed_joints, options_.stream_max_tracks);
     } else {
       KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
       if (sequence.clamps.count > 0)
-        summary_.warnings.push_back(PrintableText(fmt::format("{}: {}", options_.keypoints, sequence.clamps.Warning())));
+        summary_.warnings.push_back(
+            PrintableText(fmt::format("{}: {}", options_.keypoints, sequence.clamps.Warning())));
       summary_.confidences_clamped = sequence.clamps.count;
       reconstruct_options_.keypoint_offsets = ResolveKeypointMapping(
           options_.mapping, std::string(KeypointLayoutName(sequence.layout)), &summary_.mapping_path);
@@ -222,8 +223,8 @@ class VideoRun {
     bvh_options_.frame_time = 1.0 / fps_;
     std::string why;
     if (!bvh_options_.Check(&why))
-      throw InputError(options_.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give {}", fps_,
-                                                   OptionName("video.fps")));
+      throw InputError(options_.video, fmt::format("a frame rate of {} fps is out of range (1/3600 to 1000): give {}",
+                                                   fps_, OptionName("video.fps")));
     summary_.width = width_;
     summary_.height = height_;
     summary_.fps = fps_;
@@ -260,11 +261,11 @@ class VideoRun {
   void CheckFrameSpan(int first, int last) const {
     const int64_t span = int64_t{last} - first + 1;
     if (span > kMaxFrameSpan)
-      throw InputError(options_.keypoints,
-                       fmt::format("the keypoint frames {} to {} span {} frames, more than the {} a clip may span "
-                                   "without {} ({:.1f} h at {:g} fps): give the video, or split the keypoints",
-                                   first, last, span, kMaxFrameSpan, OptionName("video.video"),
-                                   kMaxFrameSpan / fps_ / 3600, fps_));
+      throw InputError(
+          options_.keypoints,
+          fmt::format("the keypoint frames {} to {} span {} frames, more than the {} a clip may span "
+                      "without {} ({:.1f} h at {:g} fps): give the video, or split the keypoints",
+                      first, last, span, kMaxFrameSpan, OptionName("video.video"), kMaxFrameSpan / fps_ / 3600, fps_));
   }
 
   // The folder (locked, the outputs of an earlier run removed), temporary
@@ -275,8 +276,8 @@ class VideoRun {
     const fs::path out(options_.out_dir);
     RemoveEarlierOutputs(out);
     renderer_ = std::make_unique<OverlayRenderer>(width_, height_, options_.overlay);
-    outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_, model_->model().skeleton.mean_bone_length(),
-                                             bvh_options_, live());
+    outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_,
+                                              model_->model().skeleton.mean_bone_length(), bvh_options_, live());
     reconstruct_ = std::make_unique<ReconstructStage>(*model_, reconstruct_options_, settings_);
     smooth_ = std::make_unique<SmoothStage>(model_->model().skeleton.mean_bone_length(), settings_);
     render_ = std::make_unique<RenderStage>(*renderer_, settings_);
@@ -412,8 +413,10 @@ class VideoRun {
       if (ts.frames == 0) ts.first_frame = job->frame;
       ts.last_frame = job->frame;
       ++ts.frames;
-      if (!r.ok) ++ts.failed_frames;
-      else reprojection_sum_[r.track] += r.reprojection_error;
+      if (!r.ok)
+        ++ts.failed_frames;
+      else
+        reprojection_sum_[r.track] += r.reprojection_error;
       summary_.reconstruct_seconds += r.seconds;
     }
     RetireTracks(job->retired);
@@ -446,7 +449,8 @@ class VideoRun {
   // A failure in any stage (a corrupt video frame, a full disk) cancels the
   // graph; the outputs are still closed up to the last frame written.
   void Process() {
-    int threads = options_.threads > 0 ? options_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    int threads =
+        options_.threads > 0 ? options_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     // A stream's source waits for the next frame in one slot: one more for the work.
     if (streaming()) threads = std::max(threads, 2);
     summary_.threads = threads;
@@ -467,8 +471,8 @@ class VideoRun {
     // on as many frames at once as the limiter lets through; with it, each
     // track continues from its own previous frame, one frame at a time.
     const size_t reconstruct_concurrency = options_.warm_start ? tbb::flow::serial : tbb::flow::unlimited;
-    tbb::flow::function_node<JobPtr, JobPtr> reconstruct(g, reconstruct_concurrency,
-                                                         [this](JobPtr job) { return (*reconstruct_)(std::move(job)); });
+    tbb::flow::function_node<JobPtr, JobPtr> reconstruct(
+        g, reconstruct_concurrency, [this](JobPtr job) { return (*reconstruct_)(std::move(job)); });
     auto by_ordinal = [](const JobPtr& job) { return static_cast<size_t>(job->ordinal); };
     tbb::flow::sequencer_node<JobPtr> reorder(g, by_ordinal);  // back in frame order for the smoothing
     tbb::flow::function_node<JobPtr, JobPtr> smooth(g, tbb::flow::serial,
@@ -534,23 +538,22 @@ class VideoRun {
         summary_.warnings.push_back(fmt::format("{}: the video has a single frame (a still image?), the keypoints {}",
                                                 options_.video, Plural(feed_->frames_read(), "frame")));
       if (summary_.keypoint_frames_beyond_video > 0)
-        summary_.warnings.push_back(fmt::format("{}: {} (from frame {}) {} beyond the video's last "
-                                                "frame ({}): ignored",
-                                                options_.keypoints,
-                                                Plural(summary_.keypoint_frames_beyond_video, "keypoint frame"),
-                                                first_beyond, summary_.keypoint_frames_beyond_video == 1 ? "is" : "are",
-                                                summary_.video_frames - 1));
+        summary_.warnings.push_back(fmt::format(
+            "{}: {} (from frame {}) {} beyond the video's last "
+            "frame ({}): ignored",
+            options_.keypoints, Plural(summary_.keypoint_frames_beyond_video, "keypoint frame"), first_beyond,
+            summary_.keypoint_frames_beyond_video == 1 ? "is" : "are", summary_.video_frames - 1));
       for (const std::string& w : reader_->warnings()) summary_.warnings.push_back(w);
     }
     if (reader_ && reader_->timed_out())
-      summary_.warnings.push_back(fmt::format("{}: no video data for {:g} s ({}): the video was ended there ({} frames)",
-                                              options_.video, options_.stream.idle_timeout_seconds,
-                                              OptionName("stream.idle_timeout_seconds"), summary_.video_frames));
+      summary_.warnings.push_back(fmt::format(
+          "{}: no video data for {:g} s ({}): the video was ended there ({} frames)", options_.video,
+          options_.stream.idle_timeout_seconds, OptionName("stream.idle_timeout_seconds"), summary_.video_frames));
     if (reader_ && summary_.keypoints_outside_frame)
-      summary_.warnings.push_back(fmt::format("{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
-                                              "the {}x{} video: are they from a video of another size?",
-                                              options_.keypoints, extent.min().x(), extent.min().y(), extent.max().x(),
-                                              extent.max().y(), width_, height_));
+      summary_.warnings.push_back(fmt::format(
+          "{}: the keypoints reach from ({:.0f}, {:.0f}) to ({:.0f}, {:.0f}) px, outside "
+          "the {}x{} video: are they from a video of another size?",
+          options_.keypoints, extent.min().x(), extent.min().y(), extent.max().x(), extent.max().y(), width_, height_));
     WarnOfInputsChangedDuringTheRun();
     if (const KeypointStream* stream = feed_->stream()) {
       const KeypointStreamStats& st = stream->stats();
@@ -562,31 +565,31 @@ class VideoRun {
                                                 stream->source(), options_.stream.idle_timeout_seconds,
                                                 OptionName("stream.idle_timeout_seconds")));
       if (st.folder_removed)
-        summary_.warnings.push_back(fmt::format("{}: the followed folder was removed: the stream was ended there",
-                                                stream->source()));
+        summary_.warnings.push_back(
+            fmt::format("{}: the followed folder was removed: the stream was ended there", stream->source()));
       const TrackingSummary tracking = feed_->tracking(offline_tracking_);
       if (tracking.poor_detections > 0)
-        summary_.warnings.push_back(fmt::format("{}: {} detections with fewer than {} observed joints (too few to "
-                                                "reconstruct) dropped",
-                                                stream->source(), tracking.poor_detections,
-                                                reconstruct_options_.min_observed_joints));
+        summary_.warnings.push_back(
+            fmt::format("{}: {} detections with fewer than {} observed joints (too few to "
+                        "reconstruct) dropped",
+                        stream->source(), tracking.poor_detections, reconstruct_options_.min_observed_joints));
       if (tracking.capped_detections > 0)
-        summary_.warnings.push_back(fmt::format("{}: {} detections dropped: a new track would have been more than "
-                                                "{} {} in all or {} at once",
-                                                stream->source(), tracking.capped_detections,
-                                                OptionName("video.stream_max_tracks"), options_.stream_max_tracks,
-                                                kMaxLiveTracks));
+        summary_.warnings.push_back(
+            fmt::format("{}: {} detections dropped: a new track would have been more than "
+                        "{} {} in all or {} at once",
+                        stream->source(), tracking.capped_detections, OptionName("video.stream_max_tracks"),
+                        options_.stream_max_tracks, kMaxLiveTracks));
       const std::string stitching =
           options_.tracking.stitch_max_gap > 0
               ? fmt::format("a new detection continues a track last seen at most {} {} frames before",
                             OptionName("tracking.stitch_max_gap"), options_.tracking.stitch_max_gap)
               : std::string("no stitching");
-      summary_.notes.push_back(
-          options_.stream_track_delay > 0
-              ? fmt::format("tracking online (a stream): {}; {} within {} {} frames", stitching,
-                            OptionName("tracking.min_track_frames"), OptionName("video.stream_track_delay"),
-                            options_.stream_track_delay)
-              : fmt::format("tracking online (a stream): {}; no {}", stitching, OptionName("tracking.min_track_frames")));
+      summary_.notes.push_back(options_.stream_track_delay > 0
+                                   ? fmt::format("tracking online (a stream): {}; {} within {} {} frames", stitching,
+                                                 OptionName("tracking.min_track_frames"),
+                                                 OptionName("video.stream_track_delay"), options_.stream_track_delay)
+                                   : fmt::format("tracking online (a stream): {}; no {}", stitching,
+                                                 OptionName("tracking.min_track_frames")));
     }
     summary_.keypoint_frames = feed_->frames_read();
     summary_.detections = feed_->detections();
@@ -594,7 +597,8 @@ class VideoRun {
     outputs_->CloseBvhFiles(&summary_, &failures_);
     for (auto& [track, ts] : summary_.tracks) {
       const int good = ts.frames - ts.failed_frames;
-      ts.mean_reprojection_error = good > 0 ? reprojection_sum_[track] / good : std::numeric_limits<double>::quiet_NaN();
+      ts.mean_reprojection_error =
+          good > 0 ? reprojection_sum_[track] / good : std::numeric_limits<double>::quiet_NaN();
     }
     outputs_.reset();
     summary_.total_seconds = total_timer_.Seconds();
@@ -613,9 +617,9 @@ class VideoRun {
     if (const KeypointStream* stream = feed_->stream()) {
       const KeypointStreamStats& st = stream->stats();
       summary_.stream = StreamSummary{stream->source(), st,
-                                      st.idle_timeout     ? "idle_timeout"
-                                      : st.sentinel       ? "sentinel"
-                                      : st.folder_removed ? "folder_removed"
+                                      st.idle_timeout        ? "idle_timeout"
+                                      : st.sentinel          ? "sentinel"
+                                      : st.folder_removed    ? "folder_removed"
                                       : summary_.interrupted ? "interrupted"
                                                              : "end_of_input"};
     }
@@ -632,7 +636,8 @@ class VideoRun {
     }
     summary_.fingerprint = VideoFingerprint(options_, input_fingerprints_);
     try {
-      WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(), summary_.ToJson(options_).dump(2) + "\n");
+      WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(),
+                          summary_.ToJson(options_).dump(2) + "\n");
       summary_.outputs.push_back("summary.json");
     } catch (const std::exception& e) {
       failures_.Remember(e);
@@ -672,8 +677,8 @@ class VideoRun {
   // Graph state: the source's counters, the tracks' states, the writer's sums.
   int next_frame_ = 0, job_count_ = 0, last_written_frame_ = -1;
   std::map<int, TrackState> states_;
-  std::mutex states_mutex_;     // states_ between the source (inserts) and the writer (erases)
-  std::vector<int> retiring_;   // finished tracks waiting for the world frame's pending rows
+  std::mutex states_mutex_;    // states_ between the source (inserts) and the writer (erases)
+  std::vector<int> retiring_;  // finished tracks waiting for the world frame's pending rows
   std::map<int, double> reprojection_sum_;
   // Finished jobs go back to a pool, so the frame buffers are reused instead
   // of allocated (and zeroed) for every frame.

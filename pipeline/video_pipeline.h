@@ -20,8 +20,8 @@ namespace plcr {
 using VideoProgress = std::function<void(int done, int total, double elapsed)>;
 
 // Asks running pipelines (those with the default VideoOptions::cancel) to
-// stop after the frames in flight (async-signal-safe: it only sets an atomic flag). Outputs are then closed as complete up to the
-// last written frame and summary.json says "interrupted".
+// stop after the frames in flight (async-signal-safe: it only sets an atomic flag). Outputs are then closed as complete
+// up to the last written frame and summary.json says "interrupted".
 void RequestVideoStop();
 bool VideoStopRequested();
 

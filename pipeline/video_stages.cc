@@ -88,8 +88,8 @@ void ReconstructStage::ReconstructTrack(FrameJob& job, size_t k) const {
                                            : d.observation;
     if (settings_.track_body) r.body = FitBodyScales(result.joints_in_model, result.camera, r.fitted, BodyFitOptions{});
     if (placed)
-      r.pose_in_camera = PlaceInCamera(settings_.world, settings_.intrinsics, result.joints_in_model, result.camera,
-                                       r.fitted);
+      r.pose_in_camera =
+          PlaceInCamera(settings_.world, settings_.intrinsics, result.joints_in_model, result.camera, r.fitted);
   }
   if (state) {
     state->have_warm = r.ok;
@@ -119,7 +119,8 @@ void WorldPlacement::Place(FrameJob* job) {
     TrackResult& r = job->results[k];
     if (!r.ok) continue;
     std::deque<Eigen::Vector2d>& path = job->states[k]->path;
-    const Eigen::Vector3d waist = world_->ToWorld(Eigen::Vector3d(r.joints_in_camera.col(kWaist))) / kMetresPerModelUnit;
+    const Eigen::Vector3d waist =
+        world_->ToWorld(Eigen::Vector3d(r.joints_in_camera.col(kWaist))) / kMetresPerModelUnit;
     path.emplace_back(waist.x(), waist.z());
     if (path.size() > kPathFrames) path.pop_front();
     r.path_on_floor.assign(path.begin(), path.end());
@@ -170,7 +171,8 @@ void SmoothStage::Filter(FrameJob* job) const {
     TrackState& state = *job->states[k];
     if (r.ok) {
       const double dt = job->time_s - state.last_smoothed_time;
-      for (int i = 0; i < kPoseDim; ++i) r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
+      for (int i = 0; i < kPoseDim; ++i)
+        r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
       if (placed)
         for (int i = 0; i < kPoseDim; ++i)
           r.joints_in_camera.data()[i] = state.camera_filters[i].Filter(r.joints_in_camera.data()[i], dt);

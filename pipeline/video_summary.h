@@ -30,8 +30,9 @@ struct TrackSummary {
 // the world frame, the floor found.
 struct CoordinatesSummary {
   double focal_px = 0;
-  std::string focal_from;  // OptionName("world.focal_px"), OptionName("world.fov_deg") + " 60", "the video's metadata: ..."
-  int ground_poses = 0;    // the poses the floor was estimated from (--frame world with the ground)
+  std::string
+      focal_from;  // OptionName("world.focal_px"), OptionName("world.fov_deg") + " 60", "the video's metadata: ..."
+  int ground_poses = 0;  // the poses the floor was estimated from (--frame world with the ground)
   std::optional<double> camera_height_m;
   std::optional<Eigen::Vector3d> up_in_camera;  // the world's y axis in camera coordinates
 };
@@ -44,17 +45,17 @@ struct StreamSummary {
 };
 
 struct VideoSummary {
-  bool interrupted = false;   // stopped by RequestVideoStop() (SIGINT/SIGTERM in the CLI)
-  std::string error;          // "" or the errors that failed the run, the first first ("; also ...")
-  int frames = 0;             // frames processed (video frames, or keypoint frame indices)
+  bool interrupted = false;  // stopped by RequestVideoStop() (SIGINT/SIGTERM in the CLI)
+  std::string error;         // "" or the errors that failed the run, the first first ("; also ...")
+  int frames = 0;            // frames processed (video frames, or keypoint frame indices)
   int keypoint_frames = 0;
   int detections = 0;
   int video_frames = 0;
-  int frames_without_keypoints = 0;  // video frames beyond the keypoints or with no entry
+  int frames_without_keypoints = 0;      // video frames beyond the keypoints or with no entry
   int keypoint_frames_beyond_video = 0;  // keypoint frames past the video's last frame (ignored)
-  int confidences_clamped = 0;  // keypoint confidences above 1 in a file, clamped to 1 (io/keypoints_csv.h)
-  bool video_truncated = false;      // the video ended early (a cut file)
-  std::string video_ended_by;        // with a video: interrupted, idle_timeout, truncated, end_of_input
+  int confidences_clamped = 0;           // keypoint confidences above 1 in a file, clamped to 1 (io/keypoints_csv.h)
+  bool video_truncated = false;          // the video ended early (a cut file)
+  std::string video_ended_by;            // with a video: interrupted, idle_timeout, truncated, end_of_input
   std::map<int, TrackSummary> tracks;
   TrackingSummary tracking;
   // The inputs as read: format and layout, tracked in the file, their extent
@@ -73,7 +74,7 @@ struct VideoSummary {
   double reconstruct_seconds = 0;  // summed over frames (all tracks)
   std::string model_path;
   std::string model_id;
-  std::string mapping_path;          // the keypoint mapping used ("" = none)
+  std::string mapping_path;  // the keypoint mapping used ("" = none)
   CoordinatesSummary coordinates;
   std::vector<std::string> outputs;  // the files written (and only those), in --out
   std::vector<std::string> notes;    // outputs not written and why ("no frames, so no overlay.mp4")

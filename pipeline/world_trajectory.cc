@@ -2,8 +2,6 @@
 
 #include "util/option_names.h"
 
-#include "io/camera_metadata.h"
-
 #include <fmt/format.h>
 
 #include <cmath>
@@ -34,7 +32,8 @@ bool WorldOptions::Check(std::string* error) const {
     return fail(fmt::format("{} must be 0 (from the video's metadata or {}) or in [{:g}, {:g}] pixels, got {:g}",
                             OptionName("world.focal_px"), OptionName("world.fov_deg"), kMinFocalPx, kMaxFocalPx,
                             focal_px));
-  if (!(fov_deg > 1 && fov_deg < 179)) return fail(fmt::format("{} must be in (1, 179) degrees, got {}", OptionName("world.fov_deg"), fov_deg));
+  if (!(fov_deg > 1 && fov_deg < 179))
+    return fail(fmt::format("{} must be in (1, 179) degrees, got {}", OptionName("world.fov_deg"), fov_deg));
   if (!(std::isfinite(focal_35mm_mm) && focal_35mm_mm >= 0))
     return fail(fmt::format("the 35 mm-equivalent focal length must be >= 0 mm, got {}", focal_35mm_mm));
   if (ground_frames < 1 || ground_frames > 100000)
@@ -44,7 +43,7 @@ bool WorldOptions::Check(std::string* error) const {
 
 PinholeIntrinsics IntrinsicsFor(const WorldOptions& options, int width, int height) {
   PinholeIntrinsics k;
-  k.focal_px = options.focal_px > 0       ? options.focal_px
+  k.focal_px = options.focal_px > 0        ? options.focal_px
                : options.focal_35mm_mm > 0 ? FocalPxFrom35mm(options.focal_35mm_mm, width, height)
                                            : FocalFromHorizontalFov(options.fov_deg, width);
   k.principal_point_px = Eigen::Vector2d(width / 2.0, height / 2.0);

@@ -35,7 +35,7 @@ struct WorldOptions {
   // The 35 mm-equivalent focal length (mm) the video file's metadata gives
   // (plcr video fills it when focal_from_metadata and the file has one);
   // when focal_px is 0 it is used before fov_deg, by the picture's diagonal
-  // (io/camera_metadata.h FocalPxFrom35mm). 0 = none.
+  // (reconstruct/camera_space.h FocalPxFrom35mm). 0 = none.
   double focal_35mm_mm = 0;
   // plcr video: look for focal_35mm_mm in the video file (false when
   // --focal-px or --fov-deg is given: what the user says comes first).

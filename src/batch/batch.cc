@@ -48,8 +48,10 @@ std::string CsvField(const std::string& s) {
 }
 
 nlohmann::json ClipToJson(const ClipResult& c) {
-  return {{"name", c.name},     {"status", ClipStatusName(c.status)}, {"frames", c.frames}, {"tracks", c.tracks},
-          {"error", c.error},   {"seconds", c.seconds},               {"attempts", c.attempts}};
+  return {{"name", c.name},        {"status", ClipStatusName(c.status)},
+          {"frames", c.frames},    {"tracks", c.tracks},
+          {"error", c.error},      {"seconds", c.seconds},
+          {"attempts", c.attempts}};
 }
 
 // What the clip's log says went wrong: its last "plcr: error: ..." line, else
@@ -60,7 +62,8 @@ std::string LastErrorInLog(const fs::path& log) {
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.rfind("plcr: error: ", 0) == 0) last_error = line.substr(13);
-    if (line.find_first_not_of(" \t") != std::string::npos && line.rfind("--- plcr batch: attempt", 0) != 0) last = line;
+    if (line.find_first_not_of(" \t") != std::string::npos && line.rfind("--- plcr batch: attempt", 0) != 0)
+      last = line;
   }
   return PrintableText(last_error.empty() ? last : last_error);
 }
@@ -267,8 +270,8 @@ class BatchRunner {
       r.status = ClipStatus::kFailed;
     }
     if (r.status == ClipStatus::kFailed) {
-      if (r.error.empty()) r.error = WhyFailed(dir, exited, code, signal_number, has_summary ? &summary : nullptr,
-                                               summary_problem);
+      if (r.error.empty())
+        r.error = WhyFailed(dir, exited, code, signal_number, has_summary ? &summary : nullptr, summary_problem);
       if (c->attempts <= options_.retries && !g_batch_stop.load()) {
         if (progress_enabled())
           std::fprintf(stderr, "batch: %s failed (%s), trying again (log: %s)\n", clip.name.c_str(), r.error.c_str(),
@@ -375,7 +378,8 @@ bool BatchOptions::Check(std::string* error) const {
 }
 
 int BatchSummary::Count(ClipStatus status) const {
-  return static_cast<int>(std::count_if(clips.begin(), clips.end(), [status](const ClipResult& c) { return c.status == status; }));
+  return static_cast<int>(
+      std::count_if(clips.begin(), clips.end(), [status](const ClipResult& c) { return c.status == status; }));
 }
 
 bool BatchSummary::AllDone() const {
@@ -441,8 +445,11 @@ nlohmann::json BatchPlanJson(const BatchOptions& options, const std::vector<Batc
   plan["manifest"] = fs::absolute(options.manifest).lexically_normal().string();
   plan["clips"] = nlohmann::json::array();
   for (const BatchClip& c : clips)
-    plan["clips"].push_back({{"name", c.name}, {"keypoints", c.keypoints}, {"video", c.video},
-                             {"arguments", c.arguments}, {"line", c.line}});
+    plan["clips"].push_back({{"name", c.name},
+                             {"keypoints", c.keypoints},
+                             {"video", c.video},
+                             {"arguments", c.arguments},
+                             {"line", c.line}});
   return plan;
 }
 

@@ -77,7 +77,7 @@ struct ClipResult {
   std::string name;
   ClipStatus status = ClipStatus::kPending;
   int frames = 0, tracks = 0;
-  std::string error;  // why it failed ("" otherwise)
+  std::string error;   // why it failed ("" otherwise)
   double seconds = 0;  // wall time of its runs in this batch (0 when skipped)
   int attempts = 0;
 };
@@ -87,7 +87,7 @@ struct BatchSummary {
   double wall_seconds = 0;
   bool interrupted = false;  // stopped by RequestBatchStop (SIGINT/SIGTERM)
   int Count(ClipStatus status) const;
-  bool AllDone() const;  // every clip complete or skipped
+  bool AllDone() const;           // every clip complete or skipped
   nlohmann::json ToJson() const;  // {"clips": [...], "totals": {...}, "wall_seconds"}
   std::string ToCsv() const;      // name,status,frames,tracks,error,seconds (+ a "total" row)
 };
@@ -111,7 +111,7 @@ BatchSummary RunBatch(const BatchOptions& options, const VideoArgumentCheck& che
 BatchSummary MergeBatch(const std::string& out_dir);
 
 struct SlurmOptions {
-  int array_limit = 8;            // tasks running at once (%limit)
+  int array_limit = 8;  // tasks running at once (%limit)
   int cpus_per_task = 2;
   std::string mem = "4G";         // per task
   std::string time = "01:00:00";  // per task

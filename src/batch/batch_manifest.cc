@@ -76,7 +76,10 @@ class ManifestParser {
  public:
   ManifestParser(const std::string& path, const std::vector<std::string>& common_arguments,
                  const VideoArgumentCheck& check, bool check_files)
-      : path_(path), base_(fs::absolute(fs::path(path)).parent_path()), common_(common_arguments), check_(check),
+      : path_(path),
+        base_(fs::absolute(fs::path(path)).parent_path()),
+        common_(common_arguments),
+        check_(check),
         check_files_(check_files) {
     CheckCommonArguments();
   }
@@ -119,9 +122,12 @@ class ManifestParser {
     for (size_t c = 0; c < header_.size(); ++c) {
       const std::string& h = header_[c];
       if (!seen.insert(h).second) throw InputError(where, fmt::format("column '{}' appears twice", h));
-      if (h == "keypoints") keypoints_column_ = static_cast<int>(c);
-      else if (h == "video") video_column_ = static_cast<int>(c);
-      else if (h == "out") out_column_ = static_cast<int>(c);
+      if (h == "keypoints")
+        keypoints_column_ = static_cast<int>(c);
+      else if (h == "video")
+        video_column_ = static_cast<int>(c);
+      else if (h == "out")
+        out_column_ = static_cast<int>(c);
       else if (!ValidColumn(h))
         throw InputError(where, fmt::format("column {} '{}': expected keypoints, video, out or a plcr video option "
                                             "name (lower case, e.g. fps or one_euro_beta)",
@@ -149,7 +155,8 @@ class ManifestParser {
     // The clip as a whole, as its plcr video will check it (options that only clash together).
     if (check_) {
       if (const std::string why = check_(CheckedCommandLine(clip.keypoints, clip.video, clip.arguments)); !why.empty())
-        throw InputError(where, fmt::format("the clip's plcr video options ({}): {}", fmt::join(clip.arguments, " "), why));
+        throw InputError(where,
+                         fmt::format("the clip's plcr video options ({}): {}", fmt::join(clip.arguments, " "), why));
     }
     return clip;
   }
@@ -193,9 +200,10 @@ class ManifestParser {
                                             name));
     }
     if (IsBatchFileName(name))
-      throw InputError(where, fmt::format("field 'out': '{}' is a file of the batch's own in --out (batch_summary.json, "
-                                          "batch_summary.csv, batch_plan.json, slurm): give the clip another name",
-                                          name));
+      throw InputError(where,
+                       fmt::format("field 'out': '{}' is a file of the batch's own in --out (batch_summary.json, "
+                                   "batch_summary.csv, batch_plan.json, slurm): give the clip another name",
+                                   name));
     return name;
   }
 

@@ -34,7 +34,9 @@ class Fields {
     if (!(v.*is)()) Fail(key, what);
     return v;
   }
-  std::string String(const char* key) const { return Get(key, &nlohmann::json::is_string, "a string").get<std::string>(); }
+  std::string String(const char* key) const {
+    return Get(key, &nlohmann::json::is_string, "a string").get<std::string>();
+  }
   std::string StringOr(const char* key, const std::string& fallback) const { return Has(key) ? String(key) : fallback; }
   int64_t Integer(const char* key) const {
     return Get(key, &nlohmann::json::is_number_integer, "a whole number").get<int64_t>();
@@ -118,7 +120,8 @@ bool StatOutputFile(const std::string& dir, const std::string& name, OutputFileS
   };
   const size_t size = static_cast<size_t>(st.st_size);
   hash_at(0, std::min(size, kEndBytes));
-  if (size > kEndBytes) hash_at(static_cast<off_t>(size - std::min(size - kEndBytes, kEndBytes)), std::min(size - kEndBytes, kEndBytes));
+  if (size > kEndBytes)
+    hash_at(static_cast<off_t>(size - std::min(size - kEndBytes, kEndBytes)), std::min(size - kEndBytes, kEndBytes));
   ::close(fd);
   state->ends_fnv = fmt::format("{:016x}", h);
   return true;
@@ -135,7 +138,8 @@ VideoSummaryFile ParseVideoSummaryFile(const std::string& text, const std::strin
   if (f.Has("outputs")) s.outputs = f.Strings("outputs");
   for (size_t i = 0; i < s.outputs.size(); ++i)
     if (!IsClipFolderName(s.outputs[i]))
-      throw InputError(path, fmt::format("field 'outputs[{}]': '{}' is not a file name of the folder", i, s.outputs[i]));
+      throw InputError(path,
+                       fmt::format("field 'outputs[{}]': '{}' is not a file name of the folder", i, s.outputs[i]));
   if (f.Has("fingerprint")) {
     const Fields fp(f.Object("fingerprint"), path, "fingerprint");
     s.options_fingerprint = fp.String("options");
@@ -153,9 +157,15 @@ nlohmann::json ClipRecord::ToJson(const std::string& name) const {
   nlohmann::json outputs_json = nlohmann::json::array();
   for (const OutputFileState& o : outputs)
     outputs_json.push_back({{"name", o.name}, {"size", o.size}, {"mtime_ns", o.mtime_ns}, {"ends_fnv", o.ends_fnv}});
-  return {{"name", name},          {"status", ClipStatusName(status)}, {"error", error},
-          {"seconds", seconds},    {"attempts", attempts},             {"keypoints", keypoints},
-          {"video", video},        {"arguments", arguments},           {"options_fingerprint", options_fingerprint},
+  return {{"name", name},
+          {"status", ClipStatusName(status)},
+          {"error", error},
+          {"seconds", seconds},
+          {"attempts", attempts},
+          {"keypoints", keypoints},
+          {"video", video},
+          {"arguments", arguments},
+          {"options_fingerprint", options_fingerprint},
           {"outputs", outputs_json}};
 }
 
@@ -226,9 +236,9 @@ std::string WhyNotComplete(const BatchClip& clip, const std::string& dir, ClipRe
   if (summary.status != "complete") return fmt::format("{} says '{}'", summary_path, summary.status);
   if (record.status != ClipStatus::kComplete)
     return fmt::format("{} says '{}'", record_path, ClipStatusName(record.status));
-  if (record.keypoints != clip.keypoints) return fmt::format("run with the keypoints {}, now {}", record.keypoints, clip.keypoints);
-  if (record.video != clip.video)
-    return fmt::format("run with the video '{}', now '{}'", record.video, clip.video);
+  if (record.keypoints != clip.keypoints)
+    return fmt::format("run with the keypoints {}, now {}", record.keypoints, clip.keypoints);
+  if (record.video != clip.video) return fmt::format("run with the video '{}', now '{}'", record.video, clip.video);
   if (record.arguments != clip.arguments)
     return fmt::format("run with the options '{}', now '{}'", fmt::join(record.arguments, " "),
                        fmt::join(clip.arguments, " "));

@@ -35,9 +35,9 @@ struct VideoSummaryFile {
   std::string status;  // "complete", "interrupted", "failed"
   std::string error;
   int frames = 0, tracks = 0;
-  std::vector<std::string> outputs;       // file names in the clip's folder
+  std::vector<std::string> outputs;                 // file names in the clip's folder
   nlohmann::json inputs = nlohmann::json::array();  // fingerprint.inputs
-  std::string options_fingerprint;        // fingerprint.options
+  std::string options_fingerprint;                  // fingerprint.options
 };
 VideoSummaryFile ParseVideoSummaryFile(const std::string& text, const std::string& path);
 

@@ -31,9 +31,12 @@ std::string ShellQuote(const std::string& s) {
 std::string SbatchPath(const std::string& path) {
   std::string q = "\"";
   for (char c : path) {
-    if (c == '%') q += "%%";
-    else if (c == '"' || c == '\\') q += std::string("\\") + c;
-    else q += c;
+    if (c == '%')
+      q += "%%";
+    else if (c == '"' || c == '\\')
+      q += std::string("\\") + c;
+    else
+      q += c;
   }
   return q + "\"";
 }
@@ -53,11 +56,11 @@ bool SlurmOptions::Check(std::string* error) const {
   };
   if (!plain(mem)) return fail(fmt::format("--mem: expected e.g. 4G or 4000M, got '{}'", mem));
   if (!plain(time)) return fail(fmt::format("--time: expected e.g. 01:00:00 or 2-00:00:00, got '{}'", time));
-  if (!partition.empty() && !plain(partition)) return fail(fmt::format("--partition: '{}' is not a partition name", partition));
+  if (!partition.empty() && !plain(partition))
+    return fail(fmt::format("--partition: '{}' is not a partition name", partition));
   if (!plain(job_name)) return fail(fmt::format("--job-name: '{}' is not a plain name", job_name));
   return true;
 }
-
 
 std::string SlurmScript(const BatchOptions& options, const SlurmOptions& slurm, int clips) {
   const int tasks = NumTasks(clips, options.chunk);
@@ -65,8 +68,8 @@ std::string SlurmScript(const BatchOptions& options, const SlurmOptions& slurm, 
   const std::string manifest = fs::absolute(options.manifest).lexically_normal().string();
   const std::string exe = BatchExecutable(options);
   std::string s = "#!/bin/bash\n";
-  s += fmt::format("# Written by plcr batch --slurm-script: {} clips of {}, {} array task{} of {} clip{} each.\n", clips,
-                   manifest, tasks, tasks == 1 ? "" : "s", options.chunk, options.chunk == 1 ? "" : "s");
+  s += fmt::format("# Written by plcr batch --slurm-script: {} clips of {}, {} array task{} of {} clip{} each.\n",
+                   clips, manifest, tasks, tasks == 1 ? "" : "s", options.chunk, options.chunk == 1 ? "" : "s");
   s += "# Submit with sbatch; submit it again to redo only the clips that are not complete.\n";
   s += "# Then: plcr batch --merge " + ShellQuote(out) + "\n";
   s += fmt::format("#SBATCH --job-name={}\n", slurm.job_name);
@@ -89,20 +92,21 @@ std::string SlurmScript(const BatchOptions& options, const SlurmOptions& slurm, 
   return s;
 }
 
-
 void CheckSlurmScriptPath(const std::string& path, const BatchOptions& options, const std::vector<BatchClip>& clips) {
   CheckOutputFile(path);
   for (const std::string& p : {options.out_dir, options.manifest, BatchExecutable(options)})
     if (p.find_first_of("\n\r") != std::string::npos)
-      throw OptionError("--slurm-script", fmt::format("'{}' holds a line break: it cannot go into a script", PrintableText(p)));
+      throw OptionError("--slurm-script",
+                        fmt::format("'{}' holds a line break: it cannot go into a script", PrintableText(p)));
   std::error_code ec;
   if (fs::exists(path, ec)) {
     std::ifstream in(path, std::ios::binary);
     std::string start(std::char_traits<char>::length(kScriptMark), '\0');
     in.read(start.data(), static_cast<std::streamsize>(start.size()));
     if (!fs::is_regular_file(path, ec) || !in || start != kScriptMark)
-      throw OutputError(path, "exists and is not a script plcr batch --slurm-script wrote: it is left alone; remove it "
-                              "or give another file");
+      throw OutputError(path,
+                        "exists and is not a script plcr batch --slurm-script wrote: it is left alone; remove it "
+                        "or give another file");
   }
   if (SamePath(path, options.manifest)) throw OutputError(path, "is the manifest: give another file");
   const fs::path parent = fs::absolute(path).parent_path(), name = fs::path(path).filename();
@@ -110,7 +114,8 @@ void CheckSlurmScriptPath(const std::string& path, const BatchOptions& options, 
     if (IsBatchFileName(name.string()))
       throw OutputError(path, "is a file of the batch's own in --out: give another file");
     for (const BatchClip& c : clips)
-      if (c.name == name.string()) throw OutputError(path, fmt::format("is the folder of clip '{}': give another file", c.name));
+      if (c.name == name.string())
+        throw OutputError(path, fmt::format("is the folder of clip '{}': give another file", c.name));
   }
 }
 

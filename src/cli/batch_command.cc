@@ -49,8 +49,8 @@ int ExitCodeOf(const BatchSummary& s) {
 
 void PrintTotals(const BatchSummary& s, const std::string& out_dir, bool written) {
   std::printf("batch: %zu clip%s: %d complete, %d skipped, %d failed, %d interrupted%s, %.1f s%s\n", s.clips.size(),
-              s.clips.size() == 1 ? "" : "s", s.Count(ClipStatus::kComplete), s.Count(ClipStatus::kSkipped), s.Count(ClipStatus::kFailed),
-              s.Count(ClipStatus::kInterrupted),
+              s.clips.size() == 1 ? "" : "s", s.Count(ClipStatus::kComplete), s.Count(ClipStatus::kSkipped),
+              s.Count(ClipStatus::kFailed), s.Count(ClipStatus::kInterrupted),
               s.Count(ClipStatus::kPending) ? fmt::format(", {} pending", s.Count(ClipStatus::kPending)).c_str() : "",
               s.wall_seconds,
               written ? fmt::format("; wrote {}/batch_summary.json and batch_summary.csv", out_dir).c_str() : "");
@@ -75,9 +75,8 @@ int RunBatchCommand(BatchArgs args) {
       errno = 0;
       const long long v = std::strtoll(env, &end, 10);
       if (*end != '\0' || v < 0 || errno == ERANGE || v > std::numeric_limits<int>::max())
-        throw OptionError("SLURM_ARRAY_TASK_ID",
-                          fmt::format("not a task index (a whole number in [0, {}]): '{}'",
-                                      std::numeric_limits<int>::max(), PrintableText(env)));
+        throw OptionError("SLURM_ARRAY_TASK_ID", fmt::format("not a task index (a whole number in [0, {}]): '{}'",
+                                                             std::numeric_limits<int>::max(), PrintableText(env)));
       o.task_index = static_cast<int>(v);
     }
   }
@@ -93,12 +92,13 @@ int RunBatchCommand(BatchArgs args) {
     std::filesystem::create_directories(std::filesystem::path(o.out_dir) / "slurm", ec);
     if (ec) throw OutputError(o.out_dir + "/slurm", "cannot create the folder of the tasks' output: " + ec.message());
     WriteFileAtomically(args.slurm_script, SlurmScript(o, args.slurm, static_cast<int>(clips.size())));
-    std::filesystem::permissions(args.slurm_script, std::filesystem::perms::owner_exec | std::filesystem::perms::group_exec,
+    std::filesystem::permissions(args.slurm_script,
+                                 std::filesystem::perms::owner_exec | std::filesystem::perms::group_exec,
                                  std::filesystem::perm_options::add, ec);
     const int tasks = NumTasks(static_cast<int>(clips.size()), o.chunk);
     std::printf("wrote %s: %zu clip%s, %d array task%s (sbatch %s; then plcr batch --merge %s)\n",
-                args.slurm_script.c_str(), clips.size(), clips.size() == 1 ? "" : "s", tasks, tasks == 1 ? "" : "s", args.slurm_script.c_str(),
-                o.out_dir.c_str());
+                args.slurm_script.c_str(), clips.size(), clips.size() == 1 ? "" : "s", tasks, tasks == 1 ? "" : "s",
+                args.slurm_script.c_str(), o.out_dir.c_str());
     return kExitOk;
   }
   struct sigaction action {};
@@ -106,7 +106,8 @@ int RunBatchCommand(BatchArgs args) {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-  const BatchSummary s = RunBatch(o, CheckVideoCommandLine, args.quiet ? BatchProgress() : BatchProgress(PrintProgress));
+  const BatchSummary s =
+      RunBatch(o, CheckVideoCommandLine, args.quiet ? BatchProgress() : BatchProgress(PrintProgress));
   PrintTotals(s, o.out_dir, o.task_index < 0);
   return ExitCodeOf(s);
 }
@@ -130,28 +131,32 @@ CommandRunner AddBatchCommand(CLI::App& app) {
       "Exit codes: 0 every clip complete or skipped, 5 interrupted (SIGINT/SIGTERM go to the running clips), 6 some "
       "clips failed (listed), 2/3 bad manifest or option. Cluster: docs/batch.md.");
   app.add_option("--manifest,-m", o.manifest, "the clips, a CSV (see below)");
-  app.add_option("--out,-o", o.out_dir, "output folder: one folder per clip, batch_summary.{json,csv}, batch_plan.json; "
-                                        "locked while a whole batch runs (array tasks share it)");
+  app.add_option("--out,-o", o.out_dir,
+                 "output folder: one folder per clip, batch_summary.{json,csv}, batch_plan.json; "
+                 "locked while a whole batch runs (array tasks share it)");
   app.add_option("--jobs,-j", o.jobs, "clips at a time")->capture_default_str();
   app.add_option("--threads-per-clip", o.threads_per_clip, "plcr video --threads of each clip (0 = cores / jobs)")
       ->capture_default_str();
   app.add_option("--retries", o.retries, "runs again of a failed clip")->capture_default_str();
-  CLI::Option* task_index = app.add_option("--task-index", o.task_index,
-                 "run only task I: clips [I x chunk, (I + 1) x chunk) (default: $SLURM_ARRAY_TASK_ID when set); a "
-                 "task writes only its clips' folders, plcr batch --merge sums up")
-      ;
+  CLI::Option* task_index =
+      app.add_option("--task-index", o.task_index,
+                     "run only task I: clips [I x chunk, (I + 1) x chunk) (default: $SLURM_ARRAY_TASK_ID when set); a "
+                     "task writes only its clips' folders, plcr batch --merge sums up");
   app.add_option("--chunk", o.chunk, "clips per task")->capture_default_str();
   app.add_option("--slurm-script", args->slurm_script,
                  "write an sbatch script (an array job, one task per chunk, each 'plcr batch --task-index "
                  "$SLURM_ARRAY_TASK_ID') instead of running");
-  app.add_option("--array-limit", s.array_limit, "Slurm: tasks running at once (--array=0-(n-1)%limit)")->capture_default_str();
-  app.add_option("--cpus-per-task", s.cpus_per_task, "Slurm: cores per task (also the clip's --threads)")->capture_default_str();
+  app.add_option("--array-limit", s.array_limit, "Slurm: tasks running at once (--array=0-(n-1)%limit)")
+      ->capture_default_str();
+  app.add_option("--cpus-per-task", s.cpus_per_task, "Slurm: cores per task (also the clip's --threads)")
+      ->capture_default_str();
   app.add_option("--mem", s.mem, "Slurm: memory per task")->capture_default_str();
   app.add_option("--time", s.time, "Slurm: time limit per task")->capture_default_str();
   app.add_option("--partition", s.partition, "Slurm: partition (default: the cluster's)");
   app.add_option("--job-name", s.job_name, "Slurm: job name")->capture_default_str();
-  app.add_option("--merge", args->merge, "build DIR/batch_summary.{json,csv} from the clips' folders (after an array "
-                                         "job) instead of running");
+  app.add_option("--merge", args->merge,
+                 "build DIR/batch_summary.{json,csv} from the clips' folders (after an array "
+                 "job) instead of running");
   app.add_option("video_options", o.video_arguments, "plcr video options for every clip, after '--'");
   app.add_flag("--quiet,-q", args->quiet, "no line per clip on stderr");
   return [args, task_index] {

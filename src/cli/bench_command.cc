@@ -67,8 +67,10 @@ bool BenchArgs::Check(std::string* error) const {
   if (!ReconstructOptionsForMethod(method, &options, &why)) return fail("--method: " + why);
   for (const std::string& m : warm_methods)
     if (!ReconstructOptionsForMethod(m, &options, &why)) return fail("--warm-method: " + why);
-  if (!(noise_px >= 0 && noise_px <= 1000)) return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
-  if (max_frames < 3) return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
+  if (!(noise_px >= 0 && noise_px <= 1000))
+    return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", noise_px));
+  if (max_frames < 3)
+    return fail(fmt::format("--max-frames must be >= 3 (a sequence of fewer is skipped), got {}", max_frames));
   return true;
 }
 
@@ -108,11 +110,12 @@ std::vector<SequenceVariant> SequenceVariants(const BenchArgs& args) {
   ReconstructOptions base;
   std::string why;
   if (!ReconstructOptionsForMethod(args.method, &base, &why)) throw OptionError("--method", why);
-  std::vector<SequenceVariant> variants = {{"cold", base, false, false, {}},
-                                           {"warm", base, true, false, {}},
-                                           {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
-                                           {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
-                                           {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
+  std::vector<SequenceVariant> variants = {
+      {"cold", base, false, false, {}},
+      {"warm", base, true, false, {}},
+      {"warm + One Euro (1.0 Hz, beta 0.01)", base, true, true, {1.0, 0.01, 1.0}},
+      {"warm + One Euro (3.0 Hz, beta 0.05)", base, true, true, {3.0, 0.05, 1.0}},
+      {"cold + One Euro (3.0 Hz, beta 0.05)", base, false, true, {3.0, 0.05, 1.0}}};
   if (!args.all_variants) variants.erase(variants.begin(), variants.end() - 1);
   for (const std::string& spec : args.warm_methods) {
     ReconstructOptions o;
@@ -211,12 +214,14 @@ void PrintSequenceRow(const SequenceVariant& v, const SequenceTally& tally) {
 // --warm-method variants (warm start + smoothing).
 int RunSequenceBench(const BenchArgs& args, const ReconstructionModel& model, const Dataset& dataset) {
   const std::vector<SequenceVariant> variants = SequenceVariants(args);
-  std::printf("plcr bench --mode sequence: %zu held-out trials (%s), at most %d frames each, "
-              "one camera per trial, 2D noise %.1f px, method %s, 1 thread (times: the thread's CPU time)\n\n",
-              dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px,
-              args.method.c_str());
-  std::printf("| variant | rec_rate | rec_error | median CPU us/frame | mean CPU us/frame | jitter (cm/frame^2) | truth jitter "
-              "| PMP runs/frame | cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "plcr bench --mode sequence: %zu held-out trials (%s), at most %d frames each, "
+      "one camera per trial, 2D noise %.1f px, method %s, 1 thread (times: the thread's CPU time)\n\n",
+      dataset.trials.size(), DatasetSelectionOf(args).Describe().c_str(), args.max_frames, args.noise_px,
+      args.method.c_str());
+  std::printf(
+      "| variant | rec_rate | rec_error | median CPU us/frame | mean CPU us/frame | jitter (cm/frame^2) | truth jitter "
+      "| PMP runs/frame | cold searches | anchor changes |\n|---|---|---|---|---|---|---|---|---|---|\n");
   for (const SequenceVariant& v : variants) {
     SequenceTally tally;
     for (size_t t = 0; t < dataset.trials.size(); ++t) BenchTrialSequence(args, model, dataset, t, v, &tally);
@@ -241,9 +246,11 @@ int RunBench(const BenchArgs& args) {
   const Dataset dataset = LoadDatasets(DatasetSources(args.data, args.manifest), selection);
   const std::string role = selection.Describe();
   if (args.mode == "sequence") return RunSequenceBench(args, model, dataset);
-  if (args.mode != "reconstruct") throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
+  if (args.mode != "reconstruct")
+    throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
   std::vector<JointPositions> all;
-  for (const DatasetTrial& t : dataset.trials) all.insert(all.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
+  for (const DatasetTrial& t : dataset.trials)
+    all.insert(all.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
   std::vector<JointPositions> poses;
   const int count = std::min<int>(args.poses, static_cast<int>(all.size()));
   for (int i = 0; i < count; ++i) poses.push_back(all[static_cast<size_t>(i) * all.size() / count]);
@@ -257,7 +264,9 @@ int RunBench(const BenchArgs& args) {
   std::printf("plcr bench: %zu held-out poses (%s) from %zu trials, model %s (%s), 1 thread, best of %d\n\n",
               poses.size(), role.c_str(), dataset.trials.size(), model_path.c_str(), ModelId(model.model()).c_str(),
               args.repeats);
-  std::printf("| method | median us | p95 us | rec_rate | rec_error | bases | inner iterations |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| method | median us | p95 us | rec_rate | rec_error | bases | inner iterations "
+      "|\n|---|---|---|---|---|---|---|\n");
   for (size_t m = 0; m < args.methods.size(); ++m) {
     std::vector<double> best(poses.size(), 1e300);
     int hits = 0;
@@ -270,7 +279,8 @@ int RunBench(const BenchArgs& args) {
         const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
         best[i] = std::min(best[i], us);
         if (rep == 0) {
-          const PoseError e = EvaluatePose(ok ? result.joints_in_model : ToJointPositions(model.model().global_mean), poses[i]);
+          const PoseError e =
+              EvaluatePose(ok ? result.joints_in_model : ToJointPositions(model.model().global_mean), poses[i]);
           hits += e.max_joint < 0.3 ? 1 : 0;
           error_sum += e.max_joint;
           bases_sum += static_cast<double>(result.selected_bases.size());
@@ -290,14 +300,19 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   app.add_option("--model", args->model_path, ModelOptionHelp());
   app.add_option("--data", args->data, "held-out dataset: DIR or DIR:MANIFEST (as plcr train); repeatable")->required();
-  app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
-  app.add_option("--role", args->roles, "manifest roles of the held-out trials, comma separated")->delimiter(',')->capture_default_str();
+  app.add_option("--manifest", args->manifest,
+                 "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--role", args->roles, "manifest roles of the held-out trials, comma separated")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--methods", args->methods, "methods to time")->delimiter(',')->capture_default_str();
   app.add_option("--poses", args->poses, "poses to time (evenly spaced)")->capture_default_str();
   app.add_option("--repeats", args->repeats, "runs per pose; the fastest counts")->capture_default_str();
   app.add_option("--seed", args->seed, "seed of the cameras")->capture_default_str();
-  app.add_option("--mode", args->mode, "reconstruct: time per pose and method; sequence: cold vs warm start vs "
-                                       "smoothing on held-out sequences")->capture_default_str();
+  app.add_option("--mode", args->mode,
+                 "reconstruct: time per pose and method; sequence: cold vs warm start vs "
+                 "smoothing on held-out sequences")
+      ->capture_default_str();
   app.add_option("--method", args->method, "sequence mode: the method")->capture_default_str();
   app.add_option("--noise", args->noise_px, "sequence mode: 2D noise std in pixels")->capture_default_str();
   app.add_option("--max-frames", args->max_frames, "sequence mode: frames per trial at most")->capture_default_str();
@@ -305,7 +320,9 @@ CommandRunner AddBenchCommand(CLI::App& app) {
                  "sequence mode: also this method with the warm start and One Euro smoothing (3 Hz, 0.05); repeatable, "
                  "e.g. default:warm_fallback=0.5");
   app.add_option("--all-variants", args->all_variants,
-                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")->check(BoolValue())->capture_default_str();
+                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")
+      ->check(BoolValue())
+      ->capture_default_str();
   return [args] { return RunBench(*args); };
 }
 

@@ -75,15 +75,16 @@ int RunEval(EvalCommandArgs args) {
   for (const std::string& path : {args.json_path, args.markdown_path})
     if (!path.empty()) CheckOutputFile(path);
   if (!args.json_path.empty() && !args.markdown_path.empty() && SamePath(args.json_path, args.markdown_path))
-    throw OptionError("--markdown", fmt::format("{} is also the --json file: one would overwrite the other",
-                                                args.markdown_path));
+    throw OptionError("--markdown",
+                      fmt::format("{} is also the --json file: one would overwrite the other", args.markdown_path));
   EvalProgress progress;
   if (!args.quiet) progress = [](const std::string& line) { std::fprintf(stderr, "eval: %s\n", line.c_str()); };
   const EvalOptions& o = args.options;
   const bool paper = o.protocol == "paper";
   if (paper && !args.test_data.empty())
-    throw OptionError("--test-data", "the paper protocol tests on its own --data (the CMU main set); use "
-                                     "--protocol loso or cross for another test set");
+    throw OptionError("--test-data",
+                      "the paper protocol tests on its own --data (the CMU main set); use "
+                      "--protocol loso or cross for another test set");
   if (!paper && args.test_data.empty())
     throw OptionError("--test-data", "--protocol " + o.protocol + " needs the set to test on");
   DatasetSelection selection;
@@ -107,8 +108,7 @@ int RunEval(EvalCommandArgs args) {
   const std::string markdown = FormatMarkdown(report);
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty())
-    WriteFileAtomically(args.json_path,
-                        (args.shard.empty() ? ToJson(report) : ShardToJson(report)).dump(2) + "\n");
+    WriteFileAtomically(args.json_path, (args.shard.empty() ? ToJson(report) : ShardToJson(report)).dump(2) + "\n");
   if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
   return kExitOk;
 }
@@ -118,17 +118,21 @@ int RunEval(EvalCommandArgs args) {
 CommandRunner AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalCommandArgs>();
   EvalOptions& o = args->options;
-  app.add_option("--protocol", o.protocol, "paper: the paper's rounds on the CMU main set (Tables 2-5); loso: one "
-                                           "round per subject of --test-data, its trials of every set out of "
-                                           "training (a category of one subject: --folds folds of its trials); "
-                                           "cross: train on --data, test on --test-data")
+  app.add_option("--protocol", o.protocol,
+                 "paper: the paper's rounds on the CMU main set (Tables 2-5); loso: one "
+                 "round per subject of --test-data, its trials of every set out of "
+                 "training (a category of one subject: --folds folds of its trials); "
+                 "cross: train on --data, test on --test-data")
       ->capture_default_str();
-  app.add_option("--data", args->data, "training set: DIR or DIR:MANIFEST (as plcr train); repeatable; the paper "
-                                       "protocol also tests on it (required but with --merge)");
-  app.add_option("--manifest", args->manifest, "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
+  app.add_option("--data", args->data,
+                 "training set: DIR or DIR:MANIFEST (as plcr train); repeatable; the paper "
+                 "protocol also tests on it (required but with --merge)");
+  app.add_option("--manifest", args->manifest,
+                 "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
   app.add_option("--test-data", args->test_data, "loso, cross: the set tested on, DIR or DIR:MANIFEST; repeatable");
-  app.add_option("--role", args->roles, "training sets' manifest roles, comma separated (default: main for the "
-                                        "paper protocol, every role otherwise)")
+  app.add_option("--role", args->roles,
+                 "training sets' manifest roles, comma separated (default: main for the "
+                 "paper protocol, every role otherwise)")
       ->delimiter(',');
   app.add_option("--categories", args->categories, "training sets' categories, comma separated (default: all)")
       ->delimiter(',');
@@ -142,40 +146,55 @@ CommandRunner AddEvalCommand(CLI::App& app) {
                  "methods, comma separated (default: plcr_lambda_<v> per --lambdas, " +
                      JoinMethodNames(ComparedMethodRows()) + ")")
       ->delimiter(',');
-  app.add_option("--lambdas", o.lambdas, "locality weights of the plcr_lambda_<v> rows")->delimiter(',')->capture_default_str();
-  app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width)")->delimiter(',')->capture_default_str();
+  app.add_option("--lambdas", o.lambdas, "locality weights of the plcr_lambda_<v> rows")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width)")
+      ->delimiter(',')
+      ->capture_default_str();
   app.add_option("--noise-methods", o.noise_methods,
                  "methods run at every noise level (default: " + JoinMethodNames(NoiseMethodNames()) + ")")
       ->delimiter(',');
-  app.add_option("--max-poses-per-round", o.max_poses_per_round, "evenly spaced subset of each round's test poses "
-                                                                 "(0 = all), for quick checks")
+  app.add_option("--max-poses-per-round", o.max_poses_per_round,
+                 "evenly spaced subset of each round's test poses "
+                 "(0 = all), for quick checks")
       ->capture_default_str();
-  app.add_flag("--skeleton-floor", o.skeleton_floor, "also report skeleton_floor: the truth at the model's bone "
-                                                     "lengths (the error of a perfect pose of the model's body)");
-  app.add_flag("--test-at-model-skeleton", o.test_at_model_skeleton, "diagnostic: test every pose on the model's "
-                                                                     "body (its bone lengths) instead of its own");
-  app.add_flag("--oracle", o.oracle, "also report <method>/oracle: per pose the best of the method's PMP runs by "
-                                     "the true 3D error (how much the choice among runs loses)");
+  app.add_flag("--skeleton-floor", o.skeleton_floor,
+               "also report skeleton_floor: the truth at the model's bone "
+               "lengths (the error of a perfect pose of the model's body)");
+  app.add_flag("--test-at-model-skeleton", o.test_at_model_skeleton,
+               "diagnostic: test every pose on the model's "
+               "body (its bone lengths) instead of its own");
+  app.add_flag("--oracle", o.oracle,
+               "also report <method>/oracle: per pose the best of the method's PMP runs by "
+               "the true 3D error (how much the choice among runs loses)");
   // How each round's model is trained (as plcr train's options of the same names).
-  app.add_option("--branch-factor,-K", o.train.branch_factor, "training: children per inner node")->capture_default_str();
-  app.add_option("--max-depth", o.train.max_depth, "training: deepest level of the tree (root = 0)")->capture_default_str();
+  app.add_option("--branch-factor,-K", o.train.branch_factor, "training: children per inner node")
+      ->capture_default_str();
+  app.add_option("--max-depth", o.train.max_depth, "training: deepest level of the tree (root = 0)")
+      ->capture_default_str();
   app.add_option("--min-node-size", o.train.min_node_size, "training: do not split nodes with fewer poses")
       ->capture_default_str();
   app.add_option("--min-child-size", o.train.min_child_size, "training: refuse a split that makes a smaller child")
       ->capture_default_str();
-  app.add_option("--explained-variance", o.train.explained_variance, "training: PCs per node, enough to explain this share")
+  app.add_option("--explained-variance", o.train.explained_variance,
+                 "training: PCs per node, enough to explain this share")
       ->capture_default_str();
   app.add_option("--max-bases", o.train.max_bases_per_node, "training: PCs per node, at most this many")
       ->capture_default_str();
   AddBodyTrainingOptions(app, &o.train);
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_option("--json", args->json_path, "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the full tables\")");
+  app.add_option("--json", args->json_path,
+                 "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the "
+                 "full tables\")");
   app.add_option("--markdown", args->markdown_path, "also write the tables to this file");
-  app.add_option("--shard", args->shard, "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
-                                         "each); --json then also keeps the exact sums for --merge");
-  app.add_option("--merge", args->merge, "the --json files of shards 0..N-1 of one run: print (and --json, "
-                                         "--markdown) the tables of the whole protocol, as an unsharded run but for "
-                                         "the timings; no --data needed")
+  app.add_option("--shard", args->shard,
+                 "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
+                 "each); --json then also keeps the exact sums for --merge");
+  app.add_option("--merge", args->merge,
+                 "the --json files of shards 0..N-1 of one run: print (and --json, "
+                 "--markdown) the tables of the whole protocol, as an unsharded run but for "
+                 "the timings; no --data needed")
       ->expected(1, -1);
   app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
   return [args] { return RunEval(*args); };

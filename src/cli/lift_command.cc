@@ -53,10 +53,12 @@ ReconstructOptions LiftOptions(const LiftArgs& args) {
   std::string why;
   if (!ReconstructOptionsForMethod(args.method, &options, &why)) throw OptionError("--method", why);
   if (!(args.min_confidence >= 0 && args.min_confidence <= 1))
-    throw OptionError("--min-confidence", fmt::format("must be in [0, 1] (a detector's confidence), got {}", args.min_confidence));
+    throw OptionError("--min-confidence",
+                      fmt::format("must be in [0, 1] (a detector's confidence), got {}", args.min_confidence));
   if (args.threads < 0) throw OptionError("--threads", "must be >= 0 (0 = all cores)");
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
-    throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
+    throw OptionError("--progress-interval",
+                      fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
   if (SamePath(args.input, args.output))
     throw OptionError("--output", fmt::format("{} is the --input {}: it would be overwritten; write to another file",
                                               args.output, args.input));
@@ -64,7 +66,8 @@ ReconstructOptions LiftOptions(const LiftArgs& args) {
   // The CSV's joints are plcr's own; a mapping file says where a detector's sat (e.g. models/mapping-body25.json).
   if (args.mapping != "none") {
     if (args.mapping == "auto")
-      throw OptionError("--mapping", "lift reads plcr's 18 joints, not a detector's layout: give none or a mapping file");
+      throw OptionError("--mapping",
+                        "lift reads plcr's 18 joints, not a detector's layout: give none or a mapping file");
     KeypointMappingFile m = ReadKeypointMapping(args.mapping);
     options.keypoint_offsets = m.offsets;
   }
@@ -174,8 +177,8 @@ int RunLift(const LiftArgs& args) {
   if (!args.quiet)
     std::fprintf(stderr, "lift: %s in %s, %d failed, method %s, %.2f s (%.0f frames/s); wrote %s\n",
                  Plural(static_cast<int64_t>(frames.size()), "frame").c_str(),
-                 Plural(static_cast<int64_t>(tracks.size()), "track").c_str(), failed, args.method.c_str(), timer.Seconds(),
-                 frames.size() / std::max(timer.Seconds(), 1e-9), args.output.c_str());
+                 Plural(static_cast<int64_t>(tracks.size()), "track").c_str(), failed, args.method.c_str(),
+                 timer.Seconds(), frames.size() / std::max(timer.Seconds(), 1e-9), args.output.c_str());
   return kExitOk;
 }
 
@@ -188,7 +191,8 @@ CommandRunner AddLiftCommand(CLI::App& app) {
                  fmt::format("2D keypoints: CSV frame,track,joint,x,y,confidence (frames 0 to {}, at most {} MiB)",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
-  app.add_option("--output,-o", args->output, "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status, written whole at the "
+  app.add_option("--output,-o", args->output,
+                 "3D poses: CSV frame,track,joint,x,y,z,reprojection_error,anchor,status, written whole at the "
                  "end (SIGINT/SIGTERM: stopped after the frames in hand, nothing written, exit 5)")
       ->required();
   std::vector<std::string> methods;

@@ -55,7 +55,8 @@ CommandRunner AddMappingCommand(CLI::App& app) {
   app.add_option("--keypoints,-k", o.keypoints,
                  "a detector's output on real video (OpenPose folder, COCO results JSON); repeatable, one layout")
       ->required();
-  app.add_option("--out,-o", args->out, "the mapping file to write (JSON; the bundled ones: models/mapping-<layout>.json)")
+  app.add_option("--out,-o", args->out,
+                 "the mapping file to write (JSON; the bundled ones: models/mapping-<layout>.json)")
       ->required();
   app.add_option("--model", o.model, ModelOptionHelp());
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();

@@ -21,11 +21,13 @@ CommandRunner AddModelCommand(CLI::App& app) {
 std::string DescribeModel(const PoseModel& model, const std::string& path) {
   std::string s;
   s += fmt::format("model      {}\n", path);
-  if (auto it = model.metadata.find("name"); it != model.metadata.end()) s += fmt::format("name       {}\n", it->second);
+  if (auto it = model.metadata.find("name"); it != model.metadata.end())
+    s += fmt::format("name       {}\n", it->second);
   const auto license = model.metadata.find("license");
-  s += fmt::format("license    {}\n", license != model.metadata.end() ? license->second
-                                                                     : "not recorded (a format version 1 model)");
-  if (auto it = model.metadata.find("sources"); it != model.metadata.end()) s += fmt::format("sources    {}\n", it->second);
+  s += fmt::format("license    {}\n",
+                   license != model.metadata.end() ? license->second : "not recorded (a format version 1 model)");
+  if (auto it = model.metadata.find("sources"); it != model.metadata.end())
+    s += fmt::format("sources    {}\n", it->second);
   s += fmt::format("id         {} (format version {})\n", ModelId(model), kModelFormatVersion);
   s += fmt::format("tree       {} nodes, {} leaves, depth {}, {} bases in all\n", model.NumNodes(), model.NumLeaves(),
                    model.Depth(), model.NumBases());
@@ -66,7 +68,8 @@ std::string DescribeModel(const PoseModel& model, const std::string& path) {
   s += " (per-class blocks of the Ramakrishna baseline)\n";
   s += "bones (cm)";
   for (const Bone& b : Bones())
-    s += fmt::format(" {}-{} {:.1f}", JointName(b.parent), JointName(b.child), model.skeleton.mean_bone_length()[b.child - 1]);
+    s += fmt::format(" {}-{} {:.1f}", JointName(b.parent), JointName(b.child),
+                     model.skeleton.mean_bone_length()[b.child - 1]);
   s += "\noptions\n";
   for (const auto& [key, value] : model.training_options) s += fmt::format("  {:<20} {}\n", key, value);
   return s;

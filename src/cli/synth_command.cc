@@ -58,7 +58,8 @@ bool SynthArgs::Check(std::string* error) const {
     if (value < 16 || value > 16384 || (value & 1))
       return fail(fmt::format("{} must be even and in [16, 16384], got {}", name, value));
   if (!std::isfinite(o.azimuth) || !std::isfinite(o.elevation) || std::abs(o.elevation) >= 90)
-    return fail(fmt::format("--azimuth must be finite and --elevation in (-90, 90), got {} and {}", o.azimuth, o.elevation));
+    return fail(
+        fmt::format("--azimuth must be finite and --elevation in (-90, 90), got {} and {}", o.azimuth, o.elevation));
   if (!(o.noise_px >= 0 && o.noise_px <= 1000))
     return fail(fmt::format("--noise must be in [0, 1000] pixels, got {}", o.noise_px));
   if (!(o.drop >= 0 && o.drop <= 1)) return fail(fmt::format("--drop must be in [0, 1], got {}", o.drop));
@@ -66,10 +67,12 @@ bool SynthArgs::Check(std::string* error) const {
   if (!EncoderOptions{crf, "medium"}.Check(&why)) return fail("--crf: " + why);
   if (!SynthCameraFromName(camera)) return fail("--camera: expected weak or perspective, got '" + camera + "'");
   if (!SynthPathFromName(path)) return fail("--path: expected towards, across or none, got '" + path + "'");
-  if (!(o.focal_px >= 0 && std::isfinite(o.focal_px))) return fail(fmt::format("--focal-px must be >= 0, got {}", o.focal_px));
+  if (!(o.focal_px >= 0 && std::isfinite(o.focal_px)))
+    return fail(fmt::format("--focal-px must be >= 0, got {}", o.focal_px));
   if (!(o.fov_deg > 1 && o.fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179), got {}", o.fov_deg));
   if (!(o.near_m >= 0.5 && o.far_m >= o.near_m && o.far_m <= 1000))
-    return fail(fmt::format("--near-m and --far-m: expected 0.5 <= near <= far <= 1000, got {} and {}", o.near_m, o.far_m));
+    return fail(
+        fmt::format("--near-m and --far-m: expected 0.5 <= near <= far <= 1000, got {} and {}", o.near_m, o.far_m));
   if (!(o.camera_height_m >= 0 && o.camera_height_m <= 100))
     return fail(fmt::format("--camera-height-m must be in [0, 100], got {}", o.camera_height_m));
   return scene.Check(error);
@@ -101,8 +104,9 @@ void CheckSynthOutputs(const SynthArgs& a) {
   const fs::path out(a.out), openpose = out / "openpose";
   for (const char* name : kSynthFiles)
     if (SamePath(a.bvh, (out / name).string()))
-      throw OptionError("--bvh", fmt::format("{} is {}, an output plcr synth writes into --out {}: write into another folder",
-                                             a.bvh, (out / name).string(), a.out));
+      throw OptionError(
+          "--bvh", fmt::format("{} is {}, an output plcr synth writes into --out {}: write into another folder", a.bvh,
+                               (out / name).string(), a.out));
   std::error_code ec;
   if (fs::exists(fs::symlink_status(openpose, ec))) {
     if (!fs::is_directory(fs::symlink_status(openpose, ec)))
@@ -118,9 +122,11 @@ void CheckSynthOutputs(const SynthArgs& a) {
 // The clip's frames from --start, every --stride-th, at most --frames.
 std::vector<JointPositions> SelectFrames(const MotionClip& clip, const SynthArgs& a) {
   std::vector<JointPositions> poses;
-  for (int f = a.start; f < static_cast<int>(clip.joints_in_world.size()) && static_cast<int>(poses.size()) < a.frames; f += a.stride)
+  for (int f = a.start; f < static_cast<int>(clip.joints_in_world.size()) && static_cast<int>(poses.size()) < a.frames;
+       f += a.stride)
     poses.push_back(clip.joints_in_world[f]);
-  if (poses.empty()) throw OptionError("--start", fmt::format("is beyond the clip's {} frames", clip.joints_in_world.size()));
+  if (poses.empty())
+    throw OptionError("--start", fmt::format("is beyond the clip's {} frames", clip.joints_in_world.size()));
   return poses;
 }
 
@@ -132,7 +138,8 @@ nlohmann::json CameraJson(const SynthScene& scene, const SynthArgs& a, const Syn
   nlohmann::json cam = SynthCameraJson(scene, o);
   cam.update(nlohmann::json{
       {"keypoint_mapping", mapping_path.empty() ? std::string("none") : fs::path(mapping_path).filename().string()},
-      {"source", {{"bvh", fs::path(a.bvh).filename().string()}, {"rig", rig}, {"start_frame", a.start}, {"stride", a.stride}}},
+      {"source",
+       {{"bvh", fs::path(a.bvh).filename().string()}, {"rig", rig}, {"start_frame", a.start}, {"stride", a.stride}}},
       {"command", fmt::format("plcr synth --bvh {} --start {} --frames {} --stride {} --width {} --height {} "
                               "--azimuth {} --elevation {} --noise {} --drop {} --seed {} --out {}",
                               fs::path(a.bvh).filename().string(), a.start, a.frames, a.stride, o.width, o.height,
@@ -156,7 +163,8 @@ void WriteSynthOutputs(const SynthArgs& a, const SynthScene& scene, const nlohma
   const FolderLock lock(a.out);
   const fs::path openpose_part = PartPath(openpose.string());
   fs::remove_all(openpose_part, ec);
-  auto writer = VideoWriter::Open((out / "video.mp4").string(), o.width, o.height, scene.fps, EncoderOptions{a.crf, "medium"});
+  auto writer =
+      VideoWriter::Open((out / "video.mp4").string(), o.width, o.height, scene.fps, EncoderOptions{a.crf, "medium"});
   std::vector<std::string> committed;  // this run's files already in place
   struct Rollback {
     std::function<void()> undo;
@@ -170,13 +178,15 @@ void WriteSynthOutputs(const SynthArgs& a, const SynthScene& scene, const nlohma
     for (const std::string& path : committed) fs::remove(path, ignored);
   }};
   fs::create_directories(openpose_part, ec);
-  if (!fs::is_directory(openpose_part)) throw OutputError(openpose_part.string(), "cannot create this folder: " + ec.message());
+  if (!fs::is_directory(openpose_part))
+    throw OutputError(openpose_part.string(), "cannot create this folder: " + ec.message());
   Image image(o.width, o.height);
   for (size_t f = 0; f < scene.frames.size(); ++f) {
     const SynthFrame& frame = scene.frames[f];
     RenderFigure(frame.figure_in_image, frame.pixels_per_cm, &image);
     writer->Write(image);
-    WriteFileAtomically((openpose_part / fmt::format("synth_{:012d}_keypoints.json", f)).string(), SynthOpenPoseJson(frame));
+    WriteFileAtomically((openpose_part / fmt::format("synth_{:012d}_keypoints.json", f)).string(),
+                        SynthOpenPoseJson(frame));
   }
   WriteFileAtomically((out / "truth_3d.csv").string(), SynthTruthCsv(scene));
   committed.push_back((out / "truth_3d.csv").string());
@@ -204,8 +214,8 @@ int RunSynth(const SynthArgs& a) {
   const SynthSceneOptions options = a.Scene();
   const SynthScene scene = MakeSynthScene(poses, fps, mapping ? *mapping : KeypointOffsets(), options);
   WriteSynthOutputs(a, scene, CameraJson(scene, a, options, mapping_path, clip.rig));
-  std::printf("synth: %zu frames at %.1f fps from %s -> %s (video.mp4, openpose/, truth_3d.csv, camera.json)\n", poses.size(), fps,
-              a.bvh.c_str(), a.out.c_str());
+  std::printf("synth: %zu frames at %.1f fps from %s -> %s (video.mp4, openpose/, truth_3d.csv, camera.json)\n",
+              poses.size(), fps, a.bvh.c_str(), a.out.c_str());
   return kExitOk;
 }
 
@@ -232,15 +242,21 @@ CommandRunner AddSynthCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--camera", a->camera,
                  "weak: a weak-perspective camera fitted to the motion; perspective: a pinhole camera in a room, "
-                 "the figure on --path")->capture_default_str();
-  app.add_option("--focal-px", a->scene.focal_px, "perspective: focal length, pixels (0 = from --fov-deg)")->capture_default_str();
-  app.add_option("--fov-deg", a->scene.fov_deg, "perspective: horizontal field of view, degrees")->capture_default_str();
-  app.add_option("--path", a->path,
-                 "perspective: towards (from --far-m to --near-m, 0.3 m right of the axis), across (5 m left to right at "
-                 "the middle distance) or none (the clip's own motion at the middle distance)")->capture_default_str();
+                 "the figure on --path")
+      ->capture_default_str();
+  app.add_option("--focal-px", a->scene.focal_px, "perspective: focal length, pixels (0 = from --fov-deg)")
+      ->capture_default_str();
+  app.add_option("--fov-deg", a->scene.fov_deg, "perspective: horizontal field of view, degrees")
+      ->capture_default_str();
+  app.add_option(
+         "--path", a->path,
+         "perspective: towards (from --far-m to --near-m, 0.3 m right of the axis), across (5 m left to right at "
+         "the middle distance) or none (the clip's own motion at the middle distance)")
+      ->capture_default_str();
   app.add_option("--near-m", a->scene.near_m, "perspective: nearest distance, metres")->capture_default_str();
   app.add_option("--far-m", a->scene.far_m, "perspective: farthest distance, metres")->capture_default_str();
-  app.add_option("--camera-height-m", a->scene.camera_height_m, "perspective: camera height above the floor, metres (--elevation pitches it down)")
+  app.add_option("--camera-height-m", a->scene.camera_height_m,
+                 "perspective: camera height above the floor, metres (--elevation pitches it down)")
       ->capture_default_str();
   return [a] { return RunSynth(*a); };
 }

@@ -24,36 +24,50 @@ CommandRunner AddTrainCommand(CLI::App& app) {
       ->required();
   app.add_option("--manifest", args->manifest, "manifest.csv of a single --data (category, role, subject, trial)");
   app.add_option("--out,-o", args->out, "model file to write")->capture_default_str();
-  app.add_option("--role", args->selection.roles, "train on the manifest rows with these roles, comma separated "
-                                                  "(default: every role)")
+  app.add_option("--role", args->selection.roles,
+                 "train on the manifest rows with these roles, comma separated "
+                 "(default: every role)")
       ->delimiter(',');
-  app.add_option("--categories", args->selection.categories, "train on these manifest categories, comma separated "
-                                                             "(default: every category)")
+  app.add_option("--categories", args->selection.categories,
+                 "train on these manifest categories, comma separated "
+                 "(default: every category)")
       ->delimiter(',');
   AddPoseRateOptions(app, &args->selection.pose_rate, &args->selection.stride);
-  app.add_option("--license", args->license, "license text stored in the model (default: from the data: Human3.6M "
-                                              "trials make it research-only)");
+  app.add_option("--license", args->license,
+                 "license text stored in the model (default: from the data: Human3.6M "
+                 "trials make it research-only)");
   app.add_option("--name", args->name, "a name stored in the model (shown by plcr model info)");
   app.add_option("--branch-factor,-K", o.branch_factor, "children per inner node (paper: K)")->capture_default_str();
   app.add_option("--max-depth", o.max_depth, "deepest level of the tree (root = 0)")->capture_default_str();
   app.add_option("--min-node-size", o.min_node_size, "do not split nodes with fewer poses")->capture_default_str();
-  app.add_option("--min-child-size", o.min_child_size, "refuse a split that makes a smaller child")->capture_default_str();
+  app.add_option("--min-child-size", o.min_child_size, "refuse a split that makes a smaller child")
+      ->capture_default_str();
   app.add_option("--use-subspace-count", o.use_subspace_count,
-                 "stop splitting when LRR's subspace-count estimate is < K")->check(BoolValue())->capture_default_str();
+                 "stop splitting when LRR's subspace-count estimate is < K")
+      ->check(BoolValue())
+      ->capture_default_str();
   app.add_option("--subspace-tau", o.subspace_tau, "tau of the subspace-count estimate")->capture_default_str();
-  app.add_option("--lrr-lambda", o.lrr.lambda, "LRR weight of the ||E||_2,1 term (data at unit mean column norm)")->capture_default_str();
+  app.add_option("--lrr-lambda", o.lrr.lambda, "LRR weight of the ||E||_2,1 term (data at unit mean column norm)")
+      ->capture_default_str();
   app.add_option("--lrr-rho", o.lrr.rho, "LRR inexact-ALM penalty growth")->capture_default_str();
   app.add_option("--lrr-mu", o.lrr.mu_initial, "LRR initial penalty")->capture_default_str();
   app.add_option("--lrr-tolerance", o.lrr.tolerance, "LRR stop: max constraint residual")->capture_default_str();
   app.add_option("--lrr-max-iterations", o.lrr.max_iterations, "LRR iteration cap")->capture_default_str();
-  app.add_option("--affinity-rank", o.affinity_rank, "leading singular directions of Z used in the affinity")->capture_default_str();
-  app.add_option("--kmeans-restarts", o.kmeans_restarts, "k-means++ restarts in spectral clustering")->capture_default_str();
-  app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")->capture_default_str();
+  app.add_option("--affinity-rank", o.affinity_rank, "leading singular directions of Z used in the affinity")
+      ->capture_default_str();
+  app.add_option("--kmeans-restarts", o.kmeans_restarts, "k-means++ restarts in spectral clustering")
+      ->capture_default_str();
+  app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")
+      ->capture_default_str();
   app.add_option("--max-bases", o.max_bases_per_node, "PCs per node: at most this many")->capture_default_str();
-  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")->check(BoolValue())->capture_default_str();
+  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")
+      ->check(BoolValue())
+      ->capture_default_str();
   app.add_option("--category-explained-variance", o.category_explained_variance,
-                 "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")->capture_default_str();
-  app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")->capture_default_str();
+                 "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")
+      ->capture_default_str();
+  app.add_option("--max-category-bases", o.max_bases_per_category, "per-action-class blocks: at most this many PCs")
+      ->capture_default_str();
   AddBodyTrainingOptions(app, &o);
   app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
@@ -62,21 +76,26 @@ CommandRunner AddTrainCommand(CLI::App& app) {
 }
 
 void AddPoseRateOptions(CLI::App& app, double* pose_rate, int* stride) {
-  app.add_option("--pose-rate", *pose_rate, "poses per second of motion kept from every file (Hz): a file at R Hz "
-                                            "keeps every round(R / rate)-th frame, a slower file every frame")
+  app.add_option("--pose-rate", *pose_rate,
+                 "poses per second of motion kept from every file (Hz): a file at R Hz "
+                 "keeps every round(R / rate)-th frame, a slower file every frame")
       ->capture_default_str();
-  app.add_option("--stride", *stride, "keep every N-th frame of every file instead of --pose-rate (0 = by the pose rate)")
+  app.add_option("--stride", *stride,
+                 "keep every N-th frame of every file instead of --pose-rate (0 = by the pose rate)")
       ->capture_default_str();
 }
 
 void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options) {
-  app.add_option("--proportion-jitter", options->proportion_jitter, "training: give every pose a body of its own, "
-                                                                    "each body group's bones scaled by exp(N(0, J^2)) "
-                                                                    "(0 = off)")
+  app.add_option("--proportion-jitter", options->proportion_jitter,
+                 "training: give every pose a body of its own, "
+                 "each body group's bones scaled by exp(N(0, J^2)) "
+                 "(0 = off)")
       ->capture_default_str();
-  app.add_option("--skeleton-per-rig", options->skeleton_per_rig, "training: normalize each rig's poses to its own "
-                                                                   "mean skeleton (the blocks keep the bodies' proportions)")
-      ->check(BoolValue())->capture_default_str();
+  app.add_option("--skeleton-per-rig", options->skeleton_per_rig,
+                 "training: normalize each rig's poses to its own "
+                 "mean skeleton (the blocks keep the bodies' proportions)")
+      ->check(BoolValue())
+      ->capture_default_str();
 }
 
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {
@@ -95,8 +114,9 @@ std::string LicenseOfTrainingData(const Dataset& dataset) {
   for (const DatasetTrial& t : dataset.trials) (t.clip.rig == "h36m" ? h36m : other) = true;
   std::string license;
   if (h36m)
-    license = "RESEARCH ONLY: trained on Human3.6M motion capture, whose license allows academic, non-commercial "
-              "research use only; a model trained on it carries that restriction";
+    license =
+        "RESEARCH ONLY: trained on Human3.6M motion capture, whose license allows academic, non-commercial "
+        "research use only; a model trained on it carries that restriction";
   if (other)
     license += std::string(h36m ? "; also " : "") +
                "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu, free for research and commercial use; "
@@ -143,10 +163,9 @@ int RunTrain(const TrainCommandArgs& args) {
                          load_seconds));
   if (tty) std::fputc('\n', stderr);
   TrainSummary summary;
-  auto line_progress = progress ? ProgressFn([](const std::string& line) {
-    std::fprintf(stderr, "train: %s\n", line.c_str());
-  })
-                                : ProgressFn();
+  auto line_progress =
+      progress ? ProgressFn([](const std::string& line) { std::fprintf(stderr, "train: %s\n", line.c_str()); })
+               : ProgressFn();
   std::vector<int> body_groups;
   if (args.options.skeleton_per_rig) {
     std::vector<std::string> rigs;
@@ -155,7 +174,8 @@ int RunTrain(const TrainCommandArgs& args) {
   }
   PoseModel model = TrainModel(poses, args.options, &summary, line_progress, categories, body_groups);
   model.data = data;
-  model.training_options["roles"] = args.selection.roles.empty() ? "" : fmt::format("{}", fmt::join(args.selection.roles, ","));
+  model.training_options["roles"] =
+      args.selection.roles.empty() ? "" : fmt::format("{}", fmt::join(args.selection.roles, ","));
   model.training_options["categories"] =
       args.selection.categories.empty() ? "" : fmt::format("{}", fmt::join(args.selection.categories, ","));
   model.training_options["pose_rate"] = fmt::format("{}", args.selection.pose_rate);
@@ -183,7 +203,8 @@ int RunTrain(const TrainCommandArgs& args) {
   for (size_t d = 0; d < summary.nodes_per_depth.size(); ++d)
     std::printf(" %zu:%d(%d leaves)", d, summary.nodes_per_depth[d], summary.leaves_per_depth[d]);
   std::printf("\n  leaves by  ");
-  for (const auto& [reason, count] : summary.leaf_reasons) std::printf(" %s %d", std::string(Name(reason)).c_str(), count);
+  for (const auto& [reason, count] : summary.leaf_reasons)
+    std::printf(" %s %d", std::string(Name(reason)).c_str(), count);
   std::printf("\n  lrr        max %d iterations, %d nodes not converged\n", summary.lrr_iterations_max,
               summary.lrr_not_converged);
   std::printf("  time       %.2f s total (read %.2f, cluster %.2f, blocks %.2f)\n", total, load_seconds,

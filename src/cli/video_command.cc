@@ -141,7 +141,8 @@ void ResolveVideoArgs(VideoArgs& args) {
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
-    throw OptionError("--progress-interval", fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
+    throw OptionError("--progress-interval",
+                      fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
 }
 
 // Normalized keypoints (MediaPipe, YOLO) without --image-size or --canvas:
@@ -186,8 +187,8 @@ int RunVideo(VideoArgs args) {
     for (const auto& [track, ts] : s.tracks) failed += ts.failed_frames;
     std::fprintf(stderr, "video: %s (%dx%d, %.2f fps), %s, %s, %.1f s (%.1f frames/s)\n",
                  Plural(s.frames, "frame").c_str(), s.width, s.height, s.fps,
-                 Plural(static_cast<int64_t>(s.tracks.size()), "track").c_str(),
-                 Plural(failed, "failed frame").c_str(), s.total_seconds, s.frames / std::max(s.total_seconds, 1e-9));
+                 Plural(static_cast<int64_t>(s.tracks.size()), "track").c_str(), Plural(failed, "failed frame").c_str(),
+                 s.total_seconds, s.frames / std::max(s.total_seconds, 1e-9));
   }
   std::printf("wrote %s:", o.out_dir.c_str());
   int bvh = 0;
@@ -198,8 +199,10 @@ int RunVideo(VideoArgs args) {
     }
     std::printf(" %s", f.c_str());
   }
-  if (bvh == 1) std::printf(" track_%d.bvh", s.tracks.begin()->first);
-  else if (bvh > 1) std::printf(" and %d track_<id>.bvh", bvh);
+  if (bvh == 1)
+    std::printf(" track_%d.bvh", s.tracks.begin()->first);
+  else if (bvh > 1)
+    std::printf(" and %d track_<id>.bvh", bvh);
   for (const std::string& note : s.notes) std::printf(" (%s)", note.c_str());
   std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
   std::fflush(stdout);
@@ -227,7 +230,8 @@ void AddKeypointFormatOptions(CLI::App& app, VideoArgs& args) {
       ->capture_default_str();
   app.add_option("--keypoint-layout", args.keypoint_layout,
                  "the keypoints' layout when the file cannot say (MMPose's 17 keypoints: coco17 or h36m17); given, "
-                 "keypoints of another layout are refused: auto, " + KeypointLayoutNames())
+                 "keypoints of another layout are refused: auto, " +
+                     KeypointLayoutNames())
       ->capture_default_str();
   app.add_option("--image-size", args.image_size,
                  "WxH: the size of the images normalized keypoints (MediaPipe, YOLO) are fractions of (default: "
@@ -241,7 +245,8 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
   app.add_option("--keypoints,-k", o.keypoints,
                  fmt::format("2D keypoints: an OpenPose JSON folder (BODY_25, COCO-18, HALPE_26), a COCO results "
                              "JSON (AlphaPose, MMPose), MMPose inferencer JSON, MediaPipe Pose landmarks, YOLO pose "
-                             "labels (docs/formats.md) or the long CSV of plcr lift; frame numbers 0 to {}, each file at most {} MiB; - = a stream on "
+                             "labels (docs/formats.md) or the long CSV of plcr lift; frame numbers 0 to {}, each file "
+                             "at most {} MiB; - = a stream on "
                              "stdin, one OpenPose frame object per line (docs/formats.md), tracked online: no "
                              "stitching, no --min-track-frames unless --stream-track-delay",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
@@ -270,11 +275,13 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
   app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh");
   app.add_flag("--fragmented-mp4", o.encoder.fragmented,
                "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
-  app.add_option("--video", o.video,
-                 fmt::format("the video the keypoints belong to: a file, - (stdin) or a URL FFmpeg opens, read "
-                             "forward only (give --fps when the stream has no rate) (else a blank canvas sized to the keypoints, outliers "
-                             "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
-                             kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
+  app.add_option(
+      "--video", o.video,
+      fmt::format(
+          "the video the keypoints belong to: a file, - (stdin) or a URL FFmpeg opens, read "
+          "forward only (give --fps when the stream has no rate) (else a blank canvas sized to the keypoints, outliers "
+          "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
+          kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
   app.add_option("--out,-o", o.out_dir,
                  "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json), locked while the run "
                  "lasts (.plcr.lock: a second run on it fails at once); reused, the files of those names (and "
@@ -288,7 +295,8 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
                  "detector keypoint offsets: auto (the bundled mapping of the keypoints' layout, "
                  "models/mapping-<layout>.json, if any), none, or a file made by plcr mapping")
       ->capture_default_str();
-  app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")->capture_default_str();
+  app.add_option("--min-confidence", o.read.min_confidence, "joints below this confidence count as missing")
+      ->capture_default_str();
 }
 
 // --no-video, the warm start, the output frame and the camera's focal length.
@@ -301,9 +309,10 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
                "of a cold frame, as accurate after smoothing; frames one at a time, a frame's runs in parallel "
                "(--warm-start=false or --cold: off)");
   app.add_flag("--cold", args->cold, "every frame from scratch, frames in parallel (overrides --warm-start)");
-  app.add_option("--frame", args->frame,
-                 "coordinates of the CSV and BVH: world (y up, metres, the floor at y = 0, the origin below the camera), "
-                 "camera (x right, y down, z forward, metres) or view (cm, image-centred, no depth: before 2026-12-16)")
+  app.add_option(
+         "--frame", args->frame,
+         "coordinates of the CSV and BVH: world (y up, metres, the floor at y = 0, the origin below the camera), "
+         "camera (x right, y down, z forward, metres) or view (cm, image-centred, no depth: before 2026-12-16)")
       ->capture_default_str();
   CLI::Option* focal =
       app.add_option("--focal-px", o.world.focal_px,
@@ -319,10 +328,13 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
                          ->capture_default_str();
   app.add_option("--perspective", o.world.perspective,
                  "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length")
-      ->check(BoolValue())->capture_default_str();
-  app.add_option("--ground", o.world.ground,
-                 "world: estimate the floor from the feet (false: y up along the camera's -y, the origin at the camera)")
-      ->check(BoolValue())->capture_default_str();
+      ->check(BoolValue())
+      ->capture_default_str();
+  app.add_option(
+         "--ground", o.world.ground,
+         "world: estimate the floor from the feet (false: y up along the camera's -y, the origin at the camera)")
+      ->check(BoolValue())
+      ->capture_default_str();
   app.add_option("--ground-frames", o.world.ground_frames,
                  "world: poses the floor is estimated from; the CSV rows wait for them (a stream's first rows too)")
       ->capture_default_str();
@@ -333,22 +345,30 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
 void AddVideoRunOptions(CLI::App& app, VideoArgs& a) {
   VideoArgs* args = &a;
   VideoOptions& o = a.options;
-  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")->check(BoolValue())->capture_default_str();
+  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")
+      ->check(BoolValue())
+      ->capture_default_str();
   app.add_option("--track-body", o.track_body,
                  "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
                  "bone scales); for animation, at a cost in 2D fit (docs/wide-prior.md)")
-      ->check(BoolValue())->capture_default_str();
+      ->check(BoolValue())
+      ->capture_default_str();
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
-  app.add_option("--fps", o.fps, "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one or when the stream has none)")
+  app.add_option("--fps", o.fps,
+                 "frame rate, 1/3600 to 1000 (0 = the video's, or 25 without one or when the stream has none)")
       ->capture_default_str();
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
-  app.add_option("--panel", args->panel, "3D panel: inset (over the frame's corner) or side (beside it)")->capture_default_str();
-  app.add_option("--panel-scale", o.overlay.panel_scale, "3D panel size relative to the default, 1 to 3")->capture_default_str();
-  app.add_option("--csv-layout", args->csv_layout, "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
+  app.add_option("--panel", args->panel, "3D panel: inset (over the frame's corner) or side (beside it)")
       ->capture_default_str();
-  app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")->capture_default_str();
+  app.add_option("--panel-scale", o.overlay.panel_scale, "3D panel size relative to the default, 1 to 3")
+      ->capture_default_str();
+  app.add_option("--csv-layout", args->csv_layout,
+                 "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
+      ->capture_default_str();
+  app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")
+      ->capture_default_str();
   app.add_option("--track-max-gap", o.tracking.max_gap, "frames a track survives unseen")->capture_default_str();
   app.add_option("--track-stitch-gap", o.tracking.stitch_max_gap,
                  "a track that ends is continued by one starting at most this many frames later where the two "

@@ -47,16 +47,21 @@ bool EvalOptions::Check(std::string* error) const {
   };
   if (protocol != "paper" && protocol != "loso" && protocol != "cross")
     return fail(fmt::format("{} must be paper, loso or cross, got '{}'", OptionName("eval.protocol"), protocol));
-  if (folds < 2 || folds > 100) return fail(fmt::format("{} must be in [2, 100], got {}", OptionName("eval.folds"), folds));
-  if (stride < 0) return fail(fmt::format("{} must be >= 0 (0 = by {}), got {}", OptionName("eval.stride"), OptionName("eval.pose_rate"), stride));
+  if (folds < 2 || folds > 100)
+    return fail(fmt::format("{} must be in [2, 100], got {}", OptionName("eval.folds"), folds));
+  if (stride < 0)
+    return fail(fmt::format("{} must be >= 0 (0 = by {}), got {}", OptionName("eval.stride"),
+                            OptionName("eval.pose_rate"), stride));
   if (stride == 0 && !(pose_rate > 0 && pose_rate <= 1000))
     return fail(fmt::format("{} must be in (0, 1000] Hz, got {}", OptionName("eval.pose_rate"), pose_rate));
   if (max_poses_per_round < 0) return fail(OptionName("eval.max_poses_per_round") + " must be >= 0");
   if (threads < 0) return fail(OptionName("eval.threads") + " must be >= 0");
   if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
-    return fail(fmt::format("{} must be I/N with 0 <= I < N, got {}/{}", OptionName("eval.shard"), shard_index, shard_count));
+    return fail(
+        fmt::format("{} must be I/N with 0 <= I < N, got {}/{}", OptionName("eval.shard"), shard_index, shard_count));
   for (double k : noise)
-    if (!(k >= 0 && k <= 1)) return fail(fmt::format("{} levels must be in [0, 1], got {}", OptionName("eval.noise"), k));
+    if (!(k >= 0 && k <= 1))
+      return fail(fmt::format("{} levels must be in [0, 1], got {}", OptionName("eval.noise"), k));
   for (double l : lambdas)
     if (!(l >= 0)) return fail(fmt::format("{} must be >= 0, got {}", OptionName("eval.lambdas"), l));
   if (!(subject_height_px > 0)) return fail("subject_height_px must be > 0");
@@ -92,15 +97,15 @@ std::vector<std::string> EvalOptions::EffectiveNoiseMethods() const {
 double StandingHeight(const SkeletonNormalizer& s) {
   const auto& l = s.mean_bone_length();
   // ankle -> knee -> hip, waist -> spine -> chest -> neck -> head -> head_top.
-  return l[kRAnkle - 1] + l[kRKnee - 1] + l[kSpine - 1] + l[kChest - 1] + l[kNeck - 1] + l[kHead - 1] +
-         l[kHeadTop - 1];
+  return l[kRAnkle - 1] + l[kRKnee - 1] + l[kSpine - 1] + l[kChest - 1] + l[kNeck - 1] + l[kHead - 1] + l[kHeadTop - 1];
 }
 
 WeakPerspectiveCamera ProtocolCamera(uint64_t seed, int round, int index, double scale) {
   std::mt19937_64 rng(SplitMix(seed * 0x100000001B3ULL ^ SplitMix(static_cast<uint64_t>(round) << 32 | index)));
   std::uniform_real_distribution<double> azimuth_dist(0.0, 2 * std::numbers::pi);
   std::normal_distribution<double> elevation_dist(10.0, 10.0), roll_dist(0.0, 5.0), centre_dist(0.0, 20.0);
-  const double az = azimuth_dist(rng), el = elevation_dist(rng) * std::numbers::pi / 180, roll = roll_dist(rng) * std::numbers::pi / 180;
+  const double az = azimuth_dist(rng), el = elevation_dist(rng) * std::numbers::pi / 180,
+               roll = roll_dist(rng) * std::numbers::pi / 180;
   // From the subject towards the camera, y up; the camera looks back along -u.
   const Eigen::Vector3d u(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
   const Eigen::Vector3d forward = -u;
@@ -161,8 +166,12 @@ CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::s
     ErrorSums total;
     for (const ErrorSums& s : *sums) total.Add(s);
     if (total.poses == 0) return f;
-    return {total.error_sum / total.poses, static_cast<double>(total.hits) / total.poses,
-            total.mean_joint_sum / total.poses, 10.0 * total.pa_mpjpe_sum / total.poses, total.poses, total.failures};
+    return {total.error_sum / total.poses,
+            static_cast<double>(total.hits) / total.poses,
+            total.mean_joint_sum / total.poses,
+            10.0 * total.pa_mpjpe_sum / total.poses,
+            total.poses,
+            total.failures};
   }
   // Unweighted mean of parts: the categories for "all", the category's cells otherwise.
   int n = 0;
@@ -327,8 +336,8 @@ namespace {
 struct MethodSetup {
   std::vector<ReconstructOptions> method_options;  // per real method (report.methods[0, real_methods))
   std::vector<ReconstructOptions> noise_options;   // per report.noise_methods
-  size_t real_methods = 0;  // rows run as methods; the oracle and skeleton-floor rows follow
-  int anchor_slot = -1;     // the row of report.anchor_method, -1 if not run
+  size_t real_methods = 0;                         // rows run as methods; the oracle and skeleton-floor rows follow
+  int anchor_slot = -1;                            // the row of report.anchor_method, -1 if not run
 };
 
 // Fills the report's methods, noise methods and anchor method.
@@ -351,8 +360,7 @@ MethodSetup SetUpMethods(const EvalOptions& options, EvalReport* report) {
   // Anchor statistics come from the default method when it uses the tree's anchor.
   ReconstructOptions default_options;
   ReconstructOptionsForMethod("default", &default_options);
-  report->anchor_method =
-      default_options.method == ReconstructMethod::kPlcr ? DefaultMethodName() : "plcr_lambda_0.2";
+  report->anchor_method = default_options.method == ReconstructMethod::kPlcr ? DefaultMethodName() : "plcr_lambda_0.2";
   for (size_t m = 0; m < report->methods.size(); ++m)
     if (report->methods[m] == report->anchor_method ||
         (report->methods[m] == "default" && report->anchor_method == DefaultMethodName()))
@@ -415,10 +423,10 @@ RoundSplit SplitRound(const RoundPlan& plan, const std::map<std::string, int>& c
 // The figures of some test poses (one chunk of a round's parallel loop),
 // merged into the report once the chunk is done.
 struct PartialSums {
-  std::map<std::pair<std::string, int>, ErrorSums> by_cell;                          // (method, cell)
-  std::map<std::string, std::map<std::string, std::map<int, ErrorSums>>> noise;     // method, k, cell
-  std::map<std::string, std::array<double, kNumJoints>> joint;                      // method -> per-joint sum
-  std::map<std::string, std::vector<double>> time_us;                                // method -> per call
+  std::map<std::pair<std::string, int>, ErrorSums> by_cell;                      // (method, cell)
+  std::map<std::string, std::map<std::string, std::map<int, ErrorSums>>> noise;  // method, k, cell
+  std::map<std::string, std::array<double, kNumJoints>> joint;                   // method -> per-joint sum
+  std::map<std::string, std::vector<double>> time_us;                            // method -> per call
   std::map<int, int> depth, distance;  // anchor depth, node-path distance -> count
 
   void Add(const std::string& method, int cell, const PoseError& e, double threshold, bool failed) {
@@ -434,9 +442,9 @@ struct RoundContext {
   const EvalReport& report;
   const MethodSetup& setup;
   const ReconstructionModel& model;
-  size_t round;              // index in the plans
-  double scale;              // of the protocol camera
-  JointPositions fallback;   // the pose scored when a method fails
+  size_t round;             // index in the plans
+  double scale;             // of the protocol camera
+  JointPositions fallback;  // the pose scored when a method fails
 };
 
 // Evaluates test pose i (`pose`, in `cell`): every method on its clean
@@ -502,7 +510,7 @@ void EvaluateTestPose(const RoundContext& ctx, int i, const JointPositions& pose
       double seconds = 0;
       const auto [e, failed] = run(ctx.setup.noise_options[m], noisy, &seconds, &res);
       sums->noise[report.noise_methods[m]][NoiseKey(k)][cell].Add(e.max_joint, e.mean_joint, e.pa_mpjpe_17,
-                                                                   e.max_joint < options.threshold, failed);
+                                                                  e.max_joint < options.threshold, failed);
     }
   }
 }
@@ -536,7 +544,11 @@ void RunRound(const std::vector<RoundPlan>& plans, size_t r, const std::map<std:
   const ReconstructionModel model(
       TrainModel(split.train, train_options, nullptr, nullptr, split.train_categories, split.train_groups));
   round.train_seconds = train_timer.Seconds();
-  const RoundContext ctx{options, *report, setup, model, r,
+  const RoundContext ctx{options,
+                         *report,
+                         setup,
+                         model,
+                         r,
                          options.subject_height_px / StandingHeight(model.model().skeleton),
                          ToJointPositions(model.model().global_mean)};
 
@@ -604,9 +616,9 @@ namespace {
 
 void AppendProtocolLine(const EvalReport& report, std::string* s) {
   const EvalOptions& o = report.options;
-  const char* kind = o.protocol == "paper" ? "the paper's leave-one-subject-out"
-                     : o.protocol == "loso"  ? "leave-one-subject-out over the test set"
-                                             : "cross-dataset (train on the training sets, test on the test set)";
+  const char* kind = o.protocol == "paper"  ? "the paper's leave-one-subject-out"
+                     : o.protocol == "loso" ? "leave-one-subject-out over the test set"
+                                            : "cross-dataset (train on the training sets, test on the test set)";
   *s += fmt::format("Protocol: {}, {} rounds, {} test poses, {}, seed {}, threshold {}{}.\n\n", kind,
                     report.rounds.size(), report.test_poses,
                     o.stride > 0 ? fmt::format("stride {}", o.stride) : fmt::format("{} poses per second", o.pose_rate),
@@ -632,8 +644,9 @@ void AppendMethodHeader(const std::string& first, int lead, const std::vector<st
 }
 
 void AppendCategoryTable(const EvalReport& report, std::string* s) {
-  *s += "Table 2: reconstruction error and rate per category (mean over the category's rounds); pa_mpjpe_mm: "
-        "PA-MPJPE over the 17 Human3.6M-style joints, mm\n\n";
+  *s +=
+      "Table 2: reconstruction error and rate per category (mean over the category's rounds); pa_mpjpe_mm: "
+      "PA-MPJPE over the 17 Human3.6M-style joints, mm\n\n";
   AppendMethodHeader("| category | metric |", 2, report.methods, s);
   std::vector<std::string> rows = report.categories;
   rows.push_back("all");
@@ -644,10 +657,14 @@ void AppendCategoryTable(const EvalReport& report, std::string* s) {
       *s += fmt::format("| {} | {} |", label, metric);
       for (const std::string& m : report.methods) {
         const CategoryFigures f = report.Figures(m, c);
-        if (std::string(metric) == "rec_error") *s += fmt::format(" {:.3f} |", f.rec_error);
-        else if (std::string(metric) == "rec_rate") *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
-        else if (std::string(metric) == "mpjpe") *s += fmt::format(" {:.3f} |", f.mpjpe);
-        else *s += fmt::format(" {:.1f} |", f.pa_mpjpe_mm);
+        if (std::string(metric) == "rec_error")
+          *s += fmt::format(" {:.3f} |", f.rec_error);
+        else if (std::string(metric) == "rec_rate")
+          *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
+        else if (std::string(metric) == "mpjpe")
+          *s += fmt::format(" {:.3f} |", f.mpjpe);
+        else
+          *s += fmt::format(" {:.1f} |", f.pa_mpjpe_mm);
       }
       *s += "\n";
     }
@@ -667,9 +684,12 @@ void AppendNoiseTable(const EvalReport& report, std::string* s) {
       for (double k : o.noise) {
         const CategoryFigures f = k > 0 ? report.NoiseFigures(m, NoiseKey(k), "all") : report.Figures(m, "all");
         const bool have = f.poses > 0;
-        if (!have) *s += " - |";
-        else if (std::string(metric) == "rec_error") *s += fmt::format(" {:.3f} |", f.rec_error);
-        else *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
+        if (!have)
+          *s += " - |";
+        else if (std::string(metric) == "rec_error")
+          *s += fmt::format(" {:.3f} |", f.rec_error);
+        else
+          *s += fmt::format(" {:.1f}% |", 100 * f.rec_rate);
       }
       *s += "\n";
     }
@@ -705,8 +725,9 @@ void AppendDistribution(const EvalReport& report, const char* title, const std::
 }
 
 void AppendTimingTable(const EvalReport& report, std::string* s) {
-  *s += "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
-        "| method | median us | p95 us |\n|---|---|---|\n";
+  *s +=
+      "\nTiming per reconstruction (all threads busy; `plcr bench` for single-thread figures)\n\n"
+      "| method | median us | p95 us |\n|---|---|---|\n";
   for (const std::string& m : report.methods) {
     if (!report.timing_us.count(m)) continue;  // an oracle row
     const auto& t = report.timing_us.at(m);
@@ -736,8 +757,12 @@ nlohmann::json ToJson(const EvalReport& report) {
   json j;
   json rounds = json::array();
   for (const EvalRound& r : report.rounds)
-    rounds.push_back({{"category", r.category}, {"subject", r.subject}, {"name", r.name},
-                      {"train_poses", r.train_poses}, {"test_poses", r.test_poses}, {"train_seconds", r.train_seconds}});
+    rounds.push_back({{"category", r.category},
+                      {"subject", r.subject},
+                      {"name", r.name},
+                      {"train_poses", r.train_poses},
+                      {"test_poses", r.test_poses},
+                      {"train_seconds", r.train_seconds}});
   json cells = json::array();
   for (const EvalReport::Cell& c : report.cells) cells.push_back({{"round", c.round}, {"category", c.category}});
   j["protocol"] = {{"name", o.protocol},
@@ -760,8 +785,8 @@ nlohmann::json ToJson(const EvalReport& report) {
   rows.push_back("all");
   rows.push_back("pooled");
   auto figures = [](const CategoryFigures& f) {
-    return json{{"rec_error", f.rec_error}, {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe},
-                {"pa_mpjpe_mm", f.pa_mpjpe_mm}, {"poses", f.poses}, {"failures", f.failures}};
+    return json{{"rec_error", f.rec_error},     {"rec_rate", f.rec_rate}, {"mpjpe", f.mpjpe},
+                {"pa_mpjpe_mm", f.pa_mpjpe_mm}, {"poses", f.poses},       {"failures", f.failures}};
   };
   for (const std::string& m : report.methods) {
     for (const std::string& c : rows) j["methods"][m][c] = figures(report.Figures(m, c));

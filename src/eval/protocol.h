@@ -29,7 +29,7 @@ struct EvalOptions {
   int folds = 4;
   double pose_rate = 30;  // poses per second of motion read from every file (4 = every 4th of 120 fps)
   int stride = 0;         // > 0: every stride-th frame of every file instead
-  uint64_t seed = 1;   // cameras and noise
+  uint64_t seed = 1;      // cameras and noise
   // Methods (ReconstructOptionsForMethod names); empty = plcr_lambda_<v> for
   // every lambda, sparse, ramakrishna, the named variants and default.
   std::vector<std::string> methods;
@@ -83,9 +83,9 @@ struct ErrorSums {
   double error_sum = 0;  // normalized max joint errors
   double mean_joint_sum = 0;
   double pa_mpjpe_sum = 0;  // cm, over the 17 Human3.6M-style joints
-  int hits = 0;          // error < threshold
+  int hits = 0;             // error < threshold
   int poses = 0;
-  int failures = 0;      // frames Reconstruct refused (counted with the mean pose)
+  int failures = 0;  // frames Reconstruct refused (counted with the mean pose)
   void Add(double max_joint, double mean_joint, double pa_mpjpe, bool hit, bool failed) {
     error_sum += max_joint;
     mean_joint_sum += mean_joint;

@@ -27,7 +27,8 @@ Difference FirstDifference(const json& first, const json& here, const std::strin
       if (first.at(it.key()) != it.value()) return FirstDifference(first.at(it.key()), it.value(), key);
     }
     for (auto it = first.begin(); it != first.end(); ++it)
-      if (!here.contains(it.key())) return {field.empty() ? it.key() : field + "." + it.key(), text(it.value()), "none"};
+      if (!here.contains(it.key()))
+        return {field.empty() ? it.key() : field + "." + it.key(), text(it.value()), "none"};
   }
   if (first.is_array() && here.is_array() && first.size() == here.size()) {
     for (size_t i = 0; i < first.size(); ++i)
@@ -81,9 +82,12 @@ json ShardToJson(const EvalReport& report) {
   s["planned_rounds"] = report.planned_rounds;
   s["round_indices"] = json::array();
   for (const EvalRound& r : report.rounds) s["round_indices"].push_back(r.index);
-  s["options"] = {{"protocol", o.protocol},   {"folds", o.folds},
-                  {"pose_rate", o.pose_rate}, {"stride", o.stride},
-                  {"seed", o.seed},           {"noise", o.noise},
+  s["options"] = {{"protocol", o.protocol},
+                  {"folds", o.folds},
+                  {"pose_rate", o.pose_rate},
+                  {"stride", o.stride},
+                  {"seed", o.seed},
+                  {"noise", o.noise},
                   {"max_poses_per_round", o.max_poses_per_round},
                   {"subject_height_px", o.subject_height_px},
                   {"threshold", o.threshold}};
@@ -157,8 +161,8 @@ void ReadShardRounds(const json& j, const json& s, const std::string& path, int 
     r.test_poses = rj.at("test_poses").get<int>();
     r.train_seconds = rj.at("train_seconds").get<double>();
     if (r.index < 0 || r.index >= planned_rounds || !rounds->emplace(r.index, r).second)
-      throw InputError(path, fmt::format("field 'shard.round_indices': round {} is out of range or in two shards",
-                                         r.index));
+      throw InputError(path,
+                       fmt::format("field 'shard.round_indices': round {} is out of range or in two shards", r.index));
   }
 }
 
@@ -168,8 +172,8 @@ void AddShardSums(const json& s, const std::string& path, EvalReport* report) {
   for (const std::string& m : report->methods) {
     const json& cells = s.at("by_round").at(m);
     if (cells.size() != report->cells.size())
-      throw InputError(path, fmt::format("field 'shard.by_round.{}': {} cells, expected {}", m, cells.size(),
-                                         report->cells.size()));
+      throw InputError(
+          path, fmt::format("field 'shard.by_round.{}': {} cells, expected {}", m, cells.size(), report->cells.size()));
     for (size_t c = 0; c < cells.size(); ++c) report->by_round[m][c].Add(SumsFromJson(cells[c]));
     const json& joints = s.at("per_joint_sum").at(m);
     for (int l = 0; l < kNumJoints; ++l) report->per_joint_sum[m][static_cast<size_t>(l)] += joints.at(l).get<double>();
@@ -180,7 +184,8 @@ void AddShardSums(const json& s, const std::string& path, EvalReport* report) {
         std::vector<ErrorSums>& into = report->noise_by_round[mt.key()][kt.key()];
         into.resize(report->cells.size());
         if (kt.value().size() != report->cells.size())
-          throw InputError(path, fmt::format("field 'shard.noise_by_round.{}.{}': wrong cell count", mt.key(), kt.key()));
+          throw InputError(path,
+                           fmt::format("field 'shard.noise_by_round.{}.{}': wrong cell count", mt.key(), kt.key()));
         for (size_t c = 0; c < report->cells.size(); ++c) into[c].Add(SumsFromJson(kt.value()[c]));
       }
   if (s.contains("timing_us"))
@@ -203,8 +208,8 @@ void FinishMerge(const json& identity, const std::set<int>& shard_indices, const
     if (!shard_indices.count(i))
       throw InputError(paths[0], fmt::format("shard {}/{} is missing from {}", i, count, OptionName("eval.merge")));
   if (static_cast<int>(rounds.size()) != report->planned_rounds)
-    throw InputError(paths[0], fmt::format("the shards have {} of the protocol's {} rounds", rounds.size(),
-                                           report->planned_rounds));
+    throw InputError(
+        paths[0], fmt::format("the shards have {} of the protocol's {} rounds", rounds.size(), report->planned_rounds));
   for (const auto& [index, r] : rounds) {
     report->rounds.push_back(r);
     report->test_poses += r.test_poses;
@@ -234,8 +239,8 @@ MergedEval MergeShards(const std::vector<json>& shards, const std::vector<std::s
         ReadRunFromFirstShard(j, s, &merged);
       } else if (id != identity) {
         const Difference d = FirstDifference(identity, id, "");
-        throw InputError(path, fmt::format("field '{}': {} here, {} in {} (shards of different runs)", d.field,
-                                           d.here, d.first, paths[0]));
+        throw InputError(path, fmt::format("field '{}': {} here, {} in {} (shards of different runs)", d.field, d.here,
+                                           d.first, paths[0]));
       }
       const int index = s.at("index").get<int>();
       if (!shard_indices.insert(index).second)

@@ -32,9 +32,7 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 // build), and real skeletons are a few dozen levels deep at most.
 constexpr int kMaxJointDepth = 256;
 
-bool IsSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f';
-}
+bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
 // Whitespace inside one line (a frame row).
 bool IsRowSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
@@ -69,9 +67,8 @@ bool EqualsIgnoreCase(std::string_view a, std::string_view b) {
 }
 
 std::optional<BvhChannel> ChannelFromName(std::string_view name) {
-  static constexpr BvhChannel kAll[] = {BvhChannel::kXposition, BvhChannel::kYposition,
-                                        BvhChannel::kZposition, BvhChannel::kXrotation,
-                                        BvhChannel::kYrotation, BvhChannel::kZrotation};
+  static constexpr BvhChannel kAll[] = {BvhChannel::kXposition, BvhChannel::kYposition, BvhChannel::kZposition,
+                                        BvhChannel::kXrotation, BvhChannel::kYrotation, BvhChannel::kZrotation};
   for (BvhChannel c : kAll) {
     if (EqualsIgnoreCase(name, ChannelName(c))) return c;
   }
@@ -173,17 +170,14 @@ class BvhParser {
     return t.text.empty() ? std::string("the end of the file") : Quote(t.text);
   }
   [[noreturn]] void Fail(const Token& t, const std::string& what) const { Fail(t.line, what); }
-  [[noreturn]] void Fail(int line, const std::string& what) const {
-    throw InputError(FileLine(path_, line), what);
-  }
+  [[noreturn]] void Fail(int line, const std::string& what) const { throw InputError(FileLine(path_, line), what); }
 
   double ReadNumber(const std::string& what) {
     Token t = Next();
     double v = 0.0;
     switch (ParseDouble(t.text, &v)) {
       case NumberStatus::kOk: return v;
-      case NumberStatus::kNotFinite:
-        Fail(t, "expected a finite number (" + what + "), got " + Describe(t));
+      case NumberStatus::kNotFinite: Fail(t, "expected a finite number (" + what + "), got " + Describe(t));
       case NumberStatus::kOutOfRange:
         Fail(t, "expected a number in the range of a double (" + what + "), got " + Describe(t));
       case NumberStatus::kNotANumber: break;
@@ -214,8 +208,8 @@ class BvhParser {
     const std::string label = "joint '" + motion_.joints[index].name + "'";
     Token brace = Next();
     if (brace.text != "{") {
-      Fail(brace, "expected '{' after '" + std::string(keyword.text) + " " + std::string(name.text) +
-                      "', got " + Describe(brace));
+      Fail(brace, "expected '{' after '" + std::string(keyword.text) + " " + std::string(name.text) + "', got " +
+                      Describe(brace));
     }
     bool has_offset = false;
     bool has_channels = false;
@@ -245,8 +239,7 @@ class BvhParser {
         Fail(tok, "unbalanced braces: expected '}' closing " + label + " (opened at line " +
                       std::to_string(brace.line) + "), got " + Describe(tok));
       } else {
-        Fail(tok, "expected OFFSET, CHANNELS, JOINT, End Site or '}' in " + label + ", got " +
-                      Describe(tok));
+        Fail(tok, "expected OFFSET, CHANNELS, JOINT, End Site or '}' in " + label + ", got " + Describe(tok));
       }
     }
   }
@@ -278,8 +271,8 @@ class BvhParser {
         Fail(tok, "unbalanced braces: expected '}' closing " + label + " (opened at line " +
                       std::to_string(brace.line) + "), got " + Describe(tok));
       } else {
-        Fail(tok, "expected OFFSET or '}' in " + label + " (an End Site has no channels or children), got " +
-                      Describe(tok));
+        Fail(tok,
+             "expected OFFSET or '}' in " + label + " (an End Site has no channels or children), got " + Describe(tok));
       }
     }
   }
@@ -295,8 +288,8 @@ class BvhParser {
     Token count_tok = Next();
     long long count = 0;
     if (!ParseNonNegativeInt(count_tok.text, &count) || count > 6) {
-      Fail(count_tok, "expected the number of channels (0 to 6) after 'CHANNELS' in " + label + ", got " +
-                          Describe(count_tok));
+      Fail(count_tok,
+           "expected the number of channels (0 to 6) after 'CHANNELS' in " + label + ", got " + Describe(count_tok));
     }
     BvhJoint& joint = motion_.joints[index];
     joint.first_channel = motion_.num_channels;
@@ -304,15 +297,14 @@ class BvhParser {
       Token t = Peek();
       std::optional<BvhChannel> ch = ChannelFromName(t.text);
       if (!ch) {
-        const bool keyword_like = t.text.empty() || t.text == "JOINT" || t.text == "End" ||
-                                  t.text == "}" || t.text == "{" || t.text == "OFFSET" ||
-                                  t.text == "CHANNELS" || t.text == "MOTION";
+        const bool keyword_like = t.text.empty() || t.text == "JOINT" || t.text == "End" || t.text == "}" ||
+                                  t.text == "{" || t.text == "OFFSET" || t.text == "CHANNELS" || t.text == "MOTION";
         if (t.line == keyword.line && !keyword_like) {
           Fail(t, "unknown channel name " + Quote(t.text) + " in " + label +
                       ", expected one of Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation");
         }
-        Fail(keyword, "CHANNELS in " + label + " says " + std::to_string(count) + " but lists " +
-                          std::to_string(i) + " channel names");
+        Fail(keyword, "CHANNELS in " + label + " says " + std::to_string(count) + " but lists " + std::to_string(i) +
+                          " channel names");
       }
       Next();
       if (std::find(joint.channels.begin(), joint.channels.end(), *ch) != joint.channels.end()) {
@@ -322,8 +314,7 @@ class BvhParser {
     }
     Token after = Peek();
     if (after.line == keyword.line && ChannelFromName(after.text)) {
-      Fail(keyword, "CHANNELS in " + label + " says " + std::to_string(count) +
-                        " but lists more channel names");
+      Fail(keyword, "CHANNELS in " + label + " says " + std::to_string(count) + " but lists more channel names");
     }
     motion_.num_channels += static_cast<int>(count);
   }
@@ -343,9 +334,9 @@ class BvhParser {
     }
     long long num_frames = 0;
     if (!ParseNonNegativeInt(count_text, &num_frames) || num_frames > std::numeric_limits<int>::max()) {
-      Fail(line_, "expected 'Frames:' followed by a count, got " +
-                      (count_text.empty() ? std::string("the end of the file")
-                                          : "'Frames: " + std::string(count_text) + "'"));
+      Fail(line_,
+           "expected 'Frames:' followed by a count, got " +
+               (count_text.empty() ? std::string("the end of the file") : "'Frames: " + std::string(count_text) + "'"));
     }
     const int frames_line = frames_tok.line;
 
@@ -353,7 +344,7 @@ class BvhParser {
     Token ft = Next();
     Token ft2 = ft.text == "Frame" ? Next() : Token{};
     if (ft.text != "Frame" || ft2.text != "Time:") {
-      std::string got = ft.text.empty()    ? std::string("the end of the file")
+      std::string got = ft.text.empty()      ? std::string("the end of the file")
                         : ft.text != "Frame" ? Quote(ft.text)
                                              : Quote("Frame " + std::string(ft2.text));
       Fail(ft.text.empty() ? frames_line : ft.line,
@@ -377,8 +368,7 @@ class BvhParser {
       if (!IsRowSpace(*p)) {
         const char* q = p;
         while (q < end && !IsSpace(*q)) ++q;
-        Fail(ft.line, "expected the end of the line after the frame time, got " +
-                          Quote(std::string_view(p, q - p)));
+        Fail(ft.line, "expected the end of the line after the frame time, got " + Quote(std::string_view(p, q - p)));
       }
       ++p;
     }
@@ -401,8 +391,8 @@ class BvhParser {
     }
     if (static_cast<long long>(motion_.frames.size()) < num_frames) {
       Fail(last_row_line, "expected " + std::to_string(num_frames) + " frame rows ('Frames: " +
-                     std::to_string(num_frames) + "' on line " + std::to_string(frames_line) +
-                     "), found " + std::to_string(motion_.frames.size()) + " before the end of the file");
+                              std::to_string(num_frames) + "' on line " + std::to_string(frames_line) + "), found " +
+                              std::to_string(motion_.frames.size()) + " before the end of the file");
     }
   }
 
@@ -426,8 +416,8 @@ class BvhParser {
         const std::string_view token(p, static_cast<size_t>(q - p));
         const NumberStatus status = ParseDouble(token, &out[count]);
         if (status != NumberStatus::kOk) {
-          std::string where = "frame " + std::to_string(frame) + ", value " + std::to_string(count + 1) +
-                              " (" + DescribeChannel(count) + ")";
+          std::string where = "frame " + std::to_string(frame) + ", value " + std::to_string(count + 1) + " (" +
+                              DescribeChannel(count) + ")";
           if (status == NumberStatus::kNotFinite) {
             Fail(line, where + ": expected a finite number, got " + Quote(token));
           } else if (status == NumberStatus::kOutOfRange) {
@@ -465,7 +455,6 @@ class BvhParser {
   BvhMotion motion_;
 };
 
-
 // Elementary rotation about a coordinate axis (0 x, 1 y, 2 z), angle in degrees.
 Eigen::Matrix3d AxisRotation(int axis, double degrees) {
   const double a = degrees * kDegToRad;
@@ -480,8 +469,8 @@ Eigen::Matrix3d AxisRotation(int axis, double degrees) {
 }
 
 // Global rotation and position of every joint for one frame row.
-void GlobalTransforms(const BvhMotion& m, const std::vector<double>& row,
-                      std::vector<Eigen::Matrix3d>* rotation, std::vector<Eigen::Vector3d>* position) {
+void GlobalTransforms(const BvhMotion& m, const std::vector<double>& row, std::vector<Eigen::Matrix3d>* rotation,
+                      std::vector<Eigen::Vector3d>* position) {
   const size_t n = m.joints.size();
   rotation->resize(n);
   position->resize(n);
@@ -577,8 +566,8 @@ double AngleDegrees(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 bool ArmInTPose(const JointPositions& j, int shoulder, int elbow, int wrist, int other_shoulder) {
-  constexpr double kMaxElevation = 20.0;    // degrees from the horizontal plane
-  constexpr double kMaxElbowBend = 25.0;    // degrees between upper arm and forearm
+  constexpr double kMaxElevation = 20.0;     // degrees from the horizontal plane
+  constexpr double kMaxElbowBend = 25.0;     // degrees between upper arm and forearm
   constexpr double kMaxFromSideways = 45.0;  // degrees between the arm and the shoulder line
   const Eigen::Vector3d upper = j.col(elbow) - j.col(shoulder);
   const Eigen::Vector3d fore = j.col(wrist) - j.col(elbow);
@@ -613,9 +602,7 @@ std::vector<Eigen::Vector3d> BvhMotion::ForwardKinematics(int frame) const {
   return position;
 }
 
-BvhMotion ParseBvh(const std::string& text, const std::string& path) {
-  return BvhParser(text, path).Parse();
-}
+BvhMotion ParseBvh(const std::string& text, const std::string& path) { return BvhParser(text, path).Parse(); }
 
 BvhMotion ReadBvh(const std::string& path) { return ParseBvh(ReadFileToString(path), path); }
 
@@ -626,22 +613,20 @@ const std::vector<RigTable>& BuiltinRigs() {
   static const std::vector<RigTable> kRigs = {
       // cgspeed "Daz-friendly" conversion of the CMU database (cmu-bvh/).
       {"daz",
-       {"hip", "abdomen", "chest", "neck", "head", "leftEye+rightEye", "rShldr", "rForeArm", "rHand",
-        "lShldr", "lForeArm", "lHand", "rThigh", "rShin", "rFoot", "lThigh", "lShin", "lFoot"},
+       {"hip", "abdomen", "chest", "neck", "head", "leftEye+rightEye", "rShldr", "rForeArm", "rHand", "lShldr",
+        "lForeArm", "lHand", "rThigh", "rShin", "rFoot", "lThigh", "lShin", "lFoot"},
        1.0},
       // BVH made from the CMU ASF/AMC files with the ASF bone names; lengths
       // in ASF units (length 1/0.45 inch).
       {"cmu-asf",
-       {"hip", "upperback", "thorax", "upperneck", "head", "head/End Site", "rhumerus", "rradius",
-        "rwrist", "lhumerus", "lradius", "lwrist", "rfemur", "rtibia", "rfoot", "lfemur", "ltibia",
-        "lfoot"},
+       {"hip", "upperback", "thorax", "upperneck", "head", "head/End Site", "rhumerus", "rradius", "rwrist", "lhumerus",
+        "lradius", "lwrist", "rfemur", "rtibia", "rfoot", "lfemur", "ltibia", "lfoot"},
        2.54 / 0.45},
       // The common MotionBuilder-style naming of the CMU BVH conversions.
       // Units are assumed to be centimetres (not verified on real files).
       {"motionbuilder",
-       {"Hips", "Spine", "Spine1", "Neck1", "Head", "Head/End Site", "RightArm", "RightForeArm",
-        "RightHand", "LeftArm", "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg", "RightFoot",
-        "LeftUpLeg", "LeftLeg", "LeftFoot"},
+       {"Hips", "Spine", "Spine1", "Neck1", "Head", "Head/End Site", "RightArm", "RightForeArm", "RightHand", "LeftArm",
+        "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"},
        1.0},
       // Human3.6M as BVH (h36m-bvh/, the motion-prediction literature's 32-joint
       // skeleton, cm). There is no joint at chest height: chest is put on the
@@ -651,10 +636,11 @@ const std::vector<RigTable>& BuiltinRigs() {
       // Head the skull base, its End Site the top of the head; LeftArm is the
       // shoulder joint. No file starts with a T-pose (the rest pose has the arms up).
       {"h36m",
-       {"Hips", "Spine1", "Spine1*0.6556+Neck*0.3444", "Neck", "Head", "Head/End Site", "RightArm",
-        "RightForeArm", "RightHand", "LeftArm", "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg",
-        "RightFoot", "LeftUpLeg", "LeftLeg", "LeftFoot"},
-       1.0, /*leading_tpose=*/false},
+       {"Hips", "Spine1", "Spine1*0.6556+Neck*0.3444", "Neck", "Head", "Head/End Site", "RightArm", "RightForeArm",
+        "RightHand", "LeftArm", "LeftForeArm", "LeftHand", "RightUpLeg", "RightLeg", "RightFoot", "LeftUpLeg",
+        "LeftLeg", "LeftFoot"},
+       1.0,
+       /*leading_tpose=*/false},
   };
   return kRigs;
 }
@@ -674,9 +660,8 @@ const RigTable& DetectRig(const BvhMotion& motion) {
   std::vector<std::string> names;
   for (const RigTable& r : rigs) names.push_back(r.name);
   throw InputError(FileLine(motion.path, 0),
-                   "expected the joints of a known rig (" + JoinNames(names) + "); the closest, '" +
-                       rigs[best].name + "', lacks " + std::to_string(best_missing.size()) +
-                       " joint(s): " + JoinNames(best_missing));
+                   "expected the joints of a known rig (" + JoinNames(names) + "); the closest, '" + rigs[best].name +
+                       "', lacks " + std::to_string(best_missing.size()) + " joint(s): " + JoinNames(best_missing));
 }
 
 bool IsTPose(const JointPositions& joints) {
@@ -691,9 +676,9 @@ MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePoli
     std::vector<std::string> missing;
     sources[l] = ResolveSource(motion, rig.source[l], &missing);
     if (!missing.empty() || sources[l].empty()) {
-      throw InputError(FileLine(motion.path, 0),
-                       "expected joint(s) " + JoinNames(missing) + " (rig '" + rig.name + "' maps " +
-                           std::string(JointName(l)) + " to '" + rig.source[l] + "'), the file has none");
+      throw InputError(FileLine(motion.path, 0), "expected joint(s) " + JoinNames(missing) + " (rig '" + rig.name +
+                                                     "' maps " + std::string(JointName(l)) + " to '" + rig.source[l] +
+                                                     "'), the file has none");
     }
   }
 

@@ -15,11 +15,11 @@ namespace plcr {
 enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 
 struct BvhJoint {
-  std::string name;       // "End Site" joints get "<parent name>/End Site"
-  int parent = -1;        // index into BvhMotion::joints, -1 for a root
+  std::string name;  // "End Site" joints get "<parent name>/End Site"
+  int parent = -1;   // index into BvhMotion::joints, -1 for a root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   std::vector<BvhChannel> channels;  // in file order
-  int first_channel = 0;  // index of its first value in a frame row
+  int first_channel = 0;             // index of its first value in a frame row
   bool is_end_site = false;
 };
 
@@ -27,7 +27,7 @@ struct BvhMotion {
   std::string path;              // file it was read from (for messages)
   std::vector<BvhJoint> joints;  // parents before children, file order
   int num_channels = 0;
-  double frame_time = 0.0;       // seconds, as the header says
+  double frame_time = 0.0;  // seconds, as the header says
   // frames[f] has num_channels values; rotations in degrees.
   std::vector<std::vector<double>> frames;
 
@@ -81,8 +81,7 @@ struct MotionClip {
 bool IsTPose(const JointPositions& joints);
 
 // Maps every frame through the rig; kAuto drops frame 0 when IsTPose says so.
-MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig,
-                         TPosePolicy tpose = TPosePolicy::kAuto);
+MotionClip ExtractJoints(const BvhMotion& motion, const RigTable& rig, TPosePolicy tpose = TPosePolicy::kAuto);
 
 // ReadBvh + DetectRig + ExtractJoints.
 MotionClip LoadMotionClip(const std::string& path, TPosePolicy tpose = TPosePolicy::kAuto);

@@ -29,13 +29,13 @@ constexpr double kMinBoneLength = 1e-9;
 // that aims one extra child of a joint with several children.
 struct Node {
   std::string name;
-  int parent = -1;                    // node index
+  int parent = -1;  // node index
   int depth = 0;
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  int aim_from = -1, aim_to = -1;     // plcr joints of the bone its rotation aims (-1: leaf)
-  bool leaf = false;                  // gets an End Site
+  int aim_from = -1, aim_to = -1;  // plcr joints of the bone its rotation aims (-1: leaf)
+  bool leaf = false;               // gets an End Site
   Eigen::Vector3d end_site = Eigen::Vector3d::Zero();
-  int num_children = 0;               // BVH children (nodes)
+  int num_children = 0;  // BVH children (nodes)
 };
 
 std::vector<int> ChildrenOf(int joint) {
@@ -95,7 +95,8 @@ Eigen::Vector3d EulerZXY(const Eigen::Matrix3d& r) {
   // c from the residual Ry(c) = (Rz(a) Rx(b))^T r, which stays consistent
   // near gimbal lock (cos b ~ 0) where a and c are not separable.
   const Eigen::Matrix3d zx =
-      (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(b, Eigen::Vector3d::UnitX())).toRotationMatrix();
+      (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(b, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   const Eigen::Matrix3d m = zx.transpose() * r;
   const double c = std::atan2(m(0, 2), m(0, 0));
   return Eigen::Vector3d(a, b, c) * kRadToDeg;
@@ -192,16 +193,11 @@ Eigen::Vector3d BvhRestDirection(int child_joint) {
     case kChest:
     case kNeck:
     case kHead:
-    case kHeadTop:
-      return Eigen::Vector3d::UnitY();
-    case kRShoulder:
-      return -Eigen::Vector3d::UnitX();  // the subject's right is -x in the model frame
-    case kLShoulder:
-      return Eigen::Vector3d::UnitX();
-    case kRHip:
-      return Eigen::Vector3d(-1.0, -0.5, 0.0).normalized();
-    case kLHip:
-      return Eigen::Vector3d(1.0, -0.5, 0.0).normalized();
+    case kHeadTop: return Eigen::Vector3d::UnitY();
+    case kRShoulder: return -Eigen::Vector3d::UnitX();  // the subject's right is -x in the model frame
+    case kLShoulder: return Eigen::Vector3d::UnitX();
+    case kRHip: return Eigen::Vector3d(-1.0, -0.5, 0.0).normalized();
+    case kLHip: return Eigen::Vector3d(1.0, -0.5, 0.0).normalized();
     case kRElbow:
     case kRWrist:
     case kLElbow:
@@ -209,10 +205,8 @@ Eigen::Vector3d BvhRestDirection(int child_joint) {
     case kRKnee:
     case kRAnkle:
     case kLKnee:
-    case kLAnkle:
-      return -Eigen::Vector3d::UnitY();
-    default:
-      PLCR_CHECK_MSG(false, "no bone ends at joint " + std::to_string(child_joint));
+    case kLAnkle: return -Eigen::Vector3d::UnitY();
+    default: PLCR_CHECK_MSG(false, "no bone ends at joint " + std::to_string(child_joint));
   }
 }
 
@@ -236,14 +230,13 @@ constexpr size_t kBvhWriteChunk = size_t{1} << 20;
 // frame repeats the last good line (the rest pose before any).
 class BvhFormatter {
  public:
-  BvhFormatter(const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options)
-      : options_(options) {
+  BvhFormatter(const std::array<double, kNumBones>& bone_lengths, const BvhWriteOptions& options) : options_(options) {
     std::string why;
     if (!options.Check(&why)) throw OptionError("BVH options", why);
     for (int b = 0; b < kNumBones; ++b) {
       if (!(std::isfinite(bone_lengths[b]) && bone_lengths[b] > 0))
-        throw std::invalid_argument(fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b,
-                                                JointName(b + 1), bone_lengths[b]));
+        throw std::invalid_argument(
+            fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b, JointName(b + 1), bone_lengths[b]));
     }
     nodes_ = BuildHierarchy(bone_lengths);
     num_channels_ = 6 + 3 * (nodes_.size() - 1);
@@ -340,13 +333,16 @@ BvhStreamWriter::~BvhStreamWriter() {
 void BvhStreamWriter::AppendToMotionFile(const char* mode) {
   std::FILE* file = nullptr;
   CreateTemporaryFile(motion_path_, [&] { return (file = std::fopen(motion_path_.c_str(), mode)) != nullptr; });
-  if (!file) throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", motion_path_, std::strerror(errno)));
+  if (!file)
+    throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", motion_path_, std::strerror(errno)));
   errno = 0;
   const bool written = std::fwrite(motion_.data(), 1, motion_.size(), file) == motion_.size();
   const int write_errno = errno;
   const bool closed = std::fclose(file) == 0;
   if (!written || !closed)
-    throw OutputError(path_, fmt::format("write failed: {}", std::strerror(write_errno ? write_errno : errno ? errno : EIO)));
+    throw OutputError(path_, fmt::format("write failed: {}", std::strerror(write_errno ? write_errno
+                                                                           : errno     ? errno
+                                                                                       : EIO)));
   motion_.clear();
 }
 
@@ -382,7 +378,8 @@ BvhWriteSummary BvhStreamWriter::Close() {
   file.Write(header);
   // The motion lines after the header, a piece at a time.
   std::FILE* motion = std::fopen(motion_path_.c_str(), "rb");
-  if (!motion) throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", motion_path_, std::strerror(errno)));
+  if (!motion)
+    throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", motion_path_, std::strerror(errno)));
   std::string piece(kBvhWriteChunk, '\0');
   for (;;) {
     const size_t n = std::fread(piece.data(), 1, piece.size(), motion);

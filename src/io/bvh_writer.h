@@ -44,9 +44,9 @@ struct BvhWriteOptions {
 };
 
 struct BvhWriteSummary {
-  int frames = 0;          // frames written
-  int filled_frames = 0;   // frames with a non-finite value, written as the previous good frame
-  int rest_frames = 0;     // of those, frames before any good frame, written as the rest pose
+  int frames = 0;         // frames written
+  int filled_frames = 0;  // frames with a non-finite value, written as the previous good frame
+  int rest_frames = 0;    // of those, frames before any good frame, written as the rest pose
 };
 
 // joints_per_frame: the 18 joints per frame, model frame (y up), centimetres.

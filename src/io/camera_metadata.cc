@@ -114,11 +114,12 @@ void ReadData(std::string_view data, CameraMetadataItem* item) {
       item->number = type == 21 ? static_cast<double>(static_cast<int64_t>(u)) : static_cast<double>(u);
       break;
     }
-    default:
-      return;
+    default: return;
   }
-  if (item->number && std::isfinite(*item->number)) item->value = fmt::format("{:g}", *item->number);
-  else item->number.reset();
+  if (item->number && std::isfinite(*item->number))
+    item->value = fmt::format("{:g}", *item->number);
+  else
+    item->number.reset();
 }
 
 // A 'meta' box: QuickTime's has its children at once, ISO's a version and
@@ -160,9 +161,12 @@ void ReadMeta(std::string_view meta, bool in_track, std::vector<CameraMetadataIt
 void Walk(std::string_view bytes, int depth, bool in_track, std::vector<CameraMetadataItem>* items) {
   if (depth > kMaxDepth) return;
   for (const Box& b : Children(bytes)) {
-    if (b.type == FourCc("meta")) ReadMeta(b.payload, in_track, items);
-    else if (b.type == FourCc("trak")) Walk(b.payload, depth + 1, true, items);
-    else if (b.type == FourCc("udta")) Walk(b.payload, depth + 1, in_track, items);
+    if (b.type == FourCc("meta"))
+      ReadMeta(b.payload, in_track, items);
+    else if (b.type == FourCc("trak"))
+      Walk(b.payload, depth + 1, true, items);
+    else if (b.type == FourCc("udta"))
+      Walk(b.payload, depth + 1, in_track, items);
   }
 }
 
@@ -226,11 +230,6 @@ std::optional<CameraMetadataItem> FindInvalidFocalLength35mm(const std::vector<C
   for (const CameraMetadataItem& item : items)
     if (IsFocalLength35mmKey(item.key)) return item;
   return std::nullopt;
-}
-
-double FocalPxFrom35mm(double f35_mm, int width, int height) {
-  constexpr double kFullFrameDiagonalMm = 43.2666;  // hypot(36, 24)
-  return f35_mm * std::hypot(static_cast<double>(width), static_cast<double>(height)) / kFullFrameDiagonalMm;
 }
 
 }  // namespace plcr

@@ -18,8 +18,8 @@
 namespace plcr {
 
 struct CameraMetadataItem {
-  std::string key;       // the 'mdta' key, e.g. "com.apple.quicktime.make"
-  std::string value;     // as text: a string as it is, a number printed
+  std::string key;               // the 'mdta' key, e.g. "com.apple.quicktime.make"
+  std::string value;             // as text: a string as it is, a number printed
   std::optional<double> number;  // the value when it is a number (typed, or a text that is one)
   bool in_track = false;         // from a track's meta (else the movie's)
 };
@@ -44,11 +44,5 @@ std::optional<Focal35mm> FindFocalLength35mm(const std::vector<CameraMetadataIte
 // When the items have no valid focal length but one of those keys with
 // another value (0, a negative or huge number, a text): that item, to warn of.
 std::optional<CameraMetadataItem> FindInvalidFocalLength35mm(const std::vector<CameraMetadataItem>& items);
-
-// The focal length in pixels of a picture width x height whose 35 mm
-// equivalent focal length is f35_mm: by the diagonal, as the 35 mm
-// equivalent is defined (a 36 x 24 mm frame, 43.27 mm diagonal):
-// f35_mm * hypot(width, height) / 43.27.
-double FocalPxFrom35mm(double f35_mm, int width, int height);
 
 }  // namespace plcr

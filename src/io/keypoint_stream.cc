@@ -156,7 +156,8 @@ class LineStream final : public KeypointStream {
         eof_ = true;
         return;
       }
-      if (!discarding_) buffer_.append(chunk, static_cast<size_t>(n));
+      if (!discarding_)
+        buffer_.append(chunk, static_cast<size_t>(n));
       else {
         const void* newline = std::memchr(chunk, '\n', static_cast<size_t>(n));
         if (newline) {  // the rest of the long line ends here: keep what follows it
@@ -277,9 +278,9 @@ class FolderFollower final : public KeypointStream {
     started_ = true;
     last_new_ = last_event_ = Clock::now();
     inotify_ = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-    if (inotify_ >= 0 &&
-        ::inotify_add_watch(inotify_, source_.c_str(),
-                            IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_DELETE_SELF | IN_MOVE_SELF | IN_ONLYDIR) < 0) {
+    if (inotify_ >= 0 && ::inotify_add_watch(inotify_, source_.c_str(),
+                                             IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_DELETE_SELF | IN_MOVE_SELF |
+                                                 IN_ONLYDIR) < 0) {
       ::close(inotify_);
       inotify_ = -1;
     }
@@ -393,8 +394,10 @@ class FolderFollower final : public KeypointStream {
     if (pending != pending_.end() && pending->second == path) return false;  // an event for a pending file
     last_new_ = Clock::now();
     if (*number > kMaxFrameNumber) {
-      SkipFile(path, fmt::format("{}: the frame number {} of the file name is out of range (0 to {}): skipped", path,
-                                 *number, kMaxFrameNumber), false);
+      SkipFile(path,
+               fmt::format("{}: the frame number {} of the file name is out of range (0 to {}): skipped", path, *number,
+                           kMaxFrameNumber),
+               false);
       return true;
     }
     const int frame = static_cast<int>(*number);
@@ -459,7 +462,8 @@ bool KeypointStreamOptions::Check(std::string* error) const {
     return fail(fmt::format("{} must be >= 0 seconds (0 = wait for ever), got {}",
                             OptionName("stream.idle_timeout_seconds"), idle_timeout_seconds));
   if (max_line_bytes < 2) return fail(fmt::format("max_line_bytes must be >= 2, got {}", max_line_bytes));
-  if (!(poll_seconds > 0 && poll_seconds <= 10)) return fail(fmt::format("poll_seconds must be in (0, 10], got {}", poll_seconds));
+  if (!(poll_seconds > 0 && poll_seconds <= 10))
+    return fail(fmt::format("poll_seconds must be in (0, 10], got {}", poll_seconds));
   if (max_frame_span < 0) return fail(fmt::format("max_frame_span must be >= 0, got {}", max_frame_span));
   return true;
 }
@@ -474,9 +478,10 @@ bool KeypointStream::BeyondSpan(int frame, const std::string& where) {
   if (options_.max_frame_span <= 0 || first_frame_ < 0 ||
       int64_t{frame} - first_frame_ < int64_t{options_.max_frame_span})
     return false;
-  Skip(fmt::format("{}: frame {} is more than {} frames after the stream's first frame {} (the span a stream may "
-                   "have without {}): skipped",
-                   where, frame, options_.max_frame_span - 1, first_frame_, OptionName("video.video")));
+  Skip(
+      fmt::format("{}: frame {} is more than {} frames after the stream's first frame {} (the span a stream may "
+                  "have without {}): skipped",
+                  where, frame, options_.max_frame_span - 1, first_frame_, OptionName("video.video")));
   return true;
 }
 
@@ -488,8 +493,7 @@ void CheckStreamOptions(const KeypointReadOptions& read, const KeypointStreamOpt
 }
 }  // namespace
 
-std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string& name,
-                                                       const KeypointReadOptions& read,
+std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string& name, const KeypointReadOptions& read,
                                                        const KeypointStreamOptions& options,
                                                        const CancelToken& cancel) {
   CheckStreamOptions(read, options);
@@ -497,8 +501,7 @@ std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string
 }
 
 std::unique_ptr<KeypointStream> FollowOpenPoseFolder(const std::string& dir, const KeypointReadOptions& read,
-                                                     const KeypointStreamOptions& options,
-                                                     const CancelToken& cancel) {
+                                                     const KeypointStreamOptions& options, const CancelToken& cancel) {
   CheckStreamOptions(read, options);
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))

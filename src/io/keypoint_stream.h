@@ -37,15 +37,15 @@ struct KeypointStreamOptions {
 inline constexpr const char* kFollowSentinel = "END";
 
 struct KeypointStreamStats {
-  int64_t lines = 0;            // lines (or files) read, the skipped ones included
-  int64_t skipped = 0;          // lines (or files) skipped: bad JSON, a bad field, a frame not after the previous one
-  int64_t frames_backwards = 0; // of those, frames whose number was not after the previous frame's
+  int64_t lines = 0;             // lines (or files) read, the skipped ones included
+  int64_t skipped = 0;           // lines (or files) skipped: bad JSON, a bad field, a frame not after the previous one
+  int64_t frames_backwards = 0;  // of those, frames whose number was not after the previous frame's
   std::vector<std::string> skips;  // the first kMaxSkipMessages reasons, "<stdin>: line 7: ..."
-  bool ended_mid_line = false;  // the pipe ended without the last line's newline (that line was still parsed)
-  bool idle_timeout = false;    // ended by idle_timeout_seconds without data
-  bool sentinel = false;        // a followed folder ended by its END file
-  bool folder_removed = false;  // a followed folder was removed (or renamed away): the stream ended there
-  int64_t folder_listings = 0;  // a followed folder: times it was listed whole (once, unless inotify is missing)
+  bool ended_mid_line = false;     // the pipe ended without the last line's newline (that line was still parsed)
+  bool idle_timeout = false;       // ended by idle_timeout_seconds without data
+  bool sentinel = false;           // a followed folder ended by its END file
+  bool folder_removed = false;     // a followed folder was removed (or renamed away): the stream ended there
+  int64_t folder_listings = 0;     // a followed folder: times it was listed whole (once, unless inotify is missing)
   static constexpr size_t kMaxSkipMessages = 20;
 };
 
@@ -84,8 +84,7 @@ class KeypointStream {
 // fd 0), named `name` in messages. Each non-empty line is one frame
 // (ParseKeypointLine; without a "frame" field, the previous frame + 1, the
 // first 0). Throws OptionError for bad options.
-std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string& name,
-                                                       const KeypointReadOptions& read,
+std::unique_ptr<KeypointStream> OpenKeypointLineStream(int fd, const std::string& name, const KeypointReadOptions& read,
                                                        const KeypointStreamOptions& options,
                                                        const CancelToken& cancel = CancelToken());
 

@@ -2,7 +2,7 @@
 
 #include "io/keypoints_csv.h"
 #include "io/keypoints_detectors.h"
-#include "io/keypoints_internal.h"
+#include "internal/keypoints_internal.h"
 #include "util/option_names.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -61,14 +61,23 @@ constexpr JointRule MidOr(int a, int b, int c) { return {{a, b}, {c, -1}}; }
 // 13 LKnee, 14 LAnkle, 15 REye, 16 LEye, 17 REar, 18 LEar, 19-24 feet.
 constexpr LayoutTable kBody25Table = {{
     {{8, -1}, {9, 12}},  // waist = MidHip, else the midpoint of RHip, LHip
-    None(), None(),      // spine, chest
-    Direct(1),           // neck = Neck
-    Mid(17, 18),         // head = midpoint of the ears
-    Mid(15, 16),         // head_top = midpoint of the eyes
-    Direct(2), Direct(3), Direct(4),
-    Direct(5), Direct(6), Direct(7),
-    Direct(9), Direct(10), Direct(11),
-    Direct(12), Direct(13), Direct(14),
+    None(),
+    None(),       // spine, chest
+    Direct(1),    // neck = Neck
+    Mid(17, 18),  // head = midpoint of the ears
+    Mid(15, 16),  // head_top = midpoint of the eyes
+    Direct(2),
+    Direct(3),
+    Direct(4),
+    Direct(5),
+    Direct(6),
+    Direct(7),
+    Direct(9),
+    Direct(10),
+    Direct(11),
+    Direct(12),
+    Direct(13),
+    Direct(14),
 }};
 
 // OpenPose COCO-18: 0 Nose, 1 Neck, 2 RShoulder, 3 RElbow, 4 RWrist,
@@ -76,14 +85,23 @@ constexpr LayoutTable kBody25Table = {{
 // 12 LKnee, 13 LAnkle, 14 REye, 15 LEye, 16 REar, 17 LEar.
 constexpr LayoutTable kCoco18Table = {{
     Mid(8, 11),  // waist = midpoint of the hips
-    None(), None(),
-    Direct(1),     // neck
-    Mid(16, 17),   // head = ears
-    Mid(14, 15),   // head_top = eyes
-    Direct(2), Direct(3), Direct(4),
-    Direct(5), Direct(6), Direct(7),
-    Direct(8), Direct(9), Direct(10),
-    Direct(11), Direct(12), Direct(13),
+    None(),
+    None(),
+    Direct(1),    // neck
+    Mid(16, 17),  // head = ears
+    Mid(14, 15),  // head_top = eyes
+    Direct(2),
+    Direct(3),
+    Direct(4),
+    Direct(5),
+    Direct(6),
+    Direct(7),
+    Direct(8),
+    Direct(9),
+    Direct(10),
+    Direct(11),
+    Direct(12),
+    Direct(13),
 }};
 
 // COCO-17: 0 nose, 1 left_eye, 2 right_eye, 3 left_ear, 4 right_ear,
@@ -91,15 +109,14 @@ constexpr LayoutTable kCoco18Table = {{
 // 9 left_wrist, 10 right_wrist, 11 left_hip, 12 right_hip, 13 left_knee,
 // 14 right_knee, 15 left_ankle, 16 right_ankle.
 constexpr LayoutTable kCoco17Table = {{
-    Mid(11, 12),  // waist = midpoint of the hips
-    None(), None(),
-    Mid(5, 6),    // neck = midpoint of the shoulders
-    Mid(3, 4),    // head = ears
-    Mid(1, 2),    // head_top = eyes
-    Direct(6), Direct(8), Direct(10),   // right arm
-    Direct(5), Direct(7), Direct(9),    // left arm
-    Direct(12), Direct(14), Direct(16), // right leg
-    Direct(11), Direct(13), Direct(15), // left leg
+    Mid(11, 12),                         // waist = midpoint of the hips
+    None(), None(), Mid(5, 6),           // neck = midpoint of the shoulders
+    Mid(3, 4),                           // head = ears
+    Mid(1, 2),                           // head_top = eyes
+    Direct(6), Direct(8), Direct(10),    // right arm
+    Direct(5), Direct(7), Direct(9),     // left arm
+    Direct(12), Direct(14), Direct(16),  // right leg
+    Direct(11), Direct(13), Direct(15),  // left leg
 }};
 
 // HALPE_26 (AlphaPose's Halpe body; RTMLib, Sports2D, Pose2Sim): 0 nose,
@@ -110,14 +127,23 @@ constexpr LayoutTable kCoco17Table = {{
 // Halpe's own neck and hip only when a shoulder or a hip is missing.
 constexpr LayoutTable kHalpe26Table = {{
     MidOr(11, 12, 19),  // waist = midpoint of the hips, else hip
-    None(), None(),
-    MidOr(5, 6, 18),    // neck = midpoint of the shoulders, else neck
-    Mid(3, 4),          // head = ears
-    Mid(1, 2),          // head_top = eyes
-    Direct(6), Direct(8), Direct(10),
-    Direct(5), Direct(7), Direct(9),
-    Direct(12), Direct(14), Direct(16),
-    Direct(11), Direct(13), Direct(15),
+    None(),
+    None(),
+    MidOr(5, 6, 18),  // neck = midpoint of the shoulders, else neck
+    Mid(3, 4),        // head = ears
+    Mid(1, 2),        // head_top = eyes
+    Direct(6),
+    Direct(8),
+    Direct(10),
+    Direct(5),
+    Direct(7),
+    Direct(9),
+    Direct(12),
+    Direct(14),
+    Direct(16),
+    Direct(11),
+    Direct(13),
+    Direct(15),
 }};
 
 // Human3.6M-17 (MMPose's h36m): 0 root (pelvis), 1 right_hip, 2 right_knee,
@@ -128,16 +154,24 @@ constexpr LayoutTable kHalpe26Table = {{
 // takes them: thorax = the neck base, neck_base = the skull base, head = the
 // top; chest on the spine-thorax bone at the rig's 0.3444.
 constexpr LayoutTable kH36m17Table = {{
-    Direct(0),                       // waist = root
-    Direct(7),                       // spine
-    {{7, 8, 0.3444}, {}},            // chest
-    Direct(8),                       // neck = thorax
-    Direct(9),                       // head = neck_base
-    Direct(10),                      // head_top = head
-    Direct(14), Direct(15), Direct(16),
-    Direct(11), Direct(12), Direct(13),
-    Direct(1), Direct(2), Direct(3),
-    Direct(4), Direct(5), Direct(6),
+    Direct(0),             // waist = root
+    Direct(7),             // spine
+    {{7, 8, 0.3444}, {}},  // chest
+    Direct(8),             // neck = thorax
+    Direct(9),             // head = neck_base
+    Direct(10),            // head_top = head
+    Direct(14),
+    Direct(15),
+    Direct(16),
+    Direct(11),
+    Direct(12),
+    Direct(13),
+    Direct(1),
+    Direct(2),
+    Direct(3),
+    Direct(4),
+    Direct(5),
+    Direct(6),
 }};
 
 // MediaPipe Pose (BlazePose, 33): 0 nose, 1-3 left eye (inner, centre,
@@ -147,20 +181,44 @@ constexpr LayoutTable kH36m17Table = {{
 // The torso and head as COCO-17's.
 constexpr LayoutTable kMediapipe33Table = {{
     Mid(23, 24),  // waist = midpoint of the hips
-    None(), None(),
+    None(),
+    None(),
     Mid(11, 12),  // neck = midpoint of the shoulders
     Mid(7, 8),    // head = ears
     Mid(2, 5),    // head_top = eye centres
-    Direct(12), Direct(14), Direct(16),
-    Direct(11), Direct(13), Direct(15),
-    Direct(24), Direct(26), Direct(28),
-    Direct(23), Direct(25), Direct(27),
+    Direct(12),
+    Direct(14),
+    Direct(16),
+    Direct(11),
+    Direct(13),
+    Direct(15),
+    Direct(24),
+    Direct(26),
+    Direct(28),
+    Direct(23),
+    Direct(25),
+    Direct(27),
 }};
 
 constexpr LayoutTable kPlcr18Table = {{
-    Direct(0), Direct(1), Direct(2), Direct(3), Direct(4), Direct(5),
-    Direct(6), Direct(7), Direct(8), Direct(9), Direct(10), Direct(11),
-    Direct(12), Direct(13), Direct(14), Direct(15), Direct(16), Direct(17),
+    Direct(0),
+    Direct(1),
+    Direct(2),
+    Direct(3),
+    Direct(4),
+    Direct(5),
+    Direct(6),
+    Direct(7),
+    Direct(8),
+    Direct(9),
+    Direct(10),
+    Direct(11),
+    Direct(12),
+    Direct(13),
+    Direct(14),
+    Direct(15),
+    Direct(16),
+    Direct(17),
 }};
 
 const LayoutTable& TableOf(KeypointLayout layout) {
@@ -287,9 +345,9 @@ Json ParseJson(const std::string& text, const std::string& path) {
   PositionedDomParser sax(root);
   const bool ok = Json::sax_parse(text, &sax);
   if (!ok || sax.failed) {
-    throw InputError(fmt::format("{}: byte {}", path, sax.error_byte),
-                     "invalid JSON (" + (sax.error_message.empty() ? std::string("parse error") : sax.error_message) +
-                         ")");
+    throw InputError(
+        fmt::format("{}: byte {}", path, sax.error_byte),
+        "invalid JSON (" + (sax.error_message.empty() ? std::string("parse error") : sax.error_message) + ")");
   }
   return root;
 }
@@ -383,7 +441,8 @@ void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_con
     const auto pose = person.find("pose_keypoints_2d");
     if (pose == person.end()) throw InputError(path, fmt::format("people[{}]: no pose_keypoints_2d", p));
     if (!pose->is_array())
-      throw InputError(path, fmt::format("people[{}].pose_keypoints_2d: expected an array, got {}", p, Describe(*pose)));
+      throw InputError(path,
+                       fmt::format("people[{}].pose_keypoints_2d: expected an array, got {}", p, Describe(*pose)));
     KeypointLayout this_layout;
     if (pose->size() == 75) {
       this_layout = KeypointLayout::kBody25;
@@ -406,8 +465,8 @@ void ParseOpenPoseRoot(const Json& root, const std::string& path, double min_con
                                          KeypointLayoutName(**layout)));
     }
     const int count = KeypointLayoutSize(this_layout);
-    ReadTriples(*pose, count, path, [&] { return fmt::format("people[{}].pose_keypoints_2d", p); }, xyc.data(),
-                clamps);
+    ReadTriples(
+        *pose, count, path, [&] { return fmt::format("people[{}].pose_keypoints_2d", p); }, xyc.data(), clamps);
     frame->people.push_back(MakeDetection(this_layout, xyc.data(), count, min_confidence));
   }
 }
@@ -440,8 +499,8 @@ int FrameOfImageId(const Json& id, const std::string& path, size_t index) {
                                          kMaxFrameNumber));
     v = static_cast<int64_t>(d);
   } else {
-    throw InputError(path, fmt::format("[{}].image_id: expected a frame file name or number, got {}", index,
-                                       Describe(id)));
+    throw InputError(path,
+                     fmt::format("[{}].image_id: expected a frame file name or number, got {}", index, Describe(id)));
   }
   if (v < 0 || v > kMaxFrameNumber)
     throw InputError(path, fmt::format("[{}].image_id: frame number {} is out of range (0 to {})", index, id.dump(),
@@ -459,10 +518,10 @@ std::optional<int> TrackOfIdx(const Json& result, const std::string& path, size_
     if (it->empty()) return std::nullopt;
     value = &(*it)[0];
   }
-  const double d = CheckedNumber(*value, path, [&] { return fmt::format("[{}].idx{}", index, it->is_array() ? "[0]" : ""); });
+  const double d =
+      CheckedNumber(*value, path, [&] { return fmt::format("[{}].idx{}", index, it->is_array() ? "[0]" : ""); });
   const double rounded = std::round(d);
-  if (rounded < 0)
-    throw InputError(path, fmt::format("[{}].idx: track id {} is negative", index, value->dump()));
+  if (rounded < 0) throw InputError(path, fmt::format("[{}].idx: track id {} is negative", index, value->dump()));
   return static_cast<int>(rounded);
 }
 
@@ -482,7 +541,8 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
   std::array<double, 3 * kCount> xyc{};
   for (size_t i = 0; i < root.size(); ++i) {
     const Json& result = root[i];
-    if (!result.is_object()) throw InputError(path, fmt::format("[{}]: expected an object, got {}", i, Describe(result)));
+    if (!result.is_object())
+      throw InputError(path, fmt::format("[{}]: expected an object, got {}", i, Describe(result)));
     const auto id = result.find("image_id");
     if (id == result.end()) throw InputError(path, fmt::format("[{}]: no image_id", i));
     const int frame = FrameOfImageId(*id, path, i);
@@ -494,7 +554,8 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
       throw InputError(path, fmt::format("[{}].keypoints has {} numbers, expected 51 (17 COCO keypoints as x, y, "
                                          "score)",
                                          i, keypoints->size()));
-    ReadTriples(*keypoints, kCount, path, [&] { return fmt::format("[{}].keypoints", i); }, xyc.data(), &clamps);
+    ReadTriples(
+        *keypoints, kCount, path, [&] { return fmt::format("[{}].keypoints", i); }, xyc.data(), &clamps);
     Detection d = MakeDetection(KeypointLayout::kCoco17, xyc.data(), kCount, options.min_confidence);
     const std::optional<int> track = TrackOfIdx(result, path, i);
     if (track) {
@@ -502,7 +563,8 @@ KeypointSequence ParseCocoResultsText(const std::string& text, const std::string
       // per track). Checked below, as the ids only count when all results have one.
       const auto [at, inserted] = result_of_track.try_emplace({frame, *track}, i);
       if (!inserted && duplicate.empty())
-        duplicate = fmt::format("[{}].idx: track id {} is already in frame {} (result [{}])", i, *track, frame, at->second);
+        duplicate =
+            fmt::format("[{}].idx: track id {} is already in frame {} (result [{}])", i, *track, frame, at->second);
       d.track = *track;
     } else {
       tracked = false;
@@ -540,8 +602,7 @@ std::optional<int64_t> LastNumberOf(std::string_view s) {
   if (begin == end) return std::nullopt;
   while (begin + 1 < end && s[begin] == '0') ++begin;  // leading zeros
   int64_t v = 0;
-  if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() ||
-      v > kMaxFrameNumber)
+  if (end - begin > 10 || std::from_chars(s.data() + begin, s.data() + end, v).ec != std::errc() || v > kMaxFrameNumber)
     return int64_t{kMaxFrameNumber} + 1;
   return v;
 }
@@ -563,9 +624,10 @@ std::map<int, std::string> NumberedFiles(const std::string& dir, std::string_vie
     if (!it->is_regular_file(type_ec)) continue;
     const int64_t frame = *number + frame_offset;
     if (frame < 0 || frame > kMaxFrameNumber)
-      throw InputError(p.string(), fmt::format("the number {} of the file name makes frame {}, out of range (0 to {}){}",
-                                               *number, frame, kMaxFrameNumber,
-                                               offset_note.empty() ? "" : fmt::format(" ({})", offset_note)));
+      throw InputError(
+          p.string(),
+          fmt::format("the number {} of the file name makes frame {}, out of range (0 to {}){}", *number, frame,
+                      kMaxFrameNumber, offset_note.empty() ? "" : fmt::format(" ({})", offset_note)));
     const auto [slot, inserted] = files.emplace(static_cast<int>(frame), p.string());
     if (!inserted) throw InputError(p.string(), fmt::format("frame {} appears twice, also in {}", frame, slot->second));
   }
@@ -575,9 +637,9 @@ std::map<int, std::string> NumberedFiles(const std::string& dir, std::string_vie
 
 void CheckLayoutOption(const std::string& path, KeypointLayout layout, const KeypointReadOptions& options) {
   if (options.layout && *options.layout != layout)
-    throw InputError(path, fmt::format("the keypoints are {} ({} keypoints), not the {} asked for",
-                                       KeypointLayoutName(layout), KeypointLayoutSize(layout),
-                                       KeypointLayoutName(*options.layout)));
+    throw InputError(
+        path, fmt::format("the keypoints are {} ({} keypoints), not the {} asked for", KeypointLayoutName(layout),
+                          KeypointLayoutSize(layout), KeypointLayoutName(*options.layout)));
 }
 
 KeypointSequence MakeSequence(const std::string& path, KeypointFormat format, KeypointLayout layout, bool tracked,
@@ -667,12 +729,12 @@ std::string_view KeypointLayoutName(KeypointLayout layout) {
 }
 
 namespace {
-constexpr KeypointFormat kFormats[] = {KeypointFormat::kAuto,   KeypointFormat::kOpenPose,  KeypointFormat::kCoco,
-                                       KeypointFormat::kCsv,    KeypointFormat::kMmpose,    KeypointFormat::kMediapipe,
+constexpr KeypointFormat kFormats[] = {KeypointFormat::kAuto, KeypointFormat::kOpenPose, KeypointFormat::kCoco,
+                                       KeypointFormat::kCsv,  KeypointFormat::kMmpose,   KeypointFormat::kMediapipe,
                                        KeypointFormat::kYolo};
-constexpr KeypointLayout kLayouts[] = {KeypointLayout::kBody25,  KeypointLayout::kCoco18,       KeypointLayout::kCoco17,
-                                       KeypointLayout::kPlcr18,  KeypointLayout::kHalpe26,     KeypointLayout::kWholeBody133,
-                                       KeypointLayout::kH36m17,  KeypointLayout::kMediapipe33};
+constexpr KeypointLayout kLayouts[] = {
+    KeypointLayout::kBody25,  KeypointLayout::kCoco18,       KeypointLayout::kCoco17, KeypointLayout::kPlcr18,
+    KeypointLayout::kHalpe26, KeypointLayout::kWholeBody133, KeypointLayout::kH36m17, KeypointLayout::kMediapipe33};
 }  // namespace
 
 std::optional<KeypointFormat> KeypointFormatFromName(std::string_view name) {
@@ -763,8 +825,7 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
       throw InputError(path, fmt::format("the frame number {} of the file name is out of range (0 to {})", *number,
                                          kMaxFrameNumber));
     const auto [slot, inserted] = files.emplace(static_cast<int>(*number), path);
-    if (!inserted)
-      throw InputError(path, fmt::format("frame {} appears twice, also in {}", *number, slot->second));
+    if (!inserted) throw InputError(path, fmt::format("frame {} appears twice, also in {}", *number, slot->second));
   }
   if (ec) throw InputError(dir, "cannot list the folder: " + ec.message());
   // RTMLib, Sports2D and Pose2Sim name their OpenPose files <video>_<6 digits>.json.
@@ -787,9 +848,8 @@ KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOp
   sequence.frames.reserve(files.size());
   OpenPoseFolderLayout folder_layout;
   for (const auto& [frame, path] : files)
-    sequence.frames.push_back(
-        ParseOpenPoseFrame(ReadFileToString(path, kMaxKeypointFileBytes), path, frame, options, &folder_layout,
-                           &sequence.clamps));
+    sequence.frames.push_back(ParseOpenPoseFrame(ReadFileToString(path, kMaxKeypointFileBytes), path, frame, options,
+                                                 &folder_layout, &sequence.clamps));
   sequence.layout = folder_layout.layout.value_or(KeypointLayout::kBody25);  // nobody in any frame: OpenPose's default
   Finish(&sequence);
   if (folder_layout.layout) CheckLayoutOption(dir, sequence.layout, options);
@@ -904,8 +964,10 @@ class FormatSniffer : public nlohmann::json_sax<Json> {
     return true;
   }
   bool start_array(std::size_t) override {
-    if (depth_ == 0) top_array_ = true;
-    else if (top_array_ && depth_ == 1) return Decide(KeypointFormat::kCoco);  // not objects: COCO's reader says so
+    if (depth_ == 0)
+      top_array_ = true;
+    else if (top_array_ && depth_ == 1)
+      return Decide(KeypointFormat::kCoco);  // not objects: COCO's reader says so
     ++depth_;
     return true;
   }
@@ -972,9 +1034,10 @@ KeypointFormat DetectFolderFormat(const std::string& dir) {
   const std::optional<KeypointFormat> f = SniffJson(text);
   if (!f) ParseJson(text, first);  // a parse error, with its byte
   if (f == KeypointFormat::kOpenPose || f == KeypointFormat::kMmpose || f == KeypointFormat::kMediapipe) return *f;
-  throw InputError(first, "cannot tell the keypoint format: expected an OpenPose frame (\"people\"), MMPose "
-                          "predictions (instances with keypoints and keypoint_scores) or MediaPipe landmarks "
-                          "(\"landmark\", \"pose_landmarks\") (or give the format)");
+  throw InputError(first,
+                   "cannot tell the keypoint format: expected an OpenPose frame (\"people\"), MMPose "
+                   "predictions (instances with keypoints and keypoint_scores) or MediaPipe landmarks "
+                   "(\"landmark\", \"pose_landmarks\") (or give the format)");
 }
 
 // DetectKeypointFormat; *text gets a .json file's text (read once for the sniff and the reader).
@@ -992,14 +1055,16 @@ KeypointFormat DetectFormat(const std::string& path, std::string* text) {
   }
   if (ext == ".txt") return KeypointFormat::kYolo;
   if (ext != ".json")
-    throw InputError(path, "cannot tell the keypoint format from the name: expected a folder (OpenPose, MMPose, "
-                           "MediaPipe, YOLO labels), a .json (COCO results, MMPose, MediaPipe), a .csv (plcr's, "
-                           "MediaPipe's) or a YOLO label .txt (or give the format)");
+    throw InputError(path,
+                     "cannot tell the keypoint format from the name: expected a folder (OpenPose, MMPose, "
+                     "MediaPipe, YOLO labels), a .json (COCO results, MMPose, MediaPipe), a .csv (plcr's, "
+                     "MediaPipe's) or a YOLO label .txt (or give the format)");
   *text = ReadFileToString(path, kMaxKeypointFileBytes);
   const std::optional<KeypointFormat> f = SniffJson(*text);
   if (f) return *f;
   const size_t first = text->find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && (*text)[first] == '[') return KeypointFormat::kCoco;  // its reader says what is wrong
+  if (first != std::string::npos && (*text)[first] == '[')
+    return KeypointFormat::kCoco;  // its reader says what is wrong
   const Json root = ParseJson(*text, path);
   throw InputError(path, fmt::format("expected a JSON array of COCO results, MMPose predictions, MediaPipe landmarks "
                                      "or an OpenPose folder, got {}",

@@ -138,8 +138,7 @@ KeypointFrame ParseKeypointLine(const std::string& line, const std::string& wher
 // track id; tracked only when every detection has one.
 KeypointSequence ReadCocoResults(const std::string& path, const KeypointReadOptions& options);
 // The same, from text in memory (path names it in messages).
-KeypointSequence ParseCocoResults(const std::string& text, const std::string& path,
-                                  const KeypointReadOptions& options);
+KeypointSequence ParseCocoResults(const std::string& text, const std::string& path, const KeypointReadOptions& options);
 
 // The long CSV of `plcr lift` (ReadKeypointsCsv); tracked = true, people of a
 // frame sorted by track.

@@ -19,8 +19,8 @@ namespace plcr {
 
 std::string ConfidenceClamps::Warning() const {
   if (count == 0) return "";
-  return fmt::format("{} keypoint {} above 1 clamped to 1 (first: {})", count, count == 1 ? "confidence" : "confidences",
-                     first);
+  return fmt::format("{} keypoint {} above 1 clamped to 1 (first: {})", count,
+                     count == 1 ? "confidence" : "confidences", first);
 }
 
 std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path, ConfidenceClamps* clamps) {
@@ -42,8 +42,8 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
           if (fields[f] == kColumns[c]) column[c] = static_cast<int>(f);
       for (size_t c = 0; c < kColumns.size(); ++c)
         if (column[c] < 0)
-          throw InputError(where, fmt::format("header has no '{}' column (expected frame,track,joint,x,y,confidence)",
-                                              kColumns[c]));
+          throw InputError(
+              where, fmt::format("header has no '{}' column (expected frame,track,joint,x,y,confidence)", kColumns[c]));
       num_fields = fields.size();
       header = true;
       continue;
@@ -78,9 +78,10 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
     const int frame = static_cast<int>(frame64), track = static_cast<int>(track64);
     const std::string_view joint_name = fields[column[2]];
     const std::optional<int> joint = JointFromName(joint_name);
-    if (!joint) throw InputError(where, fmt::format("column 'joint': unknown joint '{}' (expected one of waist, spine, "
-                                                    "chest, neck, head, head_top, r_shoulder, ... l_ankle)",
-                                                    joint_name));
+    if (!joint)
+      throw InputError(where, fmt::format("column 'joint': unknown joint '{}' (expected one of waist, spine, "
+                                          "chest, neck, head, head_top, r_shoulder, ... l_ankle)",
+                                          joint_name));
     const double x = number(3), y = number(4), confidence = number(5);
     if (confidence < 0) throw InputError(where, fmt::format("column 'confidence': {} is negative", confidence));
     if (confidence > 1 && clamps && clamps->count++ == 0)
@@ -93,7 +94,8 @@ std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::st
       tf.observation.weights.setZero();
     }
     std::bitset<kNumJoints>& have = seen[{track, frame}];
-    if (have[*joint]) throw InputError(where, fmt::format("joint {} of frame {} track {} appears twice", joint_name, frame, track));
+    if (have[*joint])
+      throw InputError(where, fmt::format("joint {} of frame {} track {} appears twice", joint_name, frame, track));
     have[*joint] = true;
     tf.observation.keypoints_in_image.col(*joint) << x, y;
     tf.observation.weights[*joint] = std::min(confidence, 1.0);

@@ -1,6 +1,6 @@
 // MMPose's inferencer and demo JSON (io/keypoints_detectors.h, docs/formats.md "MMPose").
 #include "io/keypoints_detectors.h"
-#include "io/keypoints_internal.h"
+#include "internal/keypoints_internal.h"
 #include "util/option_names.h"
 #include "util/file.h"
 
@@ -20,9 +20,9 @@ constexpr int kMaxMmposeKeypoints = 133;
 // instance), the 17-keypoint layout meta_info or the options say, the clamps.
 struct MmposeState {
   std::optional<KeypointLayout> layout;
-  std::string layout_where;             // the instance that set layout
+  std::string layout_where;                // the instance that set layout
   std::optional<KeypointLayout> layout17;  // from meta_info or options.layout
-  std::string layout17_source;          // "meta_info.dataset_name \"coco\"", "the option"
+  std::string layout17_source;             // "meta_info.dataset_name \"coco\"", "the option"
   ConfidenceClamps clamps;
 };
 
@@ -52,8 +52,8 @@ std::optional<KeypointLayout> LayoutOfMeta(const Json& meta, std::string* source
 
 // Sets state->layout17 from meta_info and the options; their disagreeing is an error.
 void SetLayout17(const Json* meta, const std::string& path, const KeypointReadOptions& options, MmposeState* state) {
-  const bool option17 = options.layout && KeypointLayoutSize(*options.layout) == 17 &&
-                        *options.layout != KeypointLayout::kPlcr18;
+  const bool option17 =
+      options.layout && KeypointLayoutSize(*options.layout) == 17 && *options.layout != KeypointLayout::kPlcr18;
   if (option17) {
     state->layout17 = options.layout;
     state->layout17_source = fmt::format("the layout asked for ({})", KeypointLayoutName(*options.layout));
@@ -63,8 +63,8 @@ void SetLayout17(const Json* meta, const std::string& path, const KeypointReadOp
   const std::optional<KeypointLayout> from_meta = LayoutOfMeta(*meta, &source);
   if (!from_meta) return;
   if (state->layout17 && *state->layout17 != *from_meta)
-    throw InputError(path, fmt::format("{} says {}, but {}", source, KeypointLayoutName(*from_meta),
-                                       state->layout17_source));
+    throw InputError(path,
+                     fmt::format("{} says {}, but {}", source, KeypointLayoutName(*from_meta), state->layout17_source));
   state->layout17 = from_meta;
   state->layout17_source = source;
 }
@@ -90,9 +90,9 @@ KeypointLayout LayoutOfCount(size_t count, const std::string& path, const std::s
     state->layout = layout;
     state->layout_where = path + ": " + field;
   } else if (*state->layout != layout) {
-    throw InputError(path, fmt::format("{} is {} ({} keypoints) but {} is {}: one layout per sequence", field,
-                                       KeypointLayoutName(layout), count, state->layout_where,
-                                       KeypointLayoutName(*state->layout)));
+    throw InputError(
+        path, fmt::format("{} is {} ({} keypoints) but {} is {}: one layout per sequence", field,
+                          KeypointLayoutName(layout), count, state->layout_where, KeypointLayoutName(*state->layout)));
   }
   return layout;
 }
@@ -105,7 +105,8 @@ Detection ParseInstance(const Json& instance, const std::string& path, const std
   const auto keypoints = instance.find("keypoints");
   if (keypoints == instance.end()) throw InputError(path, fmt::format("{}: no keypoints", field));
   if (!keypoints->is_array())
-    throw InputError(path, fmt::format("{}.keypoints: expected an array of [x, y], got {}", field, Describe(*keypoints)));
+    throw InputError(path,
+                     fmt::format("{}.keypoints: expected an array of [x, y], got {}", field, Describe(*keypoints)));
   const auto scores = instance.find("keypoint_scores");
   if (scores == instance.end()) throw InputError(path, fmt::format("{}: no keypoint_scores", field));
   if (!scores->is_array())
@@ -119,8 +120,8 @@ Detection ParseInstance(const Json& instance, const std::string& path, const std
   for (int k = 0; k < count; ++k) {
     const Json& point = (*keypoints)[k];
     if (!point.is_array() || point.size() != 2)
-      throw InputError(path, fmt::format("{}.keypoints[{}]: expected [x, y] (pixels), got {}", field, k,
-                                         Describe(point)));
+      throw InputError(path,
+                       fmt::format("{}.keypoints[{}]: expected [x, y] (pixels), got {}", field, k, Describe(point)));
     for (int c = 0; c < 2; ++c)
       xyc[3 * k + c] = CheckedNumber(point[c], path, [&] { return fmt::format("{}.keypoints[{}][{}]", field, k, c); });
     const std::string where = fmt::format("{}.keypoint_scores[{}]", field, k);
@@ -156,19 +157,19 @@ void ParseFrameList(const Json& list, const std::string& path, const std::string
                     const KeypointReadOptions& options, MmposeState* state,
                     std::map<int, std::vector<Detection>>* frames) {
   if (!list.is_array())
-    throw InputError(path, fmt::format("{}: expected an array of frames {{\"frame_id\", \"instances\"}}, got {}",
-                                       field, Describe(list)));
+    throw InputError(path, fmt::format("{}: expected an array of frames {{\"frame_id\", \"instances\"}}, got {}", field,
+                                       Describe(list)));
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string entry_field = fmt::format("{}[{}]", field.empty() ? "" : field, i);
     const Json& entry = list[i];
     if (!entry.is_object() || !entry.contains("instances"))
-      throw InputError(path, fmt::format("{}: expected {{\"frame_id\", \"instances\"}}, got {}", entry_field,
-                                         Describe(entry)));
+      throw InputError(
+          path, fmt::format("{}: expected {{\"frame_id\", \"instances\"}}, got {}", entry_field, Describe(entry)));
     const int frame = FrameOfFrameId(entry, path, entry_field, i);
     if (frame > kMaxFrameNumber)
-      throw InputError(path, fmt::format("{}: frame {} is out of range (0 to {})", entry_field, frame, kMaxFrameNumber));
-    if (frames->count(frame))
-      throw InputError(path, fmt::format("{}: frame {} appears twice", entry_field, frame));
+      throw InputError(path,
+                       fmt::format("{}: frame {} is out of range (0 to {})", entry_field, frame, kMaxFrameNumber));
+    if (frames->count(frame)) throw InputError(path, fmt::format("{}: frame {} appears twice", entry_field, frame));
     ParseInstances(entry["instances"], path, entry_field + ".instances", frame, options, state, frames);
   }
 }
@@ -255,8 +256,9 @@ KeypointSequence ReadMmpose(const std::string& path, const KeypointReadOptions& 
     std::map<int, std::vector<Detection>> own;
     ParseMmposeRoot(root, file, frame, options, &state, &own);
     if (own.size() > 1 || (own.size() == 1 && own.begin()->first != frame))
-      throw InputError(file, "a video's predictions (frames with frame_id) in a folder of per-image files: give the "
-                             "file itself");
+      throw InputError(file,
+                       "a video's predictions (frames with frame_id) in a folder of per-image files: give the "
+                       "file itself");
     frames[frame] = own.empty() ? std::vector<Detection>() : std::move(own.begin()->second);
   }
   return Assemble(path, state, std::move(frames), options);

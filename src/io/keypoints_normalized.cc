@@ -1,7 +1,7 @@
 // The readers of normalized keypoints (io/keypoints_detectors.h, docs/formats.md):
 // Ultralytics YOLO pose labels and MediaPipe Pose landmarks.
 #include "io/keypoints_detectors.h"
-#include "io/keypoints_internal.h"
+#include "internal/keypoints_internal.h"
 #include "util/csv.h"
 #include "util/file.h"
 
@@ -27,8 +27,8 @@ constexpr int kMediapipeLandmarks = 33;
 // A fraction of the image checked (finite, |v| <= kMaxNormalized).
 double CheckedFraction(double v, const std::string& path, const std::string& field) {
   if (!std::isfinite(v) || std::abs(v) > kMaxNormalized)
-    throw InputError(path, fmt::format("{}: {} is not a fraction of the image (|value| <= {})", field, v,
-                                       kMaxNormalized));
+    throw InputError(path,
+                     fmt::format("{}: {} is not a fraction of the image (|value| <= {})", field, v, kMaxNormalized));
   return v;
 }
 
@@ -178,19 +178,20 @@ int YoloFrameOfFile(const std::string& path) {
 // ---- MediaPipe -------------------------------------------------------------
 
 constexpr std::array<std::string_view, kMediapipeLandmarks> kMediapipeNames = {
-    "nose",          "left_eye_inner", "left_eye",       "left_eye_outer", "right_eye_inner", "right_eye",
-    "right_eye_outer", "left_ear",     "right_ear",      "mouth_left",     "mouth_right",     "left_shoulder",
-    "right_shoulder", "left_elbow",    "right_elbow",    "left_wrist",     "right_wrist",     "left_pinky",
-    "right_pinky",   "left_index",     "right_index",    "left_thumb",     "right_thumb",     "left_hip",
-    "right_hip",     "left_knee",      "right_knee",     "left_ankle",     "right_ankle",     "left_heel",
-    "right_heel",    "left_foot_index", "right_foot_index"};
+    "nose",        "left_eye_inner",  "left_eye",        "left_eye_outer", "right_eye_inner",
+    "right_eye",   "right_eye_outer", "left_ear",        "right_ear",      "mouth_left",
+    "mouth_right", "left_shoulder",   "right_shoulder",  "left_elbow",     "right_elbow",
+    "left_wrist",  "right_wrist",     "left_pinky",      "right_pinky",    "left_index",
+    "right_index", "left_thumb",      "right_thumb",     "left_hip",       "right_hip",
+    "left_knee",   "right_knee",      "left_ankle",      "right_ankle",    "left_heel",
+    "right_heel",  "left_foot_index", "right_foot_index"};
 
 // A landmark object {x, y, z?, visibility?, presence?} into xyc (pixels, confidence).
 void ReadLandmark(const Json& landmark, const std::string& path, const std::string& field,
                   const KeypointReadOptions& options, ConfidenceClamps* clamps, double* xyc) {
   if (!landmark.is_object())
-    throw InputError(path, fmt::format("{}: expected a landmark {{\"x\", \"y\", \"z\", \"visibility\"}}, got {}",
-                                       field, Describe(landmark)));
+    throw InputError(path, fmt::format("{}: expected a landmark {{\"x\", \"y\", \"z\", \"visibility\"}}, got {}", field,
+                                       Describe(landmark)));
   // protobuf's JSON leaves a field that is 0 out.
   auto value = [&](const char* name) -> std::optional<double> {
     const auto it = landmark.find(name);
@@ -240,7 +241,8 @@ std::vector<Detection> ReadMediapipeFrame(const Json& frame, const std::string& 
                                        field.empty() ? "" : field + ": "));
   const std::string poses_field = prefix + "pose_landmarks";
   if (poses->is_object()) {  // the legacy result: {"pose_landmarks": {"landmark": [...]}}
-    people.push_back(ReadLandmarkList(poses->value("landmark", Json()), path, poses_field + ".landmark", options, clamps));
+    people.push_back(
+        ReadLandmarkList(poses->value("landmark", Json()), path, poses_field + ".landmark", options, clamps));
     return people;
   }
   if (!poses->is_array())
@@ -262,8 +264,8 @@ int MediapipeFrameNumber(const Json& frame, const std::string& path, const std::
   int64_t v = fallback;
   if (frame.is_object() && it != frame.end()) {
     if (!it->is_number_integer() || (it->is_number_unsigned() && it->get<uint64_t>() > uint64_t{kMaxFrameNumber}))
-      throw InputError(path, fmt::format("{}frame: expected a frame number 0 to {}, got {}", field, kMaxFrameNumber,
-                                         Describe(*it)));
+      throw InputError(
+          path, fmt::format("{}frame: expected a frame number 0 to {}, got {}", field, kMaxFrameNumber, Describe(*it)));
     v = it->get<int64_t>();
   }
   if (v < 0 || v > kMaxFrameNumber)
@@ -401,8 +403,8 @@ KeypointSequence ParseMediapipeCsv(const std::string& text, const std::string& p
     if (column[kZ] >= 0) number(kZ);
     xyc[2] = CheckedConfidence(number(kVisibility), where, "column 'visibility'", f[column[kVisibility]], &clamps);
     if (column[kPresence] >= 0)
-      xyc[2] = std::min(xyc[2], CheckedConfidence(number(kPresence), where, "column 'presence'",
-                                                  f[column[kPresence]], &clamps));
+      xyc[2] = std::min(
+          xyc[2], CheckedConfidence(number(kPresence), where, "column 'presence'", f[column[kPresence]], &clamps));
   }
   if (num_fields == 0) throw InputError(path, "empty file: expected the header frame,person,landmark,x,y,z,visibility");
   std::map<int, std::vector<Detection>> frames;

@@ -25,8 +25,6 @@ std::string Lower(std::string s) {
   return s;
 }
 
-
-
 }  // namespace
 
 std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::string& path) {
@@ -45,9 +43,9 @@ std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::str
     for (size_t r = 0; r < kRequired.size(); ++r) {
       if (name != kRequired[r]) continue;
       if (column[r] >= 0) {
-        throw InputError(FileLine(path, header.line),
-                         std::string("expected one column '") + kRequired[r] + "' in the header, got two (" +
-                             std::to_string(column[r] + 1) + " and " + std::to_string(c + 1) + ")");
+        throw InputError(FileLine(path, header.line), std::string("expected one column '") + kRequired[r] +
+                                                          "' in the header, got two (" + std::to_string(column[r] + 1) +
+                                                          " and " + std::to_string(c + 1) + ")");
       }
       column[r] = static_cast<int>(c);
     }
@@ -60,17 +58,16 @@ std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::str
   }
   if (!missing.empty()) {
     throw InputError(FileLine(path, header.line),
-                     "expected the header to name the columns category, role, subject, trial; missing " +
-                         missing);
+                     "expected the header to name the columns category, role, subject, trial; missing " + missing);
   }
 
   std::vector<ManifestEntry> entries;
   CsvRecord row;
   while (reader.Next(&row)) {
     if (row.fields.size() != header.fields.size()) {
-      throw InputError(FileLine(path, row.line),
-                       "expected " + std::to_string(header.fields.size()) +
-                           " fields (as in the header), got " + std::to_string(row.fields.size()));
+      throw InputError(FileLine(path, row.line), "expected " + std::to_string(header.fields.size()) +
+                                                     " fields (as in the header), got " +
+                                                     std::to_string(row.fields.size()));
     }
     for (size_t r = 0; r < kRequired.size(); ++r) {
       if (row.fields[static_cast<size_t>(column[r])].empty()) {
@@ -89,16 +86,15 @@ std::vector<ManifestEntry> ParseManifest(const std::string& text, const std::str
   return entries;
 }
 
-std::vector<ManifestEntry> ReadManifest(const std::string& path) {
-  return ParseManifest(ReadFileToString(path), path);
-}
+std::vector<ManifestEntry> ReadManifest(const std::string& path) { return ParseManifest(ReadFileToString(path), path); }
 
 std::string FindManifest(const std::string& data_dir, const std::string& given) {
   namespace fs = std::filesystem;
   if (!given.empty()) return given;
   for (const fs::path& candidate : {fs::path(data_dir) / "manifest.csv", fs::path(data_dir) / ".." / "manifest.csv"})
     if (fs::exists(candidate)) return candidate.string();
-  throw OptionError(OptionName("data.manifest"), "not given, and there is no manifest.csv in " + data_dir + " or its parent");
+  throw OptionError(OptionName("data.manifest"),
+                    "not given, and there is no manifest.csv in " + data_dir + " or its parent");
 }
 
 }  // namespace plcr

@@ -43,8 +43,10 @@ KeypointMappingFile ParseKeypointMapping(const std::string& text, const std::str
     const std::optional<int> joint = JointFromName(name);
     if (!joint) throw InputError(path, fmt::format("offsets.{}: not a joint name", name));
     if (!HasKeypointOffset(*joint))
-      throw InputError(path, fmt::format("offsets.{}: this joint has no offset (only the torso and head joints do)", name));
-    if (!value.is_array() || value.size() != 3) throw InputError(path, fmt::format("offsets.{}: expected [x, y, z]", name));
+      throw InputError(path,
+                       fmt::format("offsets.{}: this joint has no offset (only the torso and head joints do)", name));
+    if (!value.is_array() || value.size() != 3)
+      throw InputError(path, fmt::format("offsets.{}: expected [x, y, z]", name));
     for (int k = 0; k < 3; ++k) {
       if (!value[k].is_number() || !std::isfinite(value[k].get<double>()) || std::abs(value[k].get<double>()) > 100)
         throw InputError(path, fmt::format("offsets.{}[{}]: expected a number of cm in [-100, 100]", name, k));
@@ -68,8 +70,8 @@ std::string SerializeKeypointMapping(const KeypointMappingFile& mapping) {
     auto round = [](double v) { return std::round(v * 100) / 100; };
     offsets[std::string(JointName(l))] = {round(o.x()), round(o.y()), round(o.z())};
   }
-  Json root = {{"format", kFormat}, {"version", 1}, {"layout", mapping.offsets.layout}, {"units", kUnits},
-               {"offsets", offsets}, {"fit", mapping.fit}};
+  Json root = {{"format", kFormat}, {"version", 1},       {"layout", mapping.offsets.layout},
+               {"units", kUnits},   {"offsets", offsets}, {"fit", mapping.fit}};
   return root.dump(2) + "\n";
 }
 
@@ -108,11 +110,13 @@ std::optional<KeypointOffsets> ResolveKeypointMapping(const std::string& value, 
   }
   std::error_code ec;
   if (!std::filesystem::exists(file, ec))
-    throw OptionError(OptionName("keypoint_mapping"), fmt::format("'{}' is not auto, none or an existing mapping file", value));
+    throw OptionError(OptionName("keypoint_mapping"),
+                      fmt::format("'{}' is not auto, none or an existing mapping file", value));
   KeypointMappingFile m = ReadKeypointMapping(file);
   if (!m.offsets.layout.empty() && m.offsets.layout != layout && m.offsets.layout != BorrowedMappingLayout(layout))
-    throw OptionError(OptionName("keypoint_mapping"), fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file,
-                                               m.offsets.layout, layout));
+    throw OptionError(
+        OptionName("keypoint_mapping"),
+        fmt::format("{} is a mapping of {} keypoints, the keypoints are {}", file, m.offsets.layout, layout));
   if (path) *path = file;
   return m.offsets;
 }

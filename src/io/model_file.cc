@@ -57,8 +57,7 @@ class Writer {
 
 class Reader {
  public:
-  Reader(const std::string& bytes, size_t begin, const std::string& path)
-      : bytes_(bytes), pos_(begin), path_(path) {}
+  Reader(const std::string& bytes, size_t begin, const std::string& path) : bytes_(bytes), pos_(begin), path_(path) {}
   void Need(size_t n, const std::string& field) {
     if (bytes_.size() - pos_ < n)
       Fail(field, fmt::format("file ends early: needs {} bytes, {} left (truncated file?)", n, bytes_.size() - pos_));
@@ -244,8 +243,8 @@ std::string SerializeModel(const PoseModel& model) {
 
 PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
   if (bytes.size() < kHeaderSize)
-    throw InputError(path, fmt::format("not a plcr model: {} bytes, shorter than the {}-byte header", bytes.size(),
-                                       kHeaderSize));
+    throw InputError(
+        path, fmt::format("not a plcr model: {} bytes, shorter than the {}-byte header", bytes.size(), kHeaderSize));
   if (std::memcmp(bytes.data(), kMagic, 8) != 0)
     throw InputError(path + ": byte 0", "not a plcr model (expected the magic 'PLCRMODL')");
   Reader header(bytes, 8, path);
@@ -262,8 +261,8 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
                                        payload_size, bytes.size() - kHeaderSize));
   const uint32_t actual = Crc32(bytes.data() + kHeaderSize, payload_size);
   if (actual != crc)
-    throw InputError(path, fmt::format("checksum mismatch (header {:08x}, contents {:08x}): the file is corrupted",
-                                       crc, actual));
+    throw InputError(
+        path, fmt::format("checksum mismatch (header {:08x}, contents {:08x}): the file is corrupted", crc, actual));
 
   Reader r(bytes, kHeaderSize, path);
   PoseModel model;
@@ -333,9 +332,7 @@ PoseModel DeserializeModel(const std::string& bytes, const std::string& path) {
   return model;
 }
 
-void WriteModel(const PoseModel& model, const std::string& path) {
-  WriteFileAtomically(path, SerializeModel(model));
-}
+void WriteModel(const PoseModel& model, const std::string& path) { WriteFileAtomically(path, SerializeModel(model)); }
 
 PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileToString(path), path); }
 
@@ -385,9 +382,10 @@ std::string ResolveModelPath(const std::string& name_or_path, const std::string&
   }
   if (fs::exists(name_or_path, ec)) return name_or_path;
   const std::vector<std::string> names = BundledModelNames();
-  throw OptionError(option.empty() ? OptionName("model") : option, fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})",
-                                        name_or_path, BundledModelDir(),
-                                        names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+  throw OptionError(
+      option.empty() ? OptionName("model") : option,
+      fmt::format("'{}' is neither a model file nor a bundled model (bundled in {}: {})", name_or_path,
+                  BundledModelDir(), names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
 }
 
 std::string ModelId(const PoseModel& model) { return fmt::format("{:016x}", Fnv1a(Payload(model))); }

@@ -87,7 +87,8 @@ std::vector<JointPositions> PlaceOnPath(const std::vector<JointPositions>& poses
   if (a.path == SynthPath::kAcross) direction = Eigen::Vector2d(1, 0);
   const double turn =
       a.path == SynthPath::kNone ? 0.0 : std::atan2(direction.x(), direction.y()) - std::atan2(travel.x(), travel.y());
-  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(turn + a.azimuth * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(turn + a.azimuth * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const JointPositions& p : poses) centre += p.col(kWaist);
   centre /= static_cast<double>(poses.size());
@@ -167,7 +168,8 @@ std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, const KeypointOf
   present->fill(true);
   const Eigen::Vector3d left = (j.col(kLShoulder) - j.col(kRShoulder)).normalized();
   const Eigen::Vector3d up = (j.col(kHeadTop) - j.col(kHead)).normalized();
-  k[0] = j.col(kHeadTop) + 6.0 * up.cross(left).normalized() * -1.0 + -3.0 * up;  // nose: in front, a little below the eyes
+  k[0] = j.col(kHeadTop) + 6.0 * up.cross(left).normalized() * -1.0 +
+         -3.0 * up;  // nose: in front, a little below the eyes
   k[1] = j.col(kNeck);
   k[2] = j.col(kRShoulder);
   k[3] = j.col(kRElbow);
@@ -193,7 +195,9 @@ std::array<Eigen::Vector3d, 25> Body25(const JointPositions& j, const KeypointOf
   if (!offsets.IsZero()) {
     Eigen::Matrix3d canonical_from_world;
     ToCanonicalFrame(j, &canonical_from_world);
-    auto shift = [&](int joint) -> Eigen::Vector3d { return canonical_from_world.transpose() * offsets.offset_in_model[joint]; };
+    auto shift = [&](int joint) -> Eigen::Vector3d {
+      return canonical_from_world.transpose() * offsets.offset_in_model[joint];
+    };
     k[8] += shift(kWaist);
     k[1] += shift(kNeck);
     k[17] += shift(kHead);
@@ -289,8 +293,11 @@ std::string SynthOpenPoseJson(const SynthFrame& frame) {
     const Eigen::Vector3d& v = frame.body25[k];
     flat.insert(flat.end(), {v.x(), v.y(), v.z()});
   }
-  nlohmann::json person = {{"person_id", {-1}}, {"pose_keypoints_2d", flat}, {"face_keypoints_2d", nlohmann::json::array()},
-                           {"hand_left_keypoints_2d", nlohmann::json::array()}, {"hand_right_keypoints_2d", nlohmann::json::array()}};
+  nlohmann::json person = {{"person_id", {-1}},
+                           {"pose_keypoints_2d", flat},
+                           {"face_keypoints_2d", nlohmann::json::array()},
+                           {"hand_left_keypoints_2d", nlohmann::json::array()},
+                           {"hand_right_keypoints_2d", nlohmann::json::array()}};
   nlohmann::json json = {{"version", 1.3}, {"people", {person}}};
   return json.dump() + "\n";
 }
@@ -309,13 +316,20 @@ nlohmann::json SynthCameraJson(const SynthScene& scene, const SynthSceneOptions&
                            {"rotation_camera_from_world", rows(pinhole.camera_from_world)},
                            {"camera_in_world_cm", {0, a.camera_height_m * 100, 0}},
                            {"world", "the clip's: y up, the floor at y = 0, cm; the camera looks along -z"},
-                           {"path", SynthPathName(a.path)}, {"near_m", a.near_m}, {"far_m", a.far_m}}
+                           {"path", SynthPathName(a.path)},
+                           {"near_m", a.near_m},
+                           {"far_m", a.far_m}}
           : nlohmann::json{{"camera", "weak"},
                            {"scale_px_per_cm", camera.scale},
                            {"rotation_camera_from_world", rows(camera.rotation)},
                            {"translation_px", {camera.translation.x(), camera.translation.y()}}};
-  cam.update(nlohmann::json{{"fps", scene.fps}, {"frames", scene.frames.size()}, {"width", a.width}, {"height", a.height},
-                            {"noise_px", a.noise_px}, {"drop_probability", a.drop}, {"seed", a.seed}});
+  cam.update(nlohmann::json{{"fps", scene.fps},
+                            {"frames", scene.frames.size()},
+                            {"width", a.width},
+                            {"height", a.height},
+                            {"noise_px", a.noise_px},
+                            {"drop_probability", a.drop},
+                            {"seed", a.seed}});
   return cam;
 }
 

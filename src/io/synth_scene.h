@@ -38,18 +38,18 @@ const char* SynthPathName(SynthPath path);  // "towards", "across", "none"
 std::optional<SynthPath> SynthPathFromName(const std::string& name);
 
 struct SynthSceneOptions {
-  int width = 640, height = 480;        // image pixels (even, 16 to 16384)
-  double azimuth = 30, elevation = 8;   // degrees (perspective: elevation pitches the camera down)
-  double noise_px = 1.5;                // std of the keypoints' 2D noise, pixels
-  double drop = 0.03;                   // probability that a keypoint is missing
-  uint64_t seed = 1;                    // of the noise, drops and confidences
+  int width = 640, height = 480;       // image pixels (even, 16 to 16384)
+  double azimuth = 30, elevation = 8;  // degrees (perspective: elevation pitches the camera down)
+  double noise_px = 1.5;               // std of the keypoints' 2D noise, pixels
+  double drop = 0.03;                  // probability that a keypoint is missing
+  uint64_t seed = 1;                   // of the noise, drops and confidences
   SynthCamera camera = SynthCamera::kWeak;
   // Perspective only:
-  double focal_px = 0;                  // 0 = from fov_deg
-  double fov_deg = 60;                  // horizontal field of view
+  double focal_px = 0;  // 0 = from fov_deg
+  double fov_deg = 60;  // horizontal field of view
   SynthPath path = SynthPath::kTowards;
-  double near_m = 2, far_m = 8;         // nearest and farthest distance
-  double camera_height_m = 1.5;         // above the floor
+  double near_m = 2, far_m = 8;  // nearest and farthest distance
+  double camera_height_m = 1.5;  // above the floor
 
   bool Check(std::string* error) const;
 };
@@ -68,10 +68,10 @@ struct PinholeScene {
 constexpr int kBody25Keypoints = 25;
 
 struct SynthFrame {
-  JointPositions joints_in_world;                         // cm (perspective: on the path)
-  Keypoints2D joints_in_image;                            // pixels
-  Eigen::Matrix<double, 3, kNumJoints> figure_in_image;   // pixels and depth (weak: depth in pixels too), to draw
-  double pixels_per_cm = 1;                               // at the waist (the limbs' thickness)
+  JointPositions joints_in_world;                        // cm (perspective: on the path)
+  Keypoints2D joints_in_image;                           // pixels
+  Eigen::Matrix<double, 3, kNumJoints> figure_in_image;  // pixels and depth (weak: depth in pixels too), to draw
+  double pixels_per_cm = 1;                              // at the waist (the limbs' thickness)
   // BODY_25 as a detector file holds them: x, y (pixels) and confidence,
   // rounded to 1e-3; a keypoint not detected is (0, 0, 0).
   std::array<Eigen::Vector3d, kBody25Keypoints> body25;

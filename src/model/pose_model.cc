@@ -26,8 +26,8 @@ std::optional<LeafReason> LeafReasonFromName(std::string_view name) {
 }
 
 int PoseModel::NumLeaves() const {
-  return static_cast<int>(std::count_if(nodes.begin(), nodes.end(),
-                                        [](const PoseTreeNode& n) { return n.children.empty(); }));
+  return static_cast<int>(
+      std::count_if(nodes.begin(), nodes.end(), [](const PoseTreeNode& n) { return n.children.empty(); }));
 }
 
 int PoseModel::Depth() const {
@@ -71,7 +71,8 @@ std::string PoseModel::Validate() const {
     const PoseTreeNode& n = nodes[i];
     const std::string where = "node " + std::to_string(i) + ": ";
     if (i > 0) {
-      if (n.parent < 0 || n.parent >= i) return where + "parent " + std::to_string(n.parent) + " is not an earlier node";
+      if (n.parent < 0 || n.parent >= i)
+        return where + "parent " + std::to_string(n.parent) + " is not an earlier node";
       if (n.depth != nodes[n.parent].depth + 1) return where + "depth is not its parent's + 1";
       const auto& siblings = nodes[n.parent].children;
       if (std::find(siblings.begin(), siblings.end(), i) == siblings.end())
@@ -84,15 +85,15 @@ std::string PoseModel::Validate() const {
       child_poses += nodes[c].num_poses;
     }
     if (!n.children.empty() && child_poses != n.num_poses)
-      return where + "children hold " + std::to_string(child_poses) + " poses, the node " +
-             std::to_string(n.num_poses);
+      return where + "children hold " + std::to_string(child_poses) + " poses, the node " + std::to_string(n.num_poses);
     if (n.num_poses <= 0) return where + "has no poses";
     const NodeBlock& b = blocks[i];
     if (b.bases.rows() != kPoseDim) return where + "block has " + std::to_string(b.bases.rows()) + " rows, expected 54";
     if (b.bases.cols() < 1) return where + "block has no bases";
     if (b.variances.size() != b.bases.cols()) return where + "block variances do not match its bases";
     for (Eigen::Index c = 0; c < b.bases.cols(); ++c)
-      if (std::abs(b.bases.col(c).norm() - 1.0) > 1e-6) return where + "basis " + std::to_string(c) + " is not unit norm";
+      if (std::abs(b.bases.col(c).norm() - 1.0) > 1e-6)
+        return where + "basis " + std::to_string(c) + " is not unit norm";
     if (!b.bases.allFinite() || !b.variances.allFinite() || !b.node_mean.allFinite())
       return where + "block has non-finite numbers";
   }

@@ -28,10 +28,10 @@ std::string_view Name(LeafReason reason);
 std::optional<LeafReason> LeafReasonFromName(std::string_view name);
 
 struct PoseTreeNode {
-  int parent = -1;            // -1 for the root (node 0)
-  std::vector<int> children;  // empty for a leaf
-  int depth = 0;              // root = 0
-  int num_poses = 0;          // training poses in this node's cluster
+  int parent = -1;                             // -1 for the root (node 0)
+  std::vector<int> children;                   // empty for a leaf
+  int depth = 0;                               // root = 0
+  int num_poses = 0;                           // training poses in this node's cluster
   LeafReason leaf_reason = LeafReason::kNone;  // why the node is a leaf (kNone for inner nodes)
   // LRR's estimate of the number of subspaces in the node (-1 when not computed).
   double estimated_subspaces = -1.0;
@@ -72,8 +72,8 @@ class PoseModel {
  public:
   SkeletonNormalizer skeleton;
   PoseVector global_mean = PoseVector::Zero();
-  std::vector<PoseTreeNode> nodes;  // node 0 is the root; parents before children
-  std::vector<NodeBlock> blocks;    // one per node
+  std::vector<PoseTreeNode> nodes;             // node 0 is the root; parents before children
+  std::vector<NodeBlock> blocks;               // one per node
   std::vector<CategoryBlock> category_blocks;  // sorted by category name
   // Training options as "name" -> value text (what `plcr train` was given).
   std::map<std::string, std::string> training_options;

@@ -99,8 +99,10 @@ std::vector<int> KMeans(const Eigen::MatrixXd& points, int k, int restarts, int 
         counts[labels[i]] += 1;
       }
       for (int c = 0; c < k; ++c)
-        if (counts[c] > 0) centres.row(c) = sums.row(c) / counts[c];
-        else centres.row(c) = points.row(pick(rng));  // re-seed an empty cluster
+        if (counts[c] > 0)
+          centres.row(c) = sums.row(c) / counts[c];
+        else
+          centres.row(c) = points.row(pick(rng));  // re-seed an empty cluster
     }
     if (inertia < best_inertia) {
       best_inertia = inertia;

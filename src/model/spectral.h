@@ -14,8 +14,8 @@
 namespace plcr {
 
 struct SpectralOptions {
-  int num_clusters = 2;        // K
-  int kmeans_restarts = 8;     // k-means++ restarts; the lowest inertia wins
+  int num_clusters = 2;     // K
+  int kmeans_restarts = 8;  // k-means++ restarts; the lowest inertia wins
   int kmeans_iterations = 100;
   uint64_t seed = 1;
   // tau of the subspace-count estimate (LRR, TPAMI 2013, Sec. 5.4) on the

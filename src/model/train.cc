@@ -24,7 +24,8 @@ bool TrainOptions::Check(std::string* error) const {
   if (min_node_size < branch_factor * min_child_size)
     return fail(fmt::format("min_node_size ({}) must be >= K * min_child_size ({})", min_node_size,
                             branch_factor * min_child_size));
-  if (!(subspace_tau > 0 && subspace_tau <= 1)) return fail(fmt::format("subspace_tau must be in (0, 1], got {}", subspace_tau));
+  if (!(subspace_tau > 0 && subspace_tau <= 1))
+    return fail(fmt::format("subspace_tau must be in (0, 1], got {}", subspace_tau));
   if (!lrr.Check(error)) return false;
   if (affinity_rank < 1 || affinity_rank > kPoseDim)
     return fail(fmt::format("affinity_rank must be in [1, {}], got {}", kPoseDim, affinity_rank));
@@ -188,14 +189,17 @@ SplitOutcome TrySplit(const Eigen::MatrixXd& all_poses, const std::vector<int>& 
 void CheckTrainingInput(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
                         const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
   if (!body_groups.empty() && body_groups.size() != joints_in_world.size())
-    throw InputError("training data", fmt::format("{} body groups for {} poses", body_groups.size(), joints_in_world.size()));
+    throw InputError("training data",
+                     fmt::format("{} body groups for {} poses", body_groups.size(), joints_in_world.size()));
   if (!categories.empty() && categories.size() != joints_in_world.size())
-    throw InputError("training data", fmt::format("{} categories for {} poses", categories.size(), joints_in_world.size()));
+    throw InputError("training data",
+                     fmt::format("{} categories for {} poses", categories.size(), joints_in_world.size()));
   std::string why;
   if (!options.Check(&why)) throw OptionError("train options", why);
   if (joints_in_world.size() < 2) throw InputError("training data", "needs at least 2 poses");
   for (size_t i = 0; i < joints_in_world.size(); ++i)
-    if (!joints_in_world[i].allFinite()) throw InputError("training data", fmt::format("pose {} has non-finite coordinates", i));
+    if (!joints_in_world[i].allFinite())
+      throw InputError("training data", fmt::format("pose {} has non-finite coordinates", i));
 }
 
 // Skeleton statistics from the canonical poses (model->skeleton), then the
@@ -299,8 +303,9 @@ std::vector<std::vector<int>> GrowPoseTree(const Eigen::MatrixXd& poses, const T
     if (progress)
       progress(fmt::format("depth {}: {} nodes, {} poses, {} split, subspace estimate {}, {:.1f} s", depth,
                            level.size(), stats.poses, stats.splits,
-                           stats.estimate_max < 0 ? std::string("-")
-                                                  : fmt::format("{:.2f}..{:.2f}", stats.estimate_min, stats.estimate_max),
+                           stats.estimate_max < 0
+                               ? std::string("-")
+                               : fmt::format("{:.2f}..{:.2f}", stats.estimate_min, stats.estimate_max),
                            level_timer.Seconds()));
     level = std::move(next_level);
   }
@@ -354,8 +359,8 @@ void SummarizeTree(const PoseModel& model, const std::vector<std::vector<int>>& 
 }  // namespace
 
 PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const TrainOptions& options,
-                     TrainSummary* summary_out, const ProgressFn& progress,
-                     const std::vector<std::string>& categories, const std::vector<int>& body_groups) {
+                     TrainSummary* summary_out, const ProgressFn& progress, const std::vector<std::string>& categories,
+                     const std::vector<int>& body_groups) {
   CheckTrainingInput(joints_in_world, options, categories, body_groups);
   Timer total_timer;
   TrainSummary summary;

@@ -16,17 +16,18 @@ namespace plcr {
 
 struct TrainOptions {
   // Tree shape (paper: K = 2; the rest as plcr-spec.md).
-  int branch_factor = 2;      // K, children per inner node
-  int max_depth = 7;          // the root has depth 0
-  int min_node_size = 40;     // nodes with fewer poses are not split
-  int min_child_size = 10;    // a split making a smaller child is refused
+  int branch_factor = 2;    // K, children per inner node
+  int max_depth = 7;        // the root has depth 0
+  int min_node_size = 40;   // nodes with fewer poses are not split
+  int min_child_size = 10;  // a split making a smaller child is refused
   // Stop when LRR's subspace estimate is < K. Off by default: on the CMU main set the
-  // estimate is ~1 at every node (docs/method.md "Training: clustering, stopping, blocks"), so the rule would keep only the root.
+  // estimate is ~1 at every node (docs/method.md "Training: clustering, stopping, blocks"), so the rule would keep only
+  // the root.
   bool use_subspace_count = false;
   double subspace_tau = 0.1;  // tau of that estimate
   // Subspace clustering.
   LrrOptions lrr;
-  int affinity_rank = 16;     // leading singular directions of Z used in the affinity
+  int affinity_rank = 16;  // leading singular directions of Z used in the affinity
   int kmeans_restarts = 8;
   // Blocks.
   double explained_variance = 0.9;  // PCs per node: enough to explain this share...

@@ -13,7 +13,8 @@ bool BodyFitOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (!(prior > 0) || !std::isfinite(prior)) return fail(fmt::format("body prior must be finite and > 0, got {}", prior));
+  if (!(prior > 0) || !std::isfinite(prior))
+    return fail(fmt::format("body prior must be finite and > 0, got {}", prior));
   if (!(min_scale > 0 && min_scale <= 1 && max_scale >= 1 && std::isfinite(max_scale)))
     return fail(fmt::format("body scale range must contain 1 and be positive, got [{}, {}]", min_scale, max_scale));
   return true;

@@ -27,7 +27,8 @@ void ProjectToWeakPerspective(const Eigen::Matrix<double, 2, 3>& affine, double*
   const double mid = 0.5 * (a + c), radius = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
   const double l1 = mid + radius, l2 = mid - radius;
   if (l2 > 1e-10 * l1 && l1 > 0) {
-    Eigen::Vector2d v1 = std::abs(b) > 1e-300 ? Eigen::Vector2d(b, l1 - a) : (a >= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+    Eigen::Vector2d v1 =
+        std::abs(b) > 1e-300 ? Eigen::Vector2d(b, l1 - a) : (a >= c ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
     v1.normalize();
     const Eigen::Vector2d v2(-v1.y(), v1.x());
     const double r1 = std::sqrt(l1), r2 = std::sqrt(l2);

@@ -22,6 +22,11 @@ bool PinholeIntrinsics::Check(std::string* error) const {
   return true;
 }
 
+double FocalPxFrom35mm(double f35_mm, int width, int height) {
+  constexpr double kFullFrameDiagonalMm = 43.2666;  // hypot(36, 24)
+  return f35_mm * std::hypot(static_cast<double>(width), static_cast<double>(height)) / kFullFrameDiagonalMm;
+}
+
 double FocalFromHorizontalFov(double fov_deg, int width_px) {
   return 0.5 * width_px / std::tan(0.5 * fov_deg * std::numbers::pi / 180);
 }
@@ -40,8 +45,8 @@ PoseInCamera PoseInCameraFromWeak(const JointPositions& joints_in_model, const W
 JointPositions JointsInCamera(const JointPositions& joints_in_model, const PoseInCamera& pose) {
   JointPositions out;
   for (int l = 0; l < kNumJoints; ++l)
-    out.col(l) = pose.waist_in_camera +
-                 kMetresPerModelUnit * (pose.camera_from_model * (joints_in_model.col(l) - joints_in_model.col(kWaist)));
+    out.col(l) = pose.waist_in_camera + kMetresPerModelUnit * (pose.camera_from_model *
+                                                               (joints_in_model.col(l) - joints_in_model.col(kWaist)));
   return out;
 }
 
@@ -68,9 +73,8 @@ double Residuals(const JointPositions& joints_in_model, const PoseInCamera& pose
     if (!(w > 0)) continue;
     const Eigen::Vector3d& p = in_camera.col(l);
     if (!(p.z() > 1e-3)) return std::numeric_limits<double>::infinity();
-    const Eigen::Vector2d r =
-        std::sqrt(w) * (intrinsics.focal_px * p.head<2>() / p.z() + intrinsics.principal_point_px -
-                        observation.keypoints_in_image.col(l));
+    const Eigen::Vector2d r = std::sqrt(w) * (intrinsics.focal_px * p.head<2>() / p.z() +
+                                              intrinsics.principal_point_px - observation.keypoints_in_image.col(l));
     residuals->segment<2>(2 * l) = r;
     sum += r.squaredNorm();
   }
@@ -81,7 +85,8 @@ PoseInCamera Perturbed(const PoseInCamera& pose, const Eigen::Matrix<double, 6, 
   PoseInCamera out = pose;
   const Eigen::Vector3d omega = delta.head<3>();
   if (omega.norm() > 0)
-    out.camera_from_model = Eigen::AngleAxisd(omega.norm(), omega.normalized()).toRotationMatrix() * pose.camera_from_model;
+    out.camera_from_model =
+        Eigen::AngleAxisd(omega.norm(), omega.normalized()).toRotationMatrix() * pose.camera_from_model;
   out.waist_in_camera += delta.tail<3>();
   return out;
 }
@@ -150,7 +155,8 @@ JointPositions WorldFrame::ToWorld(const JointPositions& joints_in_camera) const
 WorldFrame MakeWorldFrame(const Eigen::Vector3d& up_in_camera, double floor_offset) {
   const Eigen::Vector3d y = up_in_camera.normalized();
   Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(y) * y;
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ().dot(y) * y;  // looking straight down or up
+  if (x.norm() < 1e-6)
+    x = Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ().dot(y) * y;  // looking straight down or up
   x.normalize();
   const Eigen::Vector3d z = x.cross(y);
   WorldFrame frame;

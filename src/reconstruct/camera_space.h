@@ -32,6 +32,12 @@ struct PinholeIntrinsics {
 // The focal length in pixels of a horizontal field of view over width_px.
 double FocalFromHorizontalFov(double fov_deg, int width_px);
 
+// The focal length in pixels of a picture width x height whose 35 mm
+// equivalent focal length is f35_mm: by the diagonal, as the 35 mm
+// equivalent is defined (a 36 x 24 mm frame, 43.27 mm diagonal):
+// f35_mm * hypot(width, height) / 43.27.
+double FocalPxFrom35mm(double f35_mm, int width, int height);
+
 // The model's centimetres in metres.
 inline constexpr double kMetresPerModelUnit = 0.01;
 // How far the model's ankle joints are above the floor when a foot is flat on

@@ -65,7 +65,10 @@ ConstrainedLsqResult LeastSquaresOnSphere(const Eigen::MatrixXd& a, const Eigen:
   for (int it = 0; it < 200; ++it) {
     result.iterations = it + 1;
     const double f = norm2(mu) - r2;
-    if (f > 0) lo = mu; else hi = mu;
+    if (f > 0)
+      lo = mu;
+    else
+      hi = mu;
     // Newton on 1/||x|| - 1/r (nearly linear in mu), kept inside the bracket.
     double s = 0, ds = 0;
     for (Eigen::Index i = 0; i < n; ++i) {

@@ -13,7 +13,7 @@ struct ConstrainedLsqResult {
   Eigen::VectorXd x;
   double multiplier = 0.0;  // mu of (A^T A + mu I) x = A^T b
   int iterations = 0;
-  bool hard_case = false;   // the solution needed the null direction of the smallest eigenvalue
+  bool hard_case = false;  // the solution needed the null direction of the smallest eigenvalue
 };
 
 ConstrainedLsqResult LeastSquaresOnSphere(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, double radius);

@@ -49,7 +49,8 @@ bool KeypointOffsets::IsZero() const {
   return true;
 }
 
-Eigen::Matrix<double, 2, kNumJoints> ProjectedOffsets(const WeakPerspectiveCamera& camera, const KeypointOffsets& offsets) {
+Eigen::Matrix<double, 2, kNumJoints> ProjectedOffsets(const WeakPerspectiveCamera& camera,
+                                                      const KeypointOffsets& offsets) {
   Eigen::Matrix<double, 2, kNumJoints> out;
   const Eigen::Matrix<double, 2, 3> p = camera.Projection();
   for (int l = 0; l < kNumJoints; ++l) out.col(l) = p * offsets.offset_in_model[l];

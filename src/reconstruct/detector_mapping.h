@@ -28,15 +28,18 @@ namespace plcr {
 bool HasKeypointOffset(int joint);
 
 struct KeypointOffsets {
-  std::string layout;                                   // "body25", "coco17", ... ("" = any)
+  std::string layout;                                       // "body25", "coco17", ... ("" = any)
   std::array<Eigen::Vector3d, kNumJoints> offset_in_model;  // cm, model frame
-  KeypointOffsets() { for (auto& o : offset_in_model) o.setZero(); }
+  KeypointOffsets() {
+    for (auto& o : offset_in_model) o.setZero();
+  }
   bool IsZero() const;
 };
 
 // What a detector with these offsets shows of a pose: per joint, the offset's
 // projection s R_{1:2} o_l (no translation).
-Eigen::Matrix<double, 2, kNumJoints> ProjectedOffsets(const WeakPerspectiveCamera& camera, const KeypointOffsets& offsets);
+Eigen::Matrix<double, 2, kNumJoints> ProjectedOffsets(const WeakPerspectiveCamera& camera,
+                                                      const KeypointOffsets& offsets);
 
 // The observation moved to where the model's own joints would be seen:
 // x_l - s R_{1:2} o_l for every observed joint.

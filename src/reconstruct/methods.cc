@@ -19,11 +19,13 @@ bool ReconstructOptions::Check(std::string* error) const {
     return false;
   };
   if (max_bases < 1) return fail(fmt::format("max_bases (E) must be >= 1, got {}", max_bases));
-  if (!(locality_weight >= 0)) return fail(fmt::format("locality_weight (lambda) must be >= 0, got {}", locality_weight));
+  if (!(locality_weight >= 0))
+    return fail(fmt::format("locality_weight (lambda) must be >= 0, got {}", locality_weight));
   if (!(locality_sigma > 0)) return fail(fmt::format("locality_sigma must be > 0, got {}", locality_sigma));
   if (!(locality_widen >= 0) || !std::isfinite(locality_widen))
     return fail(fmt::format("locality_widen must be finite and >= 0, got {}", locality_widen));
-  if (locality_max_distance < 0) return fail(fmt::format("locality_max_distance (d_M) must be >= 0, got {}", locality_max_distance));
+  if (locality_max_distance < 0)
+    return fail(fmt::format("locality_max_distance (d_M) must be >= 0, got {}", locality_max_distance));
   if (!(tolerance >= 0)) return fail(fmt::format("tolerance (tau) must be >= 0, got {}", tolerance));
   if (inner_iterations < 1) return fail(fmt::format("inner_iterations must be >= 1, got {}", inner_iterations));
   if (!(inner_tolerance >= 0)) return fail("inner_tolerance must be >= 0");
@@ -32,16 +34,19 @@ bool ReconstructOptions::Check(std::string* error) const {
     return fail("the marginal-likelihood anchor score needs prior_weight > 0");
   if (sparse_starts < 1) return fail(fmt::format("sparse_starts must be >= 1, got {}", sparse_starts));
   if (anchor_refine < 0) return fail(fmt::format("anchor_refine must be >= 0, got {}", anchor_refine));
-  if (anchor_refine_nodes < 1) return fail(fmt::format("anchor_refine_nodes must be >= 1, got {}", anchor_refine_nodes));
+  if (anchor_refine_nodes < 1)
+    return fail(fmt::format("anchor_refine_nodes must be >= 1, got {}", anchor_refine_nodes));
   if (free_starts < 0) return fail(fmt::format("free_starts must be >= 0, got {}", free_starts));
   if (!(bone_weight >= 0)) return fail(fmt::format("bone_weight must be >= 0, got {}", bone_weight));
   if (!(density_weight >= 0)) return fail(fmt::format("density_weight must be >= 0, got {}", density_weight));
   if (max_hypotheses < 0) return fail(fmt::format("max_hypotheses must be >= 0, got {}", max_hypotheses));
-  if (body_passes < 0 || body_passes > 5) return fail(fmt::format("body_passes must be in [0, 5], got {}", body_passes));
+  if (body_passes < 0 || body_passes > 5)
+    return fail(fmt::format("body_passes must be in [0, 5], got {}", body_passes));
   if (!body.Check(error)) return false;
   if (anchor_candidates < 1) return fail(fmt::format("anchor_candidates must be >= 1, got {}", anchor_candidates));
   if (warm_anchor_candidates < 0)
-    return fail(fmt::format("warm_anchor_candidates must be >= 0 (0 = as anchor_candidates), got {}", warm_anchor_candidates));
+    return fail(
+        fmt::format("warm_anchor_candidates must be >= 0 (0 = as anchor_candidates), got {}", warm_anchor_candidates));
   if (warm_free_starts < -1)
     return fail(fmt::format("warm_free_starts must be >= -1 (-1 = as free_starts), got {}", warm_free_starts));
   if (std::isnan(warm_fallback)) return fail("warm_fallback must be a number or infinity");
@@ -335,7 +340,8 @@ void ApplyPlcrMulti(ReconstructOptions* o) {
   o->anchor_candidates = 8;
 }
 
-void ApplySparseHybrid(ReconstructOptions* o) {  // plcr_hybrid without locality: as many runs, all anchor-free, the same selection
+void ApplySparseHybrid(
+    ReconstructOptions* o) {  // plcr_hybrid without locality: as many runs, all anchor-free, the same selection
   ApplySparseMulti(o);
   o->sparse_starts = 16;
   o->run_selection = RunSelection::kPlausible;
@@ -393,7 +399,8 @@ const std::vector<MethodPreset>& MethodPresets() {
       {"plcr_multi", "plcr_prior around the 8 best anchors, wider locality", ApplyPlcrMulti, true},
       {"sparse_hybrid", "sparse_multi with 16 starts, picked by plausibility", ApplySparseHybrid, true,
        /*noise_row=*/1},
-      {"plcr_hybrid", "plcr_multi plus 8 anchor-free runs, picked by plausibility (the default)", ApplyPlcrHybrid, true},
+      {"plcr_hybrid", "plcr_multi plus 8 anchor-free runs, picked by plausibility (the default)", ApplyPlcrHybrid,
+       true},
   };
   return presets;
 }

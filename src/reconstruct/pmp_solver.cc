@@ -1,7 +1,7 @@
 // Solver::Solve (pmp_solver.h): one PMP run as its phases, the candidate
 // groups, the pick of the next basis, its moments, the alternation of
 // coefficients and camera, and the final pose.
-#include "reconstruct/pmp_solver.h"
+#include "internal/pmp_solver.h"
 
 namespace plcr::pmp {
 namespace {
@@ -148,11 +148,11 @@ struct PmpRun {
         if (!(norm2 > 1e-24)) continue;
         const double dot2 = dots[j] * dots[j];
         if (rank_all)  // without locality the order of the angles is that of dot^2 / norm^2
-          ranked->emplace_back(ramakrishna ? -dot2
-                               : local     ? Angle(dot2, norm2, inverse_residual_norm) +
-                                             penalty_scale * class_penalty[group_class[gi]]
-                                           : -dot2 / norm2,
-                               j);
+          ranked->emplace_back(
+              ramakrishna ? -dot2
+              : local     ? Angle(dot2, norm2, inverse_residual_norm) + penalty_scale * class_penalty[group_class[gi]]
+                          : -dot2 / norm2,
+              j);
         if (c.pick < 0 || (ramakrishna ? dot2 > c.dot2 : dot2 * c.norm2 > c.dot2 * norm2)) {
           c.dot2 = dot2;
           c.norm2 = norm2;

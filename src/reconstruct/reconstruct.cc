@@ -1,6 +1,6 @@
 #include "reconstruct/reconstruct.h"
 
-#include "reconstruct/pmp_solver.h"
+#include "internal/pmp_solver.h"
 #include "util/error.h"
 #include "util/parallel.h"
 
@@ -106,9 +106,8 @@ std::vector<WeakPerspectiveCamera> TorsoCameras(const ReconstructOptions& option
                                                 const Observation& observation) {
   std::vector<WeakPerspectiveCamera> cameras;
   std::array<WeakPerspectiveCamera, 2> candidates;
-  const int count = options.two_candidate_camera
-                        ? PlanarCameraCandidates(mean_joints, observation, TorsoJoints(), &candidates)
-                        : 0;
+  const int count =
+      options.two_candidate_camera ? PlanarCameraCandidates(mean_joints, observation, TorsoJoints(), &candidates) : 0;
   for (int k = 0; k < count; ++k) cameras.push_back(candidates[k]);
   if (cameras.empty()) {
     Observation torso = observation;
@@ -251,7 +250,8 @@ std::vector<Solver::Run> KeptRuns(const std::vector<Task>& tasks, size_t num_cam
     const Task& task = tasks[i];
     const int place = tasks_per_camera[task.camera_index]++;
     Solver::Run& run = task_runs[i];
-    if (task.anchor < -1 && run.result.termination == Termination::kNoMoreBases && run.result.selected_bases.empty()) continue;
+    if (task.anchor < -1 && run.result.termination == Termination::kNoMoreBases && run.result.selected_bases.empty())
+      continue;
     run.result.camera_candidate = static_cast<int>(task.camera_index);
     runs.push_back(std::move(run));
     run_of->push_back(place);

@@ -34,10 +34,10 @@ enum class RunSelection {
 
 struct ReconstructOptions {
   ReconstructMethod method = ReconstructMethod::kPlcr;
-  int max_bases = 10;               // E: sparsity
-  double locality_weight = 0.2;     // lambda of Eq. 5
-  double locality_sigma = 1.0;      // sigma of the locality adaptor
-  int locality_max_distance = 2;    // d_M (tree edges); bases farther from the anchor are never picked
+  int max_bases = 10;             // E: sparsity
+  double locality_weight = 0.2;   // lambda of Eq. 5
+  double locality_sigma = 1.0;    // sigma of the locality adaptor
+  int locality_max_distance = 2;  // d_M (tree edges); bases farther from the anchor are never picked
   // Adaptive locality: at each step the penalty is scaled by exp(-widen r),
   // r the relative residual (|2D residual| / |2D pose|): weaker while the fit
   // is poor. 0 = the paper's fixed penalty.
@@ -45,8 +45,8 @@ struct ReconstructOptions {
   // Stop adding bases when the RMS reprojection error, relative to the 2D
   // pose's RMS radius, falls below this (tau).
   double tolerance = 1e-3;
-  int inner_iterations = 10;        // camera / coefficient alternations per added basis
-  double inner_tolerance = 1e-4;    // ...until the 2D change (relative RMS) is below this
+  int inner_iterations = 10;      // camera / coefficient alternations per added basis
+  double inner_tolerance = 1e-4;  // ...until the 2D change (relative RMS) is below this
   AnchorSearch anchor_search = AnchorSearch::kTopDown;
   AnchorScore anchor_score = AnchorScore::kReprojection;
   // Run PMP around the best `anchor_candidates` anchors and keep the lowest
@@ -189,12 +189,12 @@ struct ReconstructResult {
   Eigen::VectorXd coefficients;
   int anchor_node = -1;
   int anchor_depth = -1;
-  std::vector<int> anchor_path;     // nodes examined top-down (the path), root first
+  std::vector<int> anchor_path;  // nodes examined top-down (the path), root first
   double reprojection_rmse = std::numeric_limits<double>::quiet_NaN();  // pixels, over observed joints
   double relative_error = std::numeric_limits<double>::quiet_NaN();     // rmse / 2D RMS radius
-  int iterations = 0;               // inner iterations in all
-  int camera_candidate = 0;         // which initial camera won
-  std::vector<PoseHypothesis> hypotheses;  // best first; empty unless options.max_hypotheses > 0
+  int iterations = 0;                                                   // inner iterations in all
+  int camera_candidate = 0;                                             // which initial camera won
+  std::vector<PoseHypothesis> hypotheses;     // best first; empty unless options.max_hypotheses > 0
   BodyScales body_scales = UnitBodyScales();  // per body group; all 1 unless options.body_passes > 0
   // The winning run's score (options.run_selection; lower is better): a
   // WarmStart's bound for the next frame.
@@ -205,10 +205,10 @@ struct ReconstructResult {
 
 // A dictionary: bases as columns, with the node (or category) of each.
 struct Dictionary {
-  Eigen::MatrixXd bases;              // 54 x D
-  Eigen::VectorXd variances;          // D
-  std::vector<int> group_of_basis;    // node or category of each basis
-  std::vector<int> group_begin;       // per group: first basis; group_begin[g+1] the end
+  Eigen::MatrixXd bases;            // 54 x D
+  Eigen::VectorXd variances;        // D
+  std::vector<int> group_of_basis;  // node or category of each basis
+  std::vector<int> group_begin;     // per group: first basis; group_begin[g+1] the end
   int NumGroups() const { return static_cast<int>(group_begin.size()) - 1; }
   Eigen::Map<const PoseVector> Basis(int j) const {
     return Eigen::Map<const PoseVector>(bases.data() + static_cast<Eigen::Index>(kPoseDim) * j);
@@ -236,12 +236,12 @@ class ReconstructionModel {
  private:
   // The nodes' probabilistic PCA, stacked: every node's components as
   // columns of one matrix, so one product gives every node's coordinates.
-  Eigen::MatrixXd density_components_;        // 54 x (sum of k)
-  Eigen::VectorXd density_inverse_variances_;  // per column
-  Eigen::VectorXd density_component_of_mean_;  // per column: component . node mean
-  Eigen::MatrixXd density_means_;              // 54 x nodes
-  Eigen::VectorXd density_mean_norm2_;         // per node |mean|^2
-  std::vector<int> density_begin_;             // per node: first column; [nodes] = the end
+  Eigen::MatrixXd density_components_;                                     // 54 x (sum of k)
+  Eigen::VectorXd density_inverse_variances_;                              // per column
+  Eigen::VectorXd density_component_of_mean_;                              // per column: component . node mean
+  Eigen::MatrixXd density_means_;                                          // 54 x nodes
+  Eigen::VectorXd density_mean_norm2_;                                     // per node |mean|^2
+  std::vector<int> density_begin_;                                         // per node: first column; [nodes] = the end
   std::vector<double> density_inverse_residual_, density_log_normalizer_;  // per node
   PoseModel model_;
   Dictionary tree_;

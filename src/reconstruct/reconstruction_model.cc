@@ -13,7 +13,7 @@ namespace plcr {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// A node block has at most its mean column and 54 components (pmp_linear_algebra.h).
+// A node block has at most its mean column and 54 components (internal/pmp_linear_algebra.h).
 constexpr int kMaxBlock = kPoseDim + 1;
 
 Dictionary MakeDictionary(const std::vector<const NodeBlock*>& blocks) {
@@ -43,8 +43,8 @@ ReconstructionModel::ReconstructionModel(PoseModel model) : model_(std::move(mod
   for (const CategoryBlock& c : model_.category_blocks) blocks.push_back(&c.block);
   for (const NodeBlock* b : blocks)
     if (b->bases.rows() != kPoseDim || b->bases.cols() > kMaxBlock)
-      throw InputError("model", fmt::format("a block of {} x {} bases; at most {} x {} are supported",
-                                            b->bases.rows(), b->bases.cols(), kPoseDim, kMaxBlock));
+      throw InputError("model", fmt::format("a block of {} x {} bases; at most {} x {} are supported", b->bases.rows(),
+                                            b->bases.cols(), kPoseDim, kMaxBlock));
   blocks.resize(model_.blocks.size());
   tree_ = MakeDictionary(blocks);
   blocks.clear();

@@ -9,7 +9,7 @@
 
 namespace plcr {
 
-using Keypoints2D = Eigen::Matrix<double, 2, kNumJoints>;  // one column per joint, image pixels
+using Keypoints2D = Eigen::Matrix<double, 2, kNumJoints>;   // one column per joint, image pixels
 using JointWeights = Eigen::Matrix<double, kNumJoints, 1>;  // 0 = missing
 
 // 2D joints of one frame with a weight each (detector confidence; 0 = missing).

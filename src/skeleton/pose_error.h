@@ -16,8 +16,8 @@ JointPositions AlignSimilarity(const JointPositions& source, const JointPosition
 
 struct PoseError {
   Eigen::Matrix<double, kNumJoints, 1> per_joint;  // |aligned - truth| / chest-waist(truth)
-  double max_joint = 0;   // the paper's (normalized) reconstruction error
-  double mean_joint = 0;  // mean per-joint error, same normalization
+  double max_joint = 0;                            // the paper's (normalized) reconstruction error
+  double mean_joint = 0;                           // mean per-joint error, same normalization
   // PA-MPJPE over the 17 Human3.6M-style joints (all but chest, which no
   // Human3.6M skeleton has): mean joint distance after a similarity alignment
   // on those joints, in the truth's units (cm for every rig: x 10 gives mm).

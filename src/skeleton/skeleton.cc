@@ -10,9 +10,8 @@ namespace plcr {
 namespace {
 
 constexpr std::array<std::string_view, kNumJoints> kJointNames = {
-    "waist",      "spine",   "chest",   "neck",  "head",    "head_top",
-    "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist",
-    "r_hip",      "r_knee",  "r_ankle", "l_hip", "l_knee",  "l_ankle"};
+    "waist",      "spine",   "chest",   "neck",  "head",   "head_top", "r_shoulder", "r_elbow", "r_wrist",
+    "l_shoulder", "l_elbow", "l_wrist", "r_hip", "r_knee", "r_ankle",  "l_hip",      "l_knee",  "l_ankle"};
 
 constexpr std::array<int, kNumJoints> kParents = {-1, 0, 1, 2, 3, 4, 2, 6, 7, 2, 9, 10, 0, 12, 13, 0, 15, 16};
 
@@ -23,13 +22,9 @@ Eigen::Vector3d SafeUnit(const Eigen::Vector3d& v, const Eigen::Vector3d& fallba
 
 }  // namespace
 
-PoseVector ToPoseVector(const JointPositions& joints) {
-  return Eigen::Map<const PoseVector>(joints.data());
-}
+PoseVector ToPoseVector(const JointPositions& joints) { return Eigen::Map<const PoseVector>(joints.data()); }
 
-JointPositions ToJointPositions(const PoseVector& pose) {
-  return Eigen::Map<const JointPositions>(pose.data());
-}
+JointPositions ToJointPositions(const PoseVector& pose) { return Eigen::Map<const JointPositions>(pose.data()); }
 
 std::string_view JointName(int joint) {
   PLCR_CHECK(joint >= 0 && joint < kNumJoints);
@@ -69,8 +64,7 @@ const std::array<Bone, kNumBones>& Bones() {
 bool IsLeftJoint(int joint) { return JointName(joint).substr(0, 2) == "l_"; }
 bool IsRightJoint(int joint) { return JointName(joint).substr(0, 2) == "r_"; }
 
-JointPositions ToCanonicalFrame(const JointPositions& joints_in_world,
-                                Eigen::Matrix3d* canonical_from_world) {
+JointPositions ToCanonicalFrame(const JointPositions& joints_in_world, Eigen::Matrix3d* canonical_from_world) {
   JointPositions centred = joints_in_world.colwise() - joints_in_world.col(kWaist);
   const Eigen::Vector3d across = joints_in_world.col(kLHip) - joints_in_world.col(kRHip);
   // Heading: angle of the hip line in the ground (x, z) plane; rotate it onto +x.
@@ -82,13 +76,11 @@ JointPositions ToCanonicalFrame(const JointPositions& joints_in_world,
   return rotation * centred;
 }
 
-double ChestWaistDistance(const JointPositions& joints) {
-  return (joints.col(kChest) - joints.col(kWaist)).norm();
-}
+double ChestWaistDistance(const JointPositions& joints) { return (joints.col(kChest) - joints.col(kWaist)).norm(); }
 
 bool SkeletonNormalizer::IsRigidBone(int child_joint) {
-  return child_joint == kRHip || child_joint == kLHip || child_joint == kRShoulder ||
-         child_joint == kLShoulder || child_joint == kNeck;
+  return child_joint == kRHip || child_joint == kLHip || child_joint == kRShoulder || child_joint == kLShoulder ||
+         child_joint == kNeck;
 }
 
 Eigen::Matrix3d RigidGroupFrame(const JointPositions& joints, int rigid_child_joint) {
@@ -182,11 +174,16 @@ int BodyGroupOfBone(int bone) {
     case kNeck: return 2;
     case kHead: return 3;
     case kHeadTop: return 4;
-    case kRShoulder: case kLShoulder: return 5;
-    case kRElbow: case kLElbow: return 6;
-    case kRWrist: case kLWrist: return 7;
-    case kRHip: case kLHip: return 8;
-    case kRKnee: case kLKnee: return 9;
+    case kRShoulder:
+    case kLShoulder: return 5;
+    case kRElbow:
+    case kLElbow: return 6;
+    case kRWrist:
+    case kLWrist: return 7;
+    case kRHip:
+    case kLHip: return 8;
+    case kRKnee:
+    case kLKnee: return 9;
     default: return 10;  // ankles: the shins
   }
 }

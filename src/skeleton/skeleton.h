@@ -72,8 +72,7 @@ bool IsRightJoint(int joint);
 // about +y that puts (l_hip - r_hip), projected on the ground plane, along +x.
 // The subject then faces +z. Input must already be y-up.
 // Returns the rotation (about y) applied after removing the waist translation.
-JointPositions ToCanonicalFrame(const JointPositions& joints_in_world,
-                                Eigen::Matrix3d* canonical_from_world = nullptr);
+JointPositions ToCanonicalFrame(const JointPositions& joints_in_world, Eigen::Matrix3d* canonical_from_world = nullptr);
 
 // Distance between chest and waist, the unit of the paper's errors.
 double ChestWaistDistance(const JointPositions& joints);
@@ -100,9 +99,7 @@ class SkeletonNormalizer {
 
   // Bone b is indexed by its child joint minus one.
   const std::array<double, kNumBones>& mean_bone_length() const { return mean_bone_length_; }
-  const std::array<Eigen::Vector3d, kNumBones>& rigid_direction_in_parent() const {
-    return rigid_direction_in_parent_;
-  }
+  const std::array<Eigen::Vector3d, kNumBones>& rigid_direction_in_parent() const { return rigid_direction_in_parent_; }
   // Sum over bones of the squared mean length (Ramakrishna's alpha^2).
   double SumSquaredBoneLength() const;
 

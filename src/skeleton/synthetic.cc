@@ -46,7 +46,8 @@ JointPositions SyntheticPose(const SyntheticPoseAngles& a, const Eigen::Vector3d
 }
 
 std::vector<JointPositions> SyntheticMotion(SyntheticFamily family, int n, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> phase_dist(0.0, 2.0 * std::numbers::pi), heading_dist(0.0, 2.0 * std::numbers::pi);
+  std::uniform_real_distribution<double> phase_dist(0.0, 2.0 * std::numbers::pi),
+      heading_dist(0.0, 2.0 * std::numbers::pi);
   std::normal_distribution<double> jitter(0.0, 0.03);
   std::vector<JointPositions> poses;
   poses.reserve(n);

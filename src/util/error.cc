@@ -19,7 +19,10 @@ std::string PrintableText(const std::string& text) {
   for (size_t i = 0; i < n;) {
     const unsigned char b = bytes[i];
     if (b < 0x80) {
-      if ((b < 0x20 && b != '\t') || b == 0x7f) escape(b); else out += static_cast<char>(b);
+      if ((b < 0x20 && b != '\t') || b == 0x7f)
+        escape(b);
+      else
+        out += static_cast<char>(b);
       ++i;
       continue;
     }
@@ -27,9 +30,17 @@ std::string PrintableText(const std::string& text) {
     // no overlong forms, no surrogates, at most U+10FFFF), or 0.
     size_t len = 0;
     unsigned char lo = 0x80, hi = 0xbf;  // the second byte's range
-    if (b >= 0xc2 && b <= 0xdf) len = 2;
-    else if (b >= 0xe0 && b <= 0xef) { len = 3; if (b == 0xe0) lo = 0xa0; if (b == 0xed) hi = 0x9f; }
-    else if (b >= 0xf0 && b <= 0xf4) { len = 4; if (b == 0xf0) lo = 0x90; if (b == 0xf4) hi = 0x8f; }
+    if (b >= 0xc2 && b <= 0xdf)
+      len = 2;
+    else if (b >= 0xe0 && b <= 0xef) {
+      len = 3;
+      if (b == 0xe0) lo = 0xa0;
+      if (b == 0xed) hi = 0x9f;
+    } else if (b >= 0xf0 && b <= 0xf4) {
+      len = 4;
+      if (b == 0xf0) lo = 0x90;
+      if (b == 0xf4) hi = 0x8f;
+    }
     bool ok = len > 0 && i + len <= n;
     for (size_t k = 1; ok && k < len; ++k) {
       const unsigned char c = bytes[i + k];
@@ -57,8 +68,8 @@ std::string FileLine(const std::string& path, int64_t line) {
 }
 
 void CheckFailed(const char* expr, const char* file, int line, const std::string& msg) {
-  std::fprintf(stderr, "plcr: internal error (a bug, please report): %s:%d: check failed: %s%s%s\n",
-               file, line, expr, msg.empty() ? "" : ": ", msg.c_str());
+  std::fprintf(stderr, "plcr: internal error (a bug, please report): %s:%d: check failed: %s%s%s\n", file, line, expr,
+               msg.empty() ? "" : ": ", msg.c_str());
   std::abort();
 }
 

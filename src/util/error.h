@@ -47,11 +47,11 @@ class OutputError : public InputError {
 }  // namespace plcr
 
 // A broken invariant inside plcr: a bug, never bad input.
-#define PLCR_CHECK(cond)                                                  \
-  do {                                                                    \
+#define PLCR_CHECK(cond)                                                        \
+  do {                                                                          \
     if (!(cond)) ::plcr::CheckFailed(#cond, __FILE__, __LINE__, std::string()); \
   } while (0)
-#define PLCR_CHECK_MSG(cond, msg)                                 \
-  do {                                                            \
+#define PLCR_CHECK_MSG(cond, msg)                                       \
+  do {                                                                  \
     if (!(cond)) ::plcr::CheckFailed(#cond, __FILE__, __LINE__, (msg)); \
   } while (0)

@@ -80,7 +80,8 @@ std::string ReadFileToString(const std::string& path, int64_t max_bytes) {
   if (regular) {
     const uintmax_t size = fs::file_size(path, ec);
     if (!ec && size > static_cast<uintmax_t>(max_bytes))
-      throw InputError(path, fmt::format("is {} bytes, more than the {} an input file may have", size, Bytes(max_bytes)));
+      throw InputError(path,
+                       fmt::format("is {} bytes, more than the {} an input file may have", size, Bytes(max_bytes)));
     if (!ec) chunk = static_cast<size_t>(size) + 1;
   }
   std::ifstream in(path, std::ios::binary);
@@ -194,7 +195,8 @@ void AtomicFileWriter::Commit() {
 std::string PartPath(const std::string& path) { return path + ".part-" + std::to_string(::getpid()); }
 
 bool IsTemporaryOf(const std::string& file_name, const std::string& output_name) {
-  if (file_name.size() <= output_name.size() || file_name.compare(0, output_name.size(), output_name) != 0) return false;
+  if (file_name.size() <= output_name.size() || file_name.compare(0, output_name.size(), output_name) != 0)
+    return false;
   const std::string rest = file_name.substr(output_name.size());
   if (rest == ".part") return true;
   for (const std::string prefix : {".part-", ".tmp-"})
@@ -233,8 +235,8 @@ void CheckOutputFolder(const std::string& dir) {
   if (fs::exists(parent, ec) && !fs::is_directory(parent, ec))
     throw OutputError(dir, "cannot create the output folder: " + parent.string() + " is a file, not a folder");
   if (fs::is_directory(parent, ec) && ::access(parent.c_str(), W_OK) != 0)
-    throw OutputError(dir, "cannot create the output folder: " + parent.string() + " is not writable (" +
-                               std::strerror(errno) + ")");
+    throw OutputError(
+        dir, "cannot create the output folder: " + parent.string() + " is not writable (" + std::strerror(errno) + ")");
 }
 
 void CreateOutputFolder(const std::string& dir) {
@@ -269,7 +271,8 @@ FolderLock::FolderLock(const std::string& dir) {
     fd_ = -1;
     if (error_number != EWOULDBLOCK)
       throw OutputError(dir, std::string("cannot lock the output folder: ") + std::strerror(error_number));
-    const std::string pid = n > 0 ? std::string(buffer, static_cast<size_t>(n)).substr(0, std::string(buffer).find('\n')) : "";
+    const std::string pid =
+        n > 0 ? std::string(buffer, static_cast<size_t>(n)).substr(0, std::string(buffer).find('\n')) : "";
     throw OutputError(dir, fmt::format("the output folder is in use by another plcr run{}; wait for it to end or "
                                        "give another {}",
                                        pid.empty() ? std::string() : " (pid " + pid + ")", OptionName("out_dir")));

@@ -48,9 +48,9 @@ class AtomicFileWriter {
   std::string path_, temporary_;
   std::FILE* file_ = nullptr;
   bool keep_flushed_ = false;
-  bool kept_ = false;           // failed, the temporary kept (cut at flushed_bytes_)
-  int64_t written_bytes_ = 0;   // handed to Write so far
-  int64_t flushed_bytes_ = 0;   // written_bytes_ at the last successful Flush
+  bool kept_ = false;          // failed, the temporary kept (cut at flushed_bytes_)
+  int64_t written_bytes_ = 0;  // handed to Write so far
+  int64_t flushed_bytes_ = 0;  // written_bytes_ at the last successful Flush
 };
 
 // The temporary WriteFileAtomically(path) and AtomicFileWriter(path) write:

@@ -14,9 +14,9 @@
 namespace plcr {
 namespace {
 
-const cv::Scalar kLeft(255, 140, 30);    // BGR: blue-ish, the subject's left
-const cv::Scalar kRight(40, 40, 235);    // red, the subject's right
-const cv::Scalar kCentre(90, 230, 90);   // green, spine and head
+const cv::Scalar kLeft(255, 140, 30);   // BGR: blue-ish, the subject's left
+const cv::Scalar kRight(40, 40, 235);   // red, the subject's right
+const cv::Scalar kCentre(90, 230, 90);  // green, spine and head
 const cv::Scalar kText(255, 255, 255);
 
 cv::Scalar BoneColour(const Bone& b) {
@@ -116,8 +116,9 @@ void DrawOverlay(cv::Mat& left, const std::vector<TrackDrawing>& tracks, bool dr
     cv::putText(left, fmt::format("{}", t.track), cv::Point(static_cast<int>(label.x()), static_cast<int>(label.y())),
                 cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
   }
-  cv::putText(left, fmt::format("frame {}  {:.2f} s", frame_index, time_s), cv::Point(10, static_cast<int>(30 * font + 6)),
-              cv::FONT_HERSHEY_SIMPLEX, font, kText, std::max(1, thickness / 2), cv::LINE_AA);
+  cv::putText(left, fmt::format("frame {}  {:.2f} s", frame_index, time_s),
+              cv::Point(10, static_cast<int>(30 * font + 6)), cv::FONT_HERSHEY_SIMPLEX, font, kText,
+              std::max(1, thickness / 2), cv::LINE_AA);
 }
 
 // The 3D panel's view: a virtual orthographic camera 35 degrees round and 20
@@ -224,7 +225,8 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
   if (!frame.empty() && frame.width == frame_width_ && frame.height == frame_height_) {
     const cv::Mat src(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.bgr.data()));
     src.copyTo(left);
-    if (!inset_) canvas(cv::Rect(frame_width_, 0, output_width_ - frame_width_, output_height_)).setTo(cv::Scalar(0, 0, 0));
+    if (!inset_)
+      canvas(cv::Rect(frame_width_, 0, output_width_ - frame_width_, output_height_)).setTo(cv::Scalar(0, 0, 0));
   } else {
     canvas.setTo(cv::Scalar(0, 0, 0));
     left.setTo(cv::Scalar(40, 40, 40));
@@ -233,7 +235,8 @@ void OverlayRenderer::Render(const Image& frame, const std::vector<TrackDrawing>
   const double font = std::max(0.5, frame_height_ / 900.0);
   DrawOverlay(left, tracks, options_.draw_detections, frame_index, time_s, thickness, font);
 
-  cv::Mat panel = canvas(cv::Rect(panel_x_, panel_y_, inset_ ? panel_width_ : output_width_ - frame_width_, panel_height_));
+  cv::Mat panel =
+      canvas(cv::Rect(panel_x_, panel_y_, inset_ ? panel_width_ : output_width_ - frame_width_, panel_height_));
   if (inset_)
     panel.convertTo(panel, -1, 0.3, 10);  // darken the frame under the panel
   else
@@ -264,8 +267,9 @@ void RenderFigure(const Eigen::Matrix<double, 3, kNumJoints>& j, double pixels_p
   for (const auto& [depth, b] : order) {
     const Bone& bone = Bones()[b];
     const bool torso = !IsLeftJoint(bone.child) && !IsRightJoint(bone.child);
-    const cv::Scalar colour = IsLeftJoint(bone.child) ? cv::Scalar(60, 90, 150) : IsRightJoint(bone.child) ? cv::Scalar(50, 75, 130)
-                                                                                                          : cv::Scalar(70, 110, 170);
+    const cv::Scalar colour = IsLeftJoint(bone.child)    ? cv::Scalar(60, 90, 150)
+                              : IsRightJoint(bone.child) ? cv::Scalar(50, 75, 130)
+                                                         : cv::Scalar(70, 110, 170);
     Line(canvas, j(0, bone.parent), j(1, bone.parent), j(0, bone.child), j(1, bone.child), colour,
          torso ? static_cast<int>(limb * 1.6) : limb);
   }

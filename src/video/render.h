@@ -40,7 +40,7 @@ std::optional<OverlayPanel> OverlayPanelFromName(const std::string& name);
 
 struct OverlayOptions {
   OverlayPanel panel = OverlayPanel::kInset;
-  int panel_width = 0;          // 3D panel width in pixels; 0 = 60% (side) or 45% (inset) of the frame height
+  int panel_width = 0;  // 3D panel width in pixels; 0 = 60% (side) or 45% (inset) of the frame height
   // The panel's size relative to its default (1 to 3): side panels grow in
   // width (the output is wider), inset ones in both (at most the frame).
   double panel_scale = 1.0;

@@ -56,7 +56,7 @@ std::string AvError(int code) {
 // reports the ones logged while it was reading as warnings().
 struct LibavLog {
   std::mutex mutex;
-  int64_t count = 0;                                // error lines logged so far
+  int64_t count = 0;                                 // error lines logged so far
   std::deque<std::pair<int64_t, std::string>> last;  // (number, text)
 };
 
@@ -119,8 +119,9 @@ int DisplayRotation(const AVStream* stream, const Fail& fail) {
   std::memcpy(matrix, data, sizeof matrix);
   const double determinant = static_cast<double>(matrix[0]) * matrix[4] - static_cast<double>(matrix[1]) * matrix[3];
   if (determinant < 0)
-    fail("its display matrix mirrors the picture, which plcr does not apply: remove it (ffmpeg -i IN -c copy "
-         "-metadata:s:v:0 rotate=0 OUT) and give keypoints of the stored picture");
+    fail(
+        "its display matrix mirrors the picture, which plcr does not apply: remove it (ffmpeg -i IN -c copy "
+        "-metadata:s:v:0 rotate=0 OUT) and give keypoints of the stored picture");
   const double counterclockwise = av_display_rotation_get(matrix);
   if (!std::isfinite(counterclockwise)) fail("its display matrix is degenerate");
   double clockwise = std::fmod(-counterclockwise, 360.0);
@@ -144,9 +145,12 @@ void TurnImage(const Image& in, int degrees, Image* out) {
     uint8_t* dst = out->row(yo);
     for (int xo = 0; xo < out->width; ++xo) {
       int x = 0, y = 0;
-      if (degrees == 90) x = yo, y = h - 1 - xo;
-      else if (degrees == 180) x = w - 1 - xo, y = h - 1 - yo;
-      else x = w - 1 - yo, y = xo;
+      if (degrees == 90)
+        x = yo, y = h - 1 - xo;
+      else if (degrees == 180)
+        x = w - 1 - xo, y = h - 1 - yo;
+      else
+        x = w - 1 - yo, y = xo;
       const uint8_t* src = in.row(y) + 3 * x;
       dst[3 * xo] = src[0];
       dst[3 * xo + 1] = src[1];
@@ -163,10 +167,8 @@ bool IsFullRange(const AVFrame* frame) {
     case AV_PIX_FMT_YUVJ422P:
     case AV_PIX_FMT_YUVJ444P:
     case AV_PIX_FMT_YUVJ440P:
-    case AV_PIX_FMT_YUVJ411P:
-      return true;
-    default:
-      return false;
+    case AV_PIX_FMT_YUVJ411P: return true;
+    default: return false;
   }
 }
 
@@ -180,7 +182,7 @@ AVRational FpsToRational(double fps) {
   return av_d2q(fps, 100000);
 }
 
-constexpr std::array<const char*, 10> kX264Presets = {"ultrafast", "superfast", "veryfast", "faster", "fast",
+constexpr std::array<const char*, 10> kX264Presets = {"ultrafast", "superfast", "veryfast", "faster",   "fast",
                                                       "medium",    "slow",      "slower",   "veryslow", "placebo"};
 
 }  // namespace
@@ -227,13 +229,13 @@ struct VideoReader::Impl {
   AVPacket* packet = nullptr;
   AVPacket* lookahead = nullptr;  // the packet after a damaged one
   bool have_lookahead = false;
-  int64_t damaged_packets = 0;    // marked corrupt by the demuxer, decoded all the same
+  int64_t damaged_packets = 0;  // marked corrupt by the demuxer, decoded all the same
   AVFrame* frame = nullptr;
   int stream_index = -1;
   VideoInfo info;
   int64_t frames_read = 0;
-  bool flushing = false;   // the null packet was sent
-  bool finished = false;   // the decoder said AVERROR_EOF
+  bool flushing = false;  // the null packet was sent
+  bool finished = false;  // the decoder said AVERROR_EOF
   bool truncated = false;
   // What sws was set up for.
   int sws_width = 0, sws_height = 0, sws_format = -1, sws_full_range = -1;
@@ -263,7 +265,8 @@ struct VideoReader::Impl {
 
   // True when a waiting read must stop: the cancel token, or no data for the idle timeout.
   bool ShouldStop() {
-    if (options.cancel.cancelled()) cancelled = true;
+    if (options.cancel.cancelled())
+      cancelled = true;
     else if (timeout_applies && options.idle_timeout_seconds > 0 &&
              std::chrono::duration<double>(Clock::now() - last_data).count() >= options.idle_timeout_seconds)
       timed_out = true;
@@ -361,7 +364,8 @@ struct VideoReader::Impl {
   void StartFlush() {
     flushing = true;
     const int r = avcodec_send_packet(decoder, nullptr);
-    if (r < 0 && r != AVERROR_EOF) Fail(fmt::format("flushing the decoder after frame {}: {}", frames_read, AvError(r)));
+    if (r < 0 && r != AVERROR_EOF)
+      Fail(fmt::format("flushing the decoder after frame {}: {}", frames_read, AvError(r)));
   }
 
   // The frame's presentation time, from its timestamp where it has one.
@@ -411,8 +415,8 @@ struct VideoReader::Impl {
                                  SWS_BILINEAR, nullptr, nullptr, nullptr);
       if (sws == nullptr) {
         const char* name = av_get_pix_fmt_name(static_cast<AVPixelFormat>(frame->format));
-        Fail(fmt::format("frame {}: cannot convert pixel format {} ({}x{}) to BGR24", frames_read,
-                         name ? name : "?", w, h));
+        Fail(fmt::format("frame {}: cannot convert pixel format {} ({}x{}) to BGR24", frames_read, name ? name : "?", w,
+                         h));
       }
       // BT.601 matrix whatever the stream says (as OpenCV does); the range as
       // the frame says. Fails harmlessly (returns -1) for RGB sources.
@@ -482,9 +486,11 @@ void VideoReader::Impl::OpenContainer() {
     for (unsigned i = 0; i < format->nb_streams; ++i) {
       const AVIndexEntry* first = avformat_index_get_entry(format->streams[i], 0);
       if (first && first->pos < position)
-        Fail("an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
-               "as " + OptionName("video.video") +
-               ", or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
+        Fail(
+            "an MP4 whose index (the moov box) is at the end cannot be read from a pipe: give the file's path "
+            "as " +
+            OptionName("video.video") +
+            ", or move the index to the front first (ffmpeg -i IN -c copy -movflags +faststart OUT)");
     }
   }
   r = avformat_find_stream_info(format, nullptr);
@@ -519,8 +525,7 @@ void VideoReader::Impl::OpenDecoder(int threads) {
   r = avcodec_open2(decoder, codec, nullptr);
   if (r < 0) Fail(fmt::format("unsupported video codec '{}' ({})", codec->name, AvError(r)));
   if (stream->codecpar->width <= 0 || stream->codecpar->height <= 0)
-    Fail(fmt::format("the video stream has no valid size ({}x{})", stream->codecpar->width,
-                       stream->codecpar->height));
+    Fail(fmt::format("the video stream has no valid size ({}x{})", stream->codecpar->width, stream->codecpar->height));
 
   packet = av_packet_alloc();
   lookahead = av_packet_alloc();
@@ -592,10 +597,11 @@ std::vector<std::string> VideoReader::warnings() const {
   const Impl& m = *impl_;
   std::vector<std::string> out;
   if (m.resized_frames > 0)
-    out.push_back(fmt::format("{}: the picture size changes at frame {} ({}x{} to {}x{}): {} frames scaled to the "
-                              "first size",
-                              m.path, m.first_resized_frame, m.info.coded_width, m.info.coded_height,
-                              m.first_resized_width, m.first_resized_height, m.resized_frames));
+    out.push_back(
+        fmt::format("{}: the picture size changes at frame {} ({}x{} to {}x{}): {} frames scaled to the "
+                    "first size",
+                    m.path, m.first_resized_frame, m.info.coded_width, m.info.coded_height, m.first_resized_width,
+                    m.first_resized_height, m.resized_frames));
   if (m.damaged_packets > 0)
     out.push_back(fmt::format("{}: damaged packets in the video stream (spliced or corrupt), decoded as they are: {}",
                               m.path, m.damaged_packets));
@@ -605,8 +611,9 @@ std::vector<std::string> VideoReader::warnings() const {
   const int64_t errors = LibavErrorCount() - m.libav_errors_at_open;
   if (errors > 0) {
     const std::string first = FirstLibavErrorAfter(m.libav_errors_at_open);
-    out.push_back(PrintableText(fmt::format("{}: the decoder reported {} error{}{}", m.path, errors, errors == 1 ? "" : "s",
-                                            first.empty() ? "" : " (first: \"" + first + "\")")));
+    out.push_back(
+        PrintableText(fmt::format("{}: the decoder reported {} error{}{}", m.path, errors, errors == 1 ? "" : "s",
+                                  first.empty() ? "" : " (first: \"" + first + "\")")));
   }
   return out;
 }
@@ -656,8 +663,10 @@ bool EncoderOptions::Check(std::string* error) const {
   if (threads < 0 || threads > 1024) return fail(fmt::format("encoder threads must be in [0, 1024], got {}", threads));
   if (std::find_if(kX264Presets.begin(), kX264Presets.end(), [&](const char* p) { return preset == p; }) ==
       kX264Presets.end())
-    return fail("preset must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
-                "veryslow, placebo; got '" + preset + "'");
+    return fail(
+        "preset must be one of ultrafast, superfast, veryfast, faster, fast, medium, slow, slower, "
+        "veryslow, placebo; got '" +
+        preset + "'");
   return true;
 }
 
@@ -688,9 +697,9 @@ struct VideoWriter::Impl {
   std::vector<uint8_t> staging;
   int64_t frames_written = 0;
   int64_t last_pts = -1;
-  bool file_open = false;   // oc->pb is open
+  bool file_open = false;  // oc->pb is open
   bool closed = false;
-  bool failed = false;      // a write failed: the file cannot be finished
+  bool failed = false;  // a write failed: the file cannot be finished
 
   ~Impl() { FreeAll(); }
 
@@ -840,7 +849,8 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   r = avcodec_parameters_from_context(m.stream->codecpar, enc);
   if (r < 0) throw OutputError(path, "cannot set the stream parameters: " + AvError(r));
 
-  CreateTemporaryFile(m.part_path, [&] { return (r = avio_open(&m.format->pb, m.part_path.c_str(), AVIO_FLAG_WRITE)) >= 0; });
+  CreateTemporaryFile(m.part_path,
+                      [&] { return (r = avio_open(&m.format->pb, m.part_path.c_str(), AVIO_FLAG_WRITE)) >= 0; });
   if (r < 0) throw OutputError(path, "cannot create " + m.part_path + ": " + AvError(r));
   m.file_open = true;
 
@@ -864,8 +874,8 @@ std::unique_ptr<VideoWriter> VideoWriter::Open(const std::string& path, int widt
   m.yuv->height = m.height;
   r = av_frame_get_buffer(m.yuv, 0);
   if (r < 0) throw std::bad_alloc();
-  m.sws = sws_getContext(m.width, m.height, AV_PIX_FMT_BGR24, m.width, m.height, AV_PIX_FMT_YUV420P,
-                         SWS_BILINEAR, nullptr, nullptr, nullptr);
+  m.sws = sws_getContext(m.width, m.height, AV_PIX_FMT_BGR24, m.width, m.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR,
+                         nullptr, nullptr, nullptr);
   if (m.sws == nullptr) throw OutputError(path, "cannot set up the BGR24 to yuv420p conversion");
   const int* coefficients = sws_getCoefficients(SWS_CS_ITU601);
   sws_setColorspaceDetails(m.sws, coefficients, 1, coefficients, 0, 0, 1 << 16, 1 << 16);
@@ -884,9 +894,9 @@ void VideoWriter::Write(const Image& frame, double time_seconds) {
   if (m.closed) throw std::logic_error("VideoWriter::Write after Close (" + m.path + ")");
   if (frame.width != m.input_width || frame.height != m.input_height ||
       frame.bgr.size() != static_cast<size_t>(m.input_width) * m.input_height * 3)
-    throw std::invalid_argument(fmt::format("VideoWriter::Write: frame is {}x{} ({} bytes), the writer of {} takes {}x{}",
-                                            frame.width, frame.height, frame.bgr.size(), m.path,
-                                            m.input_width, m.input_height));
+    throw std::invalid_argument(
+        fmt::format("VideoWriter::Write: frame is {}x{} ({} bytes), the writer of {} takes {}x{}", frame.width,
+                    frame.height, frame.bgr.size(), m.path, m.input_width, m.input_height));
   if (m.failed) m.Fail("an earlier write failed");
 
   const uint8_t* source = frame.bgr.data();

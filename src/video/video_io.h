@@ -30,15 +30,15 @@ struct VideoInfo {
   // turned by rotation_degrees (a portrait phone video is taller than wide).
   int width = 0;
   int height = 0;
-  int coded_width = 0;            // the stream's coded picture size (its first frame's)
+  int coded_width = 0;  // the stream's coded picture size (its first frame's)
   int coded_height = 0;
   // Clockwise turn of every decoded frame, from the stream's display matrix
   // (a phone's "rotate" tag): 0, 90, 180 or 270; as ffmpeg and OpenCV show it.
   int rotation_degrees = 0;
-  double fps = 0;                 // average frame rate (0 when the container does not say, or says above 1000)
-  int64_t frame_count = -1;       // from the container, -1 unknown
-  double duration_seconds = 0;    // from the container, 0 unknown
-  std::string codec;              // FFmpeg's codec name ("h264", "mpeg4", ...)
+  double fps = 0;               // average frame rate (0 when the container does not say, or says above 1000)
+  int64_t frame_count = -1;     // from the container, -1 unknown
+  double duration_seconds = 0;  // from the container, 0 unknown
+  std::string codec;            // FFmpeg's codec name ("h264", "mpeg4", ...)
 };
 
 // True for "-" (stdin), "pipe:N" and URLs ("scheme://..."): sources read
@@ -105,8 +105,8 @@ class VideoReader {
 };
 
 struct EncoderOptions {
-  int crf = 23;                       // x264 constant rate factor, 0 (lossless) to 51
-  std::string preset = "veryfast";    // an x264 preset: ultrafast ... placebo
+  int crf = 23;                     // x264 constant rate factor, 0 (lossless) to 51
+  std::string preset = "veryfast";  // an x264 preset: ultrafast ... placebo
   // Fragmented MP4 (movflags frag_keyframe+empty_moov+default_base_moof
   // instead of +faststart): the file plays while it is written, a fragment
   // per keyframe (x264's keyframe interval, at most 250 frames).

@@ -43,17 +43,25 @@ TEST(BatchRecord, WronglyTypedFieldsNameTheFileAndTheField) {
                     {"a/batch.json: field 'status': expected a string, got number"});
   test::ExpectError([] { ParseClipRecord(R"({"status": "done"})", "a/batch.json"); },
                     {"field 'status': 'done' is not a clip status"});
-  test::ExpectError([] { ParseClipRecord(R"({"status": "complete", "outputs": [{"name": "x", "size": "1"}]})", "b.json"); },
-                    {"b.json: field 'outputs[0].size': expected a whole number, got string"});
+  test::ExpectError(
+      [] { ParseClipRecord(R"({"status": "complete", "outputs": [{"name": "x", "size": "1"}]})", "b.json"); },
+      {"b.json: field 'outputs[0].size': expected a whole number, got string"});
   test::ExpectError([] { ParseClipRecord(R"({"status": "complete", "outputs": [{"name": "../x"}]})", "b.json"); },
                     {"field 'outputs[0].name'"});
   test::ExpectError([] { ParseVideoSummaryFile(R"({"status": "complete", "timing": {"frames": -3}})", "s.json"); },
                     {"s.json: field 'timing.frames': expected a whole number in [0, 2e9]"});
-  test::ExpectError([] { ParseVideoSummaryFile(R"({"status": "complete", "fingerprint": {"options": "x", "inputs": [{"role": 1}]}})", "s.json"); },
-                    {"field 'fingerprint.inputs[0].role': expected a string"});
+  test::ExpectError(
+      [] {
+        ParseVideoSummaryFile(R"({"status": "complete", "fingerprint": {"options": "x", "inputs": [{"role": 1}]}})",
+                              "s.json");
+      },
+      {"field 'fingerprint.inputs[0].role': expected a string"});
   test::ExpectError([] { ParseVideoSummaryFile("[1, 2", "s.json"); }, {"s.json: byte", "not JSON"});
-  test::ExpectError([] { ParseBatchPlan(R"({"clips": [{"name": "batch_summary.json", "keypoints": "k", "arguments": []}]})", "p.json"); },
-                    {"p.json: field 'clips[0].name': expected a clip's folder name"});
+  test::ExpectError(
+      [] {
+        ParseBatchPlan(R"({"clips": [{"name": "batch_summary.json", "keypoints": "k", "arguments": []}]})", "p.json");
+      },
+      {"p.json: field 'clips[0].name': expected a clip's folder name"});
 }
 
 TEST(BatchRecord, AnOutputsStateSeesAChangeUnderTheSameSizeAndTime) {

@@ -24,8 +24,8 @@ class BadInput : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    const auto synth = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 " +
-                                     "--width 320 --height 240 --out " + (*dir_ / "s"));
+    const auto synth = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") +
+                                     " --stride 1 --frames 40 " + "--width 320 --height 240 --out " + (*dir_ / "s"));
     ASSERT_EQ(synth.exit_code, 0) << synth.output;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -34,7 +34,8 @@ class BadInput : public ::testing::Test {
   static std::string FolderWithFrame3(const std::string& name, const std::string& json) {
     const std::string folder = Dir(name);
     fs::create_directories(folder);
-    for (const auto& e : fs::directory_iterator(Dir("s/openpose"))) fs::copy_file(e.path(), folder + "/" + e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(Dir("s/openpose")))
+      fs::copy_file(e.path(), folder + "/" + e.path().filename().string());
     std::ofstream(folder + "/synth_000000000003_keypoints.json") << json;
     return folder;
   }
@@ -44,20 +45,21 @@ class BadInput : public ::testing::Test {
   }
   static void Expect(const test::CommandResult& r, int code, std::initializer_list<std::string> parts) {
     EXPECT_EQ(r.exit_code, code) << r.output;
-    for (const std::string& part : parts) EXPECT_NE(r.output.find(part), std::string::npos) << "missing '" << part << "' in: " << r.output;
+    for (const std::string& part : parts)
+      EXPECT_NE(r.output.find(part), std::string::npos) << "missing '" << part << "' in: " << r.output;
   }
   // The long CSV rows of one standing figure (18 joints) at (dx, dy).
   static std::string Figure(long frame, int track, double dx = 0, double dy = 0) {
     static const char* const kJoints[18][3] = {
-        {"waist", "100", "150"},      {"spine", "100", "130"},      {"chest", "100", "110"},
-        {"neck", "100", "90"},        {"head", "100", "75"},        {"head_top", "100", "60"},
-        {"r_shoulder", "85", "95"},   {"r_elbow", "80", "120"},     {"r_wrist", "78", "145"},
-        {"l_shoulder", "115", "95"},  {"l_elbow", "120", "120"},    {"l_wrist", "122", "145"},
-        {"r_hip", "92", "150"},       {"r_knee", "92", "185"},      {"r_ankle", "92", "220"},
-        {"l_hip", "108", "150"},      {"l_knee", "108", "185"},     {"l_ankle", "108", "220"}};
+        {"waist", "100", "150"},  {"spine", "100", "130"},     {"chest", "100", "110"},    {"neck", "100", "90"},
+        {"head", "100", "75"},    {"head_top", "100", "60"},   {"r_shoulder", "85", "95"}, {"r_elbow", "80", "120"},
+        {"r_wrist", "78", "145"}, {"l_shoulder", "115", "95"}, {"l_elbow", "120", "120"},  {"l_wrist", "122", "145"},
+        {"r_hip", "92", "150"},   {"r_knee", "92", "185"},     {"r_ankle", "92", "220"},   {"l_hip", "108", "150"},
+        {"l_knee", "108", "185"}, {"l_ankle", "108", "220"}};
     std::ostringstream rows;
     for (const auto& j : kJoints)
-      rows << frame << "," << track << "," << j[0] << "," << std::stod(j[1]) + dx << "," << std::stod(j[2]) + dy << ",0.9\n";
+      rows << frame << "," << track << "," << j[0] << "," << std::stod(j[1]) + dx << "," << std::stod(j[2]) + dy
+           << ",0.9\n";
     return rows.str();
   }
   static std::string Csv(const std::string& name, const std::string& rows) {
@@ -77,16 +79,22 @@ test::TempDir* BadInput::dir_ = nullptr;
 TEST_F(BadInput, MissingFileEmptyFolderAndDirectoryAsFile) {
   Expect(test::RunPlcr("video --keypoints " + Dir("nope") + " --out " + Dir("o1")), 2, {Dir("nope")});
   fs::create_directories(Dir("empty"));
-  Expect(test::RunPlcr("video --keypoints " + Dir("empty") + " --out " + Dir("o2")), 2, {Dir("empty"), "keypoints.json"});
-  Expect(test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --video " + Dir("s") + " --out " + Dir("o3")), 2, {Dir("s")});
+  Expect(test::RunPlcr("video --keypoints " + Dir("empty") + " --out " + Dir("o2")), 2,
+         {Dir("empty"), "keypoints.json"});
+  Expect(test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --video " + Dir("s") + " --out " + Dir("o3")), 2,
+         {Dir("s")});
   EXPECT_FALSE(fs::exists(Dir("o1/summary.json")));
 }
 
 TEST_F(BadInput, BrokenKeypointFiles) {
-  Expect(test::RunPlcr("video --keypoints " + FolderWithFrame3("trunc", "{\"version\":1.3,\"people\":[{\"pose_keypoints_2d\":[1,2") +
-                       " --out " + Dir("o4")), 2, {"synth_000000000003_keypoints.json", "byte"});
-  Expect(test::RunPlcr("video --keypoints " + FolderWithFrame3("type", "{\"people\":[{\"pose_keypoints_2d\":[\"a\",2,3]}]}") +
-                       " --out " + Dir("o5")), 2, {"synth_000000000003_keypoints.json"});
+  Expect(test::RunPlcr("video --keypoints " +
+                       FolderWithFrame3("trunc", "{\"version\":1.3,\"people\":[{\"pose_keypoints_2d\":[1,2") +
+                       " --out " + Dir("o4")),
+         2, {"synth_000000000003_keypoints.json", "byte"});
+  Expect(test::RunPlcr("video --keypoints " +
+                       FolderWithFrame3("type", "{\"people\":[{\"pose_keypoints_2d\":[\"a\",2,3]}]}") + " --out " +
+                       Dir("o5")),
+         2, {"synth_000000000003_keypoints.json"});
   std::string sixty = "{\"people\":[{\"pose_keypoints_2d\":[1";
   for (int i = 1; i < 60; ++i) sixty += ",1";
   Expect(test::RunPlcr("video --keypoints " + FolderWithFrame3("length", sixty + "]}]}") + " --out " + Dir("o6")), 2,
@@ -98,7 +106,8 @@ TEST_F(BadInput, BrokenKeypointFiles) {
   std::ofstream(Dir("nan.csv")) << "frame,track,joint,x,y,confidence\n0,0,head,nan,1,1\n";
   Expect(test::RunPlcr("video --keypoints " + Dir("nan.csv") + " --out " + Dir("o8")), 2, {"nan.csv:2", "not finite"});
   std::ofstream(Dir("columns.csv")) << "frame,track,joint,x,y\n0,0,head,1,1\n";
-  Expect(test::RunPlcr("lift --input " + Dir("columns.csv") + " --output " + Dir("l.csv")), 2, {"columns.csv:1", "confidence"});
+  Expect(test::RunPlcr("lift --input " + Dir("columns.csv") + " --output " + Dir("l.csv")), 2,
+         {"columns.csv:1", "confidence"});
 }
 
 TEST_F(BadInput, AllConfidencesZeroFailFramesButTheRunGoesOn) {
@@ -134,8 +143,8 @@ TEST_F(BadInput, KeypointsBeyondTheVideoAndATruncatedVideo) {
   const auto shorter = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") +
                                      " --stride 1 --frames 20 --width 320 --height 240 --out " + Dir("s20"));
   ASSERT_EQ(shorter.exit_code, 0);
-  const auto r = test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --video " + Dir("s20/video.mp4") + " --out " +
-                               Dir("o10") + " --quiet");
+  const auto r = test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --video " + Dir("s20/video.mp4") +
+                               " --out " + Dir("o10") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto j = Summary(Dir("o10"));
   EXPECT_EQ(j["input"]["video_frames"], 20);
@@ -184,8 +193,9 @@ TEST_F(BadInput, BrokenModelsAndBvh) {
   std::ifstream in(model, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::ofstream(Dir("truncated.plcr"), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
-  Expect(test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --model " + Dir("truncated.plcr") + " --out " + Dir("o13")), 2,
-         {"truncated.plcr"});
+  Expect(test::RunPlcr("video --keypoints " + Dir("s/openpose") + " --model " + Dir("truncated.plcr") + " --out " +
+                       Dir("o13")),
+         2, {"truncated.plcr"});
   std::string flipped = bytes;
   flipped[flipped.size() / 2] ^= 1;
   std::ofstream(Dir("flipped.plcr"), std::ios::binary) << flipped;
@@ -193,14 +203,16 @@ TEST_F(BadInput, BrokenModelsAndBvh) {
   std::string version = bytes;
   version[8] = 7;
   std::ofstream(Dir("version.plcr"), std::ios::binary) << version;
-  Expect(test::RunPlcr("lift --model " + Dir("version.plcr") + " --input x --output y"), 2, {"version 7 is not supported"});
+  Expect(test::RunPlcr("lift --model " + Dir("version.plcr") + " --input x --output y"), 2,
+         {"version 7 is not supported"});
   // A BVH without the legs, and one with a wrong channel count.
   fs::create_directories(Dir("bvh"));
   std::ofstream(Dir("bvh/manifest.csv")) << "category,role,subject,trial\nwalking,main,01,legless\n";
-  std::ofstream(Dir("bvh/legless.bvh")) << "HIERARCHY\nROOT hip\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
-                                           "Zrotation Xrotation Yrotation\nJOINT abdomen\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation "
-                                           "Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 5 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: "
-                                           "0.0083\n0 0 0 0 0 0 0 0 0\n";
+  std::ofstream(Dir("bvh/legless.bvh"))
+      << "HIERARCHY\nROOT hip\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition "
+         "Zrotation Xrotation Yrotation\nJOINT abdomen\n{\nOFFSET 0 10 0\nCHANNELS 3 Zrotation "
+         "Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 5 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: "
+         "0.0083\n0 0 0 0 0 0 0 0 0\n";
   Expect(test::RunPlcr("train --data " + Dir("bvh") + " --out " + Dir("m.plcr")), 2, {"legless.bvh", "lacks"});
   std::ofstream(Dir("bvh/legless.bvh")) << "HIERARCHY\nROOT hip\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition\n}\n";
   Expect(test::RunPlcr("train --data " + Dir("bvh") + " --out " + Dir("m.plcr")), 2, {"legless.bvh:5"});
@@ -241,8 +253,10 @@ TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
     ~Unmount() { ::umount(path.c_str()); }
   } unmount{Dir("tiny_stream")};
   const std::string out = Dir("tiny_stream/out");
-  const auto r = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 --method plcr "
-                               "--out " + out + " --quiet < " + Dir("stream.jsonl"));
+  const auto r = test::RunPlcr(
+      "video --keypoints - --canvas 320x240 --no-video --no-bvh --frame view --max-tracks 10 --method plcr "
+      "--out " +
+      out + " --quiet < " + Dir("stream.jsonl"));
   const std::string csv = test::ReadFile(out + "/trajectories.csv");
   std::vector<std::string> left;
   std::error_code ec;
@@ -252,8 +266,10 @@ TEST_F(BadInput, AFullDiskDuringAStreamKeepsTheRowsWritten) {
   // With the BVH too (whichever fills the disk first): every error said once, the CSV's frames whole.
   const std::string out_bvh = Dir("tiny_stream/bvh");
   fs::remove_all(out);
-  const auto with_bvh = test::RunPlcr("video --keypoints - --canvas 320x240 --no-video --frame view --max-tracks 10 --method plcr "
-                                      "--out " + out_bvh + " --quiet < " + Dir("stream.jsonl"));
+  const auto with_bvh = test::RunPlcr(
+      "video --keypoints - --canvas 320x240 --no-video --frame view --max-tracks 10 --method plcr "
+      "--out " +
+      out_bvh + " --quiet < " + Dir("stream.jsonl"));
   const std::string csv_bvh = test::ReadFile(out_bvh + "/trajectories.csv");
   EXPECT_EQ(with_bvh.exit_code, 4) << with_bvh.output;
   for (const std::string file : {"/trajectories.csv: write failed", "/track_0.bvh: write failed"}) {
@@ -293,8 +309,9 @@ TEST_F(BadInput, FrameNumbersOutsideTheRange) {
                        Dir("f1")),
          2, {"a_002147483647_keypoints.json", "frame number 2147483647", "out of range (0 to 10000000)"});
   EXPECT_FALSE(fs::exists(Dir("f1/overlay.mp4.part")));
-  Expect(test::RunPlcr("video -k " + FolderWithOneFile("above", "a_000010000001_keypoints.json") + " --out " + Dir("f2")),
-         2, {"a_000010000001_keypoints.json", "10000001", "out of range"});
+  Expect(
+      test::RunPlcr("video -k " + FolderWithOneFile("above", "a_000010000001_keypoints.json") + " --out " + Dir("f2")),
+      2, {"a_000010000001_keypoints.json", "10000001", "out of range"});
   const std::string big = Csv("frame_int_max.csv", Figure(0, 0) + Figure(2147483647, 0));
   Expect(test::RunPlcr("video -k " + big + " --out " + Dir("f3")), 2,
          {"frame_int_max.csv:20", "column 'frame'", "2147483647 is out of range (frame numbers are 0 to 10000000)"});
@@ -343,8 +360,9 @@ TEST_F(BadInput, FrameSpanBeyondTheLimit) {
   ASSERT_EQ(with_video.exit_code, 0) << with_video.output;
   EXPECT_EQ(Summary(Dir("g2"))["input"]["keypoint_frames_beyond_video"], 1);
   // A gap within the limit: the counts and the BVH are as if every frame had been visited.
-  const auto gap = test::RunPlcr("video -k " + Csv("gap.csv", Figure(5, 0) + Figure(20004, 0, 30) + Figure(20004, 1, 300)) +
-                                 " --no-video --out " + Dir("g3") + " --quiet");
+  const auto gap =
+      test::RunPlcr("video -k " + Csv("gap.csv", Figure(5, 0) + Figure(20004, 0, 30) + Figure(20004, 1, 300)) +
+                    " --no-video --out " + Dir("g3") + " --quiet");
   ASSERT_EQ(gap.exit_code, 0) << gap.output;
   const auto j = Summary(Dir("g3"));
   EXPECT_EQ(j["timing"]["frames"], 20000);
@@ -390,7 +408,8 @@ TEST_F(BadInput, OutlierKeypointsAndHugeCoordinates) {
   // Keypoints of a big frame: the canvas stops at 3840x2160.
   std::string rows;
   for (int f = 0; f < 3; ++f) rows += Figure(f, 0, 5000, 3000);
-  const auto large = test::RunPlcr("video -k " + Csv("large.csv", rows) + " --no-video --out " + Dir("h4") + " --quiet");
+  const auto large =
+      test::RunPlcr("video -k " + Csv("large.csv", rows) + " --no-video --out " + Dir("h4") + " --quiet");
   ASSERT_EQ(large.exit_code, 0) << large.output;
   EXPECT_EQ(Summary(Dir("h4"))["input"]["width"], 3840);
   EXPECT_EQ(Summary(Dir("h4"))["input"]["height"], 2160);

@@ -68,8 +68,8 @@ class Batch : public ::testing::Test {
     dir_ = new test::TempDir();
     for (int i = 0; i < 3; ++i) {
       const auto r = test::RunPlcr(Format("synth --bvh %s --out %s --frames 10 --start %d --seed %d",
-                                       Q(test::TestData("cmu_02_01_head.bvh")).c_str(),
-                                       Q(*dir_ / ("c" + std::to_string(i))).c_str(), i * 4, i + 1));
+                                          Q(test::TestData("cmu_02_01_head.bvh")).c_str(),
+                                          Q(*dir_ / ("c" + std::to_string(i))).c_str(), i * 4, i + 1));
       ASSERT_EQ(r.exit_code, 0) << r.output;
     }
     Write(*dir_ / "long.csv", test::LoopedSampleKeypointCsv(600));  // the sample's 2D truth, looped
@@ -275,7 +275,8 @@ TEST_F(Batch, TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch) {
   const std::string manifest = Manifest("five.csv", text);
   const std::string tasks = out_ / "tasks";
   auto run_task = [&](const std::string& how) {
-    return test::RunPlcr("batch --manifest " + Q(manifest) + " --out " + Q(tasks) + " --chunk 2 " + how + " -- --no-video");
+    return test::RunPlcr("batch --manifest " + Q(manifest) + " --out " + Q(tasks) + " --chunk 2 " + how +
+                         " -- --no-video");
   };
   auto r = run_task("--task-index 1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -328,9 +329,9 @@ TEST_F(Batch, TheSlurmScriptIsAnArrayOfTasksThatRun) {
                          " --array-limit 2 --cpus-per-task 1 --mem 1G --time 00:10:00 -- --no-video");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string s = Read(script);
-  for (const char* part : {"#!/bin/bash\n", "#SBATCH --array=0-2%2\n", "#SBATCH --cpus-per-task=1\n",
-                           "#SBATCH --mem=1G\n", "#SBATCH --time=00:10:00\n", "--task-index \"$SLURM_ARRAY_TASK_ID\"",
-                           " -- --no-video\n"})
+  for (const char* part :
+       {"#!/bin/bash\n", "#SBATCH --array=0-2%2\n", "#SBATCH --cpus-per-task=1\n", "#SBATCH --mem=1G\n",
+        "#SBATCH --time=00:10:00\n", "--task-index \"$SLURM_ARRAY_TASK_ID\"", " -- --no-video\n"})
     EXPECT_NE(s.find(part), std::string::npos) << "missing '" << part << "' in:\n" << s;
   EXPECT_TRUE(fs::is_directory(out + "/slurm"));
   EXPECT_TRUE(fs::exists(out + "/batch_plan.json"));

@@ -126,8 +126,8 @@ TEST_F(BatchTruth, AResumeRedoesAClipWhoseOutputsAreGoneOrChanged) {
   for (const auto& o : record["outputs"]) listed.insert(o["name"].get<std::string>());
   EXPECT_EQ(listed, (std::set<std::string>{"trajectories.csv", "track_0.bvh", "summary.json"})) << record.dump();
 
-  fs::remove(out + "/a/trajectories.csv");                                           // gone
-  Write(out + "/b/track_0.bvh", ReadFile(out + "/b/track_0.bvh") + "\n");              // changed
+  fs::remove(out + "/a/trajectories.csv");                                 // gone
+  Write(out + "/b/track_0.bvh", ReadFile(out + "/b/track_0.bvh") + "\n");  // changed
   r = test::RunPlcr("batch --merge " + Q(out));
   EXPECT_EQ(r.exit_code, 6) << r.output;
   EXPECT_EQ(StatusOf(out, "a"), "pending");
@@ -153,8 +153,8 @@ TEST_F(BatchTruth, TheFingerprintIsOfTheInputsAsTheyWereRead) {
   const std::string manifest = Manifest("growing_clips.csv", "keypoints,out\ngrowing.csv,g\n");
   const std::string log = out_ / "log.txt";
   const uintmax_t size_read = fs::file_size(In("growing.csv"));
-  const pid_t pid = Spawn({"batch", "--manifest", manifest, "--out", out, "--threads-per-clip", "1", "--", "--no-video"},
-                          log);
+  const pid_t pid =
+      Spawn({"batch", "--manifest", manifest, "--out", out, "--threads-per-clip", "1", "--", "--no-video"}, log);
   ASSERT_TRUE(WaitUntil([&] { return Writing(out + "/g"); })) << ReadFile(log);
   // The keypoints grow while the clip runs (it has read them).
   Write(In("growing.csv"), ReadFile(In("growing.csv")) + "400,0,waist,1,1,1\n");
@@ -177,8 +177,9 @@ TEST_F(BatchTruth, MergeAppliesTheResumeTest) {
   EXPECT_EQ(r.exit_code, 6) << r.output;
   for (const char* clip : {"a", "b", "c"}) {
     EXPECT_EQ(StatusOf(out, clip), "pending") << r.output;
-    EXPECT_NE(Row(out, clip)["error"].get<std::string>().find("run with the options '--no-video', now '--no-video --cold'"),
-              std::string::npos)
+    EXPECT_NE(
+        Row(out, clip)["error"].get<std::string>().find("run with the options '--no-video', now '--no-video --cold'"),
+        std::string::npos)
         << Row(out, clip).dump();
   }
   ASSERT_EQ(Batch(manifest, out, "-- --no-video").exit_code, 0);  // the plan of these options again
@@ -207,7 +208,8 @@ TEST_F(BatchTruth, AMalformedRecordOrSummaryIsRedoneAndNamed) {
   EXPECT_EQ(r.exit_code, 6) << r.output;
   EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << r.output;
   EXPECT_EQ(StatusOf(out, "a"), "failed");
-  EXPECT_NE(Row(out, "a")["error"].get<std::string>().find(out + "/a/batch.json: field 'status': expected a string, got number"),
+  EXPECT_NE(Row(out, "a")["error"].get<std::string>().find(
+                out + "/a/batch.json: field 'status': expected a string, got number"),
             std::string::npos)
       << Row(out, "a").dump();
   EXPECT_EQ(StatusOf(out, "b"), "pending");
@@ -243,10 +245,12 @@ TEST_F(BatchTruth, TheManifestIsCheckedWholeBeforeAnyClipRuns) {
       {"keypoints,out,fps\nc0/openpose,a,30\n", "--fps 25", 2,
        "m.csv:2: field 'fps': --fps is also given to every clip after -- ('--fps')"},
       {"keypoints,out,help\nc0/openpose,a,x\n", "", 2, "m.csv:1: column 'help': not a plcr video option"},
-      {"keypoints,out\nc0/openpose,batch_summary.json\n", "", 2, "m.csv:2: field 'out': 'batch_summary.json' is a file"},
+      {"keypoints,out\nc0/openpose,batch_summary.json\n", "", 2,
+       "m.csv:2: field 'out': 'batch_summary.json' is a file"},
       {"keypoints,out\nc0/openpose,slurm\n", "", 2, "field 'out': 'slurm' is a file of the batch's own"},
       {"keypoints,out,follow,format\nc0/openpose,a,true,coco\n", "--canvas 64x48", 2,
-       "m.csv:2: the clip's plcr video options (--follow=true --format=coco --no-video --canvas 64x48): video: --format "
+       "m.csv:2: the clip's plcr video options (--follow=true --format=coco --no-video --canvas 64x48): video: "
+       "--format "
        "coco: a keypoint stream"},
   };
   for (const Case& c : cases) {
@@ -255,7 +259,8 @@ TEST_F(BatchTruth, TheManifestIsCheckedWholeBeforeAnyClipRuns) {
     EXPECT_EQ(r.exit_code, c.code) << c.text << r.output;
     EXPECT_NE(r.output.find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.output;
     EXPECT_FALSE(fs::exists(out + "/a")) << "a clip ran: " << c.text;
-    const auto slurm = Batch(In("m.csv"), out, "--slurm-script " + Q(out_ / "job.sh") + " -- --no-video " + c.after_dashes);
+    const auto slurm =
+        Batch(In("m.csv"), out, "--slurm-script " + Q(out_ / "job.sh") + " -- --no-video " + c.after_dashes);
     EXPECT_EQ(slurm.exit_code, c.code) << slurm.output;
     EXPECT_FALSE(fs::exists(out_ / "job.sh")) << "a script of a bad manifest was written: " << c.text;
   }
@@ -273,8 +278,9 @@ TEST_F(BatchTruth, AClipFolderThatHoldsOrIsItsInputsIsRefused) {
   Write(manifest, "keypoints,out\nkpf,kpf\n");
   auto r = Batch(manifest, base, "-- --no-video");
   EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("the folder of clip 'kpf' (" + base + "/kpf) is inside its keypoints folder " + base + "/kpf"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find("the folder of clip 'kpf' (" + base + "/kpf) is inside its keypoints folder " + base + "/kpf"),
+      std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(base + "/kpf/summary.json"));
   // The keypoints folder inside the clip's folder.
@@ -396,8 +402,8 @@ TEST_F(BatchTruth, KilledAtRandomMomentsAndResumedEndsAsACleanRun) {
   const unsigned seed = seed_text ? static_cast<unsigned>(std::stoul(seed_text)) : std::random_device{}();
   SCOPED_TRACE("PLCR_TEST_SEED=" + std::to_string(seed));
   std::mt19937 random(seed);
-  const std::vector<std::string> run = {"batch", "--manifest", manifest, "--out", out, "--jobs", "2",
-                                        "--threads-per-clip", "1", "--", "--no-video"};
+  const std::vector<std::string> run = {"batch", "--manifest",         manifest, "--out", out,         "--jobs",
+                                        "2",     "--threads-per-clip", "1",      "--",    "--no-video"};
   for (int round = 0; round < 5; ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
     // What is complete now, by the resume test, with its outputs' times.

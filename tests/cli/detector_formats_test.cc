@@ -33,8 +33,8 @@ using Points = std::vector<std::array<double, 3>>;  // x, y, confidence
 std::vector<Points> SampleBody25() {
   std::vector<Points> frames;
   for (int f = 0; f < kFrames; ++f) {
-    const Json j = Json::parse(test::ReadFile(fmt::format("{}/samples/cmu_13_30/openpose/synth_{:012d}_keypoints.json",
-                                                          PLCR_SOURCE_DIR, f)));
+    const Json j = Json::parse(
+        test::ReadFile(fmt::format("{}/samples/cmu_13_30/openpose/synth_{:012d}_keypoints.json", PLCR_SOURCE_DIR, f)));
     const std::vector<double> v = j["people"][0]["pose_keypoints_2d"].get<std::vector<double>>();
     Points p(25);
     for (int k = 0; k < 25; ++k) p[k] = {v[3 * k], v[3 * k + 1], v[3 * k + 2]};
@@ -66,8 +66,8 @@ Points H36m17(const Points& b) {
     if (b[i][2] == 0 || b[j][2] == 0) return {0, 0, 0};
     return {(b[i][0] + b[j][0]) / 2, (b[i][1] + b[j][1]) / 2, std::min(b[i][2], b[j][2])};
   };
-  return {b[8], b[9], b[10], b[11], b[12], b[13], b[14], {0, 0, 0}, b[1], mid(17, 18), mid(15, 16),
-          b[5], b[6], b[7],  b[2],  b[3],  b[4]};
+  return {b[8],        b[9],        b[10], b[11], b[12], b[13], b[14], {0, 0, 0}, b[1],
+          mid(17, 18), mid(15, 16), b[5],  b[6],  b[7],  b[2],  b[3],  b[4]};
 }
 
 Json MmposeInstance(const Points& p) {
@@ -83,8 +83,8 @@ Json MmposeInstance(const Points& p) {
 Json Mediapipe33(const Points& coco) {
   Json lm = Json::array();
   for (int i = 0; i < 33; ++i) lm.push_back({{"x", 0.5}, {"y", 0.5}, {"z", 0}, {"visibility", 0}});
-  const int from[][2] = {{2, 1},   {5, 2},   {7, 3},   {8, 4},   {11, 5},  {12, 6},  {13, 7},  {14, 8},
-                         {15, 9},  {16, 10}, {23, 11}, {24, 12}, {25, 13}, {26, 14}, {27, 15}, {28, 16}};
+  const int from[][2] = {{2, 1},  {5, 2},   {7, 3},   {8, 4},   {11, 5},  {12, 6},  {13, 7},  {14, 8},
+                         {15, 9}, {16, 10}, {23, 11}, {24, 12}, {25, 13}, {26, 14}, {27, 15}, {28, 16}};
   for (const auto& [m, c] : from)
     lm[m] = {{"x", coco[c][0] / kWidth}, {"y", coco[c][1] / kHeight}, {"z", 0}, {"visibility", coco[c][2]}};
   return lm;
@@ -137,7 +137,8 @@ TEST_F(DetectorFormats, EachLayoutReprojectsAsTheSameKeypointsReadAsCocoOrBody25
   for (int f = 0; f < kFrames; ++f) {
     std::vector<double> flat;
     for (const auto& k : Coco17(body25_[f])) flat.insert(flat.end(), k.begin(), k.end());
-    coco.push_back({{"image_id", fmt::format("frame_{:06d}.png", f)}, {"category_id", 1}, {"keypoints", flat}, {"score", 1}});
+    coco.push_back(
+        {{"image_id", fmt::format("frame_{:06d}.png", f)}, {"category_id", 1}, {"keypoints", flat}, {"score", 1}});
   }
   Write(dir_ / "coco.json", coco.dump());
   const Run coco_run = Video(dir_ / "coco.json", "", "coco");
@@ -171,7 +172,8 @@ TEST_F(DetectorFormats, EachLayoutReprojectsAsTheSameKeypointsReadAsCocoOrBody25
   Json mediapipe = Json::array();
   for (int f = 0; f < kFrames; ++f) {
     std::string line = "0 0.5 0.5 0.4 0.9";
-    for (const auto& k : Coco17(body25_[f])) line += fmt::format(" {:g} {:g} {:g}", k[0] / kWidth, k[1] / kHeight, k[2]);
+    for (const auto& k : Coco17(body25_[f]))
+      line += fmt::format(" {:g} {:g} {:g}", k[0] / kWidth, k[1] / kHeight, k[2]);
     Write(dir_ / fmt::format("yolo/clip_{}.txt", f + 1), line + "\n");
     mediapipe.push_back({{"frame", f}, {"landmark", Mediapipe33(Coco17(body25_[f]))}});
   }
@@ -184,13 +186,15 @@ TEST_F(DetectorFormats, NormalizedKeypointsTakeTheVideoSizeOrSayTheyNeedOne) {
   std::string line = "0 0.5 0.5 0.4 0.9";
   for (const auto& k : Coco17(body25_[0])) line += fmt::format(" {:g} {:g} {:g}", k[0] / kWidth, k[1] / kHeight, k[2]);
   Write(dir_ / "yolo/clip_1.txt", line + "\n");
-  const test::CommandResult missing = test::RunPlcr("video -q -k " + (dir_ / "yolo") + " --no-video --out " + (dir_ / "o1"));
+  const test::CommandResult missing =
+      test::RunPlcr("video -q -k " + (dir_ / "yolo") + " --no-video --out " + (dir_ / "o1"));
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("yolo keypoints are fractions of the image"), std::string::npos) << missing.output;
   EXPECT_NE(missing.output.find("--image-size"), std::string::npos) << missing.output;
   // With the video: its 640 x 480 frames.
-  const test::CommandResult r = test::RunPlcr("video -q -k " + (dir_ / "yolo") + " --video " + PLCR_SOURCE_DIR +
-                                              "/samples/cmu_13_30/video.mp4 --no-video --no-bvh --out " + (dir_ / "o2"));
+  const test::CommandResult r =
+      test::RunPlcr("video -q -k " + (dir_ / "yolo") + " --video " + PLCR_SOURCE_DIR +
+                    "/samples/cmu_13_30/video.mp4 --no-video --no-bvh --out " + (dir_ / "o2"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::vector<std::string>> rows = test::ReadCsvRows(dir_ / "o2/trajectories.csv");
   EXPECT_GT(rows.size(), 1u);

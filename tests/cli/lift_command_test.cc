@@ -57,8 +57,8 @@ TEST(LiftCommand, LiftsSyntheticTracksAndMarksFailedFrames) {
   EXPECT_EQ(rows, 10 * kNumJoints);
   EXPECT_EQ(failed_rows, kNumJoints);
 
-  const auto missing = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "nope.csv") + " --output " +
-                                     (dir / "o.csv"));
+  const auto missing = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "nope.csv") +
+                                     " --output " + (dir / "o.csv"));
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.output.find("nope.csv: no such file"), std::string::npos) << missing.output;
   const auto bad_method = test::RunPlcr("lift --model " + (dir / "m.plcr") + " --input " + (dir / "in.csv") +

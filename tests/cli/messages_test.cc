@@ -34,18 +34,17 @@ nlohmann::json Summary(const std::string& out) { return nlohmann::json::parse(te
 
 // The long CSV rows of one standing figure at dx (moving 0.5 px a frame): its
 // first `joints` joints, of confidence 0.9 but the waist's, `waist_confidence`.
-std::string Figure(int frame, int track, double dx = 0, const std::string& waist_confidence = "0.9",
-                   int joints = 18) {
-  static const double kJoints[18][2] = {{100, 150}, {100, 130}, {100, 110}, {100, 90}, {100, 75}, {100, 60},
-                                        {85, 95},   {80, 120},  {78, 145},  {115, 95}, {120, 120}, {122, 145},
+std::string Figure(int frame, int track, double dx = 0, const std::string& waist_confidence = "0.9", int joints = 18) {
+  static const double kJoints[18][2] = {{100, 150}, {100, 130}, {100, 110}, {100, 90},  {100, 75},  {100, 60},
+                                        {85, 95},   {80, 120},  {78, 145},  {115, 95},  {120, 120}, {122, 145},
                                         {92, 150},  {92, 185},  {92, 220},  {108, 150}, {108, 185}, {108, 220}};
   static const char* const kNames[18] = {"waist",      "spine",   "chest",   "neck",       "head",    "head_top",
                                          "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist",
                                          "r_hip",      "r_knee",  "r_ankle", "l_hip",      "l_knee",  "l_ankle"};
   std::ostringstream rows;
   for (int j = 0; j < joints; ++j)
-    rows << frame << "," << track << "," << kNames[j] << "," << kJoints[j][0] + dx + 0.5 * frame << ","
-         << kJoints[j][1] << "," << (j == 0 ? waist_confidence : std::string("0.9")) << "\n";
+    rows << frame << "," << track << "," << kNames[j] << "," << kJoints[j][0] + dx + 0.5 * frame << "," << kJoints[j][1]
+         << "," << (j == 0 ? waist_confidence : std::string("0.9")) << "\n";
   return rows.str();
 }
 
@@ -126,9 +125,10 @@ TEST(Confidences, AboveOneAreClampedToOneAndCounted) {
   const std::string csv_five = WriteCsv(dir / "five.csv", five), csv_one = WriteCsv(dir / "one.csv", one);
   // Line 1 is the header, frame 2's waist the 2 * 18 + 1st row.
   const auto video = test::RunPlcr("video -k " + csv_five + " --no-video --out " + (dir / "v"));
-  Expect(video, 0, {"plcr: warning: " + csv_five + ": 1 keypoint confidence above 1 clamped to 1 (first: " + csv_five +
-                        ":38: column 'confidence': 5.0)",
-                    ", 1 track,", "0 failed frames"});
+  Expect(video, 0,
+         {"plcr: warning: " + csv_five + ": 1 keypoint confidence above 1 clamped to 1 (first: " + csv_five +
+              ":38: column 'confidence': 5.0)",
+          ", 1 track,", "0 failed frames"});
   EXPECT_EQ(Summary(dir / "v")["input"]["confidences_clamped"], 1);
   const auto lift_five = test::RunPlcr("lift -i " + csv_five + " -o " + (dir / "five_3d.csv"));
   Expect(lift_five, 0, {"1 keypoint confidence above 1 clamped to 1", "6 frames in 1 track,"});
@@ -175,7 +175,8 @@ TEST(Signals, ASecondSignalEndsPlcrVideoAtOnce) {
   for (int f = 0; f < 4; ++f)
     for (int t = 0; t < 600; ++t) rows += Figure(f, t, 60.0 * t);
   const std::string input = WriteCsv(dir / "crowd.csv", rows), out = dir / "out", log_path = dir / "log";
-  const pid_t pid = test::SpawnPlcr({"video", "-k", input, "--out", out, "--no-video", "--cold", "--threads", "1"}, log_path);
+  const pid_t pid =
+      test::SpawnPlcr({"video", "-k", input, "--out", out, "--no-video", "--cold", "--threads", "1"}, log_path);
   ASSERT_GT(pid, 0);
   // The CSV's header is written once the input is read; then the first
   // frame is in flight (with one thread the stop finishes that frame: 600

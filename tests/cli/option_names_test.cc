@@ -23,14 +23,14 @@ namespace {
 namespace fs = std::filesystem;
 
 // The layers below the CLI (the batch runner writes child command lines: exempt).
-const char* const kLayerFolders[] = {"src/util", "src/skeleton", "src/model", "src/reconstruct", "src/io",
-                                     "src/video", "src/eval", "pipeline"};
+const char* const kLayerFolders[] = {"src/util", "src/skeleton", "src/model", "src/reconstruct",
+                                     "src/io",   "src/video",    "src/eval",  "pipeline"};
 
 // Each source file of the layers, with its text.
 std::map<std::string, std::string> LayerSources() {
   std::map<std::string, std::string> sources;
   for (const char* folder : kLayerFolders)
-    for (const auto& e : fs::directory_iterator(std::string(PLCR_SOURCE_DIR) + "/" + folder)) {
+    for (const auto& e : fs::recursive_directory_iterator(std::string(PLCR_SOURCE_DIR) + "/" + folder)) {
       const std::string ext = e.path().extension().string();
       if (ext == ".cc" || ext == ".h") sources[e.path().string()] = test::ReadFile(e.path().string());
     }
@@ -58,7 +58,8 @@ TEST(OptionNames, NoLayerSpellsAFlag) {
 
 TEST(OptionNames, EveryFieldTheLayersNameIsOnTheCommandLine) {
   std::set<std::string> named;
-  for (const auto& [field, flag] : CommandLineOptionNames()) EXPECT_TRUE(named.insert(std::string(field)).second) << field;
+  for (const auto& [field, flag] : CommandLineOptionNames())
+    EXPECT_TRUE(named.insert(std::string(field)).second) << field;
   const std::regex use("OptionName\\(\"([a-z_.]+)\"\\)");
   // Fields only a program sets (no flag): named by the field itself.
   const std::set<std::string> library_only = {"tracking.max_cost", "tracking.min_common_joints",

@@ -248,19 +248,21 @@ TEST(Outputs, OptionsAreCheckedBeforeAnyWork) {
   fs::create_directories(dir / "a_dir");
   const std::string missing = dir / "no_such_data";
   // plcr video: --fps whose BVH frame time is over an hour.
-  Expect(test::RunPlcr("video -k " + Sample("openpose") + " --fps 0.0001 --out " + (dir / "v")), 3, {"--fps", "0.0001"});
+  Expect(test::RunPlcr("video -k " + Sample("openpose") + " --fps 0.0001 --out " + (dir / "v")), 3,
+         {"--fps", "0.0001"});
   EXPECT_FALSE(fs::exists(dir / "v"));
   // plcr train --out DIR: refused before the data is read (so not exit 2 on the missing data).
   Expect(test::RunPlcr("train --data " + missing + " --out " + (dir / "a_dir")), 4, {dir / "a_dir", "is a directory"});
   // plcr synth: a size the encoder refuses, before the folder is made.
-  Expect(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --width 100000 --out " + (dir / "s")), 3,
-         {"--width", "100000"});
+  Expect(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --width 100000 --out " + (dir / "s")),
+         3, {"--width", "100000"});
   EXPECT_FALSE(fs::exists(dir / "s"));
   Expect(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --drop 2 --out " + (dir / "s")), 3,
          {"--drop"});
   EXPECT_FALSE(fs::exists(dir / "s"));
   // plcr lift: the output before the input is read.
-  Expect(test::RunPlcr("lift --input " + missing + " --output " + (dir / "a_dir")), 4, {dir / "a_dir", "is a directory"});
+  Expect(test::RunPlcr("lift --input " + missing + " --output " + (dir / "a_dir")), 4,
+         {dir / "a_dir", "is a directory"});
   Expect(test::RunPlcr("lift --input " + missing + " --output " + (dir / "x.csv") + " --threads -1"), 3, {"--threads"});
   // plcr bench and eval: options and outputs before the model and the data.
   Expect(test::RunPlcr("bench --data " + missing + " --mode bogus"), 3, {"--mode", "bogus"});

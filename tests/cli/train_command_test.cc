@@ -79,9 +79,10 @@ TEST(TrainCommand, TrainsOnSeveralDatasetsAtOnePoseRate) {
   EXPECT_NE(info.output.find("10 poses per second"), std::string::npos) << info.output;
 
   // Only the categories asked for; a CMU-only model is not marked research-only.
-  const test::CommandResult walking = test::RunPlcr("train --data " + (dir / "data") + " --role main --categories "
-                                                    "jumping --out " + (dir / "j.plcr") +
-                                                    " --min-node-size 10 --min-child-size 5");
+  const test::CommandResult walking = test::RunPlcr("train --data " + (dir / "data") +
+                                                    " --role main --categories "
+                                                    "jumping --out " +
+                                                    (dir / "j.plcr") + " --min-node-size 10 --min-child-size 5");
   ASSERT_EQ(walking.exit_code, 0) << walking.output;
   const PoseModel jumping = ReadModel(dir / "j.plcr");
   EXPECT_EQ(jumping.data.poses_per_category.size(), 1u);
@@ -110,7 +111,8 @@ TEST(TrainCommand, ErrorsNameTheProblem) {
   EXPECT_EQ(bad_stride.exit_code, 3) << bad_stride.output;
   EXPECT_NE(bad_stride.output.find("stride"), std::string::npos);
 
-  const auto unwritable = test::RunPlcr("train --data " + (dir / "data") + " --role main --out " + (dir / "no/such/dir/m.plcr"));
+  const auto unwritable =
+      test::RunPlcr("train --data " + (dir / "data") + " --role main --out " + (dir / "no/such/dir/m.plcr"));
   EXPECT_EQ(unwritable.exit_code, 4) << unwritable.output;
   EXPECT_NE(unwritable.output.find("no/such/dir/m.plcr"), std::string::npos);
 

@@ -33,10 +33,10 @@ nlohmann::json Summary(const std::string& out) {
 
 // A standing figure (18 joints, long CSV rows), scaled and moved.
 std::string Figure(int frame, double scale, double dx, double dy) {
-  static const char* const kJoints[18] = {"waist", "spine", "chest", "neck", "head", "head_top",
+  static const char* const kJoints[18] = {"waist",      "spine",   "chest",   "neck",       "head",    "head_top",
                                           "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist",
-                                          "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle"};
-  static const double kXy[18][2] = {{0, 0},    {0, -20},   {0, -40},  {0, -60},  {0, -75},  {0, -90},
+                                          "r_hip",      "r_knee",  "r_ankle", "l_hip",      "l_knee",  "l_ankle"};
+  static const double kXy[18][2] = {{0, 0},     {0, -20},   {0, -40},  {0, -60},  {0, -75},  {0, -90},
                                     {-15, -55}, {-20, -30}, {-22, -5}, {15, -55}, {20, -30}, {22, -5},
                                     {-8, 0},    {-8, 35},   {-8, 70},  {8, 0},    {8, 35},   {8, 70}};
   std::ostringstream rows;
@@ -80,7 +80,8 @@ TEST(VideoInputs, DisplayMatrixIsApplied) {
   test::TempDir dir;
   // Inside 48x64 (x 13..35, y 11..61), outside 64x48 (y > 50).
   const std::string csv = FigureCsv(dir / "k.csv", 10, 0.3, 24, 39);
-  const auto r = test::RunPlcr("video -k " + csv + " --video " + Fixture("rotate90_64x48.mp4") + " --out " + (dir / "o"));
+  const auto r =
+      test::RunPlcr("video -k " + csv + " --video " + Fixture("rotate90_64x48.mp4") + " --out " + (dir / "o"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
   const auto s = Summary(dir / "o");
@@ -153,7 +154,8 @@ TEST(VideoInputs, MismatchesAreWarnedOnStderr) {
     const std::string csv = FigureCsv(dir / "long.csv", 160, 1.5, 320, 240);
     const auto r = test::RunPlcr("video -k " + csv + " --video " + video + " --no-video --out " + (dir / "o1"));
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    EXPECT_NE(r.output.find("plcr: warning: " + csv + ": 10 keypoint frames (from frame 150) are beyond the video's "
+    EXPECT_NE(r.output.find("plcr: warning: " + csv +
+                            ": 10 keypoint frames (from frame 150) are beyond the video's "
                             "last frame (149): ignored"),
               std::string::npos)
         << r.output;
@@ -192,7 +194,8 @@ TEST(VideoInputs, MismatchesAreWarnedOnStderr) {
       return std::string(std::istreambuf_iterator<char>(in), {});
     }();
     std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
-    const auto r = test::RunPlcr("video -k " + Sample("openpose") + " --video " + cut + " --no-video --out " + (dir / "o4"));
+    const auto r =
+        test::RunPlcr("video -k " + Sample("openpose") + " --video " + cut + " --no-video --out " + (dir / "o4"));
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("plcr: warning: " + cut + ": the video ends early"), std::string::npos) << r.output;
   }
@@ -248,15 +251,14 @@ TEST(VideoInputs, MethodSpecErrorsSayWhatIsWrong) {
   struct Case {
     std::string method, message;
   };
-  for (const Case& c : {Case{"plcr:E=abc", "'plcr:E=abc': E=abc: expected a whole number"},
-                        Case{"plcr:E=2.7", "E=2.7: expected a whole number"},
-                        Case{"plcr:E=0", "max_bases (E) must be >= 1, got 0"},
-                        Case{"plcr:nokey=1", "unknown key 'nokey'"},
-                        Case{"plcr:limb=2", "limb=2: expected 0 or 1"},
-                        Case{"plcr:anchor=left", "anchor=left: expected topdown or all"},
-                        Case{"nope", "unknown method 'nope' (methods: plcr,"}}) {
-    for (const std::string& command : {"lift -i " + csv + " -o " + (dir / "3d.csv"),
-                                       "video --no-video -k " + csv + " --out " + (dir / "o")}) {
+  for (const Case& c :
+       {Case{"plcr:E=abc", "'plcr:E=abc': E=abc: expected a whole number"},
+        Case{"plcr:E=2.7", "E=2.7: expected a whole number"}, Case{"plcr:E=0", "max_bases (E) must be >= 1, got 0"},
+        Case{"plcr:nokey=1", "unknown key 'nokey'"}, Case{"plcr:limb=2", "limb=2: expected 0 or 1"},
+        Case{"plcr:anchor=left", "anchor=left: expected topdown or all"},
+        Case{"nope", "unknown method 'nope' (methods: plcr,"}}) {
+    for (const std::string& command :
+         {"lift -i " + csv + " -o " + (dir / "3d.csv"), "video --no-video -k " + csv + " --out " + (dir / "o")}) {
       const auto r = test::RunPlcr(command + " --method '" + c.method + "'");
       EXPECT_EQ(r.exit_code, 3) << command << ": " << r.output;
       EXPECT_NE(r.output.find(c.message), std::string::npos) << command << ": " << r.output;
@@ -293,7 +295,7 @@ TEST(VideoInputs, LiftPrintsProgressIntoALog) {
   const std::string csv = FigureCsv(dir / "k.csv", 300, 1.5, 320, 240);
   const auto r = test::RunPlcr("lift -i " + csv + " -o " + (dir / "3d.csv") + " --threads 1 --progress-interval 0.05");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_GE(CountOf(r.output, "lift: "), 3) << r.output;   // progress lines and the summary
+  EXPECT_GE(CountOf(r.output, "lift: "), 3) << r.output;  // progress lines and the summary
   EXPECT_NE(r.output.find("/300 frames, "), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find('\r'), std::string::npos) << "no terminal control in a log: " << r.output;
   const auto quiet = test::RunPlcr("lift -q -i " + csv + " -o " + (dir / "3d.csv") + " --progress-interval 0.05");

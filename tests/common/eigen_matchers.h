@@ -30,8 +30,8 @@ class IsNearMatrixMatcher {
     const double largest = difference.cwiseAbs().maxCoeff(&row, &col);
     if (why) {
       const Eigen::IOFormat one_line(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]");
-      *why << "is\n" << actual.format(one_line) << "\nthe largest difference " << largest << " at (" << row << ", "
-           << col << ")";
+      *why << "is\n"
+           << actual.format(one_line) << "\nthe largest difference " << largest << " at (" << row << ", " << col << ")";
     }
     return largest <= tol_;  // false for NaN too
   }

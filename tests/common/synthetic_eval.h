@@ -17,9 +17,9 @@ inline Dataset SyntheticEvalSet() {
   std::mt19937_64 rng(5);
   int trial = 0;
   for (const char* subject : {"01", "02", "03"})
-    for (auto [family, category] : {std::pair{SyntheticFamily::kWalk, "walking"},
-                                    std::pair{SyntheticFamily::kJump, "jumping"},
-                                    std::pair{SyntheticFamily::kPunch, "boxing"}}) {
+    for (auto [family, category] :
+         {std::pair{SyntheticFamily::kWalk, "walking"}, std::pair{SyntheticFamily::kJump, "jumping"},
+          std::pair{SyntheticFamily::kPunch, "boxing"}}) {
       DatasetTrial t;
       t.entry = {category, "main", subject, std::string(subject) + "_" + std::to_string(++trial), trial};
       t.clip.rig = "daz";

@@ -12,8 +12,9 @@ namespace plcr::test {
 inline WeakPerspectiveCamera UprightCamera(double elevation, double azimuth, double scale,
                                            const Eigen::Vector2d& translation) {
   WeakPerspectiveCamera c;
-  c.rotation = (Eigen::AngleAxisd(elevation, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(azimuth, Eigen::Vector3d::UnitY()))
-                   .toRotationMatrix();
+  c.rotation =
+      (Eigen::AngleAxisd(elevation, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(azimuth, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   c.rotation.row(1) *= -1;
   c.rotation.row(2) = c.rotation.row(0).cross(c.rotation.row(1));
   c.scale = scale;

@@ -77,7 +77,8 @@ TEST(RunEvaluation, TinySyntheticLeaveOneSubjectOut) {
     EXPECT_TRUE(std::isfinite(pooled.rec_error)) << m;
     EXPECT_GE(pooled.rec_rate, 0.0) << m;
     EXPECT_LE(pooled.rec_rate, 1.0) << m;
-    for (const std::string c : {"walking", "jumping", "boxing"}) EXPECT_GT(report.Figures(m, c).poses, 0) << m << " " << c;
+    for (const std::string c : {"walking", "jumping", "boxing"})
+      EXPECT_GT(report.Figures(m, c).poses, 0) << m << " " << c;
   }
   // The same seed gives the same figures (on one thread: with more, the sums of
   // the blocks of poses are added in the order they finish).
@@ -94,7 +95,7 @@ TEST(EvalReports, MarkdownAndJsonOfATinyRun) {
   const EvalReport report = RunEvaluation(test::SyntheticEvalSet(), test::SmallEvalOptions());
   const std::string md = FormatMarkdown(report);
   for (const std::string part : {"| default |", "| sparse |", "walking", "jumping", "boxing", "Table 5: anchor depth",
-                                  "Fig. 3a: mean normalized error per joint", "| l_ankle |", "Eval wall time"})
+                                 "Fig. 3a: mean normalized error per joint", "| l_ankle |", "Eval wall time"})
     EXPECT_NE(md.find(part), std::string::npos) << "missing '" << part << "' in:\n" << md;
 
   const nlohmann::json j = ToJson(report);

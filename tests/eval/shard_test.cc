@@ -96,8 +96,8 @@ TEST(EvalShard, AMissingOrRepeatedShardIsRefused) {
     FAIL() << "shards of different seeds were merged";
   } catch (const InputError& e) {
     // The option by name, with both values (not only "options differ").
-    const std::string expected = "b.json: field 'options.seed': 2 here, " + s0["shard"]["options"]["seed"].dump() +
-                                 " in a.json";
+    const std::string expected =
+        "b.json: field 'options.seed': 2 here, " + s0["shard"]["options"]["seed"].dump() + " in a.json";
     EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
   }
   EvalOptions bad = test::SmallEvalOptions();

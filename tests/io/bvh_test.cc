@@ -75,7 +75,7 @@ TEST(BvhFk, DazLikeFixtureStructure) {
   const BvhMotion m = ReadBvh(kDataDir + "/fk_daz_like.bvh");
   EXPECT_EQ(m.path, kDataDir + "/fk_daz_like.bvh");
   ASSERT_EQ(m.joints.size(), 8u);
-  const char* names[] = {"hip",    "abdomen", "rShldr", "rForeArm", "rForeArm/End Site",
+  const char* names[] = {"hip",    "abdomen", "rShldr",        "rForeArm", "rForeArm/End Site",
                          "rThigh", "rShin",   "rShin/End Site"};
   const int parents[] = {-1, 0, 1, 2, 3, 0, 5, 6};
   const int first[] = {0, 6, 9, 12, 15, 15, 18, 21};
@@ -110,13 +110,13 @@ TEST(BvhFk, DazLikeFixturePositions) {
     const auto fk = m.ForwardKinematics(0);
     ASSERT_EQ(fk.size(), 8u);
     ExpectNear(JointAt(m, fk, "hip"), 1, 2, 3, "f0 hip");
-    ExpectNear(JointAt(m, fk, "abdomen"), 1, 12, 3, "f0 abdomen");        // + (0, 10, 0)
-    ExpectNear(JointAt(m, fk, "rShldr"), -4, 32, 4, "f0 rShldr");         // + (-5, 20, 1)
-    ExpectNear(JointAt(m, fk, "rForeArm"), -34, 32, 4, "f0 rForeArm");    // + (-30, 0, 0)
+    ExpectNear(JointAt(m, fk, "abdomen"), 1, 12, 3, "f0 abdomen");           // + (0, 10, 0)
+    ExpectNear(JointAt(m, fk, "rShldr"), -4, 32, 4, "f0 rShldr");            // + (-5, 20, 1)
+    ExpectNear(JointAt(m, fk, "rForeArm"), -34, 32, 4, "f0 rForeArm");       // + (-30, 0, 0)
     ExpectNear(JointAt(m, fk, "rForeArm/End Site"), -59, 32, 4, "f0 hand");  // + (-25, 0, 0)
-    ExpectNear(JointAt(m, fk, "rThigh"), -9, -3, 5, "f0 rThigh");         // (1,2,3) + (-10, -5, 2)
-    ExpectNear(JointAt(m, fk, "rShin"), -9, -43, 5, "f0 rShin");          // + (0, -40, 0)
-    ExpectNear(JointAt(m, fk, "rShin/End Site"), -9, -81, 9, "f0 foot");  // + (0, -38, 4)
+    ExpectNear(JointAt(m, fk, "rThigh"), -9, -3, 5, "f0 rThigh");            // (1,2,3) + (-10, -5, 2)
+    ExpectNear(JointAt(m, fk, "rShin"), -9, -43, 5, "f0 rShin");             // + (0, -40, 0)
+    ExpectNear(JointAt(m, fk, "rShin/End Site"), -9, -81, 9, "f0 foot");     // + (0, -38, 4)
   }
   // Frame 1: root at (10, 90, -20) with Yrotation 90, R0 = Ry(90): (x,y,z) -> (z,y,-x).
   // rShldr Zrotation 90, rForeArm Yrotation 90, rThigh Xrotation 30, rShin Xrotation -30.
@@ -296,21 +296,21 @@ void ExpectError(const std::string& text, const std::string& path, std::initiali
 
 // A valid two-joint file with 4 channels; lines numbered on the right.
 const std::string kGoodHeader =
-    "HIERARCHY\n"                               // 1
-    "ROOT hip\n"                                // 2
-    "{\n"                                       // 3
-    "  OFFSET 0 0 0\n"                          // 4
+    "HIERARCHY\n"                                   // 1
+    "ROOT hip\n"                                    // 2
+    "{\n"                                           // 3
+    "  OFFSET 0 0 0\n"                              // 4
     "  CHANNELS 3 Xposition Yposition Zposition\n"  // 5
-    "  JOINT knee\n"                            // 6
-    "  {\n"                                     // 7
-    "    OFFSET 0 -1 0\n"                       // 8
-    "    CHANNELS 1 Xrotation\n"                // 9
-    "    End Site\n"                            // 10
-    "    {\n"                                   // 11
-    "      OFFSET 0 -1 0\n"                     // 12
-    "    }\n"                                   // 13
-    "  }\n"                                     // 14
-    "}\n";                                      // 15
+    "  JOINT knee\n"                                // 6
+    "  {\n"                                         // 7
+    "    OFFSET 0 -1 0\n"                           // 8
+    "    CHANNELS 1 Xrotation\n"                    // 9
+    "    End Site\n"                                // 10
+    "    {\n"                                       // 11
+    "      OFFSET 0 -1 0\n"                         // 12
+    "    }\n"                                       // 13
+    "  }\n"                                         // 14
+    "}\n";                                          // 15
 const std::string kGoodMotion =
     "MOTION\n"            // 16
     "Frames: 2\n"         // 17
@@ -339,15 +339,14 @@ TEST(BvhErrors, Hierarchy) {
   ExpectError("", "empty.bvh", {"empty.bvh:1:", "expected 'HIERARCHY'", "end of the file"});
   // One '}' missing: MOTION comes while the root is still open.
   ExpectError(Replace(good, "    }\n  }\n}\n", "    }\n  }\n"), "c.bvh",
-              {"c.bvh:15:", "unbalanced braces", "expected '}' closing joint 'hip' (opened at line 3)",
-               "'MOTION'"});
+              {"c.bvh:15:", "unbalanced braces", "expected '}' closing joint 'hip' (opened at line 3)", "'MOTION'"});
   // One '}' too many.
   ExpectError(Replace(good, "  }\n}\n", "  }\n}\n}\n"), "d.bvh", {"d.bvh:16:", "unbalanced braces"});
   // The hierarchy ends before its braces do.
   ExpectError(kGoodHeader.substr(0, kGoodHeader.find("  }\n}")), "e.bvh",
               {"e.bvh:13:", "unbalanced braces", "joint 'knee' (opened at line 7)", "end of the file"});
-  ExpectError(Replace(good, "CHANNELS 3 Xposition Yposition Zposition", "CHANNELS 3 Xposition Yposition"),
-              "f.bvh", {"f.bvh:5:", "CHANNELS in joint 'hip' says 3 but lists 2"});
+  ExpectError(Replace(good, "CHANNELS 3 Xposition Yposition Zposition", "CHANNELS 3 Xposition Yposition"), "f.bvh",
+              {"f.bvh:5:", "CHANNELS in joint 'hip' says 3 but lists 2"});
   ExpectError(Replace(good, "CHANNELS 1 Xrotation", "CHANNELS 1 Xrotation Yrotation"), "f2.bvh",
               {"f2.bvh:9:", "says 1 but lists more"});
   ExpectError(Replace(good, "CHANNELS 1 Xrotation", "CHANNELS 1 Wrotation"), "g.bvh",
@@ -371,8 +370,7 @@ TEST(BvhErrors, MotionHeader) {
               {"02_01.bvh:17: expected 'Frames:' followed by a count, got 'Frams:'"});
   ExpectError(Replace(good, "Frames: 2", "Frames: two"), "c.bvh",
               {"c.bvh:17:", "expected 'Frames:' followed by a count", "'Frames: two'"});
-  ExpectError(Replace(good, "Frame Time: 0.01\n", ""), "d.bvh",
-              {"d.bvh:18:", "expected 'Frame Time:'", "got '1'"});
+  ExpectError(Replace(good, "Frame Time: 0.01\n", ""), "d.bvh", {"d.bvh:18:", "expected 'Frame Time:'", "got '1'"});
   ExpectError(kGoodHeader + "MOTION\nFrames: 2\n", "e.bvh", {"e.bvh:17:", "expected 'Frame Time:'"});
   ExpectError(Replace(good, "Frame Time: 0.01", "Frame Time: fast"), "f.bvh",
               {"f.bvh:18:", "positive number of seconds", "'fast'"});
@@ -384,8 +382,7 @@ TEST(BvhErrors, FrameRows) {
               {"x.bvh:20: frame 1 has 3 values, expected 4 (CHANNELS total)"});
   ExpectError(Replace(good, "1 2 3 4", "1 2 3 4 5"), "x.bvh",
               {"x.bvh:19: frame 0 has 5 values, expected 4 (CHANNELS total)"});
-  ExpectError(Replace(good, "5 6 7 8\n", ""), "y.bvh",
-              {"y.bvh:19:", "expected 2 frame rows", "found 1"});
+  ExpectError(Replace(good, "5 6 7 8\n", ""), "y.bvh", {"y.bvh:19:", "expected 2 frame rows", "found 1"});
   ExpectError(Replace(good, "Frames: 2", "Frames: 3"), "y.bvh", {"y.bvh:20:", "found 2"});
   ExpectError(Replace(good, "Frames: 2", "Frames: 1"), "z.bvh", {"z.bvh:20:", "expected no more frame rows"});
   ExpectError(Replace(good, "5 6 7 8", "5 6 nan 8"), "n.bvh",
@@ -519,12 +516,11 @@ TEST(BvhRig, ExtractMapsSourcesAndScales) {
   const BvhMotion daz = ReadBvh(kDataDir + "/cmu_02_01_head.bvh");
   const MotionClip daz_clip = ExtractJoints(daz, DetectRig(daz), TPosePolicy::kKeep);
   const auto dfk = daz.ForwardKinematics(7);
-  const Eigen::Vector3d mid = 0.5 * (dfk[static_cast<size_t>(daz.FindJoint("leftEye"))] +
-                                     dfk[static_cast<size_t>(daz.FindJoint("rightEye"))]);
+  const Eigen::Vector3d mid =
+      0.5 * (dfk[static_cast<size_t>(daz.FindJoint("leftEye"))] + dfk[static_cast<size_t>(daz.FindJoint("rightEye"))]);
   EXPECT_NEAR((daz_clip.joints_in_world[7].col(kHeadTop) - mid).norm(), 0.0, 1e-9);
-  EXPECT_NEAR((daz_clip.joints_in_world[7].col(kRWrist) -
-               dfk[static_cast<size_t>(daz.FindJoint("rHand"))]).norm(),
-              0.0, 1e-9);
+  EXPECT_NEAR((daz_clip.joints_in_world[7].col(kRWrist) - dfk[static_cast<size_t>(daz.FindJoint("rHand"))]).norm(), 0.0,
+              1e-9);
 }
 
 // Human3.6M (h36m-bvh/): two frames of S1 sitting_1 (source frames 0 and 300;
@@ -540,23 +536,48 @@ TEST(BvhRig, Human36mRigGivesThe18JointsOfAHandCheckedFrame) {
   EXPECT_EQ(clip.rig, "h36m");
   EXPECT_FALSE(clip.dropped_tpose);  // the arms-up rest pose is never a T-pose frame
   ASSERT_EQ(clip.joints_in_world.size(), 2u);
-  const double expected[2][kNumJoints][3] = {
-      {{0.606, -3.034, -10.504}, {-1.539, 19.797, -14.895}, {-1.940, 28.366, -17.082}, {-2.704, 44.680, -21.247},
-       {-7.504, 55.614, -19.214}, {-4.053, 61.221, -28.643}, {-15.512, 36.744, -20.207}, {-21.386, 12.872, -7.038},
-       {-15.647, 0.028, 13.838}, {10.468, 38.555, -17.112}, {17.062, 17.157, -0.487}, {11.016, 3.411, 19.717},
-       {-12.687, -2.810, -10.608}, {-6.285, -43.413, 5.885}, {-2.027, -88.192, 12.188}, {13.898, -3.258, -10.401},
-       {12.081, -43.337, 8.358}, {14.893, -88.179, 15.018}},
-      {{4.998, -39.669, -37.745}, {4.300, -31.866, -59.740}, {4.518, -24.822, -65.100}, {4.932, -11.414, -75.303},
-       {1.204, -1.099, -70.161}, {1.810, 3.455, -80.703}, {-9.036, -16.677, -73.006}, {-31.994, -1.608, -68.140},
-       {-12.692, 1.281, -84.038}, {18.632, -16.000, -70.898}, {36.289, 4.801, -65.126}, {17.952, 4.683, -82.373},
-       {-8.293, -39.803, -38.026}, {0.212, -39.059, 5.433}, {6.546, -43.647, 50.175}, {18.289, -39.535, -37.464},
-       {11.078, -32.385, 5.645}, {4.782, -36.767, 50.414}}};
+  const double expected[2][kNumJoints][3] = {{{0.606, -3.034, -10.504},
+                                              {-1.539, 19.797, -14.895},
+                                              {-1.940, 28.366, -17.082},
+                                              {-2.704, 44.680, -21.247},
+                                              {-7.504, 55.614, -19.214},
+                                              {-4.053, 61.221, -28.643},
+                                              {-15.512, 36.744, -20.207},
+                                              {-21.386, 12.872, -7.038},
+                                              {-15.647, 0.028, 13.838},
+                                              {10.468, 38.555, -17.112},
+                                              {17.062, 17.157, -0.487},
+                                              {11.016, 3.411, 19.717},
+                                              {-12.687, -2.810, -10.608},
+                                              {-6.285, -43.413, 5.885},
+                                              {-2.027, -88.192, 12.188},
+                                              {13.898, -3.258, -10.401},
+                                              {12.081, -43.337, 8.358},
+                                              {14.893, -88.179, 15.018}},
+                                             {{4.998, -39.669, -37.745},
+                                              {4.300, -31.866, -59.740},
+                                              {4.518, -24.822, -65.100},
+                                              {4.932, -11.414, -75.303},
+                                              {1.204, -1.099, -70.161},
+                                              {1.810, 3.455, -80.703},
+                                              {-9.036, -16.677, -73.006},
+                                              {-31.994, -1.608, -68.140},
+                                              {-12.692, 1.281, -84.038},
+                                              {18.632, -16.000, -70.898},
+                                              {36.289, 4.801, -65.126},
+                                              {17.952, 4.683, -82.373},
+                                              {-8.293, -39.803, -38.026},
+                                              {0.212, -39.059, 5.433},
+                                              {6.546, -43.647, 50.175},
+                                              {18.289, -39.535, -37.464},
+                                              {11.078, -32.385, 5.645},
+                                              {4.782, -36.767, 50.414}}};
   for (int f = 0; f < 2; ++f)
     for (int l = 0; l < kNumJoints; ++l)
-      EXPECT_NEAR((clip.joints_in_world[f].col(l) - Eigen::Vector3d(expected[f][l][0], expected[f][l][1],
-                                                                     expected[f][l][2]))
-                      .norm(),
-                  0.0, 2e-3)
+      EXPECT_NEAR(
+          (clip.joints_in_world[f].col(l) - Eigen::Vector3d(expected[f][l][0], expected[f][l][1], expected[f][l][2]))
+              .norm(),
+          0.0, 2e-3)
           << "frame " << f << " " << JointName(l);
   ExpectHumanGeometry(clip.joints_in_world[0], "S1 sitting_1 frame 0");
   for (int f = 0; f < 2; ++f) {
@@ -589,8 +610,8 @@ TEST(BvhRig, WeightedSourcesArePointsOnTheSegment) {
   const BvhMotion daz = ReadBvh(kDataDir + "/cmu_02_01_head.bvh");
   const MotionClip clip = ExtractJoints(daz, rig, TPosePolicy::kKeep);
   const auto fk = daz.ForwardKinematics(3);
-  const Eigen::Vector3d expected = 0.25 * fk[static_cast<size_t>(daz.FindJoint("abdomen"))] +
-                                   0.75 * fk[static_cast<size_t>(daz.FindJoint("neck"))];
+  const Eigen::Vector3d expected =
+      0.25 * fk[static_cast<size_t>(daz.FindJoint("abdomen"))] + 0.75 * fk[static_cast<size_t>(daz.FindJoint("neck"))];
   EXPECT_NEAR((clip.joints_in_world[3].col(kChest) - expected).norm(), 0.0, 1e-9);
 }
 
@@ -615,10 +636,9 @@ TEST(BvhRig, ChannelValuesThatOverflowThePositionsAreRefused) {
 
 TEST(BvhRig, MotionBuilderNamesAreDetected) {
   // A minimal MotionBuilder-style rig: every source of the table, chained.
-  const char* names[] = {"Hips",        "Spine",       "Spine1",    "Neck1",        "Head",
-                         "RightArm",    "RightForeArm", "RightHand", "LeftArm",      "LeftForeArm",
-                         "LeftHand",    "RightUpLeg",  "RightLeg",  "RightFoot",    "LeftUpLeg",
-                         "LeftLeg",     "LeftFoot"};
+  const char* names[] = {"Hips",         "Spine",     "Spine1",    "Neck1",       "Head",     "RightArm",
+                         "RightForeArm", "RightHand", "LeftArm",   "LeftForeArm", "LeftHand", "RightUpLeg",
+                         "RightLeg",     "RightFoot", "LeftUpLeg", "LeftLeg",     "LeftFoot"};
   std::string text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 1 Yrotation\n";
   for (size_t i = 1; i < std::size(names); ++i) {
     text += std::string("JOINT ") + names[i] + "\n{\nOFFSET 0 1 0\n";

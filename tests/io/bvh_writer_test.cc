@@ -64,7 +64,7 @@ JointPositions PerturbBoneLengths(const JointPositions& joints, std::mt19937_64&
 
 struct Comparison {
   double max_root_error = 0;
-  double max_bone_angle = 0;   // degrees
+  double max_bone_angle = 0;    // degrees
   double max_length_error = 0;  // |FK bone length - bone_lengths|
 };
 
@@ -351,7 +351,8 @@ TEST(BvhStreamWriter, NothingLeftWithoutCloseAndErrorsNameThePath) {
 }
 
 TEST(BvhWriter, EmptyMotionReadsBack) {
-  const BvhMotion motion = ParseBvh(FormatBvh({}, MeanBoneLengths(SyntheticClip(1, 2)), BvhWriteOptions{}), "empty.bvh");
+  const BvhMotion motion =
+      ParseBvh(FormatBvh({}, MeanBoneLengths(SyntheticClip(1, 2)), BvhWriteOptions{}), "empty.bvh");
   EXPECT_TRUE(motion.frames.empty());
   EXPECT_EQ(motion.FindJoint("waist"), 0);
 }

@@ -63,11 +63,12 @@ const std::string kFocalKey = "com.apple.quicktime.camera.focal_length.35mm_equi
 std::string PhoneLikeFile(bool moov_last) {
   const std::string ftyp = Box("ftyp", "qt  " + U32(0) + "qt  ");
   const std::string mdat = Box("mdat", std::string(5000, 'x'));
-  const std::string trak = Box("trak", Box("tkhd", std::string(84, '\0')) +
-                                           Meta({{kFocalKey, Signed16(26)},
-                                                 {"com.apple.quicktime.camera.lens_model", Text("iPhone back camera")}}));
-  const std::string moov = Box("moov", Box("mvhd", std::string(100, '\0')) +
-                                           Meta({{"com.apple.quicktime.make", Text("Apple")}}) + trak);
+  const std::string trak =
+      Box("trak",
+          Box("tkhd", std::string(84, '\0')) +
+              Meta({{kFocalKey, Signed16(26)}, {"com.apple.quicktime.camera.lens_model", Text("iPhone back camera")}}));
+  const std::string moov =
+      Box("moov", Box("mvhd", std::string(100, '\0')) + Meta({{"com.apple.quicktime.make", Text("Apple")}}) + trak);
   return moov_last ? ftyp + mdat + moov : ftyp + moov + mdat;
 }
 
@@ -94,12 +95,14 @@ TEST(CameraMetadata, ValueTypesIsoMetaAndText) {
   const std::string file =
       Box("moov", Meta({{"a.float", Float32(27.5f)},
                         {"b.negative", Signed16(-3)},
-                        {"c.double", {24, [] {
-                                        const double d = 13.25;
-                                        uint64_t bits;
-                                        std::memcpy(&bits, &d, 8);
-                                        return U32(static_cast<uint32_t>(bits >> 32)) + U32(static_cast<uint32_t>(bits));
-                                      }()}},
+                        {"c.double",
+                         {24,
+                          [] {
+                            const double d = 13.25;
+                            uint64_t bits;
+                            std::memcpy(&bits, &d, 8);
+                            return U32(static_cast<uint32_t>(bits >> 32)) + U32(static_cast<uint32_t>(bits));
+                          }()}},
                         {"d.unsigned", {22, std::string{'\x01', '\x00'}}},
                         {"e.number_as_text", Text("52 ")},
                         {"f.odd_int_width", {21, "abc"}}},
@@ -161,16 +164,6 @@ TEST(CameraMetadata, EveryTruncationIsHandled) {
   broken[40] = '\x7f';
   EXPECT_LE(ParseCameraMetadata(broken).size(), 3u);
   EXPECT_TRUE(ParseCameraMetadata(U32(3) + "moov" + std::string(20, '\0')).empty());
-}
-
-TEST(CameraMetadata, FocalPixelsByTheDiagonal) {
-  // A 36 x 24 mm frame of 3600 x 2400 px is 100 px/mm: 36 mm is 3600 px.
-  EXPECT_NEAR(FocalPxFrom35mm(36, 3600, 2400), 3600, 0.01);
-  // Rotation does not change it (a portrait phone video).
-  EXPECT_DOUBLE_EQ(FocalPxFrom35mm(26, 1920, 1080), FocalPxFrom35mm(26, 1080, 1920));
-  // 26 mm on 16:9 video: a horizontal field of view near 72 degrees.
-  const double fov = 2 * std::atan(960 / FocalPxFrom35mm(26, 1920, 1080)) * 180 / 3.14159265358979;
-  EXPECT_NEAR(fov, 72, 1);
 }
 
 }  // namespace

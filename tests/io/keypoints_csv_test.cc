@@ -40,15 +40,20 @@ TEST(KeypointsCsv, ErrorsNameLineAndColumn) {
   ExpectError("frame,track,joint,x,y,confidence\n0,0,head,nan,2,1\n", "not finite");
   ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2\n", "k.csv:2: 5 fields, expected 6");
   ExpectError("frame,track,joint,x,y,confidence\n0.5,0,head,1,2,1\n", "column 'frame': expected an integer");
-  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,1\n0,0,head,1,2,1\n", "k.csv:3: joint head of frame 0 track 0 appears twice");
+  ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,1\n0,0,head,1,2,1\n",
+              "k.csv:3: joint head of frame 0 track 0 appears twice");
   ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,2,-1\n", "negative");
   // Frames 0 to 10,000,000 and values up to 1e7 (util/limits.h).
   ExpectError("frame,track,joint,x,y,confidence\n-1,0,head,1,2,1\n", "k.csv:2: column 'frame': -1 is negative");
-  ExpectError("frame,track,joint,x,y,confidence\n10000001,0,head,1,2,1\n", "k.csv:2: column 'frame': 10000001 is out of range");
-  ExpectError("frame,track,joint,x,y,confidence\n99999999999999999999,0,head,1,2,1\n", "column 'frame': expected an integer");
-  ExpectError("frame,track,joint,x,y,confidence\n0,3000000000,head,1,2,1\n", "column 'track': 3000000000 is out of range");
+  ExpectError("frame,track,joint,x,y,confidence\n10000001,0,head,1,2,1\n",
+              "k.csv:2: column 'frame': 10000001 is out of range");
+  ExpectError("frame,track,joint,x,y,confidence\n99999999999999999999,0,head,1,2,1\n",
+              "column 'frame': expected an integer");
+  ExpectError("frame,track,joint,x,y,confidence\n0,3000000000,head,1,2,1\n",
+              "column 'track': 3000000000 is out of range");
   ExpectError("frame,track,joint,x,y,confidence\n0,0,head,1,-3e9,1\n", "k.csv:2: column 'y': -3e9 is out of range");
-  EXPECT_EQ(ParseKeypointsCsv("frame,track,joint,x,y,confidence\n10000000,0,head,1e7,-1e7,1\n", "k.csv")[0].frame, 10000000);
+  EXPECT_EQ(ParseKeypointsCsv("frame,track,joint,x,y,confidence\n10000000,0,head,1e7,-1e7,1\n", "k.csv")[0].frame,
+            10000000);
 }
 
 }  // namespace

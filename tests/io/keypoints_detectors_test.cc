@@ -36,7 +36,9 @@ void WriteText(const std::string& path, const std::string& text) {
 }
 
 template <typename ReadFn>
-void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) { test::ExpectError(read, parts); }
+void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) {
+  test::ExpectError(read, parts);
+}
 
 // A plcr-18 pose in pixels (x right, y down), a person of about 400 px in a
 // 640 x 480 image, moved by `shift`: what every layout below is made from.
@@ -61,14 +63,15 @@ std::array<Eigen::Vector2d, kNumJoints> TruthPose(double shift = 0) {
 // The keypoints of a layout (x, y, c per keypoint) made from a pose: eyes and
 // ears either side of head_top and head (their midpoints), the rest direct;
 // keypoints plcr does not use at odd places, so that a wrong table shows.
-std::vector<std::array<double, 3>> LayoutKeypoints(KeypointLayout layout, const std::array<Eigen::Vector2d, kNumJoints>& j) {
+std::vector<std::array<double, 3>> LayoutKeypoints(KeypointLayout layout,
+                                                   const std::array<Eigen::Vector2d, kNumJoints>& j) {
   std::vector<std::array<double, 3>> k(KeypointLayoutSize(layout));
   for (size_t i = 0; i < k.size(); ++i) k[i] = {7.0 + i, 3.0 + 2 * i, 0.9};  // unused keypoints
   auto set = [&](int i, const Eigen::Vector2d& p) { k[i] = {p.x(), p.y(), 0.9}; };
   const Eigen::Vector2d d(9, 0);
   if (layout == KeypointLayout::kH36m17) {
-    const int order[] = {kWaist, kRHip, kRKnee, kRAnkle, kLHip, kLKnee, kLAnkle, kSpine, kNeck, kHead, kHeadTop,
-                         kLShoulder, kLElbow, kLWrist, kRShoulder, kRElbow, kRWrist};
+    const int order[] = {kWaist, kRHip,    kRKnee,     kRAnkle, kLHip,   kLKnee,     kLAnkle, kSpine, kNeck,
+                         kHead,  kHeadTop, kLShoulder, kLElbow, kLWrist, kRShoulder, kRElbow, kRWrist};
     for (int i = 0; i < 17; ++i) set(i, j[order[i]]);
     return k;
   }
@@ -100,8 +103,10 @@ void ExpectPose(const Observation& o, KeypointLayout layout, const std::array<Ei
       continue;
     }
     EXPECT_NEAR(o.weights[l], 0.9, 1e-9) << KeypointLayoutName(layout) << " " << JointName(l);
-    EXPECT_NEAR(o.keypoints_in_image(0, l), expected.x(), tolerance_px) << KeypointLayoutName(layout) << " " << JointName(l);
-    EXPECT_NEAR(o.keypoints_in_image(1, l), expected.y(), tolerance_px) << KeypointLayoutName(layout) << " " << JointName(l);
+    EXPECT_NEAR(o.keypoints_in_image(0, l), expected.x(), tolerance_px)
+        << KeypointLayoutName(layout) << " " << JointName(l);
+    EXPECT_NEAR(o.keypoints_in_image(1, l), expected.y(), tolerance_px)
+        << KeypointLayoutName(layout) << " " << JointName(l);
   }
 }
 
@@ -162,7 +167,8 @@ std::string OpenPoseFrame(const std::vector<std::array<double, 3>>& k) {
 TEST(Halpe26, OpenPoseFolderAsSports2DNamesItRoundTrips) {
   test::TempDir dir;
   for (int f = 0; f < 3; ++f)
-    WriteText(dir / fmt::format("clip_{:06d}.json", f), OpenPoseFrame(LayoutKeypoints(KeypointLayout::kHalpe26, TruthPose(f))));
+    WriteText(dir / fmt::format("clip_{:06d}.json", f),
+              OpenPoseFrame(LayoutKeypoints(KeypointLayout::kHalpe26, TruthPose(f))));
   WriteText(dir / "notes.json", "not read: no number");
   const KeypointSequence s = ReadKeypoints(dir.path().string(), KeypointFormat::kAuto, {});
   EXPECT_EQ(s.format, KeypointFormat::kOpenPose);
@@ -182,7 +188,8 @@ TEST(Halpe26, TheFixtureAndItsErrors) {
   test::TempDir dir;
   std::vector<std::array<double, 3>> k = LayoutKeypoints(KeypointLayout::kHalpe26, TruthPose());
   WriteText(dir / "a_000000000000_keypoints.json", OpenPoseFrame(k));
-  WriteText(dir / "a_000000000001_keypoints.json", OpenPoseFrame(LayoutKeypoints(KeypointLayout::kCoco17, TruthPose())));
+  WriteText(dir / "a_000000000001_keypoints.json",
+            OpenPoseFrame(LayoutKeypoints(KeypointLayout::kCoco17, TruthPose())));
   ExpectError([&] { ReadOpenPoseFolder(dir.path().string(), {}); },
               {"a_000000000001_keypoints.json", "people[0].pose_keypoints_2d has 51 numbers", "78 (HALPE_26)"});
   KeypointReadOptions h36m;
@@ -213,7 +220,8 @@ TEST(Mmpose, EveryLayoutAndFileFormRoundTrips) {
     std::filesystem::create_directories(folder);
     for (int f = 0; f < 2; ++f)
       WriteText(folder + fmt::format("/frame_{:04d}.json", f + 5), Json::array({MmposeInstance(layout, f)}).dump(2));
-    const KeypointSequence s = ReadKeypoints(folder, KeypointFormat::kAuto, coco.layout == layout ? coco : KeypointReadOptions());
+    const KeypointSequence s =
+        ReadKeypoints(folder, KeypointFormat::kAuto, coco.layout == layout ? coco : KeypointReadOptions());
     EXPECT_EQ(s.format, KeypointFormat::kMmpose);
     EXPECT_EQ(s.layout, layout);
     ASSERT_EQ(s.frames.size(), 2u);
@@ -222,7 +230,8 @@ TEST(Mmpose, EveryLayoutAndFileFormRoundTrips) {
   }
   // A video's file: frames with frame_id.
   Json video = Json::array();
-  for (int f = 0; f < 3; ++f) video.push_back({{"frame_id", f}, {"instances", {MmposeInstance(KeypointLayout::kHalpe26, f)}}});
+  for (int f = 0; f < 3; ++f)
+    video.push_back({{"frame_id", f}, {"instances", {MmposeInstance(KeypointLayout::kHalpe26, f)}}});
   WriteText(dir / "video.json", video.dump());
   KeypointSequence s = ReadKeypoints(dir / "video.json", KeypointFormat::kAuto, {});
   EXPECT_EQ(s.format, KeypointFormat::kMmpose);
@@ -267,7 +276,8 @@ TEST(Mmpose, MalformedInputsNameTheField) {
   ExpectError([&] { ParseMmpose(bad.dump(), "b.json", 0, coco); }, {"[0].keypoint_scores has 16 numbers for 17"});
   bad = Json::array({MmposeInstance(KeypointLayout::kCoco17, 0)});
   bad[0]["keypoint_scores"][2] = -0.5;
-  ExpectError([&] { ParseMmpose(bad.dump(), "b.json", 0, coco); }, {"[0].keypoint_scores[2]: confidence -0.5 is negative"});
+  ExpectError([&] { ParseMmpose(bad.dump(), "b.json", 0, coco); },
+              {"[0].keypoint_scores[2]: confidence -0.5 is negative"});
   bad = Json::array({MmposeInstance(KeypointLayout::kHalpe26, 0)});
   bad[0]["keypoints"].erase(0);
   bad[0]["keypoint_scores"].erase(0);
@@ -308,8 +318,8 @@ TEST(Yolo, LabelFoldersRoundTripWithTheirOptionalColumns) {
   test::TempDir dir;
   // Ultralytics numbers a video's label files from 1: clip_1.txt is frame 0.
   for (int f = 1; f <= 3; ++f)
-    WriteText(dir / fmt::format("clip_{}.txt", f), YoloLine(TruthPose(f), 640, 480, true) +
-                                                       YoloLine(TruthPose(f + 100), 640, 480, true));
+    WriteText(dir / fmt::format("clip_{}.txt", f),
+              YoloLine(TruthPose(f), 640, 480, true) + YoloLine(TruthPose(f + 100), 640, 480, true));
   WriteText(dir / "clip_5.txt", "");  // a frame without people
   KeypointSequence s = ReadKeypoints(dir.path().string(), KeypointFormat::kAuto, Sized(640, 480));
   EXPECT_EQ(s.format, KeypointFormat::kYolo);
@@ -323,7 +333,8 @@ TEST(Yolo, LabelFoldersRoundTripWithTheirOptionalColumns) {
   // Track ids (one trailing whole number >= 1 on every line), then confidence + id.
   const std::string ids = dir / "ids";
   std::filesystem::create_directories(ids);
-  WriteText(ids + "/v_1.txt", YoloLine(TruthPose(), 640, 480, true, " 3") + YoloLine(TruthPose(50), 640, 480, true, " 7"));
+  WriteText(ids + "/v_1.txt",
+            YoloLine(TruthPose(), 640, 480, true, " 3") + YoloLine(TruthPose(50), 640, 480, true, " 7"));
   WriteText(ids + "/v_2.txt", YoloLine(TruthPose(), 640, 480, true, " 0.91 3"));
   s = ReadYoloLabels(ids, Sized(640, 480));
   EXPECT_TRUE(s.tracked);
@@ -348,9 +359,12 @@ TEST(Yolo, NeedsTheImageSizeAndNamesTheLineOfAnError) {
   ExpectError([&] { ParseYoloLabels("2" + line.substr(1), "c_1.txt", 0, o); }, {"c_1.txt:1", "class 2"});
   ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 640, 480, true, " 0.9 -4"), "c_1.txt", 0, o); },
               {"c_1.txt:1", "track id -4"});
-  ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 640, 480, true, " 5") + YoloLine(TruthPose(9), 640, 480, true, " 5"),
-                                   "c_1.txt", 0, o); },
-              {"c_1.txt:2", "track id 5 is already in frame 0 (c_1.txt:1)"});
+  ExpectError(
+      [&] {
+        ParseYoloLabels(YoloLine(TruthPose(), 640, 480, true, " 5") + YoloLine(TruthPose(9), 640, 480, true, " 5"),
+                        "c_1.txt", 0, o);
+      },
+      {"c_1.txt:2", "track id 5 is already in frame 0 (c_1.txt:1)"});
   ExpectError([&] { ParseYoloLabels(YoloLine(TruthPose(), 6.4, 4.8, true), "c_1.txt", 0, o); },
               {"c_1.txt:1", "keypoint 1 x", "not a fraction of the image"});
   WriteText(dir / "c_0.txt", line);
@@ -374,7 +388,8 @@ TEST(Mediapipe, JsonFormsAndTheLongCsvRoundTrip) {
   const std::string folder = dir / "frames";
   std::filesystem::create_directories(folder);
   for (int f = 0; f < 2; ++f)
-    WriteText(folder + fmt::format("/frame_{:05d}.json", f), Json{{"landmark", Landmarks(TruthPose(f), 1280, 720)}}.dump());
+    WriteText(folder + fmt::format("/frame_{:05d}.json", f),
+              Json{{"landmark", Landmarks(TruthPose(f), 1280, 720)}}.dump());
   KeypointSequence s = ReadKeypoints(folder, KeypointFormat::kAuto, o);
   EXPECT_EQ(s.format, KeypointFormat::kMediapipe);
   EXPECT_EQ(s.layout, KeypointLayout::kMediapipe33);
@@ -383,7 +398,8 @@ TEST(Mediapipe, JsonFormsAndTheLongCsvRoundTrip) {
   // One file of Tasks API frames: two people, "frame" given.
   Json frames = Json::array();
   for (int f = 0; f < 2; ++f)
-    frames.push_back({{"frame", 10 + f}, {"pose_landmarks", {Landmarks(TruthPose(f), 1280, 720), Landmarks(TruthPose(300), 1280, 720)}}});
+    frames.push_back({{"frame", 10 + f},
+                      {"pose_landmarks", {Landmarks(TruthPose(f), 1280, 720), Landmarks(TruthPose(300), 1280, 720)}}});
   WriteText(dir / "all.json", frames.dump());
   s = ReadKeypoints(dir / "all.json", KeypointFormat::kAuto, o);
   ASSERT_EQ(s.frames.size(), 2u);
@@ -407,8 +423,8 @@ TEST(Mediapipe, JsonFormsAndTheLongCsvRoundTrip) {
 TEST(Mediapipe, ProtobufLeavesZerosOutPresenceLowersAndErrorsNameTheField) {
   const KeypointReadOptions o = Sized(100, 100);
   Json landmarks = Landmarks(TruthPose(), 640, 480);
-  landmarks[12].erase("visibility");       // 0: right shoulder missing
-  landmarks[11]["presence"] = 0.3;         // left shoulder: the lower of 0.9 and 0.3
+  landmarks[12].erase("visibility");  // 0: right shoulder missing
+  landmarks[11]["presence"] = 0.3;    // left shoulder: the lower of 0.9 and 0.3
   KeypointSequence s = ParseMediapipeJson(Json{{"landmark", landmarks}}.dump(), "one.json", 7, o);
   EXPECT_EQ(s.frames.at(0).frame, 7);
   const Observation& obs = s.frames[0].people.at(0).observation;
@@ -416,19 +432,29 @@ TEST(Mediapipe, ProtobufLeavesZerosOutPresenceLowersAndErrorsNameTheField) {
   EXPECT_DOUBLE_EQ(obs.weights[kLShoulder], 0.3);
   Json bad = landmarks;
   bad.erase(3);
-  ExpectError([&] { ParseMediapipeJson(Json{{"landmark", bad}}.dump(), "b.json", 0, o); },
-              {"b.json", "landmark has 32 landmarks, expected 33"});
+  ExpectError(
+      [&] {
+        ParseMediapipeJson(Json{{"landmark", bad}}.dump(), "b.json", 0, o);
+      },
+      {"b.json", "landmark has 32 landmarks, expected 33"});
   bad = landmarks;
   bad[5]["x"] = "0.5";
-  ExpectError([&] { ParseMediapipeJson(Json{{"pose_landmarks", {bad}}}.dump(), "b.json", 0, o); },
-              {"b.json", "pose_landmarks[0][5].x: expected a number"});
-  ExpectError([&] { ParseMediapipeJson(Json{{"landmark", landmarks}}.dump(), "b.json", 0, {}); },
-              {"b.json", "mediapipe keypoints are fractions of the image"});
+  ExpectError(
+      [&] {
+        ParseMediapipeJson(Json{{"pose_landmarks", {bad}}}.dump(), "b.json", 0, o);
+      },
+      {"b.json", "pose_landmarks[0][5].x: expected a number"});
+  ExpectError(
+      [&] {
+        ParseMediapipeJson(Json{{"landmark", landmarks}}.dump(), "b.json", 0, {});
+      },
+      {"b.json", "mediapipe keypoints are fractions of the image"});
   ExpectError([&] { ParseMediapipeCsv("frame,landmark,x,y,visibility\n0,left_toe,0.1,0.2,0.9\n", "m.csv", o); },
               {"m.csv:2", "column 'landmark': 'left_toe'"});
   ExpectError([&] { ParseMediapipeCsv("frame,landmark,x,y\n", "m.csv", o); }, {"m.csv:1", "no 'visibility' column"});
-  ExpectError([&] { ParseMediapipeCsv("frame,landmark,x,y,visibility\n0,1,0.1,0.2,0.9\n0,1,0.1,0.2,0.9\n", "m.csv", o); },
-              {"m.csv:3", "landmark left_eye_inner of frame 0 person 0 appears twice"});
+  ExpectError(
+      [&] { ParseMediapipeCsv("frame,landmark,x,y,visibility\n0,1,0.1,0.2,0.9\n0,1,0.1,0.2,0.9\n", "m.csv", o); },
+      {"m.csv:3", "landmark left_eye_inner of frame 0 person 0 appears twice"});
 }
 
 // ---- Auto-detection ----------------------------------------------------------
@@ -443,8 +469,10 @@ TEST(DetectorFormats, AutoDetectionOfTheFixturesAndWhatItRefuses) {
   EXPECT_EQ(DetectKeypointFormat(kFixtures + "/mediapipe.csv", KeypointFormat::kAuto), KeypointFormat::kMediapipe);
   EXPECT_EQ(DetectKeypointFormat(test::TestData("keypoints/coco17_tracked.json"), KeypointFormat::kAuto),
             KeypointFormat::kCoco);
-  EXPECT_EQ(ReadKeypoints(kFixtures + "/mmpose_video.json", KeypointFormat::kAuto, {}).layout, KeypointLayout::kHalpe26);
-  EXPECT_EQ(ReadKeypoints(kFixtures + "/mmpose_images", KeypointFormat::kAuto, {}).layout, KeypointLayout::kWholeBody133);
+  EXPECT_EQ(ReadKeypoints(kFixtures + "/mmpose_video.json", KeypointFormat::kAuto, {}).layout,
+            KeypointLayout::kHalpe26);
+  EXPECT_EQ(ReadKeypoints(kFixtures + "/mmpose_images", KeypointFormat::kAuto, {}).layout,
+            KeypointLayout::kWholeBody133);
   EXPECT_EQ(ReadKeypoints(kFixtures + "/yolo_labels", KeypointFormat::kAuto, o).NumDetections(), 2);
   EXPECT_EQ(ReadKeypoints(kFixtures + "/mediapipe.json", KeypointFormat::kAuto, o).NumDetections(), 2);
   EXPECT_EQ(ReadKeypoints(kFixtures + "/mediapipe.csv", KeypointFormat::kAuto, o).NumDetections(), 1);
@@ -459,7 +487,8 @@ TEST(DetectorFormats, AutoDetectionOfTheFixturesAndWhatItRefuses) {
   const std::string other = dir / "other";
   std::filesystem::create_directories(other);
   WriteText(other + "/f_1.json", R"({"something": 1})");
-  ExpectError([&] { ReadKeypoints(other, KeypointFormat::kAuto, {}); }, {"f_1.json", "cannot tell the keypoint format"});
+  ExpectError([&] { ReadKeypoints(other, KeypointFormat::kAuto, {}); },
+              {"f_1.json", "cannot tell the keypoint format"});
 }
 
 }  // namespace

@@ -39,7 +39,9 @@ void WriteText(const std::string& path, const std::string& text) {
 // Runs read() and checks that it throws an InputError whose message contains
 // every part.
 template <typename ReadFn>
-void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) { test::ExpectError(read, parts); }
+void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) {
+  test::ExpectError(read, parts);
+}
 
 // An OpenPose file with one person whose pose_keypoints_2d is `pose` (JSON text).
 std::string OpenPoseText(const std::string& pose) {
@@ -90,9 +92,18 @@ TEST(KeypointsMapping, Body25TableMidHipFallbackAndMissing) {
   ExpectJoint(o, kNeck, 101, 201, 0.51);
   ExpectJoint(o, kHead, 117.5, 217.5, 0.67);     // ears 17, 18: min confidence
   ExpectJoint(o, kHeadTop, 115.5, 215.5, 0.65);  // eyes 15, 16
-  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 2}, {kRElbow, 3}, {kRWrist, 4}, {kLShoulder, 5},
-                                                       {kLElbow, 6}, {kLWrist, 7}, {kRHip, 9}, {kRKnee, 10},
-                                                       {kRAnkle, 11}, {kLHip, 12}, {kLKnee, 13}, {kLAnkle, 14}}};
+  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 2},
+                                                       {kRElbow, 3},
+                                                       {kRWrist, 4},
+                                                       {kLShoulder, 5},
+                                                       {kLElbow, 6},
+                                                       {kLWrist, 7},
+                                                       {kRHip, 9},
+                                                       {kRKnee, 10},
+                                                       {kRAnkle, 11},
+                                                       {kLHip, 12},
+                                                       {kLKnee, 13},
+                                                       {kLAnkle, 14}}};
   for (const auto& [joint, k] : direct) ExpectJoint(o, joint, 100 + k, 200 + k, 0.5 + 0.01 * k);
   EXPECT_EQ(o.NumObserved(), 16);
 
@@ -124,9 +135,18 @@ TEST(KeypointsMapping, Coco18Table) {
   ExpectJoint(o, kNeck, 10, 5, 0.89);
   ExpectJoint(o, kHead, 165, 82.5, 0.73);     // ears 16, 17
   ExpectJoint(o, kHeadTop, 145, 72.5, 0.75);  // eyes 14, 15
-  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 2}, {kRElbow, 3}, {kRWrist, 4}, {kLShoulder, 5},
-                                                       {kLElbow, 6}, {kLWrist, 7}, {kRHip, 8}, {kRKnee, 9},
-                                                       {kRAnkle, 10}, {kLHip, 11}, {kLKnee, 12}, {kLAnkle, 13}}};
+  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 2},
+                                                       {kRElbow, 3},
+                                                       {kRWrist, 4},
+                                                       {kLShoulder, 5},
+                                                       {kLElbow, 6},
+                                                       {kLWrist, 7},
+                                                       {kRHip, 8},
+                                                       {kRKnee, 9},
+                                                       {kRAnkle, 10},
+                                                       {kLHip, 11},
+                                                       {kLKnee, 12},
+                                                       {kLAnkle, 13}}};
   for (const auto& [joint, k] : direct) ExpectJoint(o, joint, 10 * k, 5 * k, 0.9 - 0.01 * k);
   ExpectMissing(o, kSpine);
   ExpectMissing(o, kChest);
@@ -136,13 +156,22 @@ TEST(KeypointsMapping, Coco17TableKeepsLeftAndRight) {
   std::array<double, 51> xyc{};
   for (int k = 0; k < 17; ++k) xyc[3 * k] = 10 * k, xyc[3 * k + 1] = 3 * k, xyc[3 * k + 2] = 0.5 + 0.02 * k;
   const Observation o = MapKeypoints(KeypointLayout::kCoco17, xyc.data(), 17, 0.05);
-  ExpectJoint(o, kWaist, 115, 34.5, 0.72);   // left_hip 11, right_hip 12
-  ExpectJoint(o, kNeck, 55, 16.5, 0.6);      // left_shoulder 5, right_shoulder 6
-  ExpectJoint(o, kHead, 35, 10.5, 0.56);     // left_ear 3, right_ear 4
-  ExpectJoint(o, kHeadTop, 15, 4.5, 0.52);   // left_eye 1, right_eye 2
-  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 6}, {kRElbow, 8}, {kRWrist, 10}, {kLShoulder, 5},
-                                                       {kLElbow, 7}, {kLWrist, 9}, {kRHip, 12}, {kRKnee, 14},
-                                                       {kRAnkle, 16}, {kLHip, 11}, {kLKnee, 13}, {kLAnkle, 15}}};
+  ExpectJoint(o, kWaist, 115, 34.5, 0.72);  // left_hip 11, right_hip 12
+  ExpectJoint(o, kNeck, 55, 16.5, 0.6);     // left_shoulder 5, right_shoulder 6
+  ExpectJoint(o, kHead, 35, 10.5, 0.56);    // left_ear 3, right_ear 4
+  ExpectJoint(o, kHeadTop, 15, 4.5, 0.52);  // left_eye 1, right_eye 2
+  const std::array<std::pair<int, int>, 12> direct = {{{kRShoulder, 6},
+                                                       {kRElbow, 8},
+                                                       {kRWrist, 10},
+                                                       {kLShoulder, 5},
+                                                       {kLElbow, 7},
+                                                       {kLWrist, 9},
+                                                       {kRHip, 12},
+                                                       {kRKnee, 14},
+                                                       {kRAnkle, 16},
+                                                       {kLHip, 11},
+                                                       {kLKnee, 13},
+                                                       {kLAnkle, 15}}};
   for (const auto& [joint, k] : direct) ExpectJoint(o, joint, 10 * k, 3 * k, 0.5 + 0.02 * k);
 }
 
@@ -160,8 +189,7 @@ TEST(KeypointsMapping, NamesAndOptions) {
   EXPECT_FALSE(MinConfidence(-0.1).Check(&why));
   EXPECT_NE(why.find("min_confidence"), std::string::npos) << why;
   EXPECT_FALSE(MinConfidence(std::nan("")).Check(&why));
-  ExpectError([] { ReadCocoResults(kData + "/coco17_tracked.json", MinConfidence(2.0)); },
-              {"min_confidence", "2"});
+  ExpectError([] { ReadCocoResults(kData + "/coco17_tracked.json", MinConfidence(2.0)); }, {"min_confidence", "2"});
 }
 
 // ---------------------------------------------------------------- fixtures
@@ -252,10 +280,10 @@ TEST(KeypointsCoco, TrackedResultsWithIdxIntAndList) {
   EXPECT_EQ(s.frames[1].people[0].track, 4);  // idx [4.2]
 
   const Detection& d = s.frames[0].people[0];
-  ExpectJoint(d.observation, kWaist, 200, 170, 0.8);  // hips (210, 170) and (190, 170)
-  ExpectJoint(d.observation, kNeck, 200, 100, 0.9);   // shoulders
-  ExpectJoint(d.observation, kHead, 200, 68, 0.6);    // ears
-  ExpectJoint(d.observation, kHeadTop, 200, 65, 0.8); // eyes
+  ExpectJoint(d.observation, kWaist, 200, 170, 0.8);   // hips (210, 170) and (190, 170)
+  ExpectJoint(d.observation, kNeck, 200, 100, 0.9);    // shoulders
+  ExpectJoint(d.observation, kHead, 200, 68, 0.6);     // ears
+  ExpectJoint(d.observation, kHeadTop, 200, 65, 0.8);  // eyes
   // The subject faces the camera: their right is on the image's left.
   ExpectJoint(d.observation, kRShoulder, 180, 100, 0.95);
   ExpectJoint(d.observation, kLShoulder, 220, 100, 0.9);
@@ -320,7 +348,8 @@ TEST(KeypointsErrors, FoldersAndFiles) {
   test::TempDir dir;
   // An empty folder, and one with only files of other names.
   std::filesystem::create_directories(dir / "empty");
-  ExpectError([&] { ReadOpenPoseFolder(dir / "empty", {}); }, {dir / "empty", "no *_<12 digits>_keypoints.json files in"});
+  ExpectError([&] { ReadOpenPoseFolder(dir / "empty", {}); },
+              {dir / "empty", "no *_<12 digits>_keypoints.json files in"});
   WriteText(dir / "empty/video_12_keypoints.json", OpenPoseText(Triples(25)));
   ExpectError([&] { ReadKeypoints(dir / "empty", KeypointFormat::kAuto, {}); }, {"no *_<12 digits>_keypoints.json"});
   // A file where a folder is expected, and a folder where a file is.
@@ -332,14 +361,17 @@ TEST(KeypointsErrors, FoldersAndFiles) {
   // Missing paths.
   ExpectError([&] { ReadOpenPoseFolder(dir / "nope", {}); }, {dir / "nope", "no such folder"});
   ExpectError([&] { ReadCocoResults(dir / "nope.json", {}); }, {dir / "nope.json", "no such file"});
-  ExpectError([&] { ReadKeypoints(dir / "nope.json", KeypointFormat::kAuto, {}); }, {dir / "nope.json", "no such file"});
+  ExpectError([&] { ReadKeypoints(dir / "nope.json", KeypointFormat::kAuto, {}); },
+              {dir / "nope.json", "no such file"});
   ExpectError([&] { ReadKeypointCsvSequence(dir / "nope.csv", {}); }, {dir / "nope.csv", "no such file"});
   // A single OpenPose frame file given to the auto reader: pass the folder.
-  ExpectError([&] { ReadKeypoints(kData + "/openpose_coco18/solo_000000000000_keypoints.json", KeypointFormat::kAuto, {}); },
-              {"solo_000000000000_keypoints.json", "single OpenPose frame file", "pass the folder", "openpose_coco18"});
+  ExpectError(
+      [&] { ReadKeypoints(kData + "/openpose_coco18/solo_000000000000_keypoints.json", KeypointFormat::kAuto, {}); },
+      {"solo_000000000000_keypoints.json", "single OpenPose frame file", "pass the folder", "openpose_coco18"});
   // Unknown extension, and a JSON object that is neither.
   WriteText(dir / "k.yaml", "hello");
-  ExpectError([&] { ReadKeypoints(dir / "k.yaml", KeypointFormat::kAuto, {}); }, {"k.yaml", "cannot tell the keypoint format"});
+  ExpectError([&] { ReadKeypoints(dir / "k.yaml", KeypointFormat::kAuto, {}); },
+              {"k.yaml", "cannot tell the keypoint format"});
   WriteText(dir / "other.json", R"({"frames": []})");
   ExpectError([&] { ReadKeypoints(dir / "other.json", KeypointFormat::kAuto, {}); },
               {"other.json", "expected a JSON array of COCO results"});
@@ -384,10 +416,11 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   };
   ExpectError(openpose(OpenPoseText("1,2,\"0.5\"," + Triples(24))),
               {file, "people[0].pose_keypoints_2d[2]", "expected a number", "string \"0.5\""});
-  ExpectError(openpose(OpenPoseText(Triples(20))), {file, "people[0]", "has 60 numbers", "75 (BODY_25), 54 (COCO-18) or 78 (HALPE_26)"});
-  ExpectError(openpose(R"({"version":1.3,"people":[{"pose_keypoints_2d":[)" + Triples(25) +
-                       R"(]},{"pose_keypoints_2d":[]}]})"),
-              {file, "people[1]", "has 0 numbers"});
+  ExpectError(openpose(OpenPoseText(Triples(20))),
+              {file, "people[0]", "has 60 numbers", "75 (BODY_25), 54 (COCO-18) or 78 (HALPE_26)"});
+  ExpectError(
+      openpose(R"({"version":1.3,"people":[{"pose_keypoints_2d":[)" + Triples(25) + R"(]},{"pose_keypoints_2d":[]}]})"),
+      {file, "people[1]", "has 0 numbers"});
   ExpectError(openpose(R"({"version":1.3,"people":[{"pose_keypoints_2d":[)" + Triples(25) +
                        R"(]},{"pose_keypoints_2d":[)" + Triples(18) + "]}]}"),
               {file, "people[1]", "coco18", "one layout per folder"});
@@ -404,7 +437,8 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   };
   ExpectError(coco(CocoText(Triples(16))), {path, "[1].keypoints has 48 numbers", "expected 51"});
   ExpectError(coco(CocoText("null" + Triples(17).substr(2))), {path, "[1].keypoints[0]", "expected a number", "null"});
-  ExpectError(coco(R"([{"image_id":"x.jpg","keypoints":[)" + Triples(17) + "]}]"), {path, "[0].image_id", "no frame number"});
+  ExpectError(coco(R"([{"image_id":"x.jpg","keypoints":[)" + Triples(17) + "]}]"),
+              {path, "[0].image_id", "no frame number"});
   ExpectError(coco(R"([{"image_id":[1],"keypoints":[)" + Triples(17) + "]}]"), {path, "[0].image_id", "array"});
   ExpectError(coco(R"([{"image_id":-3,"keypoints":[)" + Triples(17) + "]}]"), {path, "[0].image_id", "-3"});
   ExpectError(coco(R"([{"keypoints":[)" + Triples(17) + "]}]"), {path, "[0]: no image_id"});
@@ -412,12 +446,13 @@ TEST(KeypointsErrors, WrongTypesAndLengths) {
   ExpectError(coco(R"([{"image_id":"1.jpg","keypoints":"none"}])"), {path, "[0].keypoints: expected an array"});
   ExpectError(coco(CocoText(Triples(17), R"(,"idx":"seven")")), {path, "[1].idx", "expected a number"});
   ExpectError(coco(CocoText(Triples(17), R"(,"idx":[-2.0])")), {path, "[1].idx", "negative"});
-  ExpectError(coco(R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) + R"(]},{"image_id":"3.jpg","idx":[2.1],"keypoints":[)" +
-                   Triples(17) + "]}]"),
+  ExpectError(coco(R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) +
+                   R"(]},{"image_id":"3.jpg","idx":[2.1],"keypoints":[)" + Triples(17) + "]}]"),
               {path, "[1].idx", "track id 2 is already in frame 3", "result [0]"});
   // Partly tracked: the ids are not used (tracks are assigned), so a repeated one is no error.
-  WriteText(path, R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) + R"(]},{"image_id":"3.jpg","idx":2,"keypoints":[)" +
-                      Triples(17) + R"(]},{"image_id":"4.jpg","keypoints":[)" + Triples(17) + "]}]");
+  WriteText(path, R"([{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) +
+                      R"(]},{"image_id":"3.jpg","idx":2,"keypoints":[)" + Triples(17) +
+                      R"(]},{"image_id":"4.jpg","keypoints":[)" + Triples(17) + "]}]");
   const KeypointSequence partly = ReadCocoResults(path, {});
   EXPECT_FALSE(partly.tracked);
   EXPECT_EQ(partly.NumDetections(), 3);
@@ -440,8 +475,7 @@ TEST(KeypointsErrors, NonFiniteAndHugeValues) {
   ExpectError(openpose("1e999,1,0.5," + Triples(24)),
               {file + ": byte " + std::to_string(nan_byte + 4), "number overflow parsing '1e999'"});
   // 3e7 is no pixel coordinate.
-  ExpectError(openpose("1,2,0.5,3,-3e7,0.5," + Triples(23)),
-              {file, "people[0].pose_keypoints_2d[4]", "out of range"});
+  ExpectError(openpose("1,2,0.5,3,-3e7,0.5," + Triples(23)), {file, "people[0].pose_keypoints_2d[4]", "out of range"});
   const std::string path = dir / "r.json";
   WriteText(path, CocoText("5,6,1e300," + Triples(16)));
   ExpectError([&] { ReadCocoResults(path, {}); }, {path, "[1].keypoints[2]", "out of range"});

@@ -25,10 +25,8 @@ TEST(Manifest, RealFile) {
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
   const std::vector<ManifestEntry> entries = ReadManifest(path);
   ASSERT_EQ(entries.size(), 57u);
-  EXPECT_EQ(std::count_if(entries.begin(), entries.end(), [](const ManifestEntry& e) { return e.role == "main"; }),
-            42);
-  EXPECT_EQ(std::count_if(entries.begin(), entries.end(), [](const ManifestEntry& e) { return e.role == "opt"; }),
-            15);
+  EXPECT_EQ(std::count_if(entries.begin(), entries.end(), [](const ManifestEntry& e) { return e.role == "main"; }), 42);
+  EXPECT_EQ(std::count_if(entries.begin(), entries.end(), [](const ManifestEntry& e) { return e.role == "opt"; }), 15);
   EXPECT_EQ(entries[0].category, "walking");
   EXPECT_EQ(entries[0].role, "main");
   EXPECT_EQ(entries[0].subject, "02");
@@ -46,14 +44,14 @@ TEST(Manifest, RealFile) {
 
 TEST(Manifest, QuotesOrderExtraColumnsCrlfBlankLinesAndTrimming) {
   const std::string text =
-      "\xEF\xBB\xBF"  // UTF-8 byte order mark
-      "trial, notes ,Subject,role,category\r\n"                      // 1: any order, any case
-      "02_01,\"walk, then stop\",02,main,walking\r\n"                // 2: comma in quotes
-      "\r\n"                                                         // 3: blank
-      "  09_01 ,\"say \"\"hi\"\"\", 09 ,opt, running\r\n"            // 4: "" escape, spaces
-      "   \n"                                                        // 5: blank
-      "\"13_11\",\"two\r\nlines\",\"13\",\"main\",\"jumping\"\n"     // 6-7: line break in quotes
-      "14_33,,14,main,climbing";                                     // 8: empty extra, no newline
+      "\xEF\xBB\xBF"                                              // UTF-8 byte order mark
+      "trial, notes ,Subject,role,category\r\n"                   // 1: any order, any case
+      "02_01,\"walk, then stop\",02,main,walking\r\n"             // 2: comma in quotes
+      "\r\n"                                                      // 3: blank
+      "  09_01 ,\"say \"\"hi\"\"\", 09 ,opt, running\r\n"         // 4: "" escape, spaces
+      "   \n"                                                     // 5: blank
+      "\"13_11\",\"two\r\nlines\",\"13\",\"main\",\"jumping\"\n"  // 6-7: line break in quotes
+      "14_33,,14,main,climbing";                                  // 8: empty extra, no newline
   const std::vector<ManifestEntry> e = ParseManifest(text, "m.csv");
   ASSERT_EQ(e.size(), 4u);
   EXPECT_EQ(e[0].trial, "02_01");
@@ -80,14 +78,14 @@ TEST(Manifest, HeaderOnlyGivesNoEntries) {
 TEST(Manifest, Errors) {
   ExpectError("", {"m.csv", "expected a header row", "empty"});
   ExpectError("\n\n", {"m.csv", "expected a header row"});
-  ExpectError("category,role,subjekt,trial\nwalking,main,02,02_01\n",
-              {"m.csv:1:", "missing 'subject'"});
+  ExpectError("category,role,subjekt,trial\nwalking,main,02,02_01\n", {"m.csv:1:", "missing 'subject'"});
   ExpectError("\ncategory,trial\nwalking,02_01\n", {"m.csv:2:", "missing 'role', 'subject'"});
   ExpectError("category,role,subject,trial,trial\n", {"m.csv:1:", "one column 'trial'"});
   // A row with the wrong field count (an unquoted comma in the description).
-  ExpectError("category,role,subject,trial,description\nwalking,main,02,02_01,walk\n"
-              "walking,main,02,02_02,walk, slowly\n",
-              {"m.csv:3:", "expected 5 fields (as in the header), got 6"});
+  ExpectError(
+      "category,role,subject,trial,description\nwalking,main,02,02_01,walk\n"
+      "walking,main,02,02_02,walk, slowly\n",
+      {"m.csv:3:", "expected 5 fields (as in the header), got 6"});
   ExpectError("category,role,subject,trial\r\nwalking,main,02,02_01\r\nwalking,main,02\r\n",
               {"m.csv:3:", "expected 4 fields", "got 3"});
   ExpectError("category,role,subject,trial\nwalking,main,02,02_01\nwalking,main,  ,02_02\n",

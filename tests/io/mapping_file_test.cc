@@ -44,11 +44,14 @@ TEST(MappingFile, ErrorsNameTheField) {
   EXPECT_NE(ErrorOf("[1]").find("m.json: expected a JSON object"), std::string::npos);
   EXPECT_NE(ErrorOf("{\"format\": 1").find("m.json: byte"), std::string::npos);
   EXPECT_NE(ErrorOf(R"({"format": "x"})").find("format: expected"), std::string::npos);
-  EXPECT_NE(ErrorOf(R"({"format": "plcr keypoint mapping", "version": 2})").find("version: expected 1"), std::string::npos);
-  EXPECT_NE(ErrorOf(head + R"("offsets": {"nose": [0, 0, 0]}})").find("offsets.nose: not a joint name"), std::string::npos);
+  EXPECT_NE(ErrorOf(R"({"format": "plcr keypoint mapping", "version": 2})").find("version: expected 1"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(head + R"("offsets": {"nose": [0, 0, 0]}})").find("offsets.nose: not a joint name"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(head + R"("offsets": {"r_elbow": [0, 0, 0]}})").find("offsets.r_elbow: this joint has no offset"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(head + R"("offsets": {"neck": [0, 0]}})").find("offsets.neck: expected [x, y, z]"), std::string::npos);
+  EXPECT_NE(ErrorOf(head + R"("offsets": {"neck": [0, 0]}})").find("offsets.neck: expected [x, y, z]"),
+            std::string::npos);
   EXPECT_NE(ErrorOf(head + R"("offsets": {"neck": [0, "a", 0]}})").find("offsets.neck[1]: expected a number"),
             std::string::npos);
   EXPECT_NE(ErrorOf(head + R"("offsets": {"neck": [0, 1000, 0]}})").find("offsets.neck[1]"), std::string::npos);
@@ -73,7 +76,8 @@ TEST(MappingFile, BundledMappingsReadAndResolveByLayout) {
     ResolveKeypointMapping(BundledMappingPath("coco17"), "body25", nullptr);
     ADD_FAILURE() << "a coco17 mapping for body25 keypoints";
   } catch (const OptionError& e) {
-    EXPECT_NE(std::string(e.what()).find("is a mapping of coco17 keypoints, the keypoints are body25"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("is a mapping of coco17 keypoints, the keypoints are body25"),
+              std::string::npos)
         << e.what();
   }
   EXPECT_THROW(ResolveKeypointMapping("/nonexistent.json", "body25", nullptr), OptionError);

@@ -15,8 +15,8 @@ namespace {
 
 const PoseModel& SmallModel() {
   static const PoseModel model = [] {
-    PoseModel m =
-        test::TrainSyntheticModel(test::SyntheticTrainingSet({SyntheticFamily::kWalk, SyntheticFamily::kJump}, 120, 5), 3);
+    PoseModel m = test::TrainSyntheticModel(
+        test::SyntheticTrainingSet({SyntheticFamily::kWalk, SyntheticFamily::kJump}, 120, 5), 3);
     m.data.num_poses = 240;
     m.data.num_trials = 2;
     m.data.stride = 1;
@@ -50,7 +50,7 @@ TEST(ModelFile, MetadataRoundTripsAndVersion1FilesAreStillRead) {
   const auto put32 = [&](size_t at, uint32_t v) {
     for (int b = 0; b < 4; ++b) v1[at + b] = static_cast<char>((v >> (8 * b)) & 0xFF);
   };
-  put32(8, 1);                                              // version
+  put32(8, 1);  // version
   const uint64_t payload = v1.size() - 32;
   for (int b = 0; b < 8; ++b) v1[16 + b] = static_cast<char>((payload >> (8 * b)) & 0xFF);
   put32(24, Crc32(v1.data() + 32, payload));

@@ -67,7 +67,8 @@ TEST(SynthScene, PerspectivePathTowardsComesNearer) {
   o.camera = SynthCamera::kPerspective;
   o.path = SynthPath::kTowards;
   const SynthScene scene = MakeSynthScene(Walk(10), 30, KeypointOffsets(), o);
-  const double first = scene.frames.front().figure_in_image(2, kWaist), last = scene.frames.back().figure_in_image(2, kWaist);
+  const double first = scene.frames.front().figure_in_image(2, kWaist),
+               last = scene.frames.back().figure_in_image(2, kWaist);
   EXPECT_GT(first, last);
   EXPECT_NEAR(-scene.frames.front().joints_in_world(2, kWaist), 100 * o.far_m, 1e-6);
   EXPECT_NEAR(-scene.frames.back().joints_in_world(2, kWaist), 100 * o.near_m, 1e-6);
@@ -81,7 +82,8 @@ TEST(SynthScene, PerspectivePathTowardsComesNearer) {
 TEST(SynthScene, SameSeedSameSceneAndOptionsAreChecked) {
   SynthSceneOptions o;
   const std::vector<JointPositions> poses = Walk(5);
-  const SynthScene a = MakeSynthScene(poses, 30, KeypointOffsets(), o), b = MakeSynthScene(poses, 30, KeypointOffsets(), o);
+  const SynthScene a = MakeSynthScene(poses, 30, KeypointOffsets(), o),
+                   b = MakeSynthScene(poses, 30, KeypointOffsets(), o);
   for (size_t f = 0; f < poses.size(); ++f) EXPECT_EQ(SynthOpenPoseJson(a.frames[f]), SynthOpenPoseJson(b.frames[f]));
   EXPECT_EQ(SynthTruthCsv(a), SynthTruthCsv(b));
   std::string why;

@@ -16,8 +16,7 @@ namespace {
 using test::ClusteringAccuracy;
 
 // n_per points from each of `count` random subspaces of dimension dim in R^54.
-Eigen::MatrixXd UnionOfSubspaces(int count, int dim, int n_per, double noise, std::vector<int>* truth,
-                                 uint64_t seed) {
+Eigen::MatrixXd UnionOfSubspaces(int count, int dim, int n_per, double noise, std::vector<int>* truth, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   Eigen::MatrixXd x(54, count * n_per);
@@ -109,8 +108,8 @@ TEST(Lrr, ReducedSolutionAndFactorizedAffinityEqualTheDenseOnes) {
   EXPECT_LT((w_dense - w_factored).cwiseAbs().maxCoeff(), 1e-5);
   // And the spectrum the clustering uses matches the dense normalized Laplacian.
   const Eigen::VectorXd d = w_dense.rowwise().sum();
-  const Eigen::MatrixXd normalized = d.cwiseSqrt().cwiseInverse().asDiagonal() * w_dense *
-                                     d.cwiseSqrt().cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd normalized =
+      d.cwiseSqrt().cwiseInverse().asDiagonal() * w_dense * d.cwiseSqrt().cwiseInverse().asDiagonal();
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd::Identity(x.cols(), x.cols()) - normalized);
   SpectralOptions spectral;
   const SpectralResult result = SpectralCluster(factor, spectral);

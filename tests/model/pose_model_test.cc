@@ -7,10 +7,10 @@ namespace {
 
 TEST(LeafReason, NamesAreTheModelFilesTextAndReadBack) {
   const std::pair<LeafReason, const char*> expected[] = {{LeafReason::kNone, ""},
-                                                          {LeafReason::kMaxDepth, "max_depth"},
-                                                          {LeafReason::kMinChildSize, "min_child_size"},
-                                                          {LeafReason::kMinNodeSize, "min_node_size"},
-                                                          {LeafReason::kSubspaceCount, "subspace_count"}};
+                                                         {LeafReason::kMaxDepth, "max_depth"},
+                                                         {LeafReason::kMinChildSize, "min_child_size"},
+                                                         {LeafReason::kMinNodeSize, "min_node_size"},
+                                                         {LeafReason::kSubspaceCount, "subspace_count"}};
   std::string previous;
   for (const auto& [reason, name] : expected) {
     EXPECT_EQ(Name(reason), name);

@@ -34,8 +34,8 @@ std::map<int, JointPositions> ReadJoints(const std::string& path, int joint_colu
 }
 
 double MeanError(const std::string& trajectories, const std::string& truth_csv) {
-  const auto truth = ReadJoints(truth_csv, 2, 3);                  // frame,time_s,joint,x,y,z,u,v
-  const auto reconstructed = ReadJoints(trajectories, 3, 4);      // frame,time_s,track,joint,x,y,z,...
+  const auto truth = ReadJoints(truth_csv, 2, 3);             // frame,time_s,joint,x,y,z,u,v
+  const auto reconstructed = ReadJoints(trajectories, 3, 4);  // frame,time_s,track,joint,x,y,z,...
   double sum = 0;
   int n = 0;
   for (const auto& [frame, joints] : reconstructed) {
@@ -61,7 +61,8 @@ TEST(MappingPipeline, TheMappingBringsDetectorLikeKeypointsBackToTheJoints) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     error[i++] = MeanError(out + "/trajectories.csv", dir / "s/truth_3d.csv");
   }
-  std::cout << "[ info ] mean normalized joint error without the mapping " << error[0] << ", with it " << error[1] << "\n";
+  std::cout << "[ info ] mean normalized joint error without the mapping " << error[0] << ", with it " << error[1]
+            << "\n";
   EXPECT_LT(error[1], error[0]);
 
   // Learnt back from the clip: the neck's offset (6 cm down in the bundled

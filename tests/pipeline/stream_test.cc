@@ -225,7 +225,8 @@ TEST(OnlineTracking, EqualsOfflineOnTheRealClips) {
     ExpectOnlineEqualsOffline(frames, 1);
     ++clips;
   }
-  if (clips == 0) GTEST_SKIP() << "no real clips: " << (shared.empty() ? "../shared" : shared) << "/data/realclips not found";
+  if (clips == 0)
+    GTEST_SKIP() << "no real clips: " << (shared.empty() ? "../shared" : shared) << "/data/realclips not found";
 }
 
 // The sample's person unseen in frames 20-39 (longer than --track-max-gap
@@ -282,8 +283,10 @@ TEST(OnlineTracking, StitchingNeedsTheSamePlaceAndSize) {
         auto& kp = person["pose_keypoints_2d"];
         for (size_t k = 0; k + 2 < kp.size(); k += 3) {
           if (kp[k + 2].get<double>() <= 0) continue;
-          if (shift) kp[k] = kp[k].get<double>() + 1000;
-          else kp[k + 1] = kp[k + 1].get<double>() * 0.5;
+          if (shift)
+            kp[k] = kp[k].get<double>() + 1000;
+          else
+            kp[k + 1] = kp[k + 1].get<double>() * 0.5;
         }
       }
     test::TempDir dir;
@@ -362,9 +365,12 @@ TEST(OnlineTracking, ADeadTrackIsStitchedAndFinishedByItsOwnId) {
     KeypointFrame f = PeopleAt(i, {});
     tracker.Assign(&f);
     const std::vector<int> retired = tracker.TakeRetired();
-    if (i == 8) EXPECT_EQ(retired, (std::vector<int>{1})) << "frame " << i;
-    else if (i == 9) EXPECT_EQ(retired, (std::vector<int>{0})) << "frame " << i;
-    else EXPECT_TRUE(retired.empty()) << "frame " << i;
+    if (i == 8)
+      EXPECT_EQ(retired, (std::vector<int>{1})) << "frame " << i;
+    else if (i == 9)
+      EXPECT_EQ(retired, (std::vector<int>{0})) << "frame " << i;
+    else
+      EXPECT_TRUE(retired.empty()) << "frame " << i;
   }
 }
 
@@ -399,8 +405,8 @@ TEST(OnlineTracking, CapsRefuseNewTracksAndFinishedTracksAreReported) {
 TEST(KeypointLineStream, ASlowWriterInSmallPiecesGivesEveryFrame) {
   const std::vector<Json> frames = SampleFrames();
   // 700-byte pieces, 1 ms apart: lines arrive in several reads, the reader waits.
-  const PipeRead read = ReadThroughPipe(Lines(std::vector<Json>(frames.begin(), frames.begin() + 30)), 700,
-                                        std::chrono::milliseconds(1));
+  const PipeRead read =
+      ReadThroughPipe(Lines(std::vector<Json>(frames.begin(), frames.begin() + 30)), 700, std::chrono::milliseconds(1));
   ASSERT_EQ(read.frames.size(), 30u);
   for (int i = 0; i < 30; ++i) EXPECT_EQ(read.frames[i].frame, i);  // no "frame" field: 0, 1, 2, ...
   EXPECT_EQ(read.stats.lines, 30);
@@ -411,23 +417,23 @@ TEST(KeypointLineStream, ASlowWriterInSmallPiecesGivesEveryFrame) {
 TEST(KeypointLineStream, BadLinesAreSkippedCountedAndNamed) {
   const std::vector<Json> frames = SampleFrames();
   std::string text;
-  text += frames[0].dump() + "\n";                                         // line 1: frame 0
-  text += frames[1].dump().substr(0, 100) + "\n";                          // line 2: truncated JSON
-  text += "\n";                                                            // blank: not counted
+  text += frames[0].dump() + "\n";                 // line 1: frame 0
+  text += frames[1].dump().substr(0, 100) + "\n";  // line 2: truncated JSON
+  text += "\n";                                    // blank: not counted
   Json f5 = frames[5];
   f5["frame"] = 5;
-  text += f5.dump() + "\n";                                                // line 3: frame 5
+  text += f5.dump() + "\n";  // line 3: frame 5
   Json back = frames[2];
   back["frame"] = 4;
-  text += back.dump() + "\n";                                              // line 4: backwards
+  text += back.dump() + "\n";  // line 4: backwards
   Json bad_field = frames[6];
   bad_field["people"][0]["pose_keypoints_2d"] = Json::array({1, 2, 3});
-  text += bad_field.dump() + "\n";                                         // line 5: bad field
+  text += bad_field.dump() + "\n";  // line 5: bad field
   Json bad_frame = frames[6];
   bad_frame["frame"] = "six";
-  text += bad_frame.dump() + "\n";                                         // line 6: bad frame field
-  text += frames[7].dump() + "\n";                                         // line 7: frame 6
-  text += frames[8].dump().substr(0, 300);                                 // line 8: cut, no newline
+  text += bad_frame.dump() + "\n";          // line 6: bad frame field
+  text += frames[7].dump() + "\n";          // line 7: frame 6
+  text += frames[8].dump().substr(0, 300);  // line 8: cut, no newline
   const PipeRead read = ReadThroughPipe(text);
   ASSERT_EQ(read.frames.size(), 3u);
   EXPECT_EQ(read.frames[0].frame, 0);
@@ -490,8 +496,8 @@ TEST(KeypointLineStream, ALineLongerThanTheLimitIsSkipped) {
   const std::vector<Json> frames = SampleFrames();
   KeypointStreamOptions options;
   options.max_line_bytes = 4096;
-  const std::string text = frames[0].dump() + "\n" + std::string(10000, ' ') + frames[1].dump() + "\n" +
-                           frames[2].dump() + "\n";
+  const std::string text =
+      frames[0].dump() + "\n" + std::string(10000, ' ') + frames[1].dump() + "\n" + frames[2].dump() + "\n";
   const PipeRead read = ReadThroughPipe(text, 1500, std::chrono::milliseconds(0), options);
   ASSERT_EQ(read.frames.size(), 2u);
   EXPECT_EQ(read.stats.skipped, 1);
@@ -679,9 +685,9 @@ TEST(VideoStream, StdinFromASlowWriterGivesTheFolderCsv) {
   const std::string common = " --canvas 640x480 --no-video --track-stitch-gap 0 --min-track-frames 1 --quiet";
   const auto file = test::RunPlcr("video --keypoints " + (dir / "op") + " --out " + (dir / "file") + common);
   ASSERT_EQ(file.exit_code, 0) << file.output;
-  const auto stream = RunShell("while IFS= read -r line; do printf '%s\\n' \"$line\"; sleep 0.005; done < " +
-                               (dir / "lines.jsonl") + " | " + PLCR_BINARY + " video --keypoints - --out " +
-                               (dir / "stream") + common);
+  const auto stream =
+      RunShell("while IFS= read -r line; do printf '%s\\n' \"$line\"; sleep 0.005; done < " + (dir / "lines.jsonl") +
+               " | " + PLCR_BINARY + " video --keypoints - --out " + (dir / "stream") + common);
   ASSERT_EQ(stream.exit_code, 0) << stream.output;
   const std::string csv = ReadText(dir / "stream/trajectories.csv");
   EXPECT_EQ(csv, ReadText(dir / "file/trajectories.csv"));
@@ -912,7 +918,8 @@ TEST(VideoStream, TheOnlineMinTrackFramesDropsABlipAsAFileDoes) {
   EXPECT_EQ(f["tracking"]["dropped_detections"], 2);
   EXPECT_EQ(s["tracking"]["stream_track_delay"], 4);
   // Without the delay the blip is a track of its own.
-  const auto keep = test::RunPlcr("video --keypoints - --out " + (dir / "keep") + common + " < " + (dir / "lines.jsonl"));
+  const auto keep =
+      test::RunPlcr("video --keypoints - --out " + (dir / "keep") + common + " < " + (dir / "lines.jsonl"));
   ASSERT_EQ(keep.exit_code, 0) << keep.output;
   EXPECT_EQ(ReadJson(dir / "keep/summary.json")["tracking"]["tracks"], 3);
 }
@@ -1036,12 +1043,13 @@ TEST(VideoStream, AStalledVideoPipeStopsOnSigtermAndAtTheIdleTimeout) {
 
   // No signal: --idle-timeout 0.3 ends the video there.
   std::ofstream(dir / "half.mp4") << half;
-  const auto run = RunShell("{ cat " + (dir / "half.mp4") + "; sleep 20 & echo $! > " + (dir / "sleep.pid") + "; } | " +
-                            PLCR_BINARY + " video --keypoints " + kSample + "/openpose --video - --no-video --frame view " +
-                            "--idle-timeout 0.3 --out " + (dir / "idle") + " --quiet; status=$?; kill $(cat " +
-                            (dir / "sleep.pid") + ") 2>/dev/null; exit $status");
+  const auto run = RunShell(
+      "{ cat " + (dir / "half.mp4") + "; sleep 20 & echo $! > " + (dir / "sleep.pid") + "; } | " + PLCR_BINARY +
+      " video --keypoints " + kSample + "/openpose --video - --no-video --frame view " + "--idle-timeout 0.3 --out " +
+      (dir / "idle") + " --quiet; status=$?; kill $(cat " + (dir / "sleep.pid") + ") 2>/dev/null; exit $status");
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_NE(run.output.find("-: no video data for 0.3 s (--idle-timeout): the video was ended there"), std::string::npos)
+  EXPECT_NE(run.output.find("-: no video data for 0.3 s (--idle-timeout): the video was ended there"),
+            std::string::npos)
       << run.output;
   const Json idle = ReadJson(dir / "idle/summary.json");
   EXPECT_EQ(idle["status"], "complete");
@@ -1156,9 +1164,10 @@ TEST(VideoStream, PoorDetectionsAndANewPersonEveryFrameStayBounded) {
     text += Json{{"frame", i}, {"people", {mid_hip, person}}}.dump() + "\n";
   }
   std::ofstream(dir / "lines.jsonl") << text;
-  const auto ok = test::RunPlcr("video --keypoints - --canvas 3840x2000 --no-video --frame view --track-stitch-gap 0 "
-                                "--max-tracks " + std::to_string(kMaxTracks) + " --out " + (dir / "out") + " < " +
-                                (dir / "lines.jsonl"));
+  const auto ok = test::RunPlcr(
+      "video --keypoints - --canvas 3840x2000 --no-video --frame view --track-stitch-gap 0 "
+      "--max-tracks " +
+      std::to_string(kMaxTracks) + " --out " + (dir / "out") + " < " + (dir / "lines.jsonl"));
   ASSERT_EQ(ok.exit_code, 0) << ok.output;
   EXPECT_NE(ok.output.find(fmt::format("{} detections with fewer than 5 observed joints", kFrames)), std::string::npos)
       << ok.output;
@@ -1189,10 +1198,14 @@ TEST(VideoStream, AFollowedFolderMadeLateAndRemovedMidRunEndsComplete) {
   WriteFolder(std::vector<Json>(frames.begin(), frames.begin() + 5), dir / "staged");
   const std::string out = dir / "out";
   // In the background: make the folder after 0.3 s, wait (bounded) for the five frames' rows, remove it.
-  const std::string producer = "( sleep 0.3; mkdir " + (dir / "op") + "; cp " + (dir / "staged") + "/* " + (dir / "op") +
-                               "; for i in $(seq 1000); do [ \"$(cat " + out + "/trajectories.csv.tmp-* 2>/dev/null | "
-                               "wc -l)\" -ge " + std::to_string(1 + 5 * kNumJoints) + " ] && break; sleep 0.01; done; "
-                               "rm -rf " + (dir / "op") + " ) &";
+  const std::string producer = "( sleep 0.3; mkdir " + (dir / "op") + "; cp " + (dir / "staged") + "/* " +
+                               (dir / "op") + "; for i in $(seq 1000); do [ \"$(cat " + out +
+                               "/trajectories.csv.tmp-* 2>/dev/null | "
+                               "wc -l)\" -ge " +
+                               std::to_string(1 + 5 * kNumJoints) +
+                               " ] && break; sleep 0.01; done; "
+                               "rm -rf " +
+                               (dir / "op") + " ) &";
   const auto run = RunShell(producer + " " + PLCR_BINARY + " video --keypoints " + (dir / "op") +
                             " --follow --canvas 640x480 --no-video --frame view --idle-timeout 20 --out " + out +
                             " --quiet; status=$?; wait; exit $status");

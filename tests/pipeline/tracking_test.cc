@@ -69,11 +69,13 @@ TEST(Hungarian, MatchesBruteForceOnRandomMatrices) {
     for (int trial = 0; trial < 40; ++trial) {
       Eigen::MatrixXd cost(rows, cols);
       for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c) cost(r, c) = trial % 4 == 3 ? std::floor(uniform(rng) / 3) : uniform(rng);  // ties too
+        for (int c = 0; c < cols; ++c)
+          cost(r, c) = trial % 4 == 3 ? std::floor(uniform(rng) / 3) : uniform(rng);  // ties too
       const std::vector<int> assignment = HungarianAssign(cost);
       ExpectValidAssignment(cost, assignment);
       EXPECT_NEAR(AssignmentCost(cost, assignment), BruteForceMinCost(cost), 1e-9)
-          << rows << "x" << cols << " trial " << trial << "\n" << cost;
+          << rows << "x" << cols << " trial " << trial << "\n"
+          << cost;
     }
   }
 }
@@ -95,12 +97,12 @@ TEST(Hungarian, SmallCasesAndEmpty) {
 
 // A standing stick figure of height ~ 170 * scale px, waist at (x, y).
 Detection Walker(double x, double y, double scale, double jitter = 0, std::mt19937* rng = nullptr) {
-  static const double kOffsets[kNumJoints][2] = {
-      {0, 0},      {0, -20},    {0, -40},   {0, -60},  {0, -75},  {0, -90},   // waist ... head_top
-      {-20, -55},  {-25, -30},  {-27, -5},                                    // right arm
-      {20, -55},   {25, -30},   {27, -5},                                     // left arm
-      {-10, 0},    {-11, 40},   {-12, 80},                                    // right leg
-      {10, 0},     {11, 40},    {12, 80}};                                    // left leg
+  static const double kOffsets[kNumJoints][2] = {{0, 0},     {0, -20},   {0, -40},
+                                                 {0, -60},   {0, -75},   {0, -90},   // waist ... head_top
+                                                 {-20, -55}, {-25, -30}, {-27, -5},  // right arm
+                                                 {20, -55},  {25, -30},  {27, -5},   // left arm
+                                                 {-10, 0},   {-11, 40},  {-12, 80},  // right leg
+                                                 {10, 0},    {11, 40},   {12, 80}};  // left leg
   std::normal_distribution<double> noise(0, jitter);
   Detection d;
   for (int j = 0; j < kNumJoints; ++j) {
@@ -319,11 +321,11 @@ std::set<int> TracksIn(const KeypointSequence& s, int from, int to) {
 // left: one track again. Another, far away, and a two-frame blip are not
 // joined to it; the blip is dropped.
 TEST(CleanTracks, StitchesAcrossLongGapsAndDropsBlips) {
-  TrackingOptions options;  // max_gap 10, stitch gap 50, min 5 frames
-  KeypointSequence s = Scene({{0, 39, 100, 200, 1.0},     // person A, first part
-                              {70, 99, 120, 200, 1.0},    // A again (moved 20 px while hidden)
-                              {0, 99, 600, 200, 1.0},     // person B, all along, far away
-                              {50, 51, 400, 500, 0.5}},   // a blip
+  TrackingOptions options;                               // max_gap 10, stitch gap 50, min 5 frames
+  KeypointSequence s = Scene({{0, 39, 100, 200, 1.0},    // person A, first part
+                              {70, 99, 120, 200, 1.0},   // A again (moved 20 px while hidden)
+                              {0, 99, 600, 200, 1.0},    // person B, all along, far away
+                              {50, 51, 400, 500, 0.5}},  // a blip
                              99);
   TrackingSummary summary = AssignTracks(&s, options);
   EXPECT_EQ(summary.tracks, 4);

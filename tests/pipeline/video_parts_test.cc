@@ -177,9 +177,9 @@ TEST(KeypointFeed, AStreamsTrackCapDropsTheDetectionsBeyondIt) {
 // A standing pose's joints in the model frame (cm, y up), 170 cm tall.
 JointPositions StandingPose() {
   JointPositions j;
-  const double xy[kNumJoints][2] = {{0, 100}, {0, 120}, {0, 140}, {0, 155}, {0, 165}, {0, 175},
+  const double xy[kNumJoints][2] = {{0, 100},   {0, 120},   {0, 140},   {0, 155},  {0, 165},  {0, 175},
                                     {-18, 150}, {-22, 125}, {-24, 100}, {18, 150}, {22, 125}, {24, 100},
-                                    {-10, 98}, {-10, 52}, {-10, 8},  {10, 98},  {10, 52},  {10, 8}};
+                                    {-10, 98},  {-10, 52},  {-10, 8},   {10, 98},  {10, 52},  {10, 8}};
   for (int l = 0; l < kNumJoints; ++l) j.col(l) = Eigen::Vector3d(xy[l][0], xy[l][1], 0);
   return j;
 }

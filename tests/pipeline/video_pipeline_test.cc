@@ -32,8 +32,9 @@ class VideoPipelineTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::TempDir();
-    const auto synth = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 " +
-                                     "--width 320 --height 240 --out " + (*dir_ / "sample"));
+    const auto synth =
+        test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 " +
+                      "--width 320 --height 240 --out " + (*dir_ / "sample"));
     ASSERT_EQ(synth.exit_code, 0) << synth.output;
     const auto video = test::RunPlcr("video --keypoints " + (*dir_ / "sample/openpose") + " --video " +
                                      (*dir_ / "sample/video.mp4") + " --out " + (*dir_ / "out") + " --quiet");
@@ -115,8 +116,12 @@ TEST_F(VideoPipelineTest, SummaryDescribesTheRun) {
 
 TEST(VideoPipeline, WithoutVideoAndWithoutOverlay) {
   test::TempDir dir;
-  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 12 --width 320 "
-                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") +
+                          " --stride 1 --frames 12 --width 320 "
+                          "--height 240 --out " +
+                          (dir / "s"))
+                .exit_code,
+            0);
   const auto blank = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / "a") + " --quiet");
   ASSERT_EQ(blank.exit_code, 0) << blank.output;
   EXPECT_TRUE(fs::exists(dir / "a/overlay.mp4"));
@@ -141,8 +146,12 @@ namespace {
 
 TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
   test::TempDir dir;
-  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 --width 320 "
-                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") +
+                          " --stride 1 --frames 40 --width 320 "
+                          "--height 240 --out " +
+                          (dir / "s"))
+                .exit_code,
+            0);
   // A long job: the 40 keypoint frames repeated as 4000 (same files under new numbers), no video.
   fs::create_directories(dir / "long");
   for (int i = 0; i < 4000; ++i) {
@@ -189,8 +198,12 @@ TEST(VideoPipeline, SigintClosesCompleteOutputsAndExitsWithItsOwnCode) {
 // saw where the video ends), in summary.json and in the warnings.
 TEST(VideoPipeline, AnInterruptedRunClaimsNoKeypointFramesBeyondTheVideo) {
   test::TempDir dir;
-  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 20 --width 160 "
-                          "--height 120 --out " + (dir / "s")).exit_code, 0);
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") +
+                          " --stride 1 --frames 20 --width 160 "
+                          "--height 120 --out " +
+                          (dir / "s"))
+                .exit_code,
+            0);
   auto reader = VideoReader::Open(dir / "s/video.mp4");
   Image image;
   int video_frames = 0;
@@ -241,8 +254,12 @@ TEST(VideoPipeline, AnInterruptedRunClaimsNoKeypointFramesBeyondTheVideo) {
 // depend on the threads, and the smoothing must still run in frame order.
 TEST(VideoPipeline, ParallelFramesAreSmoothedInFrameOrder) {
   test::TempDir dir;
-  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 24 --width 320 "
-                          "--height 240 --out " + (dir / "s")).exit_code, 0);
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") +
+                          " --stride 1 --frames 24 --width 320 "
+                          "--height 240 --out " +
+                          (dir / "s"))
+                .exit_code,
+            0);
   auto run = [&](const std::string& out, const std::string& extra) {
     const auto r = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --out " + (dir / out) +
                                  " --no-video --csv-layout wide --fps 30 --frame view --quiet " + extra);

@@ -27,14 +27,14 @@ struct WorldRun {
 WorldRun RunWorld(const test::TempDir& dir, const std::string& path, const std::string& extra) {
   WorldRun run;
   const auto synth = test::RunPlcr("synth --bvh " + test::TestData("cmu_02_01_head.bvh") + " --stride 1 --frames 40 " +
-                                   "--width 640 --height 360 --camera perspective --path " + path + " --azimuth 0 --out " +
-                                   (dir / path));
+                                   "--width 640 --height 360 --camera perspective --path " + path +
+                                   " --azimuth 0 --out " + (dir / path));
   EXPECT_EQ(synth.exit_code, 0) << synth.output;
   std::ifstream camera(dir / (path + "/camera.json"));
   const double focal = nlohmann::json::parse(camera)["focal_px"];
-  const auto video = test::RunPlcr("video --keypoints " + (dir / (path + "/openpose")) + " --no-video --canvas 640x360 " +
-                                   "--fps 30 --quiet --focal-px " + std::to_string(focal) + " " + extra + " --out " +
-                                   (dir / (path + "_out")));
+  const auto video = test::RunPlcr("video --keypoints " + (dir / (path + "/openpose")) +
+                                   " --no-video --canvas 640x360 " + "--fps 30 --quiet --focal-px " +
+                                   std::to_string(focal) + " " + extra + " --out " + (dir / (path + "_out")));
   EXPECT_EQ(video.exit_code, 0) << video.output;
   std::ifstream csv(dir / (path + "_out/trajectories.csv"));
   std::getline(csv, run.header);
@@ -119,8 +119,9 @@ std::string WithFocalLength(const std::string& mp4, const std::string& f35) {
                          Mp4Box("ilst", Mp4Box(BigEndian32(1), Mp4Box("data", BigEndian32(1) + BigEndian32(0) + f35))));
   size_t at = 0;
   while (at + 8 <= mp4.size()) {
-    const uint32_t size = (uint32_t{static_cast<uint8_t>(mp4[at])} << 24) | (uint32_t{static_cast<uint8_t>(mp4[at + 1])} << 16) |
-                          (uint32_t{static_cast<uint8_t>(mp4[at + 2])} << 8) | uint32_t{static_cast<uint8_t>(mp4[at + 3])};
+    const uint32_t size =
+        (uint32_t{static_cast<uint8_t>(mp4[at])} << 24) | (uint32_t{static_cast<uint8_t>(mp4[at + 1])} << 16) |
+        (uint32_t{static_cast<uint8_t>(mp4[at + 2])} << 8) | uint32_t{static_cast<uint8_t>(mp4[at + 3])};
     if (mp4.compare(at + 4, 4, "moov") == 0) {
       return mp4.substr(0, at) + BigEndian32(static_cast<uint32_t>(size + meta.size())) + mp4.substr(at + 4, size - 4) +
              meta + mp4.substr(at + size);
@@ -165,8 +166,12 @@ TEST(WorldFrame, FocalLengthFromTheVideosMetadata) {
 // focal length came from instead.
 TEST(WorldFrame, AnInvalidFocalLengthInTheMetadataIsWarnedOf) {
   test::TempDir dir;
-  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") + " --stride 1 --frames 8 --width 160 "
-                          "--height 120 --out " + (dir / "s")).exit_code, 0);
+  ASSERT_EQ(test::RunPlcr("synth --bvh " + test::TestData("cmu_16_01_head.bvh") +
+                          " --stride 1 --frames 8 --width 160 "
+                          "--height 120 --out " +
+                          (dir / "s"))
+                .exit_code,
+            0);
   const auto overlay = test::RunPlcr("video --keypoints " + (dir / "s/openpose") + " --video " + (dir / "s/video.mp4") +
                                      " --fragmented-mp4 --no-bvh --frame view --out " + (dir / "overlay") + " --quiet");
   ASSERT_EQ(overlay.exit_code, 0) << overlay.output;
@@ -180,7 +185,8 @@ TEST(WorldFrame, AnInvalidFocalLengthInTheMetadataIsWarnedOf) {
                                  " --no-video --no-bvh --out " + out + " --quiet");
     EXPECT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("plcr: warning: " + phone + ": the metadata's " + key + " = '" + value + "'"),
-              std::string::npos) << r.output;
+              std::string::npos)
+        << r.output;
     EXPECT_NE(r.output.find("--fov-deg 65"), std::string::npos) << r.output;
     std::ifstream summary(out + "/summary.json");
     const nlohmann::json j = nlohmann::json::parse(summary);

@@ -62,7 +62,7 @@ TEST(Body, ScalesOfAProjectedPoseAreRecovered) {
     unit_to_truth += (1.0 - truth[g]) * (1.0 - truth[g]);
   }
   EXPECT_LT(to_truth, 0.7 * unit_to_truth);
-  EXPECT_GT(held[8], 1.1);  // hip width
+  EXPECT_GT(held[8], 1.1);   // hip width
   EXPECT_GT(held[9], 1.05);  // thigh
   // The observation moved to the model's body is the model body's projection.
   const Observation moved = ToModelBody(observation, model_body, camera, truth);

@@ -102,9 +102,9 @@ TEST(CameraSpace, GroundEstimatorFindsTheFloorOfAWalkTowardsTheCamera) {
   EXPECT_NEAR(world->camera_height_m(), camera_height, 1e-9);
   for (size_t f = 0; f < walk.size(); ++f) {
     const Eigen::Vector3d w = world->ToWorld(waist_in_camera[f]);
-    EXPECT_NEAR(w.y(), waist_in_world_truth[f].y(), 1e-9);                                   // height above the floor
-    EXPECT_NEAR(w.head<2>().x(), waist_in_world_truth[f].x(), 1e-9);                         // the camera's right
-    EXPECT_NEAR(w.z(), waist_in_world_truth[f].z(), 1e-9);                                   // in front: z < 0
+    EXPECT_NEAR(w.y(), waist_in_world_truth[f].y(), 1e-9);            // height above the floor
+    EXPECT_NEAR(w.head<2>().x(), waist_in_world_truth[f].x(), 1e-9);  // the camera's right
+    EXPECT_NEAR(w.z(), waist_in_world_truth[f].z(), 1e-9);            // in front: z < 0
   }
   // The walk's depth change, 6 m.
   EXPECT_NEAR(world->ToWorld(waist_in_camera.front()).z() - world->ToWorld(waist_in_camera.back()).z(), -6.0, 1e-9);
@@ -118,6 +118,16 @@ TEST(CameraSpace, FovAndChecks) {
   EXPECT_TRUE(kIntrinsics.Check(&why));
   GroundEstimator empty;
   EXPECT_FALSE(empty.Estimate());
+}
+
+TEST(CameraSpace, FocalPixelsFrom35mmByTheDiagonal) {
+  // A 36 x 24 mm frame of 3600 x 2400 px is 100 px/mm: 36 mm is 3600 px.
+  EXPECT_NEAR(FocalPxFrom35mm(36, 3600, 2400), 3600, 0.01);
+  // Rotation does not change it (a portrait phone video).
+  EXPECT_DOUBLE_EQ(FocalPxFrom35mm(26, 1920, 1080), FocalPxFrom35mm(26, 1080, 1920));
+  // 26 mm on 16:9 video: a horizontal field of view near 72 degrees.
+  const double fov = 2 * std::atan(960 / FocalPxFrom35mm(26, 1920, 1080)) * 180 / 3.14159265358979;
+  EXPECT_NEAR(fov, 72, 1);
 }
 
 }  // namespace

@@ -62,7 +62,7 @@ TEST(Camera, DegenerateInputsAreRefused) {
   JointPositions pose = JointPositions::Zero();
   Observation o;
   WeakPerspectiveCamera c;
-  EXPECT_FALSE(FitCamera(pose, o, &c));  // all points identical
+  EXPECT_FALSE(FitCamera(pose, o, &c));                                             // all points identical
   for (int l = 0; l < kNumJoints; ++l) pose.col(l) = Eigen::Vector3d(l, 2 * l, 0);  // collinear
   EXPECT_FALSE(FitCamera(pose, o, &c));
   o.weights.setZero();

@@ -78,7 +78,8 @@ TEST(DetectorMapping, FitterRecoversOffsetsFromProjectedFrames) {
   const KeypointOffsets ridged = fitter.Solve(OffsetFitOptions{});
   for (int l = 0; l < kNumJoints; ++l) {
     EXPECT_LE(ridged.offset_in_model[l].norm(), truth.offset_in_model[l].norm() + 1e-9) << JointName(l);
-    EXPECT_GT(ridged.offset_in_model[l].dot(truth.offset_in_model[l]), 0.8 * truth.offset_in_model[l].squaredNorm() - 1e-9)
+    EXPECT_GT(ridged.offset_in_model[l].dot(truth.offset_in_model[l]),
+              0.8 * truth.offset_in_model[l].squaredNorm() - 1e-9)
         << JointName(l);
   }
 }

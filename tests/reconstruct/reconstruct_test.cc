@@ -91,7 +91,8 @@ TEST(Reconstruct, EveryMethodRunsAndIsDeterministicAndThreadSafe) {
     for (size_t i = 0; i < poses.size(); ++i) {
       Observation o;
       o.keypoints_in_image = TestCamera(0.3 * i).Project(poses[i]);
-      ASSERT_TRUE(Reconstruct(options, model, o, &serial[i])) << method << ": " << TerminationName(serial[i].termination);
+      ASSERT_TRUE(Reconstruct(options, model, o, &serial[i]))
+          << method << ": " << TerminationName(serial[i].termination);
       EXPECT_TRUE(serial[i].joints_in_model.allFinite());
       EXPECT_LE(static_cast<int>(serial[i].selected_bases.size()), options.max_bases);
       EXPECT_GT(serial[i].camera.scale, 0);
@@ -167,7 +168,8 @@ TEST(Reconstruct, LimbConstraintHoldsForRamakrishna) {
     ReconstructResult r;
     ASSERT_TRUE(Reconstruct(options, model, o, &r));
     double sum = 0;
-    for (const Bone& b : Bones()) sum += (r.joints_in_model.col(b.child) - r.joints_in_model.col(b.parent)).squaredNorm();
+    for (const Bone& b : Bones())
+      sum += (r.joints_in_model.col(b.child) - r.joints_in_model.col(b.parent)).squaredNorm();
     EXPECT_NEAR(sum, model.sum_squared_bone_length(), 1e-6 * model.sum_squared_bone_length());
   }
 }

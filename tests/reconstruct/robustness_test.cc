@@ -60,7 +60,8 @@ std::vector<Case> SweepCases() {
   // Collinear: exactly, along a few directions, and nearly (off the line by a hair).
   for (double angle : {0.0, 0.7, 1.5707963267948966}) {
     Observation o;
-    for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) = 7.0 * l * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    for (int l = 0; l < kNumJoints; ++l)
+      o.keypoints_in_image.col(l) = 7.0 * l * Eigen::Vector2d(std::cos(angle), std::sin(angle));
     add(fmt::format("collinear {}", angle), o);
     for (double hair : {1e-12, 1e-6}) {
       Observation n = o;
@@ -82,7 +83,8 @@ std::vector<Case> SweepCases() {
   // Two distinct points only, every joint observed.
   {
     Observation o;
-    for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) = l % 2 ? Eigen::Vector2d(10, 20) : Eigen::Vector2d(30, 5);
+    for (int l = 0; l < kNumJoints; ++l)
+      o.keypoints_in_image.col(l) = l % 2 ? Eigen::Vector2d(10, 20) : Eigen::Vector2d(30, 5);
     add("two distinct points", o);
   }
   // Extreme scales and offsets of a real pose.
@@ -127,7 +129,8 @@ std::vector<Case> SweepCases() {
 }
 
 void ExpectFiniteOrFailed(const ReconstructResult& r, const std::string& what) {
-  static const std::set<std::string> kFailures = {"too_few_joints", "non_finite_input", "degenerate_points", "no_camera"};
+  static const std::set<std::string> kFailures = {"too_few_joints", "non_finite_input", "degenerate_points",
+                                                  "no_camera"};
   static const std::set<std::string> kSuccesses = {"tolerance", "max_bases", "no_more_bases"};
   if (r.success) {
     EXPECT_TRUE(kSuccesses.count(TerminationName(r.termination))) << what << ": " << TerminationName(r.termination);

@@ -45,7 +45,8 @@ TEST(RunSelection, TreeDensityIsTheBestNodesProbabilisticPca) {
   for (const JointPositions& p : SyntheticMotion(SyntheticFamily::kPunch, 5, rng))
     poses.push_back(PrepareTrainingPose(model.model().skeleton, p));
   for (int node = 0; node < model.model().NumNodes(); node += 3) poses.push_back(model.model().blocks[node].node_mean);
-  for (int i = 0; i < 5; ++i) poses.push_back(model.model().global_mean + 5 * PoseVector::NullaryExpr([&] { return normal(rng); }));
+  for (int i = 0; i < 5; ++i)
+    poses.push_back(model.model().global_mean + 5 * PoseVector::NullaryExpr([&] { return normal(rng); }));
   for (const PoseVector& pose : poses) {
     const double expected = BruteForceTreeNegLogDensity(model.model(), pose);
     EXPECT_NEAR(model.TreeNegLogDensity(pose), expected, 1e-8 * std::max(1.0, std::abs(expected)));
@@ -87,9 +88,8 @@ TEST(RunSelection, HypothesesAreEveryRunBestFirstAndTheResultIsTheFirst) {
     ReconstructResult result;
     ASSERT_TRUE(Reconstruct(options, model, o, &result)) << TerminationName(result.termination);
     // Two torso cameras; the anchored runs and the anchor-free starts of each.
-    const int per_camera = options.method == ReconstructMethod::kPlcr
-                               ? options.anchor_candidates + options.free_starts
-                               : options.sparse_starts;
+    const int per_camera = options.method == ReconstructMethod::kPlcr ? options.anchor_candidates + options.free_starts
+                                                                      : options.sparse_starts;
     ASSERT_EQ(static_cast<int>(result.hypotheses.size()), 2 * per_camera) << method;
     const PoseHypothesis& first = result.hypotheses.front();
     EXPECT_EQ(first.joints_in_model, result.joints_in_model) << method;

@@ -21,7 +21,8 @@ std::vector<CsvRecord> ReadAll(const std::string& text) {
 
 TEST(Csv, QuotesTrimmingBlankLinesAndLineNumbers) {
   const std::string text =
-      "\xEF\xBB\xBF" "a, b ,c\r\n"
+      "\xEF\xBB\xBF"
+      "a, b ,c\r\n"
       "\n"
       "   \r\n"
       "\"x, y\",\"say \"\"hi\"\"\", plain \n"

@@ -39,9 +39,10 @@ TEST(Parallel, EveryIndexOnceAndAtMostTheThreadsAsked) {
 
 TEST(Parallel, RethrowsTheWorkersException) {
   for (int threads : {1, 3})
-    EXPECT_THROW(ParallelFor(100, threads, [](int i) {
-                   if (i == 42) throw std::runtime_error("item 42");
-                 }),
+    EXPECT_THROW(ParallelFor(100, threads,
+                             [](int i) {
+                               if (i == 42) throw std::runtime_error("item 42");
+                             }),
                  std::runtime_error);
 }
 

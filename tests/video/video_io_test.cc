@@ -210,7 +210,8 @@ TEST(VideoIo, RoundTripWidthsNotMultipleOf16) {
       ASSERT_EQ(frame.height, 90);
       const Image expected = Pattern(width, 90, n);
       EXPECT_LT(MeanAbsDiff(frame, expected, width, 90), 6.0) << width;
-      for (int x = width - 9; x < width; ++x) EXPECT_LT(ColumnDiff(frame, x, expected, x), 10.0) << width << " column " << x;
+      for (int x = width - 9; x < width; ++x)
+        EXPECT_LT(ColumnDiff(frame, x, expected, x), 10.0) << width << " column " << x;
       ++n;
     }
     EXPECT_EQ(n, 5) << width;
@@ -244,8 +245,8 @@ TEST(VideoIo, FrameRateRationals) {
     double fps;
     int num, den;
   };
-  for (const Case& c : {Case{25, 25, 1}, Case{30, 30, 1}, Case{23.976, 24000, 1001}, Case{59.94, 60000, 1001},
-                        Case{12.5, 25, 2}}) {
+  for (const Case& c :
+       {Case{25, 25, 1}, Case{30, 30, 1}, Case{23.976, 24000, 1001}, Case{59.94, 60000, 1001}, Case{12.5, 25, 2}}) {
     const std::string path = dir / ("rate.mp4");
     auto writer = VideoWriter::Open(path, 64, 48, c.fps);
     EXPECT_EQ(writer->fps_numerator(), c.num) << c.fps;
@@ -342,8 +343,10 @@ TEST(VideoIo, EncoderOptionsCheck) {
 TEST(VideoIo, WriterRejectsBadSizeAndRate) {
   test::TempDir dir;
   const std::string path = dir / "bad.mp4";
-  EXPECT_NE(InputErrorMessage([&] { VideoWriter::Open(path, 0, 48, 25.0); }).find("OutputError: " + path), std::string::npos);
-  EXPECT_NE(InputErrorMessage([&] { VideoWriter::Open(path, 64, 48, 0.0); }).find("OutputError: " + path), std::string::npos);
+  EXPECT_NE(InputErrorMessage([&] { VideoWriter::Open(path, 0, 48, 25.0); }).find("OutputError: " + path),
+            std::string::npos);
+  EXPECT_NE(InputErrorMessage([&] { VideoWriter::Open(path, 64, 48, 0.0); }).find("OutputError: " + path),
+            std::string::npos);
   EXPECT_NE(InputErrorMessage([&] { VideoWriter::Open(path, 64, 48, NAN); }).find("frame rate"), std::string::npos);
 }
 

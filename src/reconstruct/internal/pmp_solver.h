@@ -5,7 +5,7 @@
 #pragma once
 
 #include "reconstruct/constrained_lsq.h"
-#include "reconstruct/pmp_linear_algebra.h"
+#include "internal/pmp_linear_algebra.h"
 
 namespace plcr::pmp {
 
@@ -20,7 +20,8 @@ struct Solver {
   // its observed joints, G = sum_l w_l (b_l - c)(b_l - c)^T with c their
   // weighted mean, as xx yy zz xy xz yz. It depends on the weights only, and
   // |c(M b)|^2 = <M^T M, G> at any camera M.
-  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> gram = Eigen::Matrix<double, 6, Eigen::Dynamic>(6, dictionary.bases.cols());
+  mutable Eigen::Matrix<double, 6, Eigen::Dynamic> gram =
+      Eigen::Matrix<double, 6, Eigen::Dynamic>(6, dictionary.bases.cols());
   mutable std::vector<Eigen::Vector3d> centroid = std::vector<Eigen::Vector3d>(dictionary.bases.cols());
   mutable std::vector<char> gram_ready = std::vector<char>(dictionary.NumGroups(), 0);
 
@@ -157,7 +158,8 @@ struct Solver {
     const bool warm_anchor = warm && warm->anchor_node >= 0 && warm->anchor_node < pm.NumNodes();
     if (warm_anchor || options.anchor_search == AnchorSearch::kAllNodes) {
       for (int node = 0; node < pm.NumNodes(); ++node)
-        if (!warm_anchor || model.NodeDistance(node, warm->anchor_node) <= options.locality_max_distance) consider(node);
+        if (!warm_anchor || model.NodeDistance(node, warm->anchor_node) <= options.locality_max_distance)
+          consider(node);
     } else {
       int node = 0;
       consider(0);

@@ -32,7 +32,7 @@ using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxBlock, 1>;
 
 // The fixed data of one call: observed joints, weights, the centred target.
 struct Frame {
-  std::vector<int> joints;  // observed joints
+  std::vector<int> joints;                                                 // observed joints
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kNumJoints, 1> sqrt_weight;  // per observed joint
   double total_weight = 0;
   TargetVector target;  // c(p): sqrt-weighted, weighted-centred 2D points (2L)
@@ -43,7 +43,8 @@ struct Frame {
 
 // The observed joints of a pose, weighted-centred and sqrt-weighted (3 x L):
 // c(M pose) = M CentredJoints(pose), column by column.
-inline Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> CentredJoints(const Frame& f, const PoseVector& pose) {
+inline Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> CentredJoints(const Frame& f,
+                                                                                const PoseVector& pose) {
   const int n = static_cast<int>(f.joints.size());
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) mean += f.sqrt_weight[i] * f.sqrt_weight[i] * pose.segment<3>(3 * f.joints[i]);
@@ -55,9 +56,10 @@ inline Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints> CentredJoints(
 
 // M x, column by column, as a 2L vector (x from CentredJoints).
 inline TargetVector ProjectColumns(const Eigen::Matrix<double, 2, 3>& m,
-                            const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints>& x) {
+                                   const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kNumJoints>& x) {
   TargetVector out(2 * x.cols());
-  Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(out.data(), 2, x.cols()).noalias() = m.lazyProduct(x);
+  Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kNumJoints>>(out.data(), 2, x.cols()).noalias() =
+      m.lazyProduct(x);
   return out;
 }
 
@@ -105,7 +107,7 @@ inline double SymmetricInner(const Eigen::Matrix3d& q, const std::array<double, 
 // c(M b_j) for the bases listed (2L x count, count <= kMaxBlock): each
 // basis's joints projected, weighted-centred and sqrt-weighted, as ProjectCentred.
 inline void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, const Dictionary& d, const int* indices,
-                  int count, ProjectedBases* out) {
+                         int count, ProjectedBases* out) {
   const int n = static_cast<int>(f.joints.size());
   out->resize(2 * n, count);
   const double m00 = m(0, 0), m01 = m(0, 1), m02 = m(0, 2), m10 = m(1, 0), m11 = m(1, 1), m12 = m(1, 2);
@@ -137,7 +139,7 @@ inline void ProjectBases(const Frame& f, const Eigen::Matrix<double, 2, 3>& m, c
 // compiler packs them; an axpy per column would store and reload out once
 // per column).
 inline void Combine(const double* base, const double* const* columns, const double* w, int count, int length,
-             double* __restrict out) {
+                    double* __restrict out) {
   int e = 0;
   for (; e + 6 <= length; e += 6) {
     double v0 = base[e], v1 = base[e + 1], v2 = base[e + 2], v3 = base[e + 3], v4 = base[e + 4], v5 = base[e + 5];
@@ -217,7 +219,7 @@ inline double LargestDiagonal(const SmallMatrix& m) {
 
 // Ridge solve: min |A w - y|^2 + sum_j prior_j w_j^2; `gram` gets A^T A.
 inline SmallVector SolveRidge(const ProjectedBases& a, const TargetVector& y, const SmallVector& prior,
-                       double* objective = nullptr, SmallMatrix* gram = nullptr) {
+                              double* objective = nullptr, SmallMatrix* gram = nullptr) {
   const Eigen::Index k = a.cols();
   SmallMatrix normal(k, k);
   for (Eigen::Index i = 0; i < k; ++i)
