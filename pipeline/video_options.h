@@ -81,6 +81,9 @@ struct VideoOptions {
   // false: --no-bvh. Each track's BVH is streamed to a temporary beside it
   // as the frames come (BvhStreamWriter: memory flat in the video's length).
   bool write_bvh = true;
+  // An OpenSim TRC marker file per track (io/trc_writer.h): the BVH's joints
+  // as 18 markers, mm, y up, streamed the same way. --export trc.
+  bool write_trc = false;
   double fps = 0;  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
   OverlayOptions overlay;

@@ -24,9 +24,10 @@ std::string CsvNumber(double v) { return std::isfinite(v) ? FormatFixed(v, 4) : 
 
 bool IsVideoOutputName(const std::string& name) {
   if (name == "overlay.mp4" || name == "trajectories.csv" || name == "summary.json") return true;
-  const std::string prefix = "track_", suffix = ".bvh";
-  if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
-      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+  const std::string prefix = "track_";
+  const std::string suffix = name.size() > 4 ? name.substr(name.size() - 4) : "";
+  if ((suffix != ".bvh" && suffix != ".trc") || name.size() <= prefix.size() + suffix.size() ||
+      name.rfind(prefix, 0) != 0)
     return false;
   const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
   const size_t digits = id[0] == '-' ? 1 : 0;
@@ -35,7 +36,7 @@ bool IsVideoOutputName(const std::string& name) {
 
 bool IsVideoOutputOrTemporary(const std::string& name) {
   if (IsVideoOutputName(name)) return true;
-  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh"}) {
+  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh", ".trc"}) {
     const size_t at = name.find(ending + ".");
     if (at != std::string::npos) {
       const std::string output = name.substr(0, at + ending.size());
@@ -146,6 +147,7 @@ VideoOutputs::VideoOutputs(const fs::path& out, const VideoOptions& options, dou
   csv_->Write(TrajectoryCsvHeader(options.csv_wide, options.world.frame));
   csv_->Flush();
   write_bvh_ = options.write_bvh;
+  write_trc_ = options.write_trc;
   if (options.write_video) {
     EncoderOptions encoder = options.encoder;
     encoder.threads = options.threads;  // --threads N: N for x264 too (0: its own choice)
@@ -181,35 +183,59 @@ void VideoOutputs::WriteCsvRows(const std::string& rows) {
 }
 
 void VideoOutputs::AddBvhFrame(int track, int frame, const JointPositions& joints) {
-  if (!write_bvh_ || failed_bvh_.count(track)) return;
+  if ((!write_bvh_ && !write_trc_) || failed_tracks_.count(track)) return;
   try {
-    auto it = bvh_.find(track);
-    if (it == bvh_.end()) {
-      const std::string path = (out_ / fmt::format("track_{}.bvh", track)).string();
-      it = bvh_.emplace(track, Bvh{frame, std::make_unique<BvhStreamWriter>(path, bone_lengths_, bvh_options_)}).first;
+    auto it = tracks_.find(track);
+    if (it == tracks_.end()) {
+      TrackFiles files;
+      files.first_frame = frame;
+      if (write_bvh_)
+        files.bvh = std::make_unique<BvhStreamWriter>((out_ / fmt::format("track_{}.bvh", track)).string(),
+                                                      bone_lengths_, bvh_options_);
+      if (write_trc_)
+        files.trc = std::make_unique<TrcStreamWriter>((out_ / fmt::format("track_{}.trc", track)).string(),
+                                                      TrcWriteOptions{1.0 / bvh_options_.frame_time});
+      it = tracks_.emplace(track, std::move(files)).first;
     }
-    it->second.writer->Add(frame - it->second.first_frame, joints);
+    if (it->second.bvh) it->second.bvh->Add(frame - it->second.first_frame, joints);
+    if (it->second.trc) it->second.trc->Add(frame - it->second.first_frame, joints);
     if (joints.allFinite()) it->second.reconstructed = true;
   } catch (...) {
-    failed_bvh_.insert(track);
-    bvh_.erase(track);
+    failed_tracks_.insert(track);
+    tracks_.erase(track);
     throw;
   }
 }
 
-void VideoOutputs::CloseTrackBvh(int track, VideoSummary* summary) {
-  const auto it = bvh_.find(track);
-  if (it == bvh_.end()) return;
-  const std::unique_ptr<BvhStreamWriter> writer = std::move(it->second.writer);
-  const bool reconstructed = it->second.reconstructed;
-  bvh_.erase(it);
-  if (!reconstructed) {  // a BVH of the rest pose only would claim a motion; destroyed, nothing is left
-    summary->notes.push_back(
-        fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
+// A track's files closed, their names to summary->outputs; none when no
+// frame was reconstructed (a rest pose only would claim a motion: the
+// writers are destroyed, nothing is left).
+void VideoOutputs::CloseTrackFiles(int track, TrackFiles* files, VideoSummary* summary) {
+  if (!files->reconstructed) {
+    auto note = [&](const char* ext) {
+      summary->notes.push_back(
+          fmt::format("track {}: no frame could be reconstructed, so no track_{}.{}", track, track, ext));
+    };
+    if (files->bvh) note("bvh");
+    if (files->trc) note("trc");
     return;
   }
-  writer->Close();
-  summary->outputs.push_back(fmt::format("track_{}.bvh", track));
+  if (files->bvh) {
+    files->bvh->Close();
+    summary->outputs.push_back(fmt::format("track_{}.bvh", track));
+  }
+  if (files->trc) {
+    files->trc->Close();
+    summary->outputs.push_back(fmt::format("track_{}.trc", track));
+  }
+}
+
+void VideoOutputs::CloseTrackBvh(int track, VideoSummary* summary) {
+  const auto it = tracks_.find(track);
+  if (it == tracks_.end()) return;
+  TrackFiles files = std::move(it->second);
+  tracks_.erase(it);
+  CloseTrackFiles(track, &files, summary);
 }
 
 void VideoOutputs::CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
@@ -251,20 +277,14 @@ void VideoOutputs::CloseVideoAndCsv(VideoSummary* summary, Failures* failures) {
 }
 
 void VideoOutputs::CloseBvhFiles(VideoSummary* summary, Failures* failures) {
-  for (auto& [track, bvh] : bvh_) {
-    if (!bvh.reconstructed) {  // a BVH of the rest pose only would claim a motion; destroyed, nothing is left
-      summary->notes.push_back(
-          fmt::format("track {}: no frame could be reconstructed, so no track_{}.bvh", track, track));
-      continue;
-    }
+  for (auto& [track, files] : tracks_) {
     try {
-      bvh.writer->Close();
-      summary->outputs.push_back(fmt::format("track_{}.bvh", track));
+      CloseTrackFiles(track, &files, summary);
     } catch (const std::exception& e) {
       failures->Remember(e);
     }
   }
-  bvh_.clear();
+  tracks_.clear();
   if (!write_bvh_) summary->notes.push_back(OptionName("video.no_bvh") + ", so no track_<id>.bvh");
 }
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "io/bvh_writer.h"
+#include "io/trc_writer.h"
 #include "pipeline/video_frame.h"
 #include "pipeline/video_options.h"
 #include "pipeline/video_summary.h"
@@ -87,7 +88,7 @@ class VideoOutputs {
   // The waiting rows in this world frame (the floor from fewer poses than
   // --ground-frames, at the end).
   void FlushPendingCoordinates(const WorldFrame& world);
-  // A finished track's BVH, closed now (a stream: its buffer and temporary
+  // A finished track's BVH (and TRC), closed now (a stream: its buffer and temporary
   // are not kept to the end). Throws OutputError naming it.
   void CloseTrackBvh(int track, VideoSummary* summary);
   // The overlay and the CSV renamed into place (a failed one's temporary
@@ -100,9 +101,10 @@ class VideoOutputs {
 
  private:
   void WriteCsvRows(const std::string& rows);
-  // A track's frame, to its BVH (written as it goes: memory does not grow with the stream).
-  // A BVH whose write failed is dropped (its temporary removed) and not made
-  // again: its error is reported once, no later frame starts it anew.
+  // A track's frame (cm, y up), to its BVH and TRC (written as they go: memory
+  // does not grow with the stream). A track whose write failed is dropped
+  // (its temporaries removed) and not made again: its error is reported
+  // once, no later frame starts it anew.
   void AddBvhFrame(int track, int frame, const JointPositions& joints);
   void AddTrack(int frame, double time_s, const TrackResult& r, const std::optional<WorldFrame>& world);
   void AddInWorld(int frame, double time_s, const TrackResult& r, const WorldFrame& world);
@@ -117,15 +119,19 @@ class VideoOutputs {
   bool live_ = false;
   int64_t csv_frames_ = 0;  // the writes of rows that were flushed
   bool write_bvh_ = true;
+  bool write_trc_ = false;
   std::array<double, kNumBones> bone_lengths_;
   BvhWriteOptions bvh_options_;
-  struct Bvh {
-    int first_frame = 0;  // the track's first frame: index 0 of its BVH
-    std::unique_ptr<BvhStreamWriter> writer;
+  // A track's BVH and TRC, written as its frames come.
+  struct TrackFiles {
+    int first_frame = 0;  // the track's first frame: index 0 of its files
+    std::unique_ptr<BvhStreamWriter> bvh;
+    std::unique_ptr<TrcStreamWriter> trc;
     bool reconstructed = false;  // a frame with finite joints was added
   };
-  std::map<int, Bvh> bvh_;
-  std::set<int> failed_bvh_;  // tracks whose BVH write failed (at most one per track, and it ends the run)
+  void CloseTrackFiles(int track, TrackFiles* files, VideoSummary* summary);
+  std::map<int, TrackFiles> tracks_;
+  std::set<int> failed_tracks_;  // tracks whose BVH or TRC write failed (at most one per track, and it ends the run)
   const WorldFrame level_camera_ = LevelCameraFrame();  // --frame camera's BVH: y up
   struct PendingRows {
     int frame;

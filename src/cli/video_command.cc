@@ -79,6 +79,7 @@ struct VideoArgs {
   std::string csv_layout = "long";
   bool no_video = false;
   bool no_bvh = false;
+  std::string exports = "bvh";
   std::string canvas;
   bool cold = false;
   std::string frame = "world";
@@ -104,7 +105,21 @@ void ResolveVideoArgs(VideoArgs& args) {
     throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
-  o.write_bvh = !args.no_bvh;
+  // --export: a comma-separated list of per-track files (--no-bvh takes bvh out of it).
+  o.write_bvh = o.write_trc = false;
+  for (size_t start = 0; start <= args.exports.size();) {
+    const size_t comma = std::min(args.exports.find(',', start), args.exports.size());
+    const std::string item = args.exports.substr(start, comma - start);
+    if (item == "bvh")
+      o.write_bvh = true;
+    else if (item == "trc")
+      o.write_trc = true;
+    else if (!item.empty() || args.exports.empty())
+      throw OptionError("--export",
+                        "expected a comma-separated list of bvh and trc (e.g. bvh,trc), got '" + args.exports + "'");
+    start = comma + 1;
+  }
+  if (args.no_bvh) o.write_bvh = false;
   if (!args.canvas.empty()) {
     char x = 0;
     int consumed = 0;
@@ -272,7 +287,11 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
   app.add_option("--canvas", args->canvas,
                  "WxH: without --video, the size of the images the keypoints are in (needed for a stream; a file's "
                  "default is the keypoints' extent)");
-  app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh");
+  app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh (whatever --export says)");
+  app.add_option("--export", args->exports,
+                 "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton) and trc "
+                 "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up)")
+      ->capture_default_str();
   app.add_flag("--fragmented-mp4", o.encoder.fragmented,
                "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
   app.add_option(

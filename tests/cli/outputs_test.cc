@@ -3,6 +3,7 @@
 // a reused folder keeps only this run's outputs, a full disk names every
 // failed output and leaves no temporary file, zero frames make no overlay,
 // and every option is checked before any work.
+#include "skeleton/skeleton.h"
 #include "video/video_io.h"
 #include "../common/test_util.h"
 
@@ -15,9 +16,11 @@
 #include <sys/mount.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -268,6 +271,51 @@ TEST(Outputs, OptionsAreCheckedBeforeAnyWork) {
   Expect(test::RunPlcr("bench --data " + missing + " --mode bogus"), 3, {"--mode", "bogus"});
   Expect(test::RunPlcr("bench --data " + missing + " --mode sequence --method bogus"), 3, {"--method", "bogus"});
   Expect(test::RunPlcr("eval --data " + missing + " --json " + (dir / "a_dir")), 4, {dir / "a_dir", "is a directory"});
+}
+
+// --export trc: an OpenSim TRC per track beside (or instead of) the BVH, its
+// markers the CSV's world coordinates in mm; an unknown export is refused.
+TEST(Outputs, ExportWritesTrcMarkersThatAreTheCsvsJointsInMillimetres) {
+  test::TempDir dir;
+  const std::string out = dir / "v";
+  auto r = test::RunPlcr("video -q --no-video --export bvh,trc -k " + Sample("openpose") + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out + "/track_0.bvh"));
+  ASSERT_TRUE(fs::exists(out + "/track_0.trc"));
+  const nlohmann::json summary = nlohmann::json::parse(test::ReadFile(out + "/summary.json"));
+  const std::vector<std::string> outputs = summary["outputs"];
+  EXPECT_NE(std::find(outputs.begin(), outputs.end(), "track_0.trc"), outputs.end());
+  // CSV (long, world, metres): frame,time_s,track,joint,x_m,y_m,z_m,...; TRC rows from line 7, frame f at 6 + f.
+  const auto csv = test::ReadCsvRows(out + "/trajectories.csv");
+  std::vector<std::string> trc;
+  {
+    std::istringstream in(test::ReadFile(out + "/track_0.trc"));
+    for (std::string line; std::getline(in, line);) trc.push_back(line);
+  }
+  ASSERT_GT(trc.size(), 6u + 100u);
+  int compared = 0;
+  for (size_t i = 1; i < csv.size(); i += 97) {  // a spread of frames and joints
+    const int frame = std::stoi(csv[i][0]);
+    const std::optional<int> joint = JointFromName(csv[i][3]);
+    ASSERT_TRUE(joint) << csv[i][3];
+    std::vector<std::string> cells;
+    std::istringstream row(trc.at(6 + frame));
+    for (std::string cell; std::getline(row, cell, '\t');) cells.push_back(cell);
+    ASSERT_GT(cells.size(), static_cast<size_t>(4 + 3 * *joint)) << trc.at(6 + frame);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(std::stod(cells[2 + 3 * *joint + k]), 1000 * std::stod(csv[i][4 + k]), 0.6) << frame << " " << *joint;
+    ++compared;
+  }
+  EXPECT_GT(compared, 20);
+  // Only the TRC; and a wrong list.
+  r = test::RunPlcr("video -q --no-video --export trc -k " + Sample("openpose") + " --out " + (dir / "t"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "t/track_0.trc"));
+  EXPECT_FALSE(fs::exists(dir / "t/track_0.bvh"));
+  r = test::RunPlcr("video -q --no-video --export bvh,obj -k " + Sample("openpose") + " --out " + (dir / "u"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--export"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bvh,obj"), std::string::npos) << r.output;
 }
 
 }  // namespace

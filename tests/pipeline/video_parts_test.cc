@@ -493,6 +493,7 @@ TEST(VideoFingerprint, EveryOutputChangingOptionChangesItAndOnlyThose) {
       {"one_euro.derivative_cutoff", [](VideoOptions& o) { o.one_euro.derivative_cutoff = 2; }},
       {"write_video", [](VideoOptions& o) { o.write_video = false; }},
       {"write_bvh", [](VideoOptions& o) { o.write_bvh = false; }},
+      {"write_trc", [](VideoOptions& o) { o.write_trc = true; }},
       {"fps", [](VideoOptions& o) { o.fps = 30; }},
       {"crf", [](VideoOptions& o) { o.encoder.crf = 30; }},
       {"preset", [](VideoOptions& o) { o.encoder.preset = "fast"; }},
