@@ -94,7 +94,8 @@ void TrcStreamWriter::Close() {
   AtomicFileWriter file(path_);
   file.Write(Header(std::filesystem::path(path_).filename().string(), options_.frame_rate, frames_));
   std::FILE* rows = std::fopen(rows_path_.c_str(), "rb");
-  if (!rows) throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", rows_path_, std::strerror(errno)));
+  if (!rows)
+    throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", rows_path_, std::strerror(errno)));
   std::string piece(size_t{1} << 20, '\0');
   for (;;) {
     const size_t n = std::fread(piece.data(), 1, piece.size(), rows);

@@ -54,7 +54,8 @@ TEST(TrcWriter, HeaderByTheFormatsRulesAndTheJointsBackInMillimetres) {
   const std::vector<std::string> lines = Lines(test::ReadFile(path));
   ASSERT_EQ(lines.size(), 6u + 40u);
   EXPECT_EQ(lines[0], "PathFileType\t4\t(X/Y/Z)\ttrack_3.trc");
-  EXPECT_EQ(lines[1], "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames");
+  EXPECT_EQ(lines[1],
+            "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames");
   EXPECT_EQ(lines[2], "30\t30\t40\t18\tmm\t30\t1\t40");
   const std::vector<std::string> names = SplitTabs(lines[3]);
   ASSERT_EQ(names.size(), 2u + 3u * kNumJoints);
