@@ -47,8 +47,6 @@ using LayoutTable = std::array<JointRule, kNumJoints>;
 constexpr JointRule Direct(int a) { return {{a, -1}, {}}; }
 constexpr JointRule Mid(int a, int b) { return {{a, b}, {}}; }
 constexpr JointRule None() { return {}; }
-// a, else (when a is missing) b.
-constexpr JointRule DirectOr(int a, int b) { return {{a, -1}, {b, -1}}; }
 // The midpoint of a and b, else (when either is missing) c.
 constexpr JointRule MidOr(int a, int b, int c) { return {{a, b}, {c, -1}}; }
 
