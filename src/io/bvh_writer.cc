@@ -2,6 +2,8 @@
 // See bvh_writer.h for the skeleton and the rotation convention.
 #include "io/bvh_writer.h"
 
+#include "internal/spool.h"
+
 #include "util/error.h"
 #include "util/file.h"
 
@@ -330,21 +332,7 @@ BvhStreamWriter::~BvhStreamWriter() {
   if (!closed_) RemoveTemporaryFile(motion_path_);
 }
 
-void BvhStreamWriter::AppendToMotionFile(const char* mode) {
-  std::FILE* file = nullptr;
-  CreateTemporaryFile(motion_path_, [&] { return (file = std::fopen(motion_path_.c_str(), mode)) != nullptr; });
-  if (!file)
-    throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", motion_path_, std::strerror(errno)));
-  errno = 0;
-  const bool written = std::fwrite(motion_.data(), 1, motion_.size(), file) == motion_.size();
-  const int write_errno = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!written || !closed)
-    throw OutputError(path_, fmt::format("write failed: {}", std::strerror(write_errno ? write_errno
-                                                                           : errno     ? errno
-                                                                                       : EIO)));
-  motion_.clear();
-}
+void BvhStreamWriter::AppendToMotionFile(const char* mode) { AppendToSpool(path_, motion_path_, mode, &motion_); }
 
 void BvhStreamWriter::Add(int64_t index, const JointPositions& joints) {
   PLCR_CHECK_MSG(!closed_, "BvhStreamWriter::Add after Close");
@@ -376,19 +364,7 @@ BvhWriteSummary BvhStreamWriter::Close() {
   std::string header;
   formatter_->AppendHeader(formatter_->counts().frames, &header);
   file.Write(header);
-  // The motion lines after the header, a piece at a time.
-  std::FILE* motion = std::fopen(motion_path_.c_str(), "rb");
-  if (!motion)
-    throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", motion_path_, std::strerror(errno)));
-  std::string piece(kBvhWriteChunk, '\0');
-  for (;;) {
-    const size_t n = std::fread(piece.data(), 1, piece.size(), motion);
-    if (n > 0) file.Write(std::string_view(piece.data(), n));
-    if (n < piece.size()) break;
-  }
-  const bool read_failed = std::ferror(motion) != 0;
-  std::fclose(motion);
-  if (read_failed) throw OutputError(path_, "cannot read back its temporary " + motion_path_);
+  CopySpool(path_, motion_path_, &file);  // the motion lines after the header
   file.Commit();
   closed_ = true;
   RemoveTemporaryFile(motion_path_);

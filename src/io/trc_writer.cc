@@ -1,5 +1,7 @@
 #include "io/trc_writer.h"
 
+#include "internal/spool.h"
+
 #include "util/error.h"
 #include "util/file.h"
 
@@ -74,37 +76,14 @@ void TrcStreamWriter::AppendRow(int64_t index, const JointPositions* joints_cm) 
   if (rows_.size() >= kSpillBytes) Spill("ab");
 }
 
-void TrcStreamWriter::Spill(const char* mode) {
-  std::FILE* file = nullptr;
-  CreateTemporaryFile(rows_path_, [&] { return (file = std::fopen(rows_path_.c_str(), mode)) != nullptr; });
-  if (!file)
-    throw OutputError(path_, fmt::format("cannot write its temporary {}: {}", rows_path_, std::strerror(errno)));
-  errno = 0;
-  const bool written = std::fwrite(rows_.data(), 1, rows_.size(), file) == rows_.size();
-  const int write_errno = errno;
-  const bool closed = std::fclose(file) == 0;
-  if (!written || !closed)
-    throw OutputError(path_, fmt::format("write failed: {}", std::strerror(write_errno ? write_errno : EIO)));
-  rows_.clear();
-}
+void TrcStreamWriter::Spill(const char* mode) { AppendToSpool(path_, rows_path_, mode, &rows_); }
 
 void TrcStreamWriter::Close() {
   PLCR_CHECK_MSG(!closed_, "TrcStreamWriter::Close twice");
   Spill("ab");
   AtomicFileWriter file(path_);
   file.Write(Header(std::filesystem::path(path_).filename().string(), options_.frame_rate, frames_));
-  std::FILE* rows = std::fopen(rows_path_.c_str(), "rb");
-  if (!rows)
-    throw OutputError(path_, fmt::format("cannot read its temporary {}: {}", rows_path_, std::strerror(errno)));
-  std::string piece(size_t{1} << 20, '\0');
-  for (;;) {
-    const size_t n = std::fread(piece.data(), 1, piece.size(), rows);
-    if (n > 0) file.Write(std::string_view(piece.data(), n));
-    if (n < piece.size()) break;
-  }
-  const bool read_failed = std::ferror(rows) != 0;
-  std::fclose(rows);
-  if (read_failed) throw OutputError(path_, "cannot read back its temporary " + rows_path_);
+  CopySpool(path_, rows_path_, &file);
   file.Commit();
   closed_ = true;
   RemoveTemporaryFile(rows_path_);
