@@ -134,8 +134,8 @@ class VideoRun {
     // With the warm start frames go one at a time: a frame's PMP runs in parallel instead.
     reconstruct_options_.parallel_runs = options_.warm_start;
     Timer read_timer;
+    OpenVideo();  // first: its picture's size is the one normalized keypoints (MediaPipe, YOLO) are fractions of
     OpenKeypoints();
-    OpenVideo();
     summary_.read_seconds = read_timer.Seconds();
     ResolvePicture();
     ResolveCamera();
@@ -167,7 +167,12 @@ class VideoRun {
       feed_ = std::make_unique<KeypointFeed>(std::move(stream), options_.tracking, options_.stream_track_delay,
                                              reconstruct_options_.min_observed_joints, options_.stream_max_tracks);
     } else {
-      KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, options_.read);
+      KeypointReadOptions read = options_.read;
+      if (read.image_width == 0 && reader_) {
+        read.image_width = reader_->info().width;
+        read.image_height = reader_->info().height;
+      }
+      KeypointSequence sequence = ReadKeypoints(options_.keypoints, options_.format, read);
       if (sequence.clamps.count > 0)
         summary_.warnings.push_back(
             PrintableText(fmt::format("{}: {}", options_.keypoints, sequence.clamps.Warning())));

@@ -1,6 +1,7 @@
 // plcr mapping: learn a detector layout's keypoint offsets from its output on real video.
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
+#include "cli/keypoint_options.h"
 #include "cli/progress.h"
 #include "pipeline/mapping_fit.h"
 #include "util/error.h"
@@ -16,11 +17,13 @@ namespace {
 
 struct MappingArgs {
   MappingFitOptions options;
+  KeypointReadArgs keypoint_read;  // --keypoint-layout, --image-size
   std::string out;
   bool quiet = false;
 };
 
-int RunMapping(const MappingArgs& args) {
+int RunMapping(MappingArgs args) {
+  ResolveKeypointReadArgs(args.keypoint_read, &args.options.read);
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("mapping", why);
   CheckOutputFile(args.out);
@@ -69,6 +72,7 @@ CommandRunner AddMappingCommand(CLI::App& app) {
   app.add_option("--ridge", o.fit.ridge, "ridge pulling the offsets to 0 (relative)")->capture_default_str();
   app.add_option("--min-confidence", o.read.min_confidence, "keypoints below this confidence count as missing")
       ->capture_default_str();
+  AddKeypointReadOptions(app, args->keypoint_read, "none: such keypoints need it");
   app.add_flag("--quiet,-q", args->quiet, "no progress or figures on stderr");
   return [args] { return RunMapping(*args); };
 }

@@ -1,13 +1,13 @@
 // plcr video: the main job (README "Video").
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
+#include "cli/keypoint_options.h"
 #include "cli/progress.h"
 #include "pipeline/video_pipeline.h"
 #include "util/error.h"
 #include "util/limits.h"
 #include "util/file.h"
 #include "util/text.h"
-#include "video/video_io.h"
 
 #include <fmt/format.h>
 
@@ -15,7 +15,6 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -74,8 +73,7 @@ class ForceStopWatch {
 struct VideoArgs {
   VideoOptions options;
   std::string format = "auto";
-  std::string keypoint_layout = "auto";
-  std::string image_size;
+  KeypointReadArgs keypoint_read;  // --keypoint-layout, --image-size
   std::string csv_layout = "long";
   bool no_video = false;
   bool no_bvh = false;
@@ -95,12 +93,7 @@ void ResolveVideoArgs(VideoArgs& args) {
   const std::optional<KeypointFormat> format = KeypointFormatFromName(args.format);
   if (!format) throw OptionError("--format", "expected " + KeypointFormatNames() + ", got '" + args.format + "'");
   o.format = *format;
-  if (args.keypoint_layout != "auto") {
-    o.read.layout = KeypointLayoutFromName(args.keypoint_layout);
-    if (!o.read.layout)
-      throw OptionError("--keypoint-layout",
-                        "expected auto, " + KeypointLayoutNames() + ", got '" + args.keypoint_layout + "'");
-  }
+  ResolveKeypointReadArgs(args.keypoint_read, &o.read);
   if (args.csv_layout != "long" && args.csv_layout != "wide")
     throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";
@@ -131,17 +124,7 @@ void ResolveVideoArgs(VideoArgs& args) {
       throw OptionError("--canvas", fmt::format("must be WxH with 1 <= W <= {} and 1 <= H <= {}, got '{}'",
                                                 kMaxCanvasWidth, kMaxCanvasHeight, args.canvas));
   }
-  if (!args.image_size.empty()) {
-    char x = 0;
-    int consumed = 0;
-    if (std::sscanf(args.image_size.c_str(), "%d%c%d%n", &o.read.image_width, &x, &o.read.image_height, &consumed) !=
-            3 ||
-        x != 'x' || consumed != static_cast<int>(args.image_size.size()) || o.read.image_width < 1 ||
-        o.read.image_height < 1 || o.read.image_width > kMaxKeypointImageSide ||
-        o.read.image_height > kMaxKeypointImageSide)
-      throw OptionError("--image-size", fmt::format("expected WxH with 1 <= W, H <= {} (e.g. 1920x1080), got '{}'",
-                                                    kMaxKeypointImageSide, args.image_size));
-  } else if (o.canvas_width > 0) {
+  if (args.keypoint_read.image_size.empty() && o.canvas_width > 0) {
     // The canvas is the size of the images the keypoints are in.
     o.read.image_width = o.canvas_width;
     o.read.image_height = o.canvas_height;
@@ -160,28 +143,8 @@ void ResolveVideoArgs(VideoArgs& args) {
                       fmt::format("must be in (0, 3600] seconds, got {}", args.progress_interval));
 }
 
-// Normalized keypoints (MediaPipe, YOLO) without --image-size or --canvas:
-// the size of the --video's frames (as decoded, turned by its display
-// matrix), when it is a file. A pipe or a URL cannot be opened twice: the
-// reader then says that the size is needed.
-void ImageSizeFromVideo(VideoOptions* o) {
-  if (o->read.image_width > 0 || o->video.empty() || o->video == "-") return;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(o->video, ec)) return;
-  if (o->follow || o->keypoints == "-") return;
-  try {
-    if (!KeypointFormatIsNormalized(DetectKeypointFormat(o->keypoints, o->format))) return;
-    const std::unique_ptr<VideoReader> reader = VideoReader::Open(o->video, 1);
-    o->read.image_width = reader->info().width;
-    o->read.image_height = reader->info().height;
-  } catch (const InputError&) {
-    // The run reads both again and reports what is wrong with them, as for any input.
-  }
-}
-
 int RunVideo(VideoArgs args) {
   ResolveVideoArgs(args);
-  ImageSizeFromVideo(&args.options);
   const VideoOptions& o = args.options;
   ProgressLine line("video", "frames", args.quiet, args.progress_interval);
   const VideoProgress progress = [&line](int done, int total, double) { line.Update(done, total); };
@@ -243,14 +206,7 @@ void AddKeypointFormatOptions(CLI::App& app, VideoArgs& args) {
                  "keypoint format: " + KeypointFormatNames() +
                      " (auto: by the file name, structure and number of keypoints; docs/formats.md)")
       ->capture_default_str();
-  app.add_option("--keypoint-layout", args.keypoint_layout,
-                 "the keypoints' layout when the file cannot say (MMPose's 17 keypoints: coco17 or h36m17); given, "
-                 "keypoints of another layout are refused: auto, " +
-                     KeypointLayoutNames())
-      ->capture_default_str();
-  app.add_option("--image-size", args.image_size,
-                 "WxH: the size of the images normalized keypoints (MediaPipe, YOLO) are fractions of (default: "
-                 "--canvas, else the --video file's frame size)");
+  AddKeypointReadOptions(app, args.keypoint_read, "--canvas, else the --video's frame size, also from a pipe");
 }
 
 // The keypoints, the stream, the video, --out, the model, method and mapping.

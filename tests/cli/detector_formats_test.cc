@@ -198,6 +198,12 @@ TEST_F(DetectorFormats, NormalizedKeypointsTakeTheVideoSizeOrSayTheyNeedOne) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   const std::vector<std::vector<std::string>> rows = test::ReadCsvRows(dir_ / "o2/trajectories.csv");
   EXPECT_GT(rows.size(), 1u);
+  // From a pipe too (the run's own reader gives the size): the same rows.
+  const test::CommandResult piped =
+      test::RunShell(std::string("cat ") + PLCR_SOURCE_DIR + "/samples/cmu_13_30/video.mp4 | " + PLCR_BINARY +
+                     " video -q -k " + (dir_ / "yolo") + " --video - --no-video --no-bvh --out " + (dir_ / "o4"));
+  EXPECT_EQ(piped.exit_code, 0) << piped.output;
+  EXPECT_EQ(test::ReadFile(dir_ / "o4/trajectories.csv"), test::ReadFile(dir_ / "o2/trajectories.csv"));
   const test::CommandResult bad = test::RunPlcr("video -k x --image-size 0x5 --out " + (dir_ / "o3"));
   EXPECT_NE(bad.output.find("--image-size"), std::string::npos) << bad.output;
   const test::CommandResult layout = test::RunPlcr("video -k x --keypoint-layout coco99 --out " + (dir_ / "o3"));
