@@ -17,6 +17,8 @@
 #include <algorithm>
 #include <exception>
 #include <filesystem>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -146,6 +148,25 @@ TEST(FuzzRegression, HugeChildPoseCountsAreAnInvalidModel) {
   const std::string error = InputErrorOf([&] { ReadModel(file.string()); });
   EXPECT_NE(error.find("invalid model: node 0: children hold 4294967294 poses, the node 5"), std::string::npos)
       << error;
+}
+
+// Every dictionary line is one libFuzzer reads: a comment, blank, or
+// [name=]"..." whose escapes are only \\, \" and \xNN (libFuzzer refuses
+// "\n" and stops the target before it runs).
+TEST(FuzzDictionaries, EveryLineIsOneLibFuzzerReads) {
+  const std::regex entry(R"re(^([A-Za-z0-9_]+=)?"([^"\\]|\\\\|\\"|\\x[0-9A-Fa-f]{2})*"\s*$)re");
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(kFuzzDir / "dict")) {
+    std::istringstream lines(ReadFileToString(e.path().string()));
+    int number = 0;
+    for (std::string line; std::getline(lines, line);) {
+      ++number;
+      if (line.empty() || line[0] == '#') continue;
+      ++entries;
+      EXPECT_TRUE(std::regex_match(line, entry)) << e.path().string() << ":" << number << ": " << line;
+    }
+  }
+  EXPECT_GT(entries, 50);
 }
 
 }  // namespace
