@@ -25,6 +25,12 @@ inline std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
+// Writes text to path as it is (binary), replacing the file.
+inline void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
 // For MP4 / MOV files built box by box: a big-endian 32-bit word, and a box
 // (32-bit size, type, payload).
 inline std::string BigEndian32(uint32_t v) {

@@ -30,15 +30,9 @@ namespace {
 using Json = nlohmann::json;
 const std::string kFixtures = test::TestData("keypoints/detectors");
 
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using test::WriteText;
 
-template <typename ReadFn>
-void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) {
-  test::ExpectError(read, parts);
-}
+using test::ExpectError;
 
 // A plcr-18 pose in pixels (x right, y down), a person of about 400 px in a
 // 640 x 480 image, moved by `shift`: what every layout below is made from.

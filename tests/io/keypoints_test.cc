@@ -31,17 +31,9 @@ KeypointReadOptions MinConfidence(double min_confidence) {
   return o;
 }
 
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using test::WriteText;
 
-// Runs read() and checks that it throws an InputError whose message contains
-// every part.
-template <typename ReadFn>
-void ExpectError(const ReadFn& read, std::initializer_list<std::string> parts) {
-  test::ExpectError(read, parts);
-}
+using test::ExpectError;
 
 // An OpenPose file with one person whose pose_keypoints_2d is `pose` (JSON text).
 std::string OpenPoseText(const std::string& pose) {
