@@ -296,10 +296,15 @@ void VideoOutputs::WriteCoordinates(const FrameJob& job) {
 
 void VideoOutputs::FlushPendingCoordinates(const WorldFrame& world) {
   rows_.clear();
+  AddPendingInWorld(world);
+  WriteCsvRows(rows_);
+}
+
+// The rows kept while the floor was not known, in the world frame now (to rows_).
+void VideoOutputs::AddPendingInWorld(const WorldFrame& world) {
   std::vector<PendingRows> pending = std::move(pending_);
   pending_.clear();
   for (const PendingRows& p : pending) AddInWorld(p.frame, p.time_s, p.result, world);
-  WriteCsvRows(rows_);
 }
 
 // A track's CSV rows (to rows_) and BVH frame in the output frame.
@@ -319,10 +324,7 @@ void VideoOutputs::AddTrack(int frame, double t, const TrackResult& r, const std
         pending_.push_back({frame, t, r});
         return;
       }
-      // The rows kept while the floor was not known, in the world frame now.
-      std::vector<PendingRows> pending = std::move(pending_);
-      pending_.clear();
-      for (const PendingRows& p : pending) AddInWorld(p.frame, p.time_s, p.result, *world);
+      AddPendingInWorld(*world);
       AddInWorld(frame, t, r, *world);
       return;
   }

@@ -108,6 +108,7 @@ class VideoOutputs {
   void AddBvhFrame(int track, int frame, const JointPositions& joints);
   void AddTrack(int frame, double time_s, const TrackResult& r, const std::optional<WorldFrame>& world);
   void AddInWorld(int frame, double time_s, const TrackResult& r, const WorldFrame& world);
+  void AddPendingInWorld(const WorldFrame& world);
 
   std::filesystem::path out_;
   OutputFrame frame_ = OutputFrame::kWorld;

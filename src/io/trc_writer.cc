@@ -53,10 +53,8 @@ TrcStreamWriter::~TrcStreamWriter() {
 
 void TrcStreamWriter::Add(int64_t index, const JointPositions& joints_cm) {
   PLCR_CHECK_MSG(!closed_, "TrcStreamWriter::Add after Close");
-  if (index < frames_ - 1 || index < 0)
+  if (index < frames_)  // backwards, or the same frame again
     throw std::invalid_argument(fmt::format("TrcStreamWriter::Add: frame index {} after {}", index, frames_ - 1));
-  if (index == frames_ - 1)
-    throw std::invalid_argument(fmt::format("TrcStreamWriter::Add: frame index {} given twice", index));
   while (frames_ < index) AppendRow(frames_, nullptr);
   AppendRow(index, joints_cm.allFinite() ? &joints_cm : nullptr);
 }

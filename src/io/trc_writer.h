@@ -36,7 +36,7 @@ class TrcStreamWriter {
   // Frame `index` (from the track's first frame, 0), joints in centimetres
   // (written as mm); the indices skipped since the last one are frames
   // without markers, as is a frame with a non-finite joint. index below the
-  // last one given: std::invalid_argument.
+  // last one given, or the same again: std::invalid_argument.
   void Add(int64_t index, const JointPositions& joints_cm);
   int64_t frames() const { return frames_; }
   // The file, complete; throws OutputError naming the path.
