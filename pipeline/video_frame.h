@@ -5,10 +5,10 @@
 #pragma once
 
 #include "io/keypoints.h"
-#include "pipeline/one_euro.h"
 #include "pipeline/world_trajectory.h"
 #include "reconstruct/body.h"
 #include "reconstruct/reconstruct.h"
+#include "reconstruct/track.h"
 #include "video/image.h"
 
 #include <Eigen/Core>
@@ -55,16 +55,12 @@ struct TrackState {
   // A new track's state, its filters set from the One Euro parameters (the
   // camera-frame ones on metres).
   explicit TrackState(const OneEuroParameters& one_euro = OneEuroParameters{});
-  bool have_warm = false;
-  WarmStart warm;
-  int last_reconstructed_frame = -1000;
-  std::array<OneEuroFilter, kPoseDim> filters;
-  std::array<OneEuroFilter, kPoseDim> camera_filters;  // the joints in the camera, metres
-  std::deque<Eigen::Vector2d> path;                    // the waist's recent (x, z) on the floor, cm
+  TrackWarmStart warm_start;
+  JointsOneEuro filters;             // the joints in the view frame, cm
+  JointsOneEuro camera_filters;      // the joints in the camera, metres
+  std::deque<Eigen::Vector2d> path;  // the waist's recent (x, z) on the floor, cm
   double last_smoothed_time = -1e9;
-  // The track's body: the running geometric mean of its frames' bone scales.
-  std::array<double, kNumBodyGroups> log_body_sum{};
-  int body_frames = 0;
+  TrackBody body;  // the track's body: the running geometric mean of its frames' bone scales
 };
 
 struct FrameJob {

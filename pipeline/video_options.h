@@ -4,7 +4,7 @@
 
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/one_euro.h"
+#include "reconstruct/one_euro.h"
 #include "pipeline/tracking.h"
 #include "pipeline/world_trajectory.h"
 #include "util/cancel.h"

@@ -8,52 +8,11 @@
 
 namespace plcr {
 
-JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
-                           const Eigen::Vector2d& image_centre) {
-  JointPositions view;
-  const Eigen::Matrix3d& r = camera.rotation;
-  const Eigen::Vector2d offset = (camera.translation - image_centre) / camera.scale;
-  for (int l = 0; l < kNumJoints; ++l) {
-    const Eigen::Vector3d c = r * joints_in_model.col(l);
-    view.col(l) = Eigen::Vector3d(c.x() + offset.x(), -c.y() - offset.y(), -c.z());
-  }
-  return view;
-}
-
-JointPositions WithBoneLengths(const JointPositions& joints, const std::array<double, kNumBones>& mean_length,
-                               const BodyScales& body) {
-  const std::array<double, kNumBones> group_scale = BoneScales(body);
-  std::array<double, kNumBones> scale;
-  for (int b = 0; b < kNumBones; ++b) {
-    const double length = (joints.col(b + 1) - joints.col(JointParent(b + 1))).norm();
-    scale[b] = length > 1e-9 ? mean_length[b] * group_scale[b] / length : 1.0;
-  }
-  return ScaleBones(joints, scale);
-}
-
-Eigen::Vector2d ViewToImage(const JointPositions& joints_in_view, int l, double scale, const Eigen::Vector2d& centre) {
-  return {centre.x() + scale * joints_in_view(0, l), centre.y() - scale * joints_in_view(1, l)};
-}
-
-double ViewReprojectionError(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
-                             const Observation& observation) {
-  double sum = 0, weight = 0;
-  for (int l = 0; l < kNumJoints; ++l) {
-    const double w = observation.weights[l];
-    if (!(w > 0)) continue;
-    sum += w * (ViewToImage(joints_in_view, l, scale, centre) - observation.keypoints_in_image.col(l)).squaredNorm();
-    weight += w;
-  }
-  return weight > 0 ? std::sqrt(sum / weight) : std::numeric_limits<double>::quiet_NaN();
-}
-
-TrackState::TrackState(const OneEuroParameters& one_euro) {
-  for (auto& filter : filters) filter = OneEuroFilter(one_euro);
-  // The same filter on metres: beta scales with the speed's unit.
-  OneEuroParameters metres = one_euro;
-  metres.beta /= kMetresPerModelUnit;
-  for (auto& filter : camera_filters) filter = OneEuroFilter(metres);
-}
+TrackState::TrackState(const OneEuroParameters& one_euro)
+    // The same filter on metres: beta scales with the speed's unit.
+    : filters(one_euro),
+      camera_filters(
+          OneEuroParameters{one_euro.min_cutoff, one_euro.beta / kMetresPerModelUnit, one_euro.derivative_cutoff}) {}
 
 // ---------------------------------------------------------------------------
 // ReconstructStage
@@ -70,10 +29,9 @@ void ReconstructStage::ReconstructTrack(FrameJob& job, size_t k) const {
   r.track = d.track;
   r.observed = d.observation;
   TrackState* state = settings_.warm_start ? job.states[k] : nullptr;
-  const bool warm = state && state->have_warm && job.frame - state->last_reconstructed_frame <= 2;
   ReconstructResult result;
   const auto start = std::chrono::steady_clock::now();
-  r.ok = Reconstruct(options_, model_, d.observation, &result, warm ? &state->warm : nullptr);
+  r.ok = Reconstruct(options_, model_, d.observation, &result, state ? state->warm_start.For(job.frame) : nullptr);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.status = r.ok ? "ok" : TerminationName(result.termination);
   const bool placed = settings_.world.frame != OutputFrame::kView;
@@ -91,13 +49,7 @@ void ReconstructStage::ReconstructTrack(FrameJob& job, size_t k) const {
       r.pose_in_camera =
           PlaceInCamera(settings_.world, settings_.intrinsics, result.joints_in_model, result.camera, r.fitted);
   }
-  if (state) {
-    state->have_warm = r.ok;
-    state->warm.anchor_node = result.anchor_node;
-    state->warm.camera = result.camera;
-    state->warm.score = result.score;
-    state->last_reconstructed_frame = job.frame;
-  }
+  if (state) state->warm_start.Update(job.frame, r.ok, result);
 }
 
 // ---------------------------------------------------------------------------
@@ -152,10 +104,7 @@ void SmoothStage::KeepOneBody(FrameJob* job) const {
     TrackResult& r = job->results[k];
     if (!r.ok) continue;
     TrackState& state = *job->states[k];
-    for (int g = 0; g < kNumBodyGroups; ++g) state.log_body_sum[g] += std::log(r.body[g]);
-    ++state.body_frames;
-    BodyScales body;
-    for (int g = 0; g < kNumBodyGroups; ++g) body[g] = std::exp(state.log_body_sum[g] / state.body_frames);
+    const BodyScales body = state.body.Add(r.body);
     r.joints_in_view = WithBoneLengths(r.joints_in_view, mean_bone_length_, body);
     r.joints_in_model = WithBoneLengths(r.joints_in_model, mean_bone_length_, body);
     r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, settings_.image_centre, r.fitted);
@@ -171,14 +120,11 @@ void SmoothStage::Filter(FrameJob* job) const {
     TrackState& state = *job->states[k];
     if (r.ok) {
       const double dt = job->time_s - state.last_smoothed_time;
-      for (int i = 0; i < kPoseDim; ++i)
-        r.joints_in_view.data()[i] = state.filters[i].Filter(r.joints_in_view.data()[i], dt);
-      if (placed)
-        for (int i = 0; i < kPoseDim; ++i)
-          r.joints_in_camera.data()[i] = state.camera_filters[i].Filter(r.joints_in_camera.data()[i], dt);
+      state.filters.Filter(&r.joints_in_view, dt);
+      if (placed) state.camera_filters.Filter(&r.joints_in_camera, dt);
     } else {
-      for (auto& f : state.filters) f.Reset();
-      for (auto& f : state.camera_filters) f.Reset();
+      state.filters.Reset();
+      state.camera_filters.Reset();
     }
     state.last_smoothed_time = job->time_s;
   }

@@ -12,6 +12,7 @@
 #include "pipeline/world_trajectory.h"
 #include "reconstruct/camera_space.h"
 #include "reconstruct/reconstruct.h"
+#include "reconstruct/track.h"
 #include "video/render.h"
 
 #include <Eigen/Core>
@@ -20,19 +21,6 @@
 #include <optional>
 
 namespace plcr {
-
-// The view frame of the outputs: x right, y up, z towards the camera, cm, the
-// origin at the image centre at the subject's depth (weak perspective: no depth).
-JointPositions ToViewFrame(const JointPositions& joints_in_model, const WeakPerspectiveCamera& camera,
-                           const Eigen::Vector2d& image_centre);
-// Where view-frame joint l falls in the image: centre + scale (x, -y).
-Eigen::Vector2d ViewToImage(const JointPositions& joints_in_view, int l, double scale, const Eigen::Vector2d& centre);
-// RMS pixel error of view-frame joints against an observation (NaN: no joint observed).
-double ViewReprojectionError(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
-                             const Observation& observation);
-// joints with every bone at mean_length times its body group's scale (directions kept).
-JointPositions WithBoneLengths(const JointPositions& joints, const std::array<double, kNumBones>& mean_length,
-                               const BodyScales& body);
 
 // What the stages need to know of the run: the picture and the options
 // that change what they compute.

@@ -7,7 +7,7 @@
 #include "eval/protocol.h"
 #include "io/manifest.h"
 #include "io/model_file.h"
-#include "pipeline/one_euro.h"
+#include "reconstruct/one_euro.h"
 #include "reconstruct/methods.h"
 #include "util/error.h"
 #include "util/stats.h"

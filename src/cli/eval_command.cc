@@ -2,6 +2,7 @@
 
 #include "cli/exit_codes.h"
 #include "eval/protocol.h"
+#include "eval/sequence.h"
 #include "eval/shard.h"
 #include "io/dataset.h"
 #include "io/manifest.h"
@@ -27,6 +28,7 @@ struct EvalCommandArgs {
   std::string shard;               // "I/N"
   std::vector<std::string> merge;  // shard JSON files
   EvalOptions options;
+  bool noise_given = false;  // --noise on the command line (the sequence protocol's default is 0,0.05)
   bool quiet = false;
 };
 
@@ -70,6 +72,10 @@ int RunEval(EvalCommandArgs args) {
   if (!args.merge.empty()) return RunMerge(args);
   if (args.data.empty()) throw OptionError("--data", "required (or --merge SHARD.json...)");
   if (!args.shard.empty()) ParseShard(args.shard, &args.options);
+  const bool sequence = args.options.protocol == "sequence";
+  if (sequence && !args.shard.empty())
+    throw OptionError("--shard", "the sequence protocol is not sharded (run it whole)");
+  if (sequence && !args.noise_given) args.options.noise = {0, 0.05};
   std::string why;
   if (!args.options.Check(&why)) throw OptionError("eval", why);
   for (const std::string& path : {args.json_path, args.markdown_path})
@@ -104,11 +110,19 @@ int RunEval(EvalCommandArgs args) {
                                : fmt::format("; test set {} poses from {} trials ({})", test.NumPoses(),
                                              test.trials.size(), test_selection.Describe()),
                          fmt::format("{}", fmt::join(o.EffectiveMethods(), ", "))));
-  const EvalReport report = RunEvaluation(train, paper ? train : test, args.options, progress);
-  const std::string markdown = FormatMarkdown(report);
+  std::string markdown;
+  nlohmann::json json;
+  if (sequence) {
+    const SequenceReport report = RunSequenceEvaluation(train, test, args.options, progress);
+    markdown = FormatMarkdown(report);
+    json = ToJson(report);
+  } else {
+    const EvalReport report = RunEvaluation(train, paper ? train : test, args.options, progress);
+    markdown = FormatMarkdown(report);
+    json = args.shard.empty() ? ToJson(report) : ShardToJson(report);
+  }
   std::fputs(markdown.c_str(), stdout);
-  if (!args.json_path.empty())
-    WriteFileAtomically(args.json_path, (args.shard.empty() ? ToJson(report) : ShardToJson(report)).dump(2) + "\n");
+  if (!args.json_path.empty()) WriteFileAtomically(args.json_path, json.dump(2) + "\n");
   if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
   return kExitOk;
 }
@@ -122,14 +136,20 @@ CommandRunner AddEvalCommand(CLI::App& app) {
                  "paper: the paper's rounds on the CMU main set (Tables 2-5); loso: one "
                  "round per subject of --test-data, its trials of every set out of "
                  "training (a category of one subject: --folds folds of its trials); "
-                 "cross: train on --data, test on --test-data")
+                 "cross: train on --data, test on --test-data; sequence: loso's rounds, the test trials as "
+                 "clips of consecutive frames through one camera each, reconstructed as plcr video does (warm start, "
+                 "One Euro, one body) against independent frames: rate, mm, acceleration error, depth-order flips")
+      ->capture_default_str();
+  app.add_option("--clip-frames", o.clip_frames, "sequence: frames per clip (at the pose rate)")->capture_default_str();
+  app.add_option("--clips-per-trial", o.clips_per_trial, "sequence: clips per test trial at most, evenly spaced")
       ->capture_default_str();
   app.add_option("--data", args->data,
                  "training set: DIR or DIR:MANIFEST (as plcr train); repeatable; the paper "
                  "protocol also tests on it (required but with --merge)");
   app.add_option("--manifest", args->manifest,
                  "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
-  app.add_option("--test-data", args->test_data, "loso, cross: the set tested on, DIR or DIR:MANIFEST; repeatable");
+  app.add_option("--test-data", args->test_data,
+                 "loso, cross, sequence: the set tested on, DIR or DIR:MANIFEST; repeatable");
   app.add_option("--role", args->roles,
                  "training sets' manifest roles, comma separated (default: main for the "
                  "paper protocol, every role otherwise)")
@@ -149,9 +169,10 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--lambdas", o.lambdas, "locality weights of the plcr_lambda_<v> rows")
       ->delimiter(',')
       ->capture_default_str();
-  app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width)")
+  app.add_option("--noise", o.noise, "2D noise levels k (std = k x bounding-box width; sequence: default 0,0.05)")
       ->delimiter(',')
-      ->capture_default_str();
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->noise_given = true; });
   app.add_option("--noise-methods", o.noise_methods,
                  "methods run at every noise level (default: " + JoinMethodNames(NoiseMethodNames()) + ")")
       ->delimiter(',');

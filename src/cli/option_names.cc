@@ -10,6 +10,8 @@ const std::vector<std::pair<std::string_view, std::string_view>>& CommandLineOpt
   static const std::vector<std::pair<std::string_view, std::string_view>> names = {
       {"data.manifest", "--manifest"},
       {"data.sources", "--data"},
+      {"eval.clip_frames", "--clip-frames"},
+      {"eval.clips_per_trial", "--clips-per-trial"},
       {"eval.folds", "--folds"},
       {"eval.json", "--json"},
       {"eval.lambdas", "--lambdas"},

@@ -1,4 +1,5 @@
 #include "eval/protocol.h"
+#include "internal/rounds.h"
 #include "reconstruct/methods.h"
 
 #include "skeleton/pose_error.h"
@@ -29,13 +30,6 @@ namespace {
 
 constexpr const char* kSkeletonFloorRow = "skeleton_floor";
 
-uint64_t SplitMix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
-
 std::string NoiseKey(double k) { return fmt::format("{}", k); }
 
 }  // namespace
@@ -45,8 +39,16 @@ bool EvalOptions::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (protocol != "paper" && protocol != "loso" && protocol != "cross")
-    return fail(fmt::format("{} must be paper, loso or cross, got '{}'", OptionName("eval.protocol"), protocol));
+  if (protocol != "paper" && protocol != "loso" && protocol != "cross" && protocol != "sequence")
+    return fail(
+        fmt::format("{} must be paper, loso, cross or sequence, got '{}'", OptionName("eval.protocol"), protocol));
+  if (clip_frames < 3 || clip_frames > 100000)
+    return fail(fmt::format("{} must be in [3, 100000], got {}", OptionName("eval.clip_frames"), clip_frames));
+  if (clips_per_trial < 1 || clips_per_trial > 1000)
+    return fail(fmt::format("{} must be in [1, 1000], got {}", OptionName("eval.clips_per_trial"), clips_per_trial));
+  if (protocol == "sequence" && methods.size() > 1)
+    return fail(
+        fmt::format("{}: the sequence protocol runs one method, got {}", OptionName("eval.methods"), methods.size()));
   if (folds < 2 || folds > 100)
     return fail(fmt::format("{} must be in [2, 100], got {}", OptionName("eval.folds"), folds));
   if (stride < 0)
@@ -206,131 +208,6 @@ CategoryFigures EvalReport::NoiseFigures(const std::string& method, const std::s
 
 namespace {
 
-// One round: the trials it tests and the trials its model is trained on.
-struct RoundPlan {
-  EvalRound info;
-  std::vector<const DatasetTrial*> test, train;
-};
-
-bool IsPaperCategory(const std::string& c) {
-  return std::find(EvalCategories().begin(), EvalCategories().end(), c) != EvalCategories().end();
-}
-
-std::vector<RoundPlan> PaperRounds(const Dataset& dataset) {
-  // Rounds: (category, subject) for the four, one more for climbing.
-  std::vector<std::pair<std::string, std::string>> keys;
-  std::set<std::pair<std::string, std::string>> seen;
-  for (const DatasetTrial& t : dataset.trials) {
-    const std::string& c = t.entry.category;
-    if (!IsPaperCategory(c)) continue;
-    const std::pair<std::string, std::string> key = {c, c == "climbing" ? "" : t.entry.subject};
-    if (seen.insert(key).second) keys.push_back(key);
-  }
-  std::stable_sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) {
-    const auto ia = std::find(EvalCategories().begin(), EvalCategories().end(), a.first);
-    const auto ib = std::find(EvalCategories().begin(), EvalCategories().end(), b.first);
-    return ia != ib ? ia < ib : a.second < b.second;
-  });
-  if (keys.empty()) throw InputError("eval", "the data has no trials of the five categories");
-  std::vector<RoundPlan> plans;
-  for (const auto& [category, subject] : keys) {
-    RoundPlan plan;
-    plan.info.category = category;
-    plan.info.subject = subject;
-    plan.info.name = subject.empty() ? category + " (all)" : category + " " + subject;
-    for (const DatasetTrial& t : dataset.trials) {
-      const std::string& c = t.entry.category;
-      const bool is_test = c == category && (category == "climbing" || t.entry.subject == subject);
-      if (is_test)
-        plan.test.push_back(&t);
-      else if (c != "climbing" && IsPaperCategory(c))
-        plan.train.push_back(&t);
-    }
-    plans.push_back(std::move(plan));
-  }
-  return plans;
-}
-
-std::vector<RoundPlan> LosoRounds(const Dataset& train, const Dataset& test, int folds) {
-  std::map<std::string, std::set<std::string>> subjects_of;
-  for (const DatasetTrial& t : test.trials) subjects_of[t.entry.category].insert(t.entry.subject);
-  std::vector<RoundPlan> plans;
-  std::set<std::string> subjects;
-  for (const DatasetTrial& t : test.trials)
-    if (subjects_of[t.entry.category].size() > 1) subjects.insert(t.entry.subject);
-  for (const std::string& subject : subjects) {
-    RoundPlan plan;
-    plan.info.subject = subject;
-    plan.info.name = subject;
-    for (const DatasetTrial& t : test.trials)
-      if (t.entry.subject == subject && subjects_of[t.entry.category].size() > 1) plan.test.push_back(&t);
-    // The subject's trials of every set stay out of training (CMU subjects walk in several sets).
-    for (const DatasetTrial& t : train.trials)
-      if (t.entry.subject != subject) plan.train.push_back(&t);
-    plans.push_back(std::move(plan));
-  }
-  // A category of one subject: leave-one-subject-out would leave the whole
-  // category out, so its trials are held out in folds instead.
-  std::vector<std::string> single;
-  for (const DatasetTrial& t : test.trials)
-    if (subjects_of[t.entry.category].size() == 1 &&
-        std::find(single.begin(), single.end(), t.entry.category) == single.end())
-      single.push_back(t.entry.category);
-  for (const std::string& category : single) {
-    std::vector<const DatasetTrial*> trials;
-    for (const DatasetTrial& t : test.trials)
-      if (t.entry.category == category) trials.push_back(&t);
-    const int n = std::min<int>(folds, static_cast<int>(trials.size()));
-    for (int f = 0; f < n; ++f) {
-      RoundPlan plan;
-      plan.info.category = category;
-      plan.info.name = fmt::format("{} fold {}/{}", category, f + 1, n);
-      std::set<std::string> held_out;
-      for (size_t i = static_cast<size_t>(f); i < trials.size(); i += static_cast<size_t>(n)) {
-        plan.test.push_back(trials[i]);
-        held_out.insert(trials[i]->entry.trial);
-      }
-      for (const DatasetTrial& t : train.trials)
-        if (!held_out.count(t.entry.trial)) plan.train.push_back(&t);
-      plans.push_back(std::move(plan));
-    }
-  }
-  return plans;
-}
-
-std::vector<RoundPlan> PlanRounds(const Dataset& train, const Dataset& test, const EvalOptions& options,
-                                  std::vector<std::string>* categories) {
-  std::vector<RoundPlan> plans;
-  if (options.protocol == "paper") {
-    *categories = EvalCategories();
-    plans = PaperRounds(train);
-  } else {
-    for (const DatasetTrial& t : test.trials)
-      if (std::find(categories->begin(), categories->end(), t.entry.category) == categories->end())
-        categories->push_back(t.entry.category);
-    if (options.protocol == "loso") {
-      plans = LosoRounds(train, test, options.folds);
-    } else {
-      RoundPlan plan;
-      plan.info.name = "cross";
-      for (const DatasetTrial& t : test.trials) plan.test.push_back(&t);
-      for (const DatasetTrial& t : train.trials) plan.train.push_back(&t);
-      plans.push_back(std::move(plan));
-    }
-  }
-  for (const RoundPlan& plan : plans) {
-    if (plan.test.empty()) throw InputError("eval", "round " + plan.info.name + " has no test trials");
-    if (plan.train.empty())
-      throw InputError("eval", "round " + plan.info.name + " has no training trials (every trial is the test's)");
-  }
-  if (plans.empty()) throw InputError("eval", "the test data gives no rounds");
-  return plans;
-}
-
-}  // namespace
-
-namespace {
-
 // The methods as the report lists them (with the oracle and skeleton-floor
 // rows), their options, and which row gives the anchor statistics.
 struct MethodSetup {
@@ -383,13 +260,9 @@ std::vector<std::map<std::string, int>> AssignCells(const std::vector<RoundPlan>
   return cell_of;
 }
 
-// One round's poses: the training poses (with their categories and, with
-// skeleton_per_rig, rig groups) and the test poses with their cells, evenly
-// thinned to at most max_poses_per_round.
+// One round's test poses with their cells, evenly thinned to at most max_poses_per_round.
 struct RoundSplit {
-  std::vector<JointPositions> train, test;
-  std::vector<std::string> train_categories;
-  std::vector<int> train_groups;
+  std::vector<JointPositions> test;
   std::vector<int> test_cell;  // per test pose
 };
 
@@ -398,13 +271,6 @@ RoundSplit SplitRound(const RoundPlan& plan, const std::map<std::string, int>& c
   for (const DatasetTrial* t : plan.test) {
     s.test.insert(s.test.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
     s.test_cell.insert(s.test_cell.end(), t->clip.joints_in_world.size(), cell_of.at(t->entry.category));
-  }
-  std::vector<std::string> rigs;
-  for (const DatasetTrial* t : plan.train) {
-    s.train.insert(s.train.end(), t->clip.joints_in_world.begin(), t->clip.joints_in_world.end());
-    s.train_categories.insert(s.train_categories.end(), t->clip.joints_in_world.size(), t->entry.category);
-    if (options.train.skeleton_per_rig)
-      s.train_groups.insert(s.train_groups.end(), t->clip.joints_in_world.size(), RigGroup(t->clip.rig, &rigs));
   }
   if (options.max_poses_per_round > 0 && static_cast<int>(s.test.size()) > options.max_poses_per_round) {
     std::vector<JointPositions> subset;
@@ -536,13 +402,9 @@ void RunRound(const std::vector<RoundPlan>& plans, size_t r, const std::map<std:
   EvalRound round = plans[r].info;
   round.index = static_cast<int>(r);
   const RoundSplit split = SplitRound(plans[r], cell_of, options);
-  round.train_poses = static_cast<int>(split.train.size());
   round.test_poses = static_cast<int>(split.test.size());
   Timer train_timer;
-  TrainOptions train_options = options.train;
-  train_options.threads = threads;
-  const ReconstructionModel model(
-      TrainModel(split.train, train_options, nullptr, nullptr, split.train_categories, split.train_groups));
+  const ReconstructionModel model(TrainRoundModel(plans[r], options, threads, &round.train_poses));
   round.train_seconds = train_timer.Seconds();
   const RoundContext ctx{options,
                          *report,

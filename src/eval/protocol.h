@@ -24,7 +24,8 @@ struct EvalOptions {
   // "loso": one round per subject of the test set, training on every trial of
   //   the training sets that is not that subject's; a test category with a single
   //   subject is held out instead in `folds` folds of its trials;
-  // "cross": one round, training on the training sets, testing on the test set.
+  // "cross": one round, training on the training sets, testing on the test set;
+  // "sequence": loso's rounds, the test trials as clips (RunSequenceEvaluation).
   std::string protocol = "paper";
   int folds = 4;
   double pose_rate = 30;  // poses per second of motion read from every file (4 = every 4th of 120 fps)
@@ -57,6 +58,10 @@ struct EvalOptions {
   // shard_index are run (eval/shard.h merges the shards' JSON).
   int shard_index = 0;
   int shard_count = 1;
+  // "sequence" (eval/sequence.h; loso's rounds): clips of clip_frames
+  // consecutive poses (at the data's pose rate), clips_per_trial per test trial.
+  int clip_frames = 150;
+  int clips_per_trial = 1;
 
   bool Check(std::string* error) const;
   std::vector<std::string> EffectiveMethods() const;

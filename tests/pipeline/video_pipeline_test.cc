@@ -1,7 +1,7 @@
 // plcr video end to end on a sample made by plcr synth (from the CMU excerpt
 // in tests/data, so the core suite needs nothing outside the repository).
 #include "io/bvh.h"
-#include "pipeline/one_euro.h"
+#include "reconstruct/one_euro.h"
 #include "pipeline/video_pipeline.h"
 #include "util/file.h"
 #include "video/video_io.h"
