@@ -90,8 +90,8 @@ struct SequenceRoundContext {
   const ReconstructOptions& reconstruct;
   const std::vector<SequenceVariant>& variants;
   int round = 0;
-  double scale = 1;          // of the protocol camera
-  JointPositions fallback;   // the pose scored when a frame fails
+  double scale = 1;         // of the protocol camera
+  JointPositions fallback;  // the pose scored when a frame fails
 };
 
 // One clip's truth: the joints in the view frame and their clean projections.
@@ -242,11 +242,11 @@ void RunSequenceRound(const RoundPlan& plan, int r, const EvalOptions& options, 
   report->rounds.push_back(round);
   if (progress) {
     const SequenceSums& s = report->sums[variants[2].name][0][static_cast<size_t>(r)];
-    progress(fmt::format("round {} {}: train {} poses ({:.1f} s), {} clips, {} frames ({:.1f} s); {} at k = {}: "
-                         "rec_rate {:.1f}%",
-                         r + 1, round.name, round.train_poses, round.train_seconds, clips.size(), round.test_poses,
-                         test_timer.Seconds(), variants[2].name, options.noise[0],
-                         s.frames ? 100.0 * s.hits / s.frames : 0.0));
+    progress(fmt::format(
+        "round {} {}: train {} poses ({:.1f} s), {} clips, {} frames ({:.1f} s); {} at k = {}: "
+        "rec_rate {:.1f}%",
+        r + 1, round.name, round.train_poses, round.train_seconds, clips.size(), round.test_poses, test_timer.Seconds(),
+        variants[2].name, options.noise[0], s.frames ? 100.0 * s.hits / s.frames : 0.0));
   }
 }
 
@@ -257,8 +257,8 @@ SequenceReport RunSequenceEvaluation(const Dataset& train, const Dataset& test, 
   std::string why;
   if (!options.Check(&why)) throw OptionError("eval", why);
   if (options.protocol != "sequence")
-    throw OptionError(OptionName("eval.protocol"), "RunSequenceEvaluation runs the sequence protocol, got '" +
-                                                       options.protocol + "'");
+    throw OptionError(OptionName("eval.protocol"),
+                      "RunSequenceEvaluation runs the sequence protocol, got '" + options.protocol + "'");
   if (options.noise.empty()) throw OptionError(OptionName("eval.noise"), "needs at least one level (e.g. 0)");
   Timer total_timer;
   SequenceReport report;
@@ -311,13 +311,13 @@ std::string FormatMarkdown(const SequenceReport& report) {
       const SequenceSums p = report.Pooled(v, level);
       const double per = 1.0 / std::max(p.frames, 1);
       const double per_accel = 10.0 / static_cast<double>(std::max<long>(p.accel_count, 1));
-      s += fmt::format("| {} | {} | {:.1f}% | {:.3f} | {:.1f} | {:.2f} | {:.2f} | {:.2f} | {:.1f}% | {:.1f}% | {:.2f} | "
-                       "{:.1f} |\n",
-                       v, LevelText(report.noise[level]), 100.0 * p.hits * per, p.error_sum * per,
-                       10 * p.pa_mpjpe_sum * per, p.accel_error_sum * per_accel, p.accel_output_sum * per_accel,
-                       p.accel_truth_sum * per_accel, Share(p.depth_flipped, p.depth_frames),
-                       Share(p.wrist_flipped, p.wrist_frames), 1e3 * p.cpu_seconds * per,
-                       static_cast<double>(p.pmp_runs) * per);
+      s += fmt::format(
+          "| {} | {} | {:.1f}% | {:.3f} | {:.1f} | {:.2f} | {:.2f} | {:.2f} | {:.1f}% | {:.1f}% | {:.2f} | "
+          "{:.1f} |\n",
+          v, LevelText(report.noise[level]), 100.0 * p.hits * per, p.error_sum * per, 10 * p.pa_mpjpe_sum * per,
+          p.accel_error_sum * per_accel, p.accel_output_sum * per_accel, p.accel_truth_sum * per_accel,
+          Share(p.depth_flipped, p.depth_frames), Share(p.wrist_flipped, p.wrist_frames), 1e3 * p.cpu_seconds * per,
+          static_cast<double>(p.pmp_runs) * per);
     }
   s += "\n### rec_rate per round\n\n| variant | k |";
   for (const EvalRound& r : report.rounds) s += " " + r.name + " |";

@@ -108,9 +108,9 @@ TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& 
   out.joints_in_view = ToViewFrame(r.joints_in_model, r.camera, image_centre_);
   out.reprojection_error = r.reprojection_rmse;
   if (options_.track_body) {
-    const Observation fitted =
-        reconstruct_.keypoint_offsets ? ToModelJoints(observation, r.camera, *reconstruct_.keypoint_offsets)
-                                      : observation;
+    const Observation fitted = reconstruct_.keypoint_offsets
+                                   ? ToModelJoints(observation, r.camera, *reconstruct_.keypoint_offsets)
+                                   : observation;
     const BodyScales body = body_.Add(FitBodyScales(r.joints_in_model, r.camera, fitted, BodyFitOptions{}));
     out.joints_in_view = WithBoneLengths(out.joints_in_view, model_.model().skeleton.mean_bone_length(), body);
     out.reprojection_error = ViewReprojectionError(out.joints_in_view, r.camera.scale, image_centre_, fitted);

@@ -40,9 +40,7 @@ class TrackWarmStart {
  public:
   static constexpr int kMaxWarmGapFrames = 2;
   // The warm start for `frame`, or nullptr (none yet, the last frame failed, or too far back).
-  const WarmStart* For(int frame) const {
-    return have_ && frame - last_frame_ <= kMaxWarmGapFrames ? &warm_ : nullptr;
-  }
+  const WarmStart* For(int frame) const { return have_ && frame - last_frame_ <= kMaxWarmGapFrames ? &warm_ : nullptr; }
   // After reconstructing `frame`: ok = Reconstruct succeeded.
   void Update(int frame, bool ok, const ReconstructResult& result);
 

@@ -55,7 +55,8 @@ Dataset SmoothWalks() {
 }
 
 const SequenceReport& Report() {
-  static const SequenceReport report = RunSequenceEvaluation(test::SyntheticEvalSet(), SmoothWalks(), SequenceOptions());
+  static const SequenceReport report =
+      RunSequenceEvaluation(test::SyntheticEvalSet(), SmoothWalks(), SequenceOptions());
   return report;
 }
 

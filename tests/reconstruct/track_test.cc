@@ -128,8 +128,8 @@ TEST(TrackReconstructor, ColdAndUnsmoothedIsReconstructItself) {
     ASSERT_EQ(frame.ok, Reconstruct(DefaultMethod(), model, frames[f], &direct));
     ASSERT_TRUE(frame.ok);
     EXPECT_EQ(frame.result.search, SearchKind::kCold);
-    EXPECT_THAT(frame.joints_in_view, test::IsNearMatrix(ToViewFrame(direct.joints_in_model, direct.camera, kCentre),
-                                                         1e-12));
+    EXPECT_THAT(frame.joints_in_view,
+                test::IsNearMatrix(ToViewFrame(direct.joints_in_model, direct.camera, kCentre), 1e-12));
     EXPECT_DOUBLE_EQ(frame.reprojection_error, direct.reprojection_rmse);
   }
 }
