@@ -189,6 +189,11 @@ if(PLCR_BUILD_TESTS)
   add_test(NAME slurm.array_job
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm.array_job PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "slow")
+  # Blender's own glTF importer on plcr video's track_<id>.glb (blender from .ci/packages-tools;
+  # skipped with exit 77 without it; label external: not run under the sanitizers).
+  add_test(NAME blender.import_glb
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/blender/run_blender_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(blender.import_glb PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "external")
   # Installs to a temporary prefix and runs the installed plcr with its bundled model.
   add_test(NAME install.bundled_model
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/install/run_installed.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}

@@ -97,6 +97,7 @@ std::string VideoOptionsText(const VideoOptions& o) {
   if (o.read.layout) add("keypoint_layout", std::string(KeypointLayoutName(*o.read.layout)));
   if (o.read.image_width > 0) add("image_size", fmt::format("{}x{}", o.read.image_width, o.read.image_height));
   if (o.write_trc) add("trc", "true");
+  if (o.write_glb) add("glb", "true");
   return s;
 }
 

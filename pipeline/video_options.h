@@ -84,6 +84,9 @@ struct VideoOptions {
   // An OpenSim TRC marker file per track (io/trc_writer.h): the BVH's joints
   // as 18 markers, mm, y up, streamed the same way. --export trc.
   bool write_trc = false;
+  // A binary glTF 2.0 file per track (io/gltf_writer.h): the BVH's rig as an
+  // animated, skinned armature, metres, y up, streamed the same way. --export glb.
+  bool write_glb = false;
   double fps = 0;  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
   OverlayOptions overlay;

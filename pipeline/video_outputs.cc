@@ -26,7 +26,7 @@ bool IsVideoOutputName(const std::string& name) {
   if (name == "overlay.mp4" || name == "trajectories.csv" || name == "summary.json") return true;
   const std::string prefix = "track_";
   const std::string suffix = name.size() > 4 ? name.substr(name.size() - 4) : "";
-  if ((suffix != ".bvh" && suffix != ".trc") || name.size() <= prefix.size() + suffix.size() ||
+  if ((suffix != ".bvh" && suffix != ".trc" && suffix != ".glb") || name.size() <= prefix.size() + suffix.size() ||
       name.rfind(prefix, 0) != 0)
     return false;
   const std::string id = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
@@ -36,7 +36,7 @@ bool IsVideoOutputName(const std::string& name) {
 
 bool IsVideoOutputOrTemporary(const std::string& name) {
   if (IsVideoOutputName(name)) return true;
-  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh", ".trc"}) {
+  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh", ".trc", ".glb"}) {
     const size_t at = name.find(ending + ".");
     if (at != std::string::npos) {
       const std::string output = name.substr(0, at + ending.size());
@@ -148,6 +148,7 @@ VideoOutputs::VideoOutputs(const fs::path& out, const VideoOptions& options, dou
   csv_->Flush();
   write_bvh_ = options.write_bvh;
   write_trc_ = options.write_trc;
+  write_glb_ = options.write_glb;
   if (options.write_video) {
     EncoderOptions encoder = options.encoder;
     encoder.threads = options.threads;  // --threads N: N for x264 too (0: its own choice)
@@ -183,7 +184,7 @@ void VideoOutputs::WriteCsvRows(const std::string& rows) {
 }
 
 void VideoOutputs::AddBvhFrame(int track, int frame, const JointPositions& joints) {
-  if ((!write_bvh_ && !write_trc_) || failed_tracks_.count(track)) return;
+  if ((!write_bvh_ && !write_trc_ && !write_glb_) || failed_tracks_.count(track)) return;
   try {
     auto it = tracks_.find(track);
     if (it == tracks_.end()) {
@@ -195,10 +196,15 @@ void VideoOutputs::AddBvhFrame(int track, int frame, const JointPositions& joint
       if (write_trc_)
         files.trc = std::make_unique<TrcStreamWriter>((out_ / fmt::format("track_{}.trc", track)).string(),
                                                       TrcWriteOptions{1.0 / bvh_options_.frame_time});
+      if (write_glb_)
+        files.glb = std::make_unique<GltfStreamWriter>(
+            (out_ / fmt::format("track_{}.glb", track)).string(), bone_lengths_,
+            GltfWriteOptions{bvh_options_.frame_time, fmt::format("track_{}", track)});
       it = tracks_.emplace(track, std::move(files)).first;
     }
     if (it->second.bvh) it->second.bvh->Add(frame - it->second.first_frame, joints);
     if (it->second.trc) it->second.trc->Add(frame - it->second.first_frame, joints);
+    if (it->second.glb) it->second.glb->Add(frame - it->second.first_frame, joints);
     if (joints.allFinite()) it->second.reconstructed = true;
   } catch (...) {
     failed_tracks_.insert(track);
@@ -218,6 +224,7 @@ void VideoOutputs::CloseTrackFiles(int track, TrackFiles* files, VideoSummary* s
     };
     if (files->bvh) note("bvh");
     if (files->trc) note("trc");
+    if (files->glb) note("glb");
     return;
   }
   if (files->bvh) {
@@ -227,6 +234,10 @@ void VideoOutputs::CloseTrackFiles(int track, TrackFiles* files, VideoSummary* s
   if (files->trc) {
     files->trc->Close();
     summary->outputs.push_back(fmt::format("track_{}.trc", track));
+  }
+  if (files->glb) {
+    files->glb->Close();
+    summary->outputs.push_back(fmt::format("track_{}.glb", track));
   }
 }
 

@@ -1,11 +1,12 @@
 // The outputs sink of plcr video: the files it writes into --out
-// (overlay.mp4, trajectories.csv, track_<id>.bvh) under temporary names,
+// (overlay.mp4, trajectories.csv, track_<id>.bvh, .trc, .glb) under temporary names,
 // renamed into place when closed; the CSV's rows and the BVH frames of each
 // frame in the output frame (--frame world, camera or view); the names that
 // are plcr video's outputs in a folder.
 #pragma once
 
 #include "io/bvh_writer.h"
+#include "io/gltf_writer.h"
 #include "io/trc_writer.h"
 #include "pipeline/video_frame.h"
 #include "pipeline/video_options.h"
@@ -26,7 +27,7 @@
 namespace plcr {
 
 // What plcr video writes into --out: overlay.mp4, trajectories.csv,
-// summary.json and track_<id>.bvh.
+// summary.json and track_<id>.bvh, .trc and .glb.
 bool IsVideoOutputName(const std::string& name);
 // An output, or the temporary file of one (output.part, .part-<pid>, .tmp-<pid>).
 bool IsVideoOutputOrTemporary(const std::string& name);
@@ -88,7 +89,7 @@ class VideoOutputs {
   // The waiting rows in this world frame (the floor from fewer poses than
   // --ground-frames, at the end).
   void FlushPendingCoordinates(const WorldFrame& world);
-  // A finished track's BVH (and TRC), closed now (a stream: its buffer and temporary
+  // A finished track's BVH (and TRC, glTF), closed now (a stream: its buffer and temporary
   // are not kept to the end). Throws OutputError naming it.
   void CloseTrackBvh(int track, VideoSummary* summary);
   // The overlay and the CSV renamed into place (a failed one's temporary
@@ -101,7 +102,7 @@ class VideoOutputs {
 
  private:
   void WriteCsvRows(const std::string& rows);
-  // A track's frame (cm, y up), to its BVH and TRC (written as they go: memory
+  // A track's frame (cm, y up), to its BVH, TRC and glTF (written as they go: memory
   // does not grow with the stream). A track whose write failed is dropped
   // (its temporaries removed) and not made again: its error is reported
   // once, no later frame starts it anew.
@@ -121,6 +122,7 @@ class VideoOutputs {
   int64_t csv_frames_ = 0;  // the writes of rows that were flushed
   bool write_bvh_ = true;
   bool write_trc_ = false;
+  bool write_glb_ = false;
   std::array<double, kNumBones> bone_lengths_;
   BvhWriteOptions bvh_options_;
   // A track's BVH and TRC, written as its frames come.
@@ -128,11 +130,12 @@ class VideoOutputs {
     int first_frame = 0;  // the track's first frame: index 0 of its files
     std::unique_ptr<BvhStreamWriter> bvh;
     std::unique_ptr<TrcStreamWriter> trc;
+    std::unique_ptr<GltfStreamWriter> glb;
     bool reconstructed = false;  // a frame with finite joints was added
   };
   void CloseTrackFiles(int track, TrackFiles* files, VideoSummary* summary);
   std::map<int, TrackFiles> tracks_;
-  std::set<int> failed_tracks_;  // tracks whose BVH or TRC write failed (at most one per track, and it ends the run)
+  std::set<int> failed_tracks_;  // tracks whose BVH, TRC or glTF write failed (at most one per track, and it ends the run)
   const WorldFrame level_camera_ = LevelCameraFrame();  // --frame camera's BVH: y up
   struct PendingRows {
     int frame;

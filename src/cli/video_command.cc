@@ -99,7 +99,7 @@ void ResolveVideoArgs(VideoArgs& args) {
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
   // --export: a comma-separated list of per-track files (--no-bvh takes bvh out of it).
-  o.write_bvh = o.write_trc = false;
+  o.write_bvh = o.write_trc = o.write_glb = false;
   for (size_t start = 0; start <= args.exports.size();) {
     const size_t comma = std::min(args.exports.find(',', start), args.exports.size());
     const std::string item = args.exports.substr(start, comma - start);
@@ -107,9 +107,11 @@ void ResolveVideoArgs(VideoArgs& args) {
       o.write_bvh = true;
     else if (item == "trc")
       o.write_trc = true;
+    else if (item == "glb")
+      o.write_glb = true;
     else if (!item.empty() || args.exports.empty())
       throw OptionError("--export",
-                        "expected a comma-separated list of bvh and trc (e.g. bvh,trc), got '" + args.exports + "'");
+                        "expected a comma-separated list of bvh, trc and glb (e.g. bvh,glb), got '" + args.exports + "'");
     start = comma + 1;
   }
   if (args.no_bvh) o.write_bvh = false;
@@ -245,8 +247,9 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
                  "default is the keypoints' extent)");
   app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh (whatever --export says)");
   app.add_option("--export", args->exports,
-                 "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton) and trc "
-                 "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up)")
+                 "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton), trc "
+                 "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up) and glb (track_<id>.glb, the BVH's "
+                 "skeleton as an animated glTF 2.0 armature for Blender and web viewers, m, y up)")
       ->capture_default_str();
   app.add_flag("--fragmented-mp4", o.encoder.fragmented,
                "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");

@@ -2,6 +2,7 @@
 // See bvh_writer.h for the skeleton and the rotation convention.
 #include "io/bvh_writer.h"
 
+#include "internal/rig.h"
 #include "internal/spool.h"
 
 #include "util/error.h"
@@ -22,70 +23,6 @@ namespace plcr {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-// End Site offset, as a fraction of the leaf bone's length.
-constexpr double kEndSiteFraction = 0.1;
-// Bones shorter than this (cm) have no direction: the joint keeps its parent's rotation.
-constexpr double kMinBoneLength = 1e-9;
-
-// One joint of the BVH hierarchy: a plcr joint, or a link joint (zero offset)
-// that aims one extra child of a joint with several children.
-struct Node {
-  std::string name;
-  int parent = -1;  // node index
-  int depth = 0;
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-  int aim_from = -1, aim_to = -1;  // plcr joints of the bone its rotation aims (-1: leaf)
-  bool leaf = false;               // gets an End Site
-  Eigen::Vector3d end_site = Eigen::Vector3d::Zero();
-  int num_children = 0;  // BVH children (nodes)
-};
-
-std::vector<int> ChildrenOf(int joint) {
-  std::vector<int> children;
-  for (int j = 0; j < kNumJoints; ++j)
-    if (JointParent(j) == joint) children.push_back(j);
-  return children;
-}
-
-void AddJoint(int joint, int parent_node, int depth, const std::array<double, kNumBones>& bone_lengths,
-              std::vector<Node>* nodes) {
-  const std::vector<int> children = ChildrenOf(joint);
-  Node node;
-  node.name = std::string(JointName(joint));
-  node.parent = parent_node;
-  node.depth = depth;
-  if (joint != kWaist) node.offset = BvhRestDirection(joint) * bone_lengths[joint - 1];
-  if (children.empty()) {
-    node.leaf = true;
-    node.end_site = BvhRestDirection(joint) * (kEndSiteFraction * bone_lengths[joint - 1]);
-  } else {
-    node.aim_from = joint;
-    node.aim_to = children[0];
-  }
-  const int index = static_cast<int>(nodes->size());
-  nodes->push_back(node);
-  if (children.empty()) return;
-  AddJoint(children[0], index, depth + 1, bone_lengths, nodes);
-  for (size_t i = 1; i < children.size(); ++i) {
-    Node link;
-    link.name = node.name + "_to_" + std::string(JointName(children[i]));
-    link.parent = index;
-    link.depth = depth + 1;
-    link.aim_from = joint;
-    link.aim_to = children[i];
-    const int link_index = static_cast<int>(nodes->size());
-    nodes->push_back(link);
-    AddJoint(children[i], link_index, depth + 2, bone_lengths, nodes);
-  }
-}
-
-std::vector<Node> BuildHierarchy(const std::array<double, kNumBones>& bone_lengths) {
-  std::vector<Node> nodes;
-  AddJoint(kWaist, -1, 0, bone_lengths, &nodes);
-  for (const Node& n : nodes)
-    if (n.parent >= 0) ++nodes[n.parent].num_children;
-  return nodes;
-}
 
 // Angles (degrees) of r = Rz(z) * Rx(x) * Ry(y): the order the channels are
 // listed in and applied by BVH readers (ours: r = r * R(channel) in order).
@@ -113,11 +50,11 @@ void AppendVector(std::string* out, const Eigen::Vector3d& v) {
   fmt::format_to(std::back_inserter(*out), "{:.6f} {:.6f} {:.6f}", Clean(v.x()), Clean(v.y()), Clean(v.z()));
 }
 
-void WriteHierarchy(const std::vector<Node>& nodes, std::string* out) {
+void WriteHierarchy(const std::vector<RigNode>& nodes, std::string* out) {
   out->append("HIERARCHY\n");
   std::vector<int> open;  // stack of nodes whose '}' is pending
   for (size_t i = 0; i < nodes.size(); ++i) {
-    const Node& n = nodes[i];
+    const RigNode& n = nodes[i];
     // Close the joints that are not ancestors of this one.
     while (!open.empty() && open.back() != n.parent) {
       Indent(out, nodes[open.back()].depth);
@@ -159,28 +96,17 @@ void WriteHierarchy(const std::vector<Node>& nodes, std::string* out) {
 }
 
 // One frame's channel values (root position, then per node Z X Y degrees).
-void PoseChannels(const std::vector<Node>& nodes, const JointPositions& joints, std::vector<double>* row) {
+void PoseChannels(const std::vector<RigNode>& nodes, const JointPositions& joints,
+                  std::vector<Eigen::Matrix3d>* local, std::vector<double>* row) {
   row->clear();
-  std::vector<Eigen::Matrix3d> global(nodes.size());
+  RigLocalRotations(nodes, joints, local);
   for (size_t i = 0; i < nodes.size(); ++i) {
-    const Node& n = nodes[i];
-    const Eigen::Matrix3d parent = n.parent < 0 ? Eigen::Matrix3d::Identity() : global[n.parent];
-    Eigen::Matrix3d local = Eigen::Matrix3d::Identity();
-    if (n.aim_to >= 0) {
-      const Eigen::Vector3d bone = joints.col(n.aim_to) - joints.col(n.aim_from);
-      if (bone.norm() > kMinBoneLength) {
-        // The bone in the parent's frame; the least rotation from the rest direction onto it.
-        const Eigen::Vector3d target = (parent.transpose() * bone).normalized();
-        local = Eigen::Quaterniond::FromTwoVectors(BvhRestDirection(n.aim_to), target).toRotationMatrix();
-      }
-    }
-    global[i] = parent * local;
-    if (n.parent < 0) {
+    if (nodes[i].parent < 0) {
       row->push_back(joints(0, kWaist));
       row->push_back(joints(1, kWaist));
       row->push_back(joints(2, kWaist));
     }
-    const Eigen::Vector3d zxy = EulerZXY(local);
+    const Eigen::Vector3d zxy = EulerZXY((*local)[i]);
     row->push_back(zxy[0]);
     row->push_back(zxy[1]);
     row->push_back(zxy[2]);
@@ -240,7 +166,7 @@ class BvhFormatter {
         throw std::invalid_argument(
             fmt::format("FormatBvh: bone {} ({}) has length {}, expected > 0", b, JointName(b + 1), bone_lengths[b]));
     }
-    nodes_ = BuildHierarchy(bone_lengths);
+    nodes_ = BuildRig(bone_lengths);
     num_channels_ = 6 + 3 * (nodes_.size() - 1);
     rest_line_ = LineOf(std::vector<double>(num_channels_, 0.0));  // waist at the origin, no rotation
   }
@@ -254,7 +180,7 @@ class BvhFormatter {
   // joints == nullptr: a missing frame.
   void AppendFrame(const JointPositions* joints, std::string* out) {
     if (joints && joints->allFinite()) {
-      PoseChannels(nodes_, *joints, &row_);
+      PoseChannels(nodes_, *joints, &local_, &row_);
       last_good_line_ = LineOf(row_);
       out->append(last_good_line_);
     } else {
@@ -284,9 +210,10 @@ class BvhFormatter {
   }
 
   BvhWriteOptions options_;
-  std::vector<Node> nodes_;
+  std::vector<RigNode> nodes_;
   size_t num_channels_ = 0;
   std::string rest_line_, last_good_line_;
+  std::vector<Eigen::Matrix3d> local_;
   std::vector<double> row_;
   BvhWriteSummary counts_;
 };

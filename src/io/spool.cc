@@ -42,4 +42,19 @@ void CopySpool(const std::string& output, const std::string& spool_path, AtomicF
   if (read_failed) throw OutputError(output, "cannot read back its temporary " + spool_path);
 }
 
+SpoolReader::SpoolReader(const std::string& output, const std::string& spool_path)
+    : output_(output), spool_path_(spool_path), file_(std::fopen(spool_path.c_str(), "rb")) {
+  if (!file_)
+    throw OutputError(output, fmt::format("cannot read its temporary {}: {}", spool_path, std::strerror(errno)));
+}
+
+SpoolReader::~SpoolReader() { std::fclose(file_); }
+
+void SpoolReader::Read(int64_t offset, size_t size, std::string* data) {
+  data->resize(size);
+  if (fseeko(file_, static_cast<off_t>(offset), SEEK_SET) != 0 || std::fread(data->data(), 1, size, file_) != size)
+    throw OutputError(output_, fmt::format("cannot read back its temporary {} ({} bytes at {})", spool_path_, size,
+                                           offset));
+}
+
 }  // namespace plcr

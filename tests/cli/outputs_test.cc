@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -316,6 +317,49 @@ TEST(Outputs, ExportWritesTrcMarkersThatAreTheCsvsJointsInMillimetres) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("--export"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("bvh,obj"), std::string::npos) << r.output;
+}
+
+// --export bvh,trc,glb: the three files per track; the glb's waist (its
+// root's translation, m) is the CSV's waist at every frame.
+TEST(Outputs, ExportGlbWritesABinaryGltfBesideTheBvhAndTrc) {
+  test::TempDir dir;
+  const std::string out = dir / "v";
+  auto r = test::RunPlcr("video -q --no-video --export bvh,trc,glb -k " + Sample("openpose") + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json summary = nlohmann::json::parse(test::ReadFile(out + "/summary.json"));
+  const std::vector<std::string> outputs = summary["outputs"];
+  for (const char* name : {"track_0.bvh", "track_0.trc", "track_0.glb"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + name)) << name;
+    EXPECT_NE(std::find(outputs.begin(), outputs.end(), name), outputs.end()) << name;
+  }
+  const std::string glb = test::ReadFile(out + "/track_0.glb");
+  ASSERT_GT(glb.size(), 28u);
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    std::memcpy(&v, glb.data() + at, 4);
+    return v;
+  };
+  EXPECT_EQ(glb.substr(0, 4), "glTF");
+  EXPECT_EQ(u32(8), glb.size());
+  const nlohmann::json gltf = nlohmann::json::parse(glb.substr(20, u32(12)));
+  const std::string bin = glb.substr(20 + u32(12) + 8);
+  const nlohmann::json& animation = gltf["animations"][0];
+  EXPECT_EQ(animation["name"], "track_0");
+  ASSERT_EQ(animation["channels"][0]["target"]["path"], "translation");
+  const nlohmann::json& accessor = gltf["accessors"][animation["samplers"][0]["output"].get<int>()];
+  const size_t offset = gltf["bufferViews"][accessor["bufferView"].get<int>()]["byteOffset"].get<size_t>();
+  const auto csv = test::ReadCsvRows(out + "/trajectories.csv");
+  int compared = 0;
+  for (size_t i = 1; i < csv.size(); ++i) {
+    if (csv[i][3] != "waist") continue;
+    const size_t frame = std::stoul(csv[i][0]);
+    ASSERT_LT(frame, accessor["count"].get<size_t>());
+    float waist[3];
+    std::memcpy(waist, bin.data() + offset + 12 * frame, 12);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(waist[k], std::stod(csv[i][4 + k]), 1e-4) << frame;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 150);
 }
 
 }  // namespace

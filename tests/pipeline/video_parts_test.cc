@@ -398,11 +398,13 @@ TEST(VideoOutputs, DestroyedBeforeClosingLeavesNothing) {
 }
 
 TEST(VideoOutputs, OutputNamesAndTheirTemporaries) {
-  for (const char* name : {"overlay.mp4", "trajectories.csv", "summary.json", "track_0.bvh", "track_-1.bvh"})
+  for (const char* name : {"overlay.mp4", "trajectories.csv", "summary.json", "track_0.bvh", "track_-1.bvh", "track_4.trc",
+                           "track_0.glb"})
     EXPECT_TRUE(IsVideoOutputName(name)) << name;
-  for (const char* name : {"track_.bvh", "track_a.bvh", "notes.txt", "overlay.mp4.bak"})
+  for (const char* name : {"track_.bvh", "track_a.bvh", "track_a.glb", "track_1.gltf", "notes.txt", "overlay.mp4.bak"})
     EXPECT_FALSE(IsVideoOutputName(name)) << name;
   EXPECT_TRUE(IsVideoOutputOrTemporary("track_3.bvh.part-123"));
+  EXPECT_TRUE(IsVideoOutputOrTemporary("track_3.glb.part-123"));
   EXPECT_TRUE(IsVideoOutputOrTemporary("summary.json.tmp-9"));
   EXPECT_FALSE(IsVideoOutputOrTemporary("mine.csv.tmp-9"));
   test::TempDir dir;
