@@ -110,8 +110,8 @@ void ResolveVideoArgs(VideoArgs& args) {
     else if (item == "glb")
       o.write_glb = true;
     else if (!item.empty() || args.exports.empty())
-      throw OptionError("--export",
-                        "expected a comma-separated list of bvh, trc and glb (e.g. bvh,glb), got '" + args.exports + "'");
+      throw OptionError(
+          "--export", "expected a comma-separated list of bvh, trc and glb (e.g. bvh,glb), got '" + args.exports + "'");
     start = comma + 1;
   }
   if (args.no_bvh) o.write_bvh = false;

@@ -96,8 +96,8 @@ void WriteHierarchy(const std::vector<RigNode>& nodes, std::string* out) {
 }
 
 // One frame's channel values (root position, then per node Z X Y degrees).
-void PoseChannels(const std::vector<RigNode>& nodes, const JointPositions& joints,
-                  std::vector<Eigen::Matrix3d>* local, std::vector<double>* row) {
+void PoseChannels(const std::vector<RigNode>& nodes, const JointPositions& joints, std::vector<Eigen::Matrix3d>* local,
+                  std::vector<double>* row) {
   row->clear();
   RigLocalRotations(nodes, joints, local);
   for (size_t i = 0; i < nodes.size(); ++i) {

@@ -30,7 +30,7 @@ namespace {
 using nlohmann::json;
 
 constexpr double kMetresPerCentimetre = 0.01;
-constexpr int64_t kBlockFrames = 64;  // frames per block of the spool
+constexpr int64_t kBlockFrames = 64;        // frames per block of the spool
 constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kGlbVersion = 2;
 constexpr uint32_t kJsonChunk = 0x4E4F534A;  // "JSON"
@@ -189,7 +189,7 @@ class GltfAnimationSpool {
 
   std::string path_, spool_path_;
   std::vector<RigNode> nodes_;
-  std::vector<int> animated_;  // the nodes with a rotation channel (those that aim a bone)
+  std::vector<int> animated_;    // the nodes with a rotation channel (those that aim a bone)
   size_t values_per_frame_ = 0;  // the waist's translation, then a quaternion per animated node
   std::vector<float> rest_, last_good_, current_;
   std::vector<Eigen::Matrix3d> local_;
@@ -223,8 +223,7 @@ void GltfAnimationSpool::AppendFrame(const JointPositions* joints_cm) {
   const std::vector<float>& values = joints_cm ? current_ : last_good_.empty() ? rest_ : last_good_;
   for (int i = 0; i < 3; ++i) block_[block_frames_ * 3 + i] = values[i];
   for (size_t k = 0; k < animated_.size(); ++k)
-    for (int c = 0; c < 4; ++c)
-      block_[kBlockFrames * (3 + 4 * k) + block_frames_ * 4 + c] = values[3 + 4 * k + c];
+    for (int c = 0; c < 4; ++c) block_[kBlockFrames * (3 + 4 * k) + block_frames_ * 4 + c] = values[3 + 4 * k + c];
   ++block_frames_;
   ++counts_.frames;
   if (block_frames_ == kBlockFrames) FlushBlock();
@@ -264,11 +263,17 @@ void GltfAnimationSpool::AddRig(const GltfWriteOptions& options, json* gltf, Glb
     if (n.parent >= 0) boxes.Add(rest[n.parent], rest[i], n.parent);  // the bone the parent aims
     if (n.leaf) boxes.Add(rest[i], rest[i] + n.end_site * kMetresPerCentimetre, i);
   }
+  const int ibm = layout->Static(inverse_bind, num_nodes, kFloat, "MAT4", 0);
+  (*gltf)["skins"] =
+      json::array({{{"name", options.name}, {"joints", joints}, {"skeleton", 0}, {"inverseBindMatrices", ibm}}});
+  if (!options.mesh) {
+    (*gltf)["nodes"] = nodes;
+    (*gltf)["scenes"] = json::array({{{"name", options.name}, {"nodes", {0}}}});
+    return;
+  }
   nodes.push_back({{"name", options.name + "_mesh"}, {"mesh", 0}, {"skin", 0}});
   (*gltf)["nodes"] = nodes;
   (*gltf)["scenes"] = json::array({{{"name", options.name}, {"nodes", {0, num_nodes}}}});
-  const int ibm = layout->Static(inverse_bind, num_nodes, kFloat, "MAT4", 0);
-  (*gltf)["skins"] = json::array({{{"name", options.name}, {"joints", joints}, {"skeleton", 0}, {"inverseBindMatrices", ibm}}});
   json min = json::array(), max = json::array();
   for (int c = 0; c < 3; ++c) {
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
@@ -280,23 +285,23 @@ void GltfAnimationSpool::AddRig(const GltfWriteOptions& options, json* gltf, Glb
     max.push_back(static_cast<double>(hi));
   }
   const int64_t vertices = static_cast<int64_t>(boxes.positions.size() / 3);
-  json attributes = {
-      {"POSITION", layout->Static(boxes.positions, vertices, kFloat, "VEC3", kArrayBuffer, min, max)},
-      {"NORMAL", layout->Static(boxes.normals, vertices, kFloat, "VEC3", kArrayBuffer)},
-      {"JOINTS_0", layout->Static(boxes.joints, vertices, kUnsignedByte, "VEC4", kArrayBuffer)},
-      {"WEIGHTS_0", layout->Static(boxes.weights, vertices, kFloat, "VEC4", kArrayBuffer)}};
+  json attributes = {{"POSITION", layout->Static(boxes.positions, vertices, kFloat, "VEC3", kArrayBuffer, min, max)},
+                     {"NORMAL", layout->Static(boxes.normals, vertices, kFloat, "VEC3", kArrayBuffer)},
+                     {"JOINTS_0", layout->Static(boxes.joints, vertices, kUnsignedByte, "VEC4", kArrayBuffer)},
+                     {"WEIGHTS_0", layout->Static(boxes.weights, vertices, kFloat, "VEC4", kArrayBuffer)}};
   const int indices = layout->Static(boxes.indices, static_cast<int64_t>(boxes.indices.size()), kUnsignedShort,
                                      "SCALAR", kElementArrayBuffer);
-  (*gltf)["meshes"] = json::array(
-      {{{"name", options.name + "_mesh"},
-        {"primitives", json::array({{{"attributes", attributes}, {"indices", indices}, {"mode", 4}}})}}});
+  (*gltf)["meshes"] =
+      json::array({{{"name", options.name + "_mesh"},
+                    {"primitives", json::array({{{"attributes", attributes}, {"indices", indices}, {"mode", 4}}})}}});
 }
 
 // The animation's accessors: the times, then the channels in the spool's order (data written by WriteAnimation).
 void GltfAnimationSpool::AddAnimation(const GltfWriteOptions& options, json* gltf, GlbLayout* layout) const {
   const int64_t frames = counts_.frames;
   if (frames == 0) return;
-  const double last_time = static_cast<double>(static_cast<float>(static_cast<double>(frames - 1) * options.frame_time));
+  const double last_time =
+      static_cast<double>(static_cast<float>(static_cast<double>(frames - 1) * options.frame_time));
   const int times = layout->Accessor(layout->View(frames * 4, 0), frames, kFloat, "SCALAR", json::array({0.0}),
                                      json::array({last_time}));
   json samplers = json::array(), channels = json::array();
@@ -357,8 +362,8 @@ GltfWriteSummary GltfAnimationSpool::Close(const GltfWriteOptions& options) {
   while (json_text.size() % 4) json_text.push_back(' ');
   const uint64_t total = 12 + 8 + json_text.size() + 8 + layout.length;
   if (total > std::numeric_limits<uint32_t>::max())
-    throw OutputError(path_, fmt::format("{} frames make a glTF binary of {} bytes, more than its 4 GiB",
-                                         counts_.frames, total));
+    throw OutputError(
+        path_, fmt::format("{} frames make a glTF binary of {} bytes, more than its 4 GiB", counts_.frames, total));
   AtomicFileWriter file(path_);
   std::string head;
   AppendU32(kGlbMagic, &head);

@@ -13,14 +13,15 @@
 // The file (docs/formats.md, "track_<id>.glb"):
 // - nodes 0 .. N-1: the rig's nodes in the BVH's order (parent first), named
 //   as the BVH's joints, each with its rest offset as its translation (m);
-//   node 0 (waist) is the scene's root. Node N: the skinned mesh.
+//   node 0 (waist) is the scene's root.
 // - skin 0: the N nodes as its joints (skeleton 0), inverseBindMatrices the
 //   inverse rest transforms (translations only: the rest rotations are the
-//   identity).
-// - mesh 0: a box along every bone (and along each leaf's End Site),
-//   weighted wholly to the node whose rotation aims it (POSITION with
-//   min/max, NORMAL, JOINTS_0, WEIGHTS_0, indices), so the armature shows in
-//   a viewer.
+//   identity). Blender makes it an armature of N bones; three.js makes the
+//   nodes Bones (a SkeletonHelper draws them).
+// - with GltfWriteOptions::mesh only: node N, the skinned mesh 0, a box
+//   along every bone (and along each leaf's End Site) weighted wholly to the
+//   node whose rotation aims it (POSITION with min/max, NORMAL, JOINTS_0,
+//   WEIGHTS_0, indices).
 // - animation 0 (when there are frames): LINEAR samplers on one input (times
 //   i * frame_time s, from 0 at the track's first frame, as the BVH), the
 //   waist's translation (m) and the rotation of every node that aims a bone
@@ -45,6 +46,11 @@ namespace plcr {
 struct GltfWriteOptions {
   double frame_time = 1.0 / 30;  // seconds per frame (the animation's times), > 0
   std::string name = "plcr";     // the scene's, skin's, mesh's and animation's name, not empty
+  // A skinned mesh (a box per bone), for viewers that draw only meshes. Off
+  // by default: Debian 12's Blender 3.4.1 cannot import any mesh with its
+  // importer's default shading (its glTF add-on uses np.bool, which Debian's
+  // numpy 1.24 no longer has); the armature imports without one.
+  bool mesh = false;
   bool Check(std::string* error) const;
 };
 

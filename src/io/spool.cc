@@ -53,8 +53,8 @@ SpoolReader::~SpoolReader() { std::fclose(file_); }
 void SpoolReader::Read(int64_t offset, size_t size, std::string* data) {
   data->resize(size);
   if (fseeko(file_, static_cast<off_t>(offset), SEEK_SET) != 0 || std::fread(data->data(), 1, size, file_) != size)
-    throw OutputError(output_, fmt::format("cannot read back its temporary {} ({} bytes at {})", spool_path_, size,
-                                           offset));
+    throw OutputError(output_,
+                      fmt::format("cannot read back its temporary {} ({} bytes at {})", spool_path_, size, offset));
 }
 
 }  // namespace plcr

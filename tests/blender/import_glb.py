@@ -1,13 +1,16 @@
 # Run by Blender (tests/blender/run_blender_test.sh):
-#   blender --background --factory-startup --python import_glb.py -- TRACK.glb trajectories.csv
+#   blender --background --factory-startup --python import_glb.py -- TRACK.glb TRACK.bvh trajectories.csv
 # Imports the glb with Blender's glTF importer and checks: one armature with
 # the rig's 22 bones (the 18 plcr joints and the 4 link joints), an action
 # over frames 0 .. N-1 (the scene's rate set to the file's, so frame i is
 # the glb's key i), and at three frames every joint bone's head in world
-# space where the run's trajectories.csv has that joint (metres, plcr's
-# world frame: glTF's +Y up is Blender's +Z, glTF's +Z is Blender's -Y).
-# Prints PASS or FAIL: ... as its last line (Blender's own exit code does
-# not say).
+# space: where the same run's BVH puts that joint (its forward kinematics
+# here, cm -> m), and, against trajectories.csv, the waist where the CSV has
+# it and every bone along the CSV's direction (the rig's bones have the
+# model's lengths, the CSV's joints the reconstruction's, so only the
+# directions agree). Axes: plcr's world frame is glTF's (y up); Blender
+# turns it z up (Blender x, y, z = glTF x, -z, y). Prints PASS or
+# FAIL: ... as its last line (Blender's own exit code does not say).
 import csv
 import json
 import struct
@@ -15,11 +18,17 @@ import sys
 import traceback
 
 import bpy
+from mathutils import Matrix, Vector
 
 JOINTS = ["waist", "spine", "chest", "neck", "head", "head_top", "r_shoulder", "r_elbow", "r_wrist", "l_shoulder",
           "l_elbow", "l_wrist", "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle"]
 LINKS = ["waist_to_l_hip", "waist_to_r_hip", "chest_to_l_shoulder", "chest_to_r_shoulder"]
+BONES = [("waist", "spine"), ("spine", "chest"), ("chest", "neck"), ("neck", "head"), ("head", "head_top"),
+         ("chest", "r_shoulder"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"), ("chest", "l_shoulder"),
+         ("l_shoulder", "l_elbow"), ("l_elbow", "l_wrist"), ("waist", "r_hip"), ("r_hip", "r_knee"),
+         ("r_knee", "r_ankle"), ("waist", "l_hip"), ("l_hip", "l_knee"), ("l_knee", "l_ankle")]
 TOLERANCE_M = 1e-3
+TOLERANCE_DEGREES = 0.5
 
 
 def fail(message):
@@ -56,8 +65,59 @@ def csv_joints(path):
     return joints, first
 
 
+def bvh_joints(path):
+    """[{joint: (x, y, z)} per frame], cm, by the BVH's forward kinematics (channels applied in order)."""
+    with open(path) as f:
+        tokens = f.read().split()
+    joints, stack, i = [], [], 1  # after HIERARCHY; joints: (name, parent, offset, channels)
+    while tokens[i] != "MOTION":
+        t = tokens[i]
+        if t in ("ROOT", "JOINT"):
+            joints.append([tokens[i + 1], stack[-1] if stack else -1, None, []])
+            i += 2
+        elif t == "End":  # End Site { OFFSET x y z }: 8 tokens
+            i += 8
+        elif t == "{":
+            stack.append(len(joints) - 1)
+            i += 1
+        elif t == "}":
+            stack.pop()
+            i += 1
+        elif t == "OFFSET":
+            joints[-1][2] = Vector([float(v) for v in tokens[i + 1:i + 4]])
+            i += 4
+        elif t == "CHANNELS":
+            n = int(tokens[i + 1])
+            joints[-1][3] = tokens[i + 2:i + 2 + n]
+            i += 2 + n
+        else:
+            fail("%s: unexpected %s" % (path, t))
+    frames = int(tokens[i + 2])
+    values = [float(v) for v in tokens[i + 6:]]
+    width = sum(len(j[3]) for j in joints)
+    out = []
+    for f in range(frames):
+        row, k, world, positions = values[f * width:(f + 1) * width], 0, [], {}
+        for name, parent, offset, channels in joints:
+            local = Matrix.Translation(offset)
+            for c in channels:
+                if c.endswith("position"):
+                    local = local @ Matrix.Translation(Vector([row[k] if c[0] == a else 0.0 for a in "XYZ"]))
+                else:
+                    local = local @ Matrix.Rotation(row[k] * 3.14159265358979 / 180, 4, c[0])
+                k += 1
+            world.append(local if parent < 0 else world[parent] @ local)
+            positions[name] = world[-1].translation.copy()
+        out.append(positions)
+    return out
+
+
+def blender_from_plcr(v):
+    return Vector((v[0], -v[2], v[1]))
+
+
 def main():
-    glb, trajectories = sys.argv[sys.argv.index("--") + 1:][:2]
+    glb, bvh, trajectories = sys.argv[sys.argv.index("--") + 1:][:3]
     keys, rate = glb_keys(glb)
     scene = bpy.context.scene
     scene.render.fps = round(rate)
@@ -79,19 +139,31 @@ def main():
     print("INFO armature %s, %d bones, action %s over frames %g .. %g" % (armature.name, len(bones), action.name,
                                                                            start, end))
     joints, first = csv_joints(trajectories)
-    worst = 0.0
+    bvh_frames = bvh_joints(bvh)
+    if len(bvh_frames) != keys:
+        fail("the BVH has %d frames, the glb %d keys" % (len(bvh_frames), keys))
+    worst_m, worst_degrees = 0.0, 0.0
     for frame in (0, keys // 2, keys - 1):
         scene.frame_set(frame)
+        head = {name: armature.matrix_world @ armature.pose.bones[name].head for name in JOINTS}
         for name in JOINTS:
-            x, y, z = joints[(first + frame, name)]
-            expected = (x, -z, y)  # glTF (= plcr) y up to Blender's z up
-            head = armature.matrix_world @ armature.pose.bones[name].head
-            error = max(abs(head[k] - expected[k]) for k in range(3))
-            worst = max(worst, error)
+            expected = blender_from_plcr(bvh_frames[frame][name] / 100)
+            error = (head[name] - expected).length
+            worst_m = max(worst_m, error)
             if error > TOLERANCE_M:
-                fail("frame %d, %s: head at (%.4f, %.4f, %.4f), trajectories.csv says (%.4f, %.4f, %.4f)" %
-                     (frame, name, head[0], head[1], head[2], expected[0], expected[1], expected[2]))
-    print("INFO worst head error %.6f m over 3 frames x 18 joints" % worst)
+                fail("frame %d, %s: head at %s, the BVH has it at %s" % (frame, name, tuple(head[name]),
+                                                                         tuple(expected)))
+        waist = blender_from_plcr(joints[(first + frame, "waist")])
+        if (head["waist"] - waist).length > TOLERANCE_M:
+            fail("frame %d: waist at %s, trajectories.csv says %s" % (frame, tuple(head["waist"]), tuple(waist)))
+        for parent, child in BONES:
+            expected = blender_from_plcr(Vector(joints[(first + frame, child)]) - Vector(joints[(first + frame, parent)]))
+            degrees = (head[child] - head[parent]).angle(expected) * 180 / 3.14159265358979
+            worst_degrees = max(worst_degrees, degrees)
+            if degrees > TOLERANCE_DEGREES:
+                fail("frame %d, bone %s-%s: %.3f degrees off trajectories.csv's" % (frame, parent, child, degrees))
+    print("INFO at 3 frames: worst head error %.6f m (against the BVH), worst bone direction %.4f degrees "
+          "(against trajectories.csv)" % (worst_m, worst_degrees))
     print("PASS")
 
 

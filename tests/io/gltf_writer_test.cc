@@ -156,7 +156,8 @@ TEST(GltfWriter, ForwardKinematicsOfTheFileGivesTheJointsBack) {
   const std::vector<JointPositions> poses = Walk(150, 3);  // three blocks of the spool, the last partial
   const std::array<double, kNumBones> lengths = LengthsOf(poses[0]);
   for (const JointPositions& p : poses)
-    for (int b = 0; b < kNumBones; ++b) ASSERT_NEAR((p.col(b + 1) - p.col(JointParent(b + 1))).norm(), lengths[b], 1e-6);
+    for (int b = 0; b < kNumBones; ++b)
+      ASSERT_NEAR((p.col(b + 1) - p.col(JointParent(b + 1))).norm(), lengths[b], 1e-6);
   test::TempDir dir;
   const std::string path = dir / "track_2.glb";
   GltfStreamWriter writer(path, lengths, GltfWriteOptions{0.04, "track_2"});
@@ -168,10 +169,10 @@ TEST(GltfWriter, ForwardKinematicsOfTheFileGivesTheJointsBack) {
   EXPECT_EQ(fs::directory_iterator(dir.path())->path().filename(), "track_2.glb");  // no temporary left
   const Glb glb(path);
   const json& g = glb.gltf;
-  ASSERT_EQ(g["nodes"].size(), 23u);  // 18 joints, 4 link joints, the mesh
+  ASSERT_EQ(g["nodes"].size(), 22u);  // 18 joints, 4 link joints; no mesh unless asked for
   ASSERT_EQ(g["skins"][0]["joints"].size(), 22u);
-  EXPECT_EQ(g["scenes"][0]["nodes"], json::array({0, 22}));
-  EXPECT_EQ(g["nodes"][22]["skin"], 0);
+  EXPECT_EQ(g["scenes"][0]["nodes"], json::array({0}));
+  EXPECT_FALSE(g.contains("meshes"));
   EXPECT_EQ(g["nodes"][0]["name"], "waist");
   const json& animation = g["animations"][0];
   EXPECT_EQ(animation["channels"].size(), 18u);  // the waist's translation, the 17 nodes that aim a bone
@@ -187,7 +188,8 @@ TEST(GltfWriter, ForwardKinematicsOfTheFileGivesTheJointsBack) {
     EXPECT_EQ(g["accessors"][sampler["output"].get<int>()]["count"], 150);
   }
   for (const json& channel : animation["channels"]) {
-    const std::string type = g["accessors"][animation["samplers"][channel["sampler"].get<int>()]["output"].get<int>()]["type"];
+    const std::string type =
+        g["accessors"][animation["samplers"][channel["sampler"].get<int>()]["output"].get<int>()]["type"];
     EXPECT_EQ(type, channel["target"]["path"] == "translation" ? "VEC3" : "VEC4");
   }
   double worst = 0;
@@ -217,12 +219,14 @@ TEST(GltfWriter, TheBvhWritersRigAndRotations) {
   for (size_t j = 0; j < bvh.joints.size(); ++j)
     if (!bvh.joints[j].is_end_site) bvh_joints.push_back(static_cast<int>(j));
   ASSERT_EQ(bvh_joints.size(), 22u);
-  for (size_t i = 0; i < bvh_joints.size(); ++i) EXPECT_EQ(glb.gltf["nodes"][i]["name"], bvh.joints[bvh_joints[i]].name);
+  for (size_t i = 0; i < bvh_joints.size(); ++i)
+    EXPECT_EQ(glb.gltf["nodes"][i]["name"], bvh.joints[bvh_joints[i]].name);
   double worst = 0;
   for (int f = 0; f < 20; ++f) {
     const std::vector<Eigen::Vector3d> glb_m = NodePositions(glb, f);
     const std::vector<Eigen::Vector3d> bvh_cm = bvh.ForwardKinematics(f);
-    for (size_t i = 0; i < bvh_joints.size(); ++i) worst = std::max(worst, (glb_m[i] * 100 - bvh_cm[bvh_joints[i]]).norm());
+    for (size_t i = 0; i < bvh_joints.size(); ++i)
+      worst = std::max(worst, (glb_m[i] * 100 - bvh_cm[bvh_joints[i]]).norm());
   }
   EXPECT_LT(worst, 1e-2) << "cm";
 }
@@ -264,11 +268,17 @@ TEST(GltfWriter, MissingFramesKeepThePreviousPoseAndRestBeforeAny) {
 TEST(GltfWriter, MeshSkinAndAccessorsAreByTheSpec) {
   const std::vector<JointPositions> poses = Walk(3, 9);
   test::TempDir dir;
-  GltfStreamWriter writer(dir / "s.glb", LengthsOf(poses[0]), GltfWriteOptions{});
+  GltfWriteOptions options;
+  options.mesh = true;
+  GltfStreamWriter writer(dir / "s.glb", LengthsOf(poses[0]), options);
   for (int f = 0; f < 3; ++f) writer.Add(f, poses[f]);
   writer.Close();
   const Glb glb(dir / "s.glb");
   const json& g = glb.gltf;
+  ASSERT_EQ(g["nodes"].size(), 23u);  // the rig's 22 and the mesh's
+  EXPECT_EQ(g["scenes"][0]["nodes"], json::array({0, 22}));
+  EXPECT_EQ(g["nodes"][22]["skin"], 0);
+  EXPECT_EQ(g["nodes"][22]["mesh"], 0);
   const json& primitive = g["meshes"][0]["primitives"][0];
   const json& position = g["accessors"][primitive["attributes"]["POSITION"].get<int>()];
   const std::vector<float> p = glb.Values<float>(primitive["attributes"]["POSITION"].get<int>(), 5126, 3);
@@ -343,7 +353,7 @@ TEST(GltfWriter, NothingLeftWithoutCloseAndErrorsNameThePath) {
   EXPECT_EQ(empty.Close().frames, 0);
   const Glb glb(dir / "e.glb");
   EXPECT_FALSE(glb.gltf.contains("animations"));
-  EXPECT_EQ(glb.gltf["nodes"].size(), 23u);
+  EXPECT_EQ(glb.gltf["nodes"].size(), 22u);
 }
 
 }  // namespace

@@ -398,8 +398,8 @@ TEST(VideoOutputs, DestroyedBeforeClosingLeavesNothing) {
 }
 
 TEST(VideoOutputs, OutputNamesAndTheirTemporaries) {
-  for (const char* name : {"overlay.mp4", "trajectories.csv", "summary.json", "track_0.bvh", "track_-1.bvh", "track_4.trc",
-                           "track_0.glb"})
+  for (const char* name :
+       {"overlay.mp4", "trajectories.csv", "summary.json", "track_0.bvh", "track_-1.bvh", "track_4.trc", "track_0.glb"})
     EXPECT_TRUE(IsVideoOutputName(name)) << name;
   for (const char* name : {"track_.bvh", "track_a.bvh", "track_a.glb", "track_1.gltf", "notes.txt", "overlay.mp4.bak"})
     EXPECT_FALSE(IsVideoOutputName(name)) << name;
