@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -18,6 +19,8 @@
 #include <memory>
 #include <optional>
 #include <thread>
+#include <utility>
+#include <vector>
 #include <unistd.h>
 
 namespace plcr {
@@ -171,18 +174,24 @@ int RunVideo(VideoArgs args) {
                  s.total_seconds, s.frames / std::max(s.total_seconds, 1e-9));
   }
   std::printf("wrote %s:", o.out_dir.c_str());
-  int bvh = 0;
+  // The per-track files by kind (.bvh, .trc, .glb): one is named, more are counted.
+  std::vector<std::pair<std::string, std::vector<std::string>>> per_track;
   for (const std::string& f : s.outputs) {
-    if (f.rfind("track_", 0) == 0) {
-      ++bvh;
+    if (f.rfind("track_", 0) != 0) {
+      std::printf(" %s", f.c_str());
       continue;
     }
-    std::printf(" %s", f.c_str());
+    const std::string ext = f.substr(f.rfind('.'));
+    auto kind = std::find_if(per_track.begin(), per_track.end(), [&](const auto& k) { return k.first == ext; });
+    if (kind == per_track.end()) kind = per_track.insert(per_track.end(), {ext, {}});
+    kind->second.push_back(f);
   }
-  if (bvh == 1)
-    std::printf(" track_%d.bvh", s.tracks.begin()->first);
-  else if (bvh > 1)
-    std::printf(" and %d track_<id>.bvh", bvh);
+  for (const auto& [ext, names] : per_track) {
+    if (names.size() == 1)
+      std::printf(" %s", names[0].c_str());
+    else
+      std::printf(" and %zu track_<id>%s", names.size(), ext.c_str());
+  }
   for (const std::string& note : s.notes) std::printf(" (%s)", note.c_str());
   std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
   std::fflush(stdout);

@@ -326,6 +326,7 @@ TEST(Outputs, ExportGlbWritesABinaryGltfBesideTheBvhAndTrc) {
   const std::string out = dir / "v";
   auto r = test::RunPlcr("video -q --no-video --export bvh,trc,glb -k " + Sample("openpose") + " --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(" track_0.bvh track_0.trc track_0.glb"), std::string::npos) << r.output;
   const nlohmann::json summary = nlohmann::json::parse(test::ReadFile(out + "/summary.json"));
   const std::vector<std::string> outputs = summary["outputs"];
   for (const char* name : {"track_0.bvh", "track_0.trc", "track_0.glb"}) {
