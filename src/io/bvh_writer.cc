@@ -1,5 +1,6 @@
 // BVH writer: hierarchy with link joints, swing-only rotations, Euler ZXY.
-// See bvh_writer.h for the skeleton and the rotation convention.
+// See bvh_writer.h for the skeleton and the rotation convention; the rig and
+// the local rotations are internal/rig.h's (shared with the glTF writer).
 #include "io/bvh_writer.h"
 
 #include "internal/rig.h"
