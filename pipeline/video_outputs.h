@@ -135,8 +135,8 @@ class VideoOutputs {
   };
   void CloseTrackFiles(int track, TrackFiles* files, VideoSummary* summary);
   std::map<int, TrackFiles> tracks_;
-  std::set<int>
-      failed_tracks_;  // tracks whose BVH, TRC or glTF write failed (at most one per track, and it ends the run)
+  // Tracks whose BVH, TRC or glTF write failed (at most one per track, and it ends the run).
+  std::set<int> failed_tracks_;
   const WorldFrame level_camera_ = LevelCameraFrame();  // --frame camera's BVH: y up
   struct PendingRows {
     int frame;
