@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -18,6 +19,8 @@
 #include <memory>
 #include <optional>
 #include <thread>
+#include <utility>
+#include <vector>
 #include <unistd.h>
 
 namespace plcr {
@@ -99,7 +102,7 @@ void ResolveVideoArgs(VideoArgs& args) {
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
   // --export: a comma-separated list of per-track files (--no-bvh takes bvh out of it).
-  o.write_bvh = o.write_trc = false;
+  o.write_bvh = o.write_trc = o.write_glb = false;
   for (size_t start = 0; start <= args.exports.size();) {
     const size_t comma = std::min(args.exports.find(',', start), args.exports.size());
     const std::string item = args.exports.substr(start, comma - start);
@@ -107,9 +110,11 @@ void ResolveVideoArgs(VideoArgs& args) {
       o.write_bvh = true;
     else if (item == "trc")
       o.write_trc = true;
+    else if (item == "glb")
+      o.write_glb = true;
     else if (!item.empty() || args.exports.empty())
-      throw OptionError("--export",
-                        "expected a comma-separated list of bvh and trc (e.g. bvh,trc), got '" + args.exports + "'");
+      throw OptionError(
+          "--export", "expected a comma-separated list of bvh, trc and glb (e.g. bvh,glb), got '" + args.exports + "'");
     start = comma + 1;
   }
   if (args.no_bvh) o.write_bvh = false;
@@ -169,18 +174,24 @@ int RunVideo(VideoArgs args) {
                  s.total_seconds, s.frames / std::max(s.total_seconds, 1e-9));
   }
   std::printf("wrote %s:", o.out_dir.c_str());
-  int bvh = 0;
+  // The per-track files by kind (.bvh, .trc, .glb): one is named, more are counted.
+  std::vector<std::pair<std::string, std::vector<std::string>>> per_track;
   for (const std::string& f : s.outputs) {
-    if (f.rfind("track_", 0) == 0) {
-      ++bvh;
+    if (f.rfind("track_", 0) != 0) {
+      std::printf(" %s", f.c_str());
       continue;
     }
-    std::printf(" %s", f.c_str());
+    const std::string ext = f.substr(f.rfind('.'));
+    auto kind = std::find_if(per_track.begin(), per_track.end(), [&](const auto& k) { return k.first == ext; });
+    if (kind == per_track.end()) kind = per_track.insert(per_track.end(), {ext, {}});
+    kind->second.push_back(f);
   }
-  if (bvh == 1)
-    std::printf(" track_%d.bvh", s.tracks.begin()->first);
-  else if (bvh > 1)
-    std::printf(" and %d track_<id>.bvh", bvh);
+  for (const auto& [ext, names] : per_track) {
+    if (names.size() == 1)
+      std::printf(" %s", names[0].c_str());
+    else
+      std::printf(" and %zu track_<id>%s", names.size(), ext.c_str());
+  }
   for (const std::string& note : s.notes) std::printf(" (%s)", note.c_str());
   std::printf("%s\n", s.interrupted ? " (interrupted: complete up to the last frame written)" : "");
   std::fflush(stdout);
@@ -245,8 +256,9 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
                  "default is the keypoints' extent)");
   app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh (whatever --export says)");
   app.add_option("--export", args->exports,
-                 "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton) and trc "
-                 "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up)")
+                 "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton), trc "
+                 "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up) and glb (track_<id>.glb, the BVH's "
+                 "skeleton as an animated glTF 2.0 armature for Blender and web viewers, m, y up)")
       ->capture_default_str();
   app.add_flag("--fragmented-mp4", o.encoder.fragmented,
                "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
