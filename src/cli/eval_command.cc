@@ -109,7 +109,8 @@ int RunEval(EvalCommandArgs args) {
                          paper ? std::string()
                                : fmt::format("; test set {} poses from {} trials ({})", test.NumPoses(),
                                              test.trials.size(), test_selection.Describe()),
-                         fmt::format("{}", fmt::join(o.EffectiveMethods(), ", "))));
+                         sequence ? (o.methods.empty() ? std::string("default") : o.methods.front())
+                                  : fmt::format("{}", fmt::join(o.EffectiveMethods(), ", "))));
   std::string markdown;
   nlohmann::json json;
   if (sequence) {

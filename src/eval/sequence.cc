@@ -297,7 +297,7 @@ std::string LevelText(double k) { return fmt::format("{}", k); }
 std::string FormatMarkdown(const SequenceReport& report) {
   const EvalOptions& o = report.options;
   std::string s = fmt::format(
-      "## plcr eval --protocol sequence\n\n{} rounds (leave one subject out), {} clips of at most {} frames at "
+      "## The sequence protocol\n\n{} rounds (leave one subject out), {} clips of at most {} frames at "
       "{:.4g} Hz ({} frames per variant and level), one random camera per clip (seed {}), fresh 2D noise per frame "
       "(std k x the frame's bounding-box width); method {}; rec_rate: normalized max joint error < {}. Acceleration: "
       "second differences of the root-relative joints, mm/frame^2; depth flips: frames where the left/right depth "
