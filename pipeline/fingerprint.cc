@@ -97,6 +97,9 @@ std::string VideoOptionsText(const VideoOptions& o) {
   if (o.read.layout) add("keypoint_layout", std::string(KeypointLayoutName(*o.read.layout)));
   if (o.read.image_width > 0) add("image_size", fmt::format("{}x{}", o.read.image_width, o.read.image_height));
   if (o.write_trc) add("trc", "true");
+  if (o.report.write) add("report", "true");
+  if (o.report.write && o.report.max_plot_points != ReportOptions().max_plot_points)
+    add("report_plot_points", std::to_string(o.report.max_plot_points));
   return s;
 }
 

@@ -6,6 +6,7 @@
 #include "io/keypoints.h"
 #include "pipeline/one_euro.h"
 #include "pipeline/tracking.h"
+#include "pipeline/video_report.h"
 #include "pipeline/world_trajectory.h"
 #include "util/cancel.h"
 #include "video/render.h"
@@ -88,6 +89,10 @@ struct VideoOptions {
   EncoderOptions encoder;
   OverlayOptions overlay;
   bool csv_wide = false;  // one row per frame and track instead of per joint
+  // report.html (pipeline/video_report.h): the run's page, every frame's
+  // joints kept in memory until the end for it (about 250 bytes per track
+  // and frame). --report.
+  ReportOptions report;
   int max_frames_in_flight = 8;
   int threads = 0;
   bool Check(std::string* error) const;

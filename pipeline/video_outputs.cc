@@ -23,7 +23,8 @@ std::string CsvNumber(double v) { return std::isfinite(v) ? FormatFixed(v, 4) : 
 }  // namespace
 
 bool IsVideoOutputName(const std::string& name) {
-  if (name == "overlay.mp4" || name == "trajectories.csv" || name == "summary.json") return true;
+  if (name == "overlay.mp4" || name == "trajectories.csv" || name == "summary.json" || name == "report.html")
+    return true;
   const std::string prefix = "track_";
   const std::string suffix = name.size() > 4 ? name.substr(name.size() - 4) : "";
   if ((suffix != ".bvh" && suffix != ".trc") || name.size() <= prefix.size() + suffix.size() ||
@@ -36,7 +37,7 @@ bool IsVideoOutputName(const std::string& name) {
 
 bool IsVideoOutputOrTemporary(const std::string& name) {
   if (IsVideoOutputName(name)) return true;
-  for (const std::string ending : {".mp4", ".csv", ".json", ".bvh", ".trc"}) {
+  for (const std::string ending : {".mp4", ".csv", ".json", ".html", ".bvh", ".trc"}) {
     const size_t at = name.find(ending + ".");
     if (at != std::string::npos) {
       const std::string output = name.substr(0, at + ending.size());
@@ -289,6 +290,7 @@ void VideoOutputs::CloseBvhFiles(VideoSummary* summary, Failures* failures) {
 }
 
 void VideoOutputs::WriteCoordinates(const FrameJob& job) {
+  if (report_) report_->AddFrame(job.frame, job.time_s);
   rows_.clear();
   for (const TrackResult& r : job.results) AddTrack(job.frame, job.time_s, r, job.world);
   WriteCsvRows(rows_);
@@ -311,13 +313,11 @@ void VideoOutputs::AddPendingInWorld(const WorldFrame& world) {
 void VideoOutputs::AddTrack(int frame, double t, const TrackResult& r, const std::optional<WorldFrame>& world) {
   switch (frame_) {
     case OutputFrame::kView:
-      AppendTrajectoryCsvRows(csv_wide_, frame, t, r, r.joints_in_view, &rows_);
-      AddBvhFrame(r.track, frame, r.joints_in_view);
+      AddRows(frame, t, r, r.joints_in_view, r.joints_in_view);
       return;
     case OutputFrame::kCamera:
-      AppendTrajectoryCsvRows(csv_wide_, frame, t, r, r.joints_in_camera, &rows_);
       // The BVH is y up: the camera frame turned so (cm).
-      AddBvhFrame(r.track, frame, level_camera_.ToWorld(r.joints_in_camera) / kMetresPerModelUnit);
+      AddRows(frame, t, r, r.joints_in_camera, level_camera_.ToWorld(r.joints_in_camera) / kMetresPerModelUnit);
       return;
     case OutputFrame::kWorld:
       if (!world) {
@@ -332,8 +332,14 @@ void VideoOutputs::AddTrack(int frame, double t, const TrackResult& r, const std
 
 void VideoOutputs::AddInWorld(int frame, double t, const TrackResult& r, const WorldFrame& world) {
   const JointPositions in_world = world.ToWorld(r.joints_in_camera);
-  AppendTrajectoryCsvRows(csv_wide_, frame, t, r, in_world, &rows_);
-  AddBvhFrame(r.track, frame, in_world / kMetresPerModelUnit);
+  AddRows(frame, t, r, in_world, in_world / kMetresPerModelUnit);
+}
+
+void VideoOutputs::AddRows(int frame, double t, const TrackResult& r, const JointPositions& joints_out,
+                           const JointPositions& joints_bvh) {
+  AppendTrajectoryCsvRows(csv_wide_, frame, t, r, joints_out, &rows_);
+  AddBvhFrame(r.track, frame, joints_bvh);
+  if (report_) report_->AddTrackFrame(r.track, frame, joints_out, r.reprojection_error, r.observed.weights.mean());
 }
 
 }  // namespace plcr

@@ -9,6 +9,7 @@
 #include "io/trc_writer.h"
 #include "pipeline/video_frame.h"
 #include "pipeline/video_options.h"
+#include "pipeline/video_report.h"
 #include "pipeline/video_summary.h"
 #include "util/file.h"
 #include "video/render.h"
@@ -26,7 +27,7 @@
 namespace plcr {
 
 // What plcr video writes into --out: overlay.mp4, trajectories.csv,
-// summary.json and track_<id>.bvh.
+// summary.json, report.html, track_<id>.bvh and track_<id>.trc.
 bool IsVideoOutputName(const std::string& name);
 // An output, or the temporary file of one (output.part, .part-<pid>, .tmp-<pid>).
 bool IsVideoOutputOrTemporary(const std::string& name);
@@ -76,6 +77,9 @@ class VideoOutputs {
   VideoOutputs& operator=(const VideoOutputs&) = delete;
 
   bool has_video() const { return video_ != nullptr; }
+  // report.html's data: every frame written and each track's joints in the
+  // output frame go to recorder too (nullptr: none). Set before the first frame.
+  void RecordReport(ReportRecorder* recorder) { report_ = recorder; }
   // The overlay frame, at time_s (the video's own timing) or at the next 1/fps.
   void WriteVideoFrame(const Image& rendered, const double* time_s);
   // The job's tracks in the output frame: CSV rows (flushed: a reader of the
@@ -101,6 +105,9 @@ class VideoOutputs {
 
  private:
   void WriteCsvRows(const std::string& rows);
+  // A track's CSV rows (to rows_), BVH frame and report frame.
+  void AddRows(int frame, double time_s, const TrackResult& r, const JointPositions& joints_out,
+               const JointPositions& joints_bvh);
   // A track's frame (cm, y up), to its BVH and TRC (written as they go: memory
   // does not grow with the stream). A track whose write failed is dropped
   // (its temporaries removed) and not made again: its error is reported
@@ -141,6 +148,7 @@ class VideoOutputs {
   };
   std::vector<PendingRows> pending_;
   std::string rows_;
+  ReportRecorder* report_ = nullptr;
 };
 
 }  // namespace plcr

@@ -9,6 +9,7 @@
 #include "pipeline/keypoint_feed.h"
 #include "pipeline/video_frame.h"
 #include "pipeline/video_outputs.h"
+#include "pipeline/video_report.h"
 #include "pipeline/video_stages.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -283,6 +284,10 @@ class VideoRun {
     renderer_ = std::make_unique<OverlayRenderer>(width_, height_, options_.overlay);
     outputs_ = std::make_unique<VideoOutputs>(out, options_, fps_, *renderer_,
                                               model_->model().skeleton.mean_bone_length(), bvh_options_, live());
+    if (options_.report.write) {
+      report_ = std::make_unique<ReportRecorder>(options_.world.frame, options_.report.max_plot_points);
+      outputs_->RecordReport(report_.get());
+    }
     reconstruct_ = std::make_unique<ReconstructStage>(*model_, reconstruct_options_, settings_);
     smooth_ = std::make_unique<SmoothStage>(model_->model().skeleton.mean_bone_length(), settings_);
     render_ = std::make_unique<RenderStage>(*renderer_, settings_);
@@ -640,6 +645,8 @@ class VideoRun {
       summary_.coordinates.up_in_camera = placement.world()->world_from_camera.row(1).transpose();
     }
     summary_.fingerprint = VideoFingerprint(options_, input_fingerprints_);
+    WriteReportPage();
+    summary_.error = failures_.Message();  // with the report's error, if any
     try {
       WriteFileAtomically((fs::path(options_.out_dir) / "summary.json").string(),
                           summary_.ToJson(options_).dump(2) + "\n");
@@ -647,6 +654,25 @@ class VideoRun {
     } catch (const std::exception& e) {
       failures_.Remember(e);
     }
+  }
+
+  // report.html (--report): the summary as it stands (without report.html in its outputs), the frames recorded.
+  void WriteReportPage() {
+    if (!report_) return;
+    ReportHeadline headline;
+    headline.keypoints = options_.keypoints;
+    headline.video = options_.video;
+    headline.out_dir = options_.out_dir;
+    headline.has_overlay = std::find(summary_.outputs.begin(), summary_.outputs.end(), "overlay.mp4") !=
+                           summary_.outputs.end();
+    headline.summary = summary_.ToJson(options_);
+    try {
+      WriteReport((fs::path(options_.out_dir) / "report.html").string(), report_->ToJson(headline));
+      summary_.outputs.push_back("report.html");
+    } catch (const std::exception& e) {
+      failures_.Remember(e);
+    }
+    report_.reset();
   }
 
   const VideoOptions& options_;
@@ -674,6 +700,7 @@ class VideoRun {
   // Outputs.
   std::unique_ptr<OverlayRenderer> renderer_;
   std::unique_ptr<VideoOutputs> outputs_;
+  std::unique_ptr<ReportRecorder> report_;  // --report: the frames for report.html
   // The stages (made once the inputs are known; they read settings_).
   FrameStageSettings settings_;
   std::unique_ptr<ReconstructStage> reconstruct_;

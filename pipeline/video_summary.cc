@@ -45,6 +45,7 @@ nlohmann::json OptionsJson(const VideoSummary& s, const VideoOptions& o) {
   if (o.encoder.fragmented) j["fragmented_mp4"] = true;
   if (!o.write_bvh) j["bvh"] = false;
   if (o.write_trc) j["trc"] = true;
+  if (o.report.write) j["report"] = true;
   return j;
 }
 

@@ -50,6 +50,8 @@ const std::vector<std::pair<std::string_view, std::string_view>>& CommandLineOpt
       {"video.one_euro.beta", "--one-euro-beta"},
       {"video.one_euro.min_cutoff", "--one-euro-min-cutoff"},
       {"video.out_dir", "--out"},
+      {"video.report", "--report"},
+      {"video.report.max_plot_points", "--report-plot-points"},
       {"video.stream_max_tracks", "--max-tracks"},
       {"video.stream_track_delay", "--stream-track-delay"},
       {"video.threads", "--threads"},

@@ -279,6 +279,14 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
   VideoArgs* args = &a;
   VideoOptions& o = a.options;
   app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
+  app.add_flag("--report", o.report.write,
+               "also write report.html: one offline page with the run's headline, per track the reprojection "
+               "error, confidence and joint heights over time, the path on the floor, and a 3D view of the "
+               "skeletons with a frame slider that follows overlay.mp4 (keeps every frame's joints in memory)");
+  app.add_option("--report-plot-points", o.report.max_plot_points,
+                 "report.html: the most points a line of its time plots draws (a long clip's frames in buckets); "
+                 "the 3D view has every frame")
+      ->capture_default_str();
   app.add_flag("--warm-start", o.warm_start,
                "start each frame from its track's previous anchor and camera (the default): about half the PMP runs "
                "of a cold frame, as accurate after smoothing; frames one at a time, a frame's runs in parallel "
