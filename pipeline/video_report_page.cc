@@ -1,8 +1,9 @@
 // The page of report.html around its data (pipeline/video_report.h): HTML,
 // CSS and the script, all inline (the page works offline, from the folder it
 // is in). The 3D view is our own canvas renderer; its camera is the one
-// documented in video_report.h. The page honours ?frame=N (start at frame N)
-// and ?shot=1 (only the 3D view, at the top left: for screenshots), and
+// documented in video_report.h. The page honours ?frame=N (start at frame N),
+// ?seek=T (the overlay's time set to T s, the slider following it) and
+// ?shot=1 (only the 3D view, at the top left: for screenshots), and
 // writes a self-check into <pre id="selfcheck"> (script errors, the pixels
 // the 3D view drew, the frame shown, the overlay's time).
 //
@@ -310,7 +311,7 @@ const char kReportPageTail[] = R"(
     plots.push({ cursor: cursor, xOf: xOf, points: lines.reduce(function (n, s) { return n + s.points.length; }, 0) });
   }
   function pathPlot(parent, t) {
-    var size = 260, pad = 24;
+    var size = 300, pad = 24;
     var box = el('div', null, 'plot'), c = el('canvas');
     c.width = size * dpr; c.height = size * dpr;
     c.style.width = size + 'px'; c.style.height = size + 'px';
@@ -330,7 +331,9 @@ const char kReportPageTail[] = R"(
       g.setTransform(dpr, 0, 0, dpr, 0, 0);
       g.fillStyle = '#fff'; g.fillRect(0, 0, size, size);
       g.fillStyle = '#333'; g.font = '12px sans-serif';
-      g.fillText('waist on the floor: x right, z down (towards the camera), ' + data.unit, 4, 14);
+      g.fillText('waist on the floor (x, z), ' + data.unit, 4, 14);
+      g.font = '10px sans-serif';
+      g.fillText('x right, z down the page: towards the camera', 4, 28);
       g.font = '10px sans-serif';
       g.fillText('width ' + fixed(x1 - x0, 2) + ', depth ' + fixed(z1 - z0, 2) + ' ' + data.unit, 4, size - 6);
       g.strokeStyle = t.colour; g.lineWidth = 1.5; g.beginPath();
@@ -454,6 +457,7 @@ const char kReportPageTail[] = R"(
   function followVideo() {
     videoFrameIndex = indexAtTime(video.currentTime + times[0]);
     setFrame(videoFrameIndex, 'video');
+    scheduleCheck();
   }
   function tick(now) {
     if (!playing) return;
@@ -492,6 +496,8 @@ const char kReportPageTail[] = R"(
       document.getElementById('controls').appendChild(el('span', data.overlay + ' cannot be played here: the slider alone', 'warn'));
     });
     video.src = data.overlay;
+    // ?seek=T: the overlay's time set as a reader's scrubbing would (the slider follows).
+    if (params.get('seek') !== null) video.currentTime = Number(params.get('seek'));
   }
   document.addEventListener('keydown', function (e) {
     if (e.target && e.target.tagName === 'INPUT' && e.target.type !== 'range') return;
@@ -534,7 +540,7 @@ const char kReportPageTail[] = R"(
     var n = Number(wanted);
     for (var k = 0; k < nf; ++k) if (frames[k] <= n) first = k;
   }
-  setFrame(first, 'start');
+  if (!(hasVideo && params.get('seek') !== null)) setFrame(first, 'start');
   selfCheck();
 })();
 </script>
