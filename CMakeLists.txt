@@ -189,6 +189,10 @@ if(PLCR_BUILD_TESTS)
   add_test(NAME slurm.array_job
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/slurm/run_slurm_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
   set_tests_properties(slurm.array_job PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "slow")
+  # report.html in headless Chromium (.ci/packages-tools; skipped with exit 77 without it).
+  add_test(NAME report.browser
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/report/run_report_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(report.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "external")
   # Installs to a temporary prefix and runs the installed plcr with its bundled model.
   add_test(NAME install.bundled_model
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/install/run_installed.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}

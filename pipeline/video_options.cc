@@ -54,8 +54,8 @@ bool VideoOptions::Check(std::string* error) const {
   ReconstructOptions r;
   std::string why;
   if (!ReconstructOptionsForMethod(method, &r, &why)) return fail(OptionName("video.method") + ": " + why);
-  if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why) || !stream.Check(&why) ||
-      !report.Check(&why))
+  if (!read.Check(&why) || !tracking.Check(&why) || !encoder.Check(&why) || !overlay.Check(&why) ||
+      !stream.Check(&why) || !report.Check(&why))
     return fail(why);
   if (!(one_euro.min_cutoff > 0 && one_euro.min_cutoff <= 1000))
     return fail(fmt::format("{} must be in (0, 1000] Hz, got {:g}", OptionName("video.one_euro.min_cutoff"),

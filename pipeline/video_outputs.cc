@@ -312,9 +312,7 @@ void VideoOutputs::AddPendingInWorld(const WorldFrame& world) {
 // A track's CSV rows (to rows_) and BVH frame in the output frame.
 void VideoOutputs::AddTrack(int frame, double t, const TrackResult& r, const std::optional<WorldFrame>& world) {
   switch (frame_) {
-    case OutputFrame::kView:
-      AddRows(frame, t, r, r.joints_in_view, r.joints_in_view);
-      return;
+    case OutputFrame::kView: AddRows(frame, t, r, r.joints_in_view, r.joints_in_view); return;
     case OutputFrame::kCamera:
       // The BVH is y up: the camera frame turned so (cm).
       AddRows(frame, t, r, r.joints_in_camera, level_camera_.ToWorld(r.joints_in_camera) / kMetresPerModelUnit);

@@ -663,8 +663,8 @@ class VideoRun {
     headline.keypoints = options_.keypoints;
     headline.video = options_.video;
     headline.out_dir = options_.out_dir;
-    headline.has_overlay = std::find(summary_.outputs.begin(), summary_.outputs.end(), "overlay.mp4") !=
-                           summary_.outputs.end();
+    headline.has_overlay =
+        std::find(summary_.outputs.begin(), summary_.outputs.end(), "overlay.mp4") != summary_.outputs.end();
     headline.summary = summary_.ToJson(options_);
     try {
       WriteReport((fs::path(options_.out_dir) / "report.html").string(), report_->ToJson(headline));

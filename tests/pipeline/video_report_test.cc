@@ -152,7 +152,8 @@ TEST(VideoReport, ARunWritesTheCsvJointsAndChangesNoOtherOutput) {
   EXPECT_NE(with.output.find("report.html"), std::string::npos) << with.output;
   EXPECT_FALSE(fs::exists(dir / "a/report.html"));
   for (const char* name : {"trajectories.csv", "track_0.bvh", "track_0.trc"})
-    EXPECT_EQ(test::ReadFile(dir / (std::string("a/") + name)), test::ReadFile(dir / (std::string("b/") + name))) << name;
+    EXPECT_EQ(test::ReadFile(dir / (std::string("a/") + name)), test::ReadFile(dir / (std::string("b/") + name)))
+        << name;
   const nlohmann::json data = ReportDataFromHtml(test::ReadFile(dir / "b/report.html"));
   const nlohmann::json summary = nlohmann::json::parse(test::ReadFile(dir / "b/summary.json"));
   EXPECT_NE(std::find(summary["outputs"].begin(), summary["outputs"].end(), "report.html"), summary["outputs"].end());
