@@ -1,6 +1,7 @@
 #include "cli/commands.h"
 
 #include "cli/exit_codes.h"
+#include "eval/figures.h"
 #include "eval/protocol.h"
 #include "eval/shard.h"
 #include "io/dataset.h"
@@ -47,6 +48,13 @@ void ParseShard(const std::string& text, EvalOptions* o) {
     throw OptionError("--shard", fmt::format("expected I/N (e.g. 0/4), got '{}'", text));
 }
 
+// --markdown F.md: the tables, their figures beside it (F-rate.svg, F-noise.svg) and references to them.
+void WriteMarkdownWithFigures(const std::string& path, const std::string& markdown, const EvalReport& report) {
+  const std::vector<EvalFigure> figures = EvalFigures(report);
+  for (const EvalFigure& f : figures) WriteFileAtomically(EvalFigurePath(path, f.suffix), f.svg);
+  WriteFileAtomically(path, markdown + EvalFigureReferences(figures, path));
+}
+
 int RunMerge(const EvalCommandArgs& args) {
   for (const std::string& path : {args.json_path, args.markdown_path})
     if (!path.empty()) CheckOutputFile(path);
@@ -62,7 +70,7 @@ int RunMerge(const EvalCommandArgs& args) {
   const std::string markdown = FormatMarkdown(merged.report);
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty()) WriteFileAtomically(args.json_path, merged.ToJson().dump(2) + "\n");
-  if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
+  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, merged.report);
   return kExitOk;
 }
 
@@ -109,7 +117,7 @@ int RunEval(EvalCommandArgs args) {
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty())
     WriteFileAtomically(args.json_path, (args.shard.empty() ? ToJson(report) : ShardToJson(report)).dump(2) + "\n");
-  if (!args.markdown_path.empty()) WriteFileAtomically(args.markdown_path, markdown);
+  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, report);
   return kExitOk;
 }
 
@@ -187,7 +195,9 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--json", args->json_path,
                  "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the "
                  "full tables\")");
-  app.add_option("--markdown", args->markdown_path, "also write the tables to this file");
+  app.add_option("--markdown", args->markdown_path,
+                 "also write the tables to this file F.md, and their figures beside it (F-rate.svg: the rate per "
+                 "category; with --noise F-noise.svg: per noise level), referenced from it");
   app.add_option("--shard", args->shard,
                  "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
                  "each); --json then also keeps the exact sums for --merge");

@@ -257,13 +257,11 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
           "forward only (give --fps when the stream has no rate) (else a blank canvas sized to the keypoints, outliers "
           "clipped, at most {}x{}; the keypoint frames then span at most {} frames)",
           kMaxCanvasWidth, kMaxCanvasHeight, kMaxFrameSpan));
-  app.add_option(
-         "--out,-o", o.out_dir,
-         "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json; report.html with --report), "
-         "locked while the run "
-         "lasts (.plcr.lock: a second run on it fails at once); reused, the files of those names (and "
-         "leftover temporaries) are removed at the start, other files are kept; an input there under an "
-         "output's name is refused")
+  app.add_option("--out,-o", o.out_dir,
+                 "output folder (overlay.mp4, trajectories.csv, track_<id>.bvh, summary.json; with --report "
+                 "report.html), locked while the run lasts (.plcr.lock: a second run on it fails at once); reused, "
+                 "the files of those names (and leftover temporaries) are removed at the start, other files are "
+                 "kept; an input there under an output's name is refused")
       ->required();
   app.add_option("--model", o.model, ModelOptionHelp());
   AddKeypointFormatOptions(app, *args);
