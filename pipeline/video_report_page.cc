@@ -17,7 +17,7 @@ const char kReportPageHead[] = R"(<!DOCTYPE html>
 <head>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<meta name="generator" content="plcr video --report">
+<meta name="generator" content="plcr video, report.html">
 <title>)";
 
 const char kReportPageBody[] = R"(</title>
