@@ -33,7 +33,7 @@ constexpr const char* kSeriesColours[] = {"#4c72b0", "#dd8452", "#55a868", "#c44
 
 std::string RateBarChartSvg(const std::string& title, const std::vector<std::string>& series,
                             const std::vector<std::string>& rows, const std::vector<std::vector<double>>& values) {
-  const double bar = 18, gap = 22, left = 56, top = 40, plot_h = 240, bottom = 70;
+  const double bar = 18, gap = 22, left = 56, top = 40, plot_h = 240, bottom = 90;
   const double group = bar * std::max<size_t>(1, series.size()) + gap;
   const double width = left + group * rows.size() + 20 + 170, height = top + plot_h + bottom;
   std::string s = fmt::format(
