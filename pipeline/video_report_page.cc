@@ -415,7 +415,15 @@ const char kReportPageTail[] = R"(
       [id, st.frames, st.failed_frames, st.first_frame, st.last_frame, fixed(st.mean_reprojection_error_px, 2)].forEach(function (v) { tr.appendChild(el('td', v)); });
       per.appendChild(tr);
     });
-    box.appendChild(per);
+    var ids = Object.keys(summary.tracks || {});
+    if (ids.length > 8) {  // many tracks: their table folded, the 3D view stays in sight
+      var fold = el('details');
+      fold.appendChild(el('summary', 'the ' + ids.length + ' tracks'));
+      fold.appendChild(per);
+      box.appendChild(fold);
+    } else {
+      box.appendChild(per);
+    }
     document.getElementById('summary-json').textContent = JSON.stringify(summary, null, 2);
   }
 
@@ -473,11 +481,12 @@ const char kReportPageTail[] = R"(
     if (playing) window.requestAnimationFrame(tick);
   }
   function start() {
+    if (nf === 0) return;
     playing = true;
     playButton.textContent = 'pause';
     lastTick = performance.now();
     if (!hasVideo && cur >= nf - 1) setFrame(0, 'play');
-    playTime = times[cur] - times[0];
+    playTime = times[Math.max(cur, 0)] - times[0];
     window.requestAnimationFrame(tick);
   }
   function stop() { playing = false; playButton.textContent = 'play'; }
@@ -500,7 +509,7 @@ const char kReportPageTail[] = R"(
     if (params.get('seek') !== null) video.currentTime = Number(params.get('seek'));
   }
   document.addEventListener('keydown', function (e) {
-    if (e.target && e.target.tagName === 'INPUT' && e.target.type !== 'range') return;
+    if (e.target && e.target.tagName === 'INPUT') return;  // the slider steps by itself
     if (e.key === 'ArrowRight') setFrame(cur + 1, 'key');
     else if (e.key === 'ArrowLeft') setFrame(cur - 1, 'key');
   });
