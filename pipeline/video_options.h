@@ -4,7 +4,7 @@
 
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/one_euro.h"
+#include "reconstruct/one_euro.h"
 #include "pipeline/tracking.h"
 #include "pipeline/video_report.h"
 #include "pipeline/world_trajectory.h"
@@ -85,6 +85,9 @@ struct VideoOptions {
   // An OpenSim TRC marker file per track (io/trc_writer.h): the BVH's joints
   // as 18 markers, mm, y up, streamed the same way. --export trc.
   bool write_trc = false;
+  // A binary glTF 2.0 file per track (io/gltf_writer.h): the BVH's rig as an
+  // animated, skinned armature, metres, y up, streamed the same way. --export glb.
+  bool write_glb = false;
   double fps = 0;  // without a video: the keypoints' frame rate (0 = 25)
   EncoderOptions encoder;
   OverlayOptions overlay;
