@@ -51,8 +51,8 @@ void ParseShard(const std::string& text, EvalOptions* o) {
 }
 
 // --markdown F.md: the tables, their figures beside it (F-rate.svg, F-noise.svg) and references to them.
-void WriteMarkdownWithFigures(const std::string& path, const std::string& markdown, const EvalReport& report) {
-  const std::vector<EvalFigure> figures = EvalFigures(report);
+void WriteMarkdownWithFigures(const std::string& path, const std::string& markdown,
+                              const std::vector<EvalFigure>& figures) {
   for (const EvalFigure& f : figures) WriteFileAtomically(EvalFigurePath(path, f.suffix), f.svg);
   WriteFileAtomically(path, markdown + EvalFigureReferences(figures, path));
 }
@@ -72,7 +72,7 @@ int RunMerge(const EvalCommandArgs& args) {
   const std::string markdown = FormatMarkdown(merged.report);
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty()) WriteFileAtomically(args.json_path, merged.ToJson().dump(2) + "\n");
-  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, merged.report);
+  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, EvalFigures(merged.report));
   return kExitOk;
 }
 
@@ -120,6 +120,7 @@ int RunEval(EvalCommandArgs args) {
                          fmt::format("{}", fmt::join(o.EffectiveMethods(), ", "))));
   std::string markdown;
   nlohmann::json json;
+  std::vector<EvalFigure> figures;  // the sequence protocol's tables have none
   if (sequence) {
     const SequenceReport report = RunSequenceEvaluation(train, test, args.options, progress);
     markdown = FormatMarkdown(report);
@@ -128,10 +129,11 @@ int RunEval(EvalCommandArgs args) {
     const EvalReport report = RunEvaluation(train, paper ? train : test, args.options, progress);
     markdown = FormatMarkdown(report);
     json = args.shard.empty() ? ToJson(report) : ShardToJson(report);
+    figures = EvalFigures(report);
   }
   std::fputs(markdown.c_str(), stdout);
   if (!args.json_path.empty()) WriteFileAtomically(args.json_path, json.dump(2) + "\n");
-  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, report);
+  if (!args.markdown_path.empty()) WriteMarkdownWithFigures(args.markdown_path, markdown, figures);
   return kExitOk;
 }
 
@@ -216,9 +218,10 @@ CommandRunner AddEvalCommand(CLI::App& app) {
   app.add_option("--json", args->json_path,
                  "also write the figures as JSON (its rounds: docs/results.md, section \"The paper's protocol: the "
                  "full tables\")");
-  app.add_option("--markdown", args->markdown_path,
-                 "also write the tables to this file F.md, and their figures beside it (F-rate.svg: the rate per "
-                 "category; with --noise F-noise.svg: per noise level), referenced from it");
+  app.add_option(
+      "--markdown", args->markdown_path,
+      "also write the tables to this file F.md, and their figures beside it (F-rate.svg: the rate per "
+      "category; with --noise F-noise.svg: per noise level; none for --protocol sequence), referenced from it");
   app.add_option("--shard", args->shard,
                  "I/N: run only the rounds r with r % N == I (e.g. one Slurm array task "
                  "each); --json then also keeps the exact sums for --merge");
