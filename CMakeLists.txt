@@ -194,6 +194,10 @@ if(PLCR_BUILD_TESTS)
   add_test(NAME blender.import_glb
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/blender/run_blender_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
   set_tests_properties(blender.import_glb PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "external")
+  # report.html in headless Chromium (.ci/packages-tools; skipped with exit 77 without it).
+  add_test(NAME report.browser
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/report/run_report_test.sh $<TARGET_FILE:plcr> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(report.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "external")
   # Installs to a temporary prefix and runs the installed plcr with its bundled model.
   add_test(NAME install.bundled_model
            COMMAND sh ${PROJECT_SOURCE_DIR}/tests/install/run_installed.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
