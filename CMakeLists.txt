@@ -64,6 +64,36 @@ find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
 find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
 find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 
+# The Python module plcr (python/, docs/python.md): AUTO builds it when pybind11 and Python 3's
+# development files are found (Debian: pybind11-dev python3-dev), and not in the sanitizer and
+# fuzzer builds; ON requires them. It links the static layers, so they are then position-independent
+# code (-fno-semantic-interposition: the same code as the executable's PIE, no slower).
+set(PLCR_PYTHON AUTO CACHE STRING "Build the Python module (python/): AUTO, ON or OFF")
+set_property(CACHE PLCR_PYTHON PROPERTY STRINGS AUTO ON OFF)
+set(PLCR_BUILD_PYTHON OFF)
+if(PLCR_PYTHON STREQUAL "AUTO" AND (PLCR_SANITIZE OR PLCR_TSAN OR PLCR_FUZZ))
+  message(STATUS "plcr: the Python module is not built in a sanitizer or fuzzer build (PLCR_PYTHON=AUTO)")
+elseif(PLCR_PYTHON)  # ON or AUTO
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(PLCR_BUILD_PYTHON ON)
+    message(STATUS "plcr: building the Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}, pybind11 ${pybind11_VERSION})")
+  elseif(PLCR_PYTHON STREQUAL "AUTO")
+    message(STATUS "plcr: not building the Python module: needs Python 3's development files and pybind11 "
+                   "(Debian: python3-dev pybind11-dev; Python3_FOUND=${Python3_FOUND}, pybind11_FOUND=${pybind11_FOUND})")
+  else()
+    message(FATAL_ERROR "PLCR_PYTHON=ON needs Python 3's development files and pybind11 (Debian: python3-dev "
+                        "pybind11-dev); Python3_FOUND=${Python3_FOUND}, pybind11_FOUND=${pybind11_FOUND}")
+  endif()
+endif()
+if(PLCR_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+endif()
+
 # The layers (docs/architecture.md), one static library each, bottom up; each links only the
 # layers below it. A layer's headers are seen through its own include root, a folder in the build
 # tree (build/include/<layer>/<layer>/) holding a link to each of its public headers
@@ -218,3 +248,8 @@ endif()
 # Writes the small seed models of fuzz/corpus/model (not built by default).
 add_executable(plcr_fuzz_make_model_seeds EXCLUDE_FROM_ALL fuzz/make_model_seeds.cc)
 target_link_libraries(plcr_fuzz_make_model_seeds PRIVATE plcr::io)
+
+# The Python module, its install and its test python.pytest (python/CMakeLists.txt).
+if(PLCR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <string_view>
 #include <limits>
+#include <mutex>
 #include <optional>
 
 namespace plcr {
@@ -336,9 +337,38 @@ void WriteModel(const PoseModel& model, const std::string& path) { WriteFileAtom
 
 PoseModel ReadModel(const std::string& path) { return DeserializeModel(ReadFileToString(path), path); }
 
+namespace {
+
+struct ModelDirs {
+  std::mutex mutex;
+  std::vector<std::string> dirs;
+};
+ModelDirs& GivenModelDirs() {
+  static ModelDirs* const dirs = new ModelDirs;  // never destroyed: looked up while the process exits
+  return *dirs;
+}
+
+}  // namespace
+
+void SetBundledModelDirs(std::vector<std::string> dirs) {
+  ModelDirs& given = GivenModelDirs();
+  const std::lock_guard<std::mutex> lock(given.mutex);
+  given.dirs = std::move(dirs);
+}
+
 std::string BundledModelDir() {
   if (const char* env = std::getenv("PLCR_MODEL_DIR"); env && *env) return env;
   namespace fs = std::filesystem;
+  {
+    ModelDirs& given = GivenModelDirs();
+    const std::lock_guard<std::mutex> lock(given.mutex);
+    if (!given.dirs.empty()) {
+      std::error_code ec;
+      for (const std::string& dir : given.dirs)
+        if (fs::is_directory(dir, ec)) return dir;
+      return given.dirs.back();
+    }
+  }
   const fs::path bin = ExecutableDir();
   // The build tree: <build>/models (CMake links it to the source tree's models/);
   // installed: <prefix>/bin/plcr and <prefix>/share/plcr/models.

@@ -29,7 +29,13 @@ uint32_t Crc32(const void* data, size_t size);
 
 // The folder of the bundled models: $PLCR_MODEL_DIR, else models/ beside the
 // executable (the build tree), else ../share/plcr/models from it (installed).
+// A program that is not the plcr executable (the Python module) names its
+// own folders with SetBundledModelDirs.
 std::string BundledModelDir();
+// Replaces the folders BundledModelDir() tries after $PLCR_MODEL_DIR: the
+// first that exists, else the last (named in messages). Call before the work
+// starts; an empty list restores the folders beside the executable.
+void SetBundledModelDirs(std::vector<std::string> dirs);
 // Names of the bundled models (the .plcr files there, without the extension).
 std::vector<std::string> BundledModelNames();
 // The default model: $PLCR_MODEL, else BundledModelDir()/default.plcr.

@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
 #include <random>
 
 namespace plcr {
@@ -147,6 +150,37 @@ TEST(ModelFile, MissingFileAndDirectory) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos);
   }
+}
+
+// A program that is not plcr (the Python module) names the bundled models' folders: the first that
+// exists wins, else the last is named; $PLCR_MODEL_DIR still wins over them; no folders = beside the executable.
+TEST(ModelFile, GivenBundledModelDirsAreSearchedInOrder) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "models");
+  WriteModel(SmallModel(), dir / "models/small.plcr");
+  const char* env = std::getenv("PLCR_MODEL_DIR");
+  const std::optional<std::string> saved = env ? std::optional<std::string>(env) : std::nullopt;
+  unsetenv("PLCR_MODEL_DIR");
+  const std::string beside_executable = BundledModelDir();
+  SetBundledModelDirs({dir / "absent", dir / "models", dir / "other"});
+  EXPECT_EQ(BundledModelDir(), dir / "models");
+  EXPECT_EQ(BundledModelNames(), std::vector<std::string>{"small"});
+  EXPECT_EQ(ResolveModelPath("small"), dir / "models/small.plcr");
+  EXPECT_EQ(DefaultModelPath(), dir / "models/default.plcr");
+  SetBundledModelDirs({dir / "absent", dir / "other"});
+  EXPECT_EQ(BundledModelDir(), dir / "other");
+  try {
+    ResolveModelPath("small");
+    FAIL();
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("bundled in " + (dir / "other") + ": none"), std::string::npos) << e.what();
+  }
+  setenv("PLCR_MODEL_DIR", (dir / "models").c_str(), 1);
+  EXPECT_EQ(BundledModelDir(), dir / "models");
+  unsetenv("PLCR_MODEL_DIR");
+  SetBundledModelDirs({});
+  EXPECT_EQ(BundledModelDir(), beside_executable);
+  if (saved) setenv("PLCR_MODEL_DIR", saved->c_str(), 1);
 }
 
 TEST(ModelFile, Crc32KnownValue) {
