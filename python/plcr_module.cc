@@ -52,7 +52,8 @@ ErrorTypes& Errors() {
 
 py::object NewErrorType(py::module_& m, const char* name, py::tuple bases, const char* doc) {
   const std::string qualified = std::string("plcr.") + name;
-  py::object type = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr));
+  py::object type =
+      py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr));
   if (!type) throw py::error_already_set();
   m.attr(name) = type;
   return type;
@@ -119,8 +120,7 @@ auto RunInterruptible(Work work) -> decltype(work(CancelToken())) {
 
 std::string ShapeText(const py::array& array) {
   std::string text = "(";
-  for (py::ssize_t d = 0; d < array.ndim(); ++d)
-    text += (d ? ", " : "") + std::to_string(array.shape(d));
+  for (py::ssize_t d = 0; d < array.ndim(); ++d) text += (d ? ", " : "") + std::to_string(array.shape(d));
   return text + (array.ndim() == 1 ? ",)" : ")");
 }
 
@@ -175,8 +175,7 @@ Model LoadModel(py::handle name_or_path) {
 // The observations of points (N, 18, 2) and confidence (N, 18) or None, as
 // plcr lift makes them of its CSV: joints under min_confidence (or at 0)
 // missing; a non-finite point is missing too (numpy's way to say so).
-std::vector<Observation> LiftObservations(py::handle points_value, py::handle confidence_value,
-                                          double min_confidence) {
+std::vector<Observation> LiftObservations(py::handle points_value, py::handle confidence_value, double min_confidence) {
   const DoubleArray points = ArrayArgument(points_value, "points", {kNumJoints, 2}, "(N, 18, 2)");
   std::optional<DoubleArray> confidence;
   if (!confidence_value.is_none()) {
@@ -196,8 +195,8 @@ std::vector<Observation> LiftObservations(py::handle points_value, py::handle co
       const double x = p(i, l, 0), y = p(i, l, 1);
       if (std::isfinite(x) && std::isfinite(y) &&
           (std::abs(x) > kMaxAbsKeypointValue || std::abs(y) > kMaxAbsKeypointValue))
-        throw py::value_error(fmt::format("points[{}, {}] = ({}, {}) is out of range (abs > {:g})", i, l, x, y,
-                                          kMaxAbsKeypointValue));
+        throw py::value_error(
+            fmt::format("points[{}, {}] = ({}, {}) is out of range (abs > {:g})", i, l, x, y, kMaxAbsKeypointValue));
       if (!std::isfinite(x) || !std::isfinite(y) || weight < min_confidence || weight <= 0) weight = 0;
       o.keypoints_in_image.col(l) = weight > 0 ? Eigen::Vector2d(x, y) : Eigen::Vector2d::Zero();
       o.weights[l] = std::min(weight, 1.0);
@@ -244,7 +243,8 @@ ReconstructOptions LiftOptions(const std::string& method, py::handle mapping, do
   std::string why;
   if (!ReconstructOptionsForMethod(method, &options, &why)) throw OptionError("method", why);
   if (!(min_confidence >= 0 && min_confidence <= 1))
-    throw OptionError("min_confidence", fmt::format("must be in [0, 1] (a detector's confidence), got {}", min_confidence));
+    throw OptionError("min_confidence",
+                      fmt::format("must be in [0, 1] (a detector's confidence), got {}", min_confidence));
   if (threads < 0) throw OptionError("threads", "must be >= 0 (0 = all cores)");
   if (!mapping.is_none()) options.keypoint_offsets = ReadKeypointMapping(PathArgument(mapping)).offsets;
   return options;
@@ -280,8 +280,8 @@ py::tuple LiftResults(const std::vector<ReconstructResult>& results) {
   return py::make_tuple(poses, cameras);
 }
 
-py::tuple Lift(const Model& model, py::handle points, py::handle confidence, const std::string& method,
-               bool warm_start, py::handle mapping, double min_confidence, int threads) {
+py::tuple Lift(const Model& model, py::handle points, py::handle confidence, const std::string& method, bool warm_start,
+               py::handle mapping, double min_confidence, int threads) {
   const ReconstructOptions options = LiftOptions(method, mapping, min_confidence, threads);
   const std::vector<Observation> observations = LiftObservations(points, confidence, min_confidence);
   const std::vector<ReconstructResult> results = RunInterruptible([&](const CancelToken& cancel) {
@@ -313,7 +313,8 @@ KeypointReadOptions ReadOptions(py::handle layout, py::handle image_size, double
 
 KeypointFormat FormatArgument(const std::string& name) {
   const std::optional<KeypointFormat> format = KeypointFormatFromName(name);
-  if (!format) throw OptionError(OptionName("video.format"), "expected " + KeypointFormatNames() + ", got '" + name + "'");
+  if (!format)
+    throw OptionError(OptionName("video.format"), "expected " + KeypointFormatNames() + ", got '" + name + "'");
   return *format;
 }
 
@@ -459,7 +460,8 @@ void AddModel(py::module_& m) {
   py::class_<Model>(m, "Model", "A plcr model (load_model): the pose tree and dictionaries, read-only.")
       .def_property_readonly("name", &Model::Name, "the model's name (its metadata, else the file's stem)")
       .def_property_readonly("path", [](const Model& model) { return model.path; })
-      .def_property_readonly("id", [](const Model& model) { return model.id; }, "16 hex digits of its contents")
+      .def_property_readonly(
+          "id", [](const Model& model) { return model.id; }, "16 hex digits of its contents")
       .def_property_readonly("license", [](const Model& model) { return model.Metadata("license"); })
       .def_property_readonly("sources", [](const Model& model) { return model.Metadata("sources"); })
       .def_property_readonly("metadata", [](const Model& model) { return model.pose_model().metadata; })
@@ -485,8 +487,8 @@ void AddFunctions(py::module_& m) {
   m.def("load_model", &LoadModel, "name_or_path"_a = "default",
         "A bundled model by name (\"default\", \"wide-research\") or a model file, as plcr's --model.");
   m.def("bundled_model_dir", &BundledModelDir, "The folder of the bundled models ($PLCR_MODEL_DIR overrides it).");
-  m.def("read_keypoints", &ReadKeypointsArgument, "path"_a, "format"_a = "auto", py::kw_only(),
-        "layout"_a = py::none(), "image_size"_a = py::none(), "min_confidence"_a = 0.05,
+  m.def("read_keypoints", &ReadKeypointsArgument, "path"_a, "format"_a = "auto", py::kw_only(), "layout"_a = py::none(),
+        "image_size"_a = py::none(), "min_confidence"_a = 0.05,
         "2D keypoints of a detector's file or folder (the formats of plcr video --format), mapped to the model's "
         "18 joints: a dict of source, format, layout, tracked, confidences_clamped and frames (each a dict of "
         "frame and people: points (18, 2) px, confidence (18,) with 0 = missing, track, -1 = untracked).");
@@ -494,8 +496,8 @@ void AddFunctions(py::module_& m) {
       "run_video",
       [](py::handle keypoints, py::handle out, py::handle video, py::handle model, py::handle fps,
          const std::string& format, py::handle exports, bool write_video, bool no_video, bool smoothing, int threads,
-         const std::string& method, py::handle mapping, const std::string& frame, bool warm_start,
-         py::handle focal_px, double min_confidence) {
+         const std::string& method, py::handle mapping, const std::string& frame, bool warm_start, py::handle focal_px,
+         double min_confidence) {
         return RunVideo({keypoints, out, video, model, fps, exports, mapping, focal_px, format, method, frame,
                          write_video, no_video, smoothing, warm_start, threads, min_confidence});
       },

@@ -144,10 +144,9 @@ def test_lift_reprojects_onto_the_points_and_is_near_the_truth(model, sample):
     assert poses.shape == (150, 18, 3) and cameras["rotation"].shape == (150, 3, 3)
     assert cameras["scale"].shape == (150,) and cameras["translation"].shape == (150, 2)
     assert cameras["success"].all() and cameras["status"] == ["ok"] * 150
-    # The reported error is the RMS over the observed joints of the cameras' projection of the poses.
-    observed = confidence > 0
+    # The reported error is the confidence-weighted RMS of the cameras' projection of the poses.
     residual = np.linalg.norm(plcr.project(poses, cameras) - points, axis=2)
-    rms = np.sqrt(np.array([np.mean(residual[i][observed[i]] ** 2) for i in range(150)]))
+    rms = np.sqrt((confidence * residual**2).sum(1) / confidence.sum(1))
     np.testing.assert_allclose(rms, cameras["reprojection_error"], rtol=1e-6)
     assert np.median(rms) < 20
     rotation = cameras["rotation"]
@@ -188,10 +187,10 @@ def test_lift_equals_plcr_lift(model, sample, tmp_path):
 
 def test_missing_joints_and_failed_frames(model, sample):
     points, confidence = sample
-    points = points[:3].copy()
+    points, confidence = points[:3].copy(), confidence[:3]
     points[1] = np.nan  # a frame with no joint: NaN = missing
-    points[2, 6:] = np.nan  # too few left
-    poses, cameras = model.lift(points)
+    points[2, 6:] = np.nan  # too few left: waist, neck, head, head_top (BODY_25 has no spine or chest)
+    poses, cameras = model.lift(points, confidence)
     assert cameras["status"] == ["ok", "too_few_joints", "too_few_joints"]
     assert list(cameras["success"]) == [True, False, False]
     assert np.isnan(poses[1:]).all() and np.isfinite(poses[0]).all() and np.isnan(cameras["scale"][1])
