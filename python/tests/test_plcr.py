@@ -28,8 +28,10 @@ def model():
 def sample():
     """The sample's keypoints as (150, 18, 2) points and (150, 18) confidences."""
     keypoints = plcr.read_keypoints(os.path.join(SAMPLE, "openpose"))
-    people = [frame["people"][0] for frame in keypoints["frames"]]
-    return np.stack([p["points"] for p in people]), np.stack([p["confidence"] for p in people])
+    frames, points, confidence = plcr.track_arrays(keypoints)
+    assert list(frames) == list(range(150)) and points.shape == (150, 18, 2) and confidence.shape == (150, 18)
+    np.testing.assert_array_equal(points[7], keypoints["frames"][7]["people"][0]["points"])
+    return points, confidence
 
 
 def truth():
@@ -118,6 +120,10 @@ def test_fixtures_of_other_layouts():
     assert tracked["format"] == "coco" and tracked["layout"] == "coco17" and tracked["tracked"]
     tracks = {p["track"] for f in tracked["frames"] for p in f["people"]}
     assert tracks and min(tracks) >= 0
+    track = max(tracks)
+    frames, points, _ = plcr.track_arrays(tracked, track)
+    seen = [f["frame"] for f in tracked["frames"] if any(p["track"] == track for p in f["people"])]
+    assert list(frames) == seen and points.shape == (len(seen), 18, 2)
 
 
 def test_read_errors_name_the_file_or_option(tmp_path):
