@@ -124,6 +124,16 @@ std::string ShapeText(const py::array& array) {
   return text + (array.ndim() == 1 ? ",)" : ")");
 }
 
+// value as a T; TypeError naming the argument and what it takes otherwise.
+template <class T>
+T CastArgument(py::handle value, const char* name, const char* expected) {
+  try {
+    return value.cast<T>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(fmt::format("{}: expected {}, got {}", name, expected, std::string(py::repr(value))));
+  }
+}
+
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 // value as a C-ordered float64 array of shape (N, tail...); TypeError when it
@@ -302,7 +312,7 @@ KeypointReadOptions ReadOptions(py::handle layout, py::handle image_size, double
       throw OptionError(OptionName("read.layout"), "expected " + KeypointLayoutNames() + ", got '" + name + "'");
   }
   if (!image_size.is_none()) {
-    const auto size = image_size.cast<std::pair<int, int>>();
+    const auto size = CastArgument<std::pair<int, int>>(image_size, "image_size", "(width, height) in pixels");
     options.image_width = size.first;
     options.image_height = size.second;
   }
@@ -365,7 +375,7 @@ void SetExports(py::handle exports, VideoOptions* options) {
       start = comma + 1;
     }
   } else {
-    items = exports.cast<std::vector<std::string>>();
+    items = CastArgument<std::vector<std::string>>(exports, "export", "\"bvh,trc\" or a list of \"bvh\", \"trc\"");
   }
   options->write_bvh = options->write_trc = false;
   for (const std::string& item : items) {
@@ -395,7 +405,7 @@ VideoOptions VideoOptionsOf(const VideoArguments& a) {
   o.format = FormatArgument(a.format);
   o.method = a.method;
   o.mapping = a.mapping.is_none() ? "none" : PathArgument(a.mapping);
-  if (!a.fps.is_none()) o.fps = a.fps.cast<double>();
+  if (!a.fps.is_none()) o.fps = CastArgument<double>(a.fps, "fps", "frames per second or None");
   SetExports(a.exports, &o);
   o.write_video = a.write_video && !a.no_video;
   o.smoothing = a.smoothing;
@@ -406,7 +416,7 @@ VideoOptions VideoOptionsOf(const VideoArguments& a) {
   if (!frame) throw OptionError("frame", "expected world, camera or view, got '" + a.frame + "'");
   o.world.frame = *frame;
   if (!a.focal_px.is_none()) {
-    o.world.focal_px = a.focal_px.cast<double>();
+    o.world.focal_px = CastArgument<double>(a.focal_px, "focal_px", "pixels or None");
     o.world.focal_from_metadata = false;
   }
   std::string why;

@@ -156,7 +156,8 @@ def test_lift_reprojects_onto_the_points_and_is_near_the_truth(model, sample):
     np.testing.assert_allclose(rms, cameras["reprojection_error"], rtol=1e-6)
     assert np.median(rms) < 20
     rotation = cameras["rotation"]
-    np.testing.assert_allclose(rotation @ rotation.transpose(0, 2, 1), np.broadcast_to(np.eye(3), (150, 3, 3)), atol=1e-9)
+    identity = np.broadcast_to(np.eye(3), (150, 3, 3))
+    np.testing.assert_allclose(rotation @ rotation.transpose(0, 2, 1), identity, atol=1e-9)
     # Model frame, cm: the waist at the origin; the shape near the truth's (the sample's subject is about 170 cm).
     np.testing.assert_allclose(poses[:, 0], 0, atol=1e-6)
     joints, _ = truth()
@@ -176,11 +177,12 @@ def test_lift_equals_plcr_lift(model, sample, tmp_path):
         for i in range(len(points)):
             for l in range(18):
                 if confidence[i, l] > 0:
-                    f.write(f"{i},0,{plcr.JOINT_NAMES[l]},{points[i, l, 0]!r},{points[i, l, 1]!r},{confidence[i, l]!r}\n")
+                    x, y, c = points[i, l, 0], points[i, l, 1], confidence[i, l]
+                    f.write(f"{i},0,{plcr.JOINT_NAMES[l]},{x!r},{y!r},{c!r}\n")
     for warm in (False, True):
         out = tmp_path / f"3d_{warm}.csv"
-        subprocess.run([binary, "lift", "-i", str(keypoints_csv), "-o", str(out), "--quiet", f"--warm-start={str(warm).lower()}"],
-                       check=True)
+        warm_flag = f"--warm-start={str(warm).lower()}"
+        subprocess.run([binary, "lift", "-i", str(keypoints_csv), "-o", str(out), "--quiet", warm_flag], check=True)
         with open(out) as f:
             rows = list(csv.DictReader(f))
         expected = np.array([[float(r["x"]), float(r["y"]), float(r["z"])] for r in rows]).reshape(40, 18, 3)
@@ -208,7 +210,8 @@ def test_lift_argument_errors(model, sample):
         model.lift(points[:, :17])
     with pytest.raises(ValueError, match=r"^points: expected shape \(N, 18, 2\), got \(18, 2\)$"):
         model.lift(points[0])
-    with pytest.raises(ValueError, match=r"^confidence: expected shape \(150, 18\) as points \(150, 18, 2\), got \(149, 18\)$"):
+    expected = r"^confidence: expected shape \(150, 18\) as points \(150, 18, 2\), got \(149, 18\)$"
+    with pytest.raises(ValueError, match=expected):
         model.lift(points, confidence[:149])
     with pytest.raises(TypeError, match="^points: expected a numeric array of shape"):
         model.lift([["a", "b"]])
@@ -251,6 +254,12 @@ def test_run_video_errors(tmp_path):
         plcr.run_video(os.path.join(SAMPLE, "openpose"), tmp_path / "out", export="bvh,obj")
     with pytest.raises(TypeError):
         plcr.run_video(os.path.join(SAMPLE, "openpose"), tmp_path / "out", crf=20)  # not an option
+    with pytest.raises(TypeError, match="^fps: expected frames per second or None, got 'fast'$"):
+        plcr.run_video(os.path.join(SAMPLE, "openpose"), tmp_path / "out", fps="fast")
+    with pytest.raises(TypeError, match="^export: expected"):
+        plcr.run_video(os.path.join(SAMPLE, "openpose"), tmp_path / "out", export=[1])
+    with pytest.raises(TypeError, match=r"^image_size: expected \(width, height\) in pixels, got 'x'$"):
+        plcr.read_keypoints(os.path.join(SAMPLE, "openpose"), image_size="x")
     blocker = tmp_path / "file"
     blocker.write_text("")
     with pytest.raises(plcr.OutputError) as caught:
