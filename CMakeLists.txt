@@ -64,6 +64,45 @@ find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
 find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
 find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 
+# The Python module plcr (python/, docs/python.md): AUTO builds it when pybind11 and Python 3's
+# development files are found (Debian: pybind11-dev python3-dev), and not in the sanitizer and
+# fuzzer builds; ON requires them. It links the static layers, so they are then position-independent
+# code (-fno-semantic-interposition: inlined as in the executable's PIE; plcr bench within 1%).
+set(PLCR_PYTHON AUTO CACHE STRING "Build the Python module (python/): AUTO, ON or OFF")
+set_property(CACHE PLCR_PYTHON PROPERTY STRINGS AUTO ON OFF)
+set(PLCR_BUILD_PYTHON OFF)
+if(PLCR_PYTHON STREQUAL "AUTO" AND (PLCR_SANITIZE OR PLCR_TSAN OR PLCR_FUZZ))
+  message(STATUS "plcr: the Python module is not built in a sanitizer or fuzzer build (PLCR_PYTHON=AUTO)")
+elseif(PLCR_PYTHON)  # ON or AUTO
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(PLCR_BUILD_PYTHON ON)
+    message(STATUS "plcr: building the Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}, "
+                   "pybind11 ${pybind11_VERSION})")
+  else()
+    set(missing "")
+    if(NOT Python3_FOUND)
+      list(APPEND missing "Python 3's development files (Debian: python3-dev)")
+    endif()
+    if(NOT pybind11_FOUND)
+      list(APPEND missing "pybind11 (Debian: pybind11-dev)")
+    endif()
+    list(JOIN missing " and " missing)
+    if(PLCR_PYTHON STREQUAL "AUTO")
+      message(STATUS "plcr: not building the Python module: ${missing} not found")
+    else()
+      message(FATAL_ERROR "PLCR_PYTHON=ON: ${missing} not found")
+    endif()
+  endif()
+endif()
+if(PLCR_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)
+endif()
+
 # The layers (docs/architecture.md), one static library each, bottom up; each links only the
 # layers below it. A layer's headers are seen through its own include root, a folder in the build
 # tree (build/include/<layer>/<layer>/) holding a link to each of its public headers
@@ -227,3 +266,8 @@ endif()
 # Writes the small seed models of fuzz/corpus/model (not built by default).
 add_executable(plcr_fuzz_make_model_seeds EXCLUDE_FROM_ALL fuzz/make_model_seeds.cc)
 target_link_libraries(plcr_fuzz_make_model_seeds PRIVATE plcr::io)
+
+# The Python module, its install and its test python.pytest (python/CMakeLists.txt).
+if(PLCR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
