@@ -74,6 +74,11 @@ set(PLCR_BUILD_PYTHON OFF)
 if(PLCR_PYTHON STREQUAL "AUTO" AND (PLCR_SANITIZE OR PLCR_TSAN OR PLCR_FUZZ))
   message(STATUS "plcr: the Python module is not built in a sanitizer or fuzzer build (PLCR_PYTHON=AUTO)")
 elseif(PLCR_PYTHON)  # ON or AUTO
+  # Debian's pybind11 and numpy go with Debian's Python: prefer /usr/bin/python3 over another one
+  # first on the PATH (a pyenv's, a virtualenv's without numpy), unless Python3_EXECUTABLE is given.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3 AND EXISTS /usr/include/pybind11)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
   find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
   if(Python3_FOUND)
     find_package(pybind11 CONFIG QUIET)
