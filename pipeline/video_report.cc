@@ -3,6 +3,7 @@
 #include "util/error.h"
 #include "util/file.h"
 #include "util/option_names.h"
+#include "util/text.h"
 
 #include <fmt/format.h>
 
@@ -27,22 +28,6 @@ nlohmann::json SummaryForPage(const nlohmann::json& summary) {
   nlohmann::json s = summary;
   if (s.is_object()) s.erase("fingerprint");
   return s;
-}
-
-std::string HtmlEscape(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 // JSON text safe inside a <script> element: '<', '>' and '&' occur only
@@ -161,7 +146,7 @@ std::string ReportHtml(const nlohmann::json& data) {
   std::string title = "plcr video";
   if (data.contains("clip") && data["clip"].value("keypoints", "") != "")
     title += ": " + data["clip"].value("keypoints", "");
-  return std::string(kReportPageHead) + HtmlEscape(title) + kReportPageBody + kDataOpen + ScriptSafeJson(data) +
+  return std::string(kReportPageHead) + EscapeMarkup(title) + kReportPageBody + kDataOpen + ScriptSafeJson(data) +
          kDataClose + kReportPageTail;
 }
 

@@ -42,6 +42,7 @@ const std::vector<std::pair<std::string_view, std::string_view>>& CommandLineOpt
       {"tracking.min_track_frames", "--min-track-frames"},
       {"tracking.stitch_max_gap", "--track-stitch-gap"},
       {"video.canvas", "--canvas"},
+      {"video.export", "--export"},
       {"video.follow", "--follow"},
       {"video.format", "--format"},
       {"video.fps", "--fps"},

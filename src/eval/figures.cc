@@ -1,5 +1,7 @@
 #include "eval/figures.h"
 
+#include "util/text.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -10,21 +12,6 @@
 namespace plcr {
 
 namespace {
-
-std::string XmlEscape(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 constexpr const char* kSeriesColours[] = {"#4c72b0", "#dd8452", "#55a868", "#c44e52",
                                           "#8172b3", "#937860", "#da8bc3", "#8c8c8c"};
@@ -42,7 +29,7 @@ std::string RateBarChartSvg(const std::string& title, const std::vector<std::str
       "{1:.0f}\" font-family=\"sans-serif\" font-size=\"12\">\n"
       "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n"
       "<text x=\"{2:.0f}\" y=\"20\" font-size=\"14\">{3}</text>\n",
-      width, height, left, XmlEscape(title));
+      width, height, left, EscapeMarkup(title));
   const double plot_w = group * rows.size();
   for (int tick = 0; tick <= 100; tick += 25) {
     const double y = top + plot_h * (1 - tick / 100.0);
@@ -60,14 +47,14 @@ std::string RateBarChartSvg(const std::string& title, const std::vector<std::str
       s += fmt::format(
           "<rect class=\"bar\" data-row=\"{0}\" data-series=\"{1}\" data-value=\"{2:.4f}\" x=\"{3:.1f}\" "
           "y=\"{4:.1f}\" width=\"{5:.1f}\" height=\"{6:.1f}\" fill=\"{7}\"><title>{1}, {0}: {8:.1f}%</title></rect>\n",
-          XmlEscape(rows[r]), XmlEscape(series[m]), v, x0 + bar * m, top + plot_h - h, bar - 2, h,
+          EscapeMarkup(rows[r]), EscapeMarkup(series[m]), v, x0 + bar * m, top + plot_h - h, bar - 2, h,
           kSeriesColours[m % std::size(kSeriesColours)], 100 * v);
     }
     const double label_x = x0 + bar * series.size() / 2, label_y = top + plot_h + 14;
     s += fmt::format(
         "<text x=\"{0:.1f}\" y=\"{1:.1f}\" text-anchor=\"end\" transform=\"rotate(-30 {0:.1f} {1:.1f})\">"
         "{2}</text>\n",
-        label_x, label_y, XmlEscape(rows[r]));
+        label_x, label_y, EscapeMarkup(rows[r]));
   }
   s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#333333\"/>\n", left,
                    top + plot_h, left + plot_w);
@@ -76,7 +63,7 @@ std::string RateBarChartSvg(const std::string& title, const std::vector<std::str
     s += fmt::format(
         "<rect x=\"{0:.1f}\" y=\"{1:.1f}\" width=\"10\" height=\"10\" fill=\"{2}\"/>"
         "<text x=\"{3:.1f}\" y=\"{4:.1f}\">{5}</text>\n",
-        x, y, kSeriesColours[m % std::size(kSeriesColours)], x + 14, y + 9, XmlEscape(series[m]));
+        x, y, kSeriesColours[m % std::size(kSeriesColours)], x + 14, y + 9, EscapeMarkup(series[m]));
   }
   return s + "</svg>\n";
 }

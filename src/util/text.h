@@ -1,5 +1,5 @@
 // Words and numbers in messages and outputs: counts with their noun in the
-// right number, fixed-point numbers without a "-0.000".
+// right number, fixed-point numbers without a "-0.000", text for markup.
 #pragma once
 
 #include <cstdint>
@@ -14,5 +14,9 @@ std::string Plural(int64_t n, const std::string& noun, const std::string& plural
 // v with `decimals` digits after the point, as fmt's {:.Nf}, but a value that
 // rounds to zero is "0.000...", never "-0.000..." (a sign that is only noise).
 std::string FormatFixed(double v, int decimals);
+
+// text with & < > " ' as entities (&#39; for the quote), safe as HTML or XML
+// text and attribute values (report.html, the eval's SVG figures).
+std::string EscapeMarkup(const std::string& text);
 
 }  // namespace plcr

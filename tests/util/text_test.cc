@@ -22,5 +22,11 @@ TEST(Text, FormatFixedNeverPrintsMinusZero) {
   EXPECT_EQ(FormatFixed(-0.0, 0), "0");
 }
 
+TEST(Text, EscapeMarkupLeavesNoMarkupCharacter) {
+  EXPECT_EQ(EscapeMarkup(R"(a<b & "c" 'd'>)"), "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;");
+  EXPECT_EQ(EscapeMarkup("plain text"), "plain text");
+  EXPECT_EQ(EscapeMarkup("&amp;"), "&amp;amp;");  // already escaped text is escaped again
+}
+
 }  // namespace
 }  // namespace plcr
