@@ -298,8 +298,8 @@ void VideoOutputs::CloseBvhFiles(VideoSummary* summary, Failures* failures) {
   }
   tracks_.clear();
   if (!write_bvh_)
-    summary->notes.push_back("no track_<id>.bvh (" + OptionName("video.no_bvh") + ", or " +
-                             OptionName("video.export") + " without bvh)");
+    summary->notes.push_back("no track_<id>.bvh (" + OptionName("video.no_bvh") + ", or " + OptionName("video.export") +
+                             " without bvh)");
 }
 
 void VideoOutputs::WriteCoordinates(const FrameJob& job) {
