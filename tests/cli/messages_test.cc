@@ -112,6 +112,16 @@ TEST(OptionRanges, ValuesOutsideTheRangeAreRefusedNamingTheOption) {
   Expect(test::RunPlcr(video + "--perspective false --focal-px 800 --canvas 640x480 --quiet"), 0, {});
 }
 
+// plcr eval --protocol sequence refuses what it cannot do before reading any data.
+TEST(OptionRanges, TheSequenceProtocolSaysWhatItNeeds) {
+  const std::string eval = "eval --protocol sequence --data /nonexistent ";
+  Expect(test::RunPlcr(eval), 3, {"--test-data", "--protocol sequence needs the set to test on"});
+  Expect(test::RunPlcr(eval + "--test-data /nonexistent --shard 0/2"), 3, {"--shard", "not sharded"});
+  Expect(test::RunPlcr(eval + "--test-data /nonexistent --clip-frames 2"), 3, {"--clip-frames", "[3, 100000]"});
+  Expect(test::RunPlcr(eval + "--test-data /nonexistent --clips-per-trial 0"), 3, {"--clips-per-trial"});
+  Expect(test::RunPlcr(eval + "--test-data /nonexistent --methods default,sparse"), 3, {"--methods", "one method"});
+}
+
 // A confidence above 1 (AlphaPose writes 1.05) is clamped to 1 and counted:
 // a warning naming the file, line and value, input.confidences_clamped, and
 // the same poses as with 1.
