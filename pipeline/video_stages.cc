@@ -105,7 +105,8 @@ void SmoothStage::KeepOneBody(FrameJob* job) const {
     if (!r.ok) continue;
     TrackState& state = *job->states[k];
     const BodyScales body = state.body.Add(r.body);
-    r.joints_in_view = WithBoneLengths(r.joints_in_view, mean_bone_length_, body);
+    r.joints_in_view = FitViewTranslation(WithBoneLengths(r.joints_in_view, mean_bone_length_, body), r.scale,
+                                          settings_.image_centre, r.fitted);
     r.joints_in_model = WithBoneLengths(r.joints_in_model, mean_bone_length_, body);
     r.reprojection_error = ViewReprojectionError(r.joints_in_view, r.scale, settings_.image_centre, r.fitted);
   }

@@ -34,6 +34,24 @@ double ViewReprojectionError(const JointPositions& joints_in_view, double scale,
   return weight > 0 ? std::sqrt(sum / weight) : std::numeric_limits<double>::quiet_NaN();
 }
 
+JointPositions FitViewTranslation(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
+                                  const Observation& observation) {
+  Eigen::Vector2d residual = Eigen::Vector2d::Zero();
+  double weight = 0;
+  for (int l = 0; l < kNumJoints; ++l) {
+    const double w = observation.weights[l];
+    if (!(w > 0)) continue;
+    residual += w * (observation.keypoints_in_image.col(l) - ViewToImage(joints_in_view, l, scale, centre));
+    weight += w;
+  }
+  if (!(weight > 0) || !(scale > 0)) return joints_in_view;
+  residual /= weight;
+  JointPositions moved = joints_in_view;
+  moved.row(0).array() += residual.x() / scale;
+  moved.row(1).array() -= residual.y() / scale;
+  return moved;
+}
+
 JointPositions WithBoneLengths(const JointPositions& joints, const std::array<double, kNumBones>& mean_length,
                                const BodyScales& body) {
   const std::array<double, kNumBones> group_scale = BoneScales(body);
@@ -112,7 +130,9 @@ TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& 
                                    ? ToModelJoints(observation, r.camera, *reconstruct_.keypoint_offsets)
                                    : observation;
     const BodyScales body = body_.Add(FitBodyScales(r.joints_in_model, r.camera, fitted, BodyFitOptions{}));
-    out.joints_in_view = WithBoneLengths(out.joints_in_view, model_.model().skeleton.mean_bone_length(), body);
+    out.joints_in_view =
+        FitViewTranslation(WithBoneLengths(out.joints_in_view, model_.model().skeleton.mean_bone_length(), body),
+                           r.camera.scale, image_centre_, fitted);
     out.reprojection_error = ViewReprojectionError(out.joints_in_view, r.camera.scale, image_centre_, fitted);
   }
   if (options_.smoothing) filter_.Filter(&out.joints_in_view, time_s - last_time_s_);

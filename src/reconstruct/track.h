@@ -30,6 +30,11 @@ Eigen::Vector2d ViewToImage(const JointPositions& joints_in_view, int l, double 
 // RMS pixel error of view-frame joints against an observation (NaN: no joint observed).
 double ViewReprojectionError(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
                              const Observation& observation);
+// joints_in_view moved in x and y by the least-squares 2D translation to the
+// observation (the weighted mean residual): where a pose whose bones were
+// changed after the fit projects best (unchanged when no joint is observed).
+JointPositions FitViewTranslation(const JointPositions& joints_in_view, double scale, const Eigen::Vector2d& centre,
+                                  const Observation& observation);
 // joints with every bone at mean_length times its body group's scale (directions kept).
 JointPositions WithBoneLengths(const JointPositions& joints, const std::array<double, kNumBones>& mean_length,
                                const BodyScales& body);
@@ -87,7 +92,8 @@ struct TrackOptions {
 struct TrackStep {
   bool ok = false;
   ReconstructResult result;  // the reconstruction (joints_in_model unsmoothed, the model's bones)
-  // The output joints in the view frame: with track_body the track's bones, then smoothed.
+  // The output joints in the view frame: with track_body the track's bones (moved to
+  // fit the 2D best, FitViewTranslation), then smoothed.
   JointPositions joints_in_view = JointPositions::Constant(std::numeric_limits<double>::quiet_NaN());
   double reprojection_error = std::numeric_limits<double>::quiet_NaN();  // px, of joints_in_view
 };

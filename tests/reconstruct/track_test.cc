@@ -115,6 +115,25 @@ TEST(ViewFrame, ProjectsWhereTheCameraDoes) {
   EXPECT_EQ(c0.z() < c1.z(), view(2, kLWrist) > view(2, kRWrist));
 }
 
+TEST(ViewFrame, FitViewTranslationTakesOutAConstantOffset) {
+  std::mt19937_64 rng(4);
+  const JointPositions pose = SyntheticMotion(SyntheticFamily::kWalk, 1, rng)[0];
+  const WeakPerspectiveCamera camera = test::UprightCamera(0.1, 0.4, 2.0, Eigen::Vector2d(330, 250));
+  const JointPositions view = ToViewFrame(pose, camera, kCentre);
+  Observation o;
+  o.keypoints_in_image = camera.Project(pose);
+  o.keypoints_in_image.colwise() += Eigen::Vector2d(12, -7);  // the picture 12 px right, 7 px up
+  o.weights[kLWrist] = 0;                                     // an unobserved joint has no say
+  o.keypoints_in_image.col(kLWrist) += Eigen::Vector2d(500, 500);
+  const JointPositions moved = FitViewTranslation(view, camera.scale, kCentre, o);
+  EXPECT_NEAR(ViewReprojectionError(moved, camera.scale, kCentre, o), 0.0, 1e-9);
+  EXPECT_NEAR(moved(0, kWaist) - view(0, kWaist), 12 / camera.scale, 1e-9);
+  EXPECT_NEAR(moved(1, kWaist) - view(1, kWaist), 7 / camera.scale, 1e-9);  // view y is up
+  EXPECT_THAT(moved.row(2), test::IsNearMatrix(view.row(2), 0.0));          // depth untouched
+  o.weights.setZero();
+  EXPECT_THAT(FitViewTranslation(view, camera.scale, kCentre, o), test::IsNearMatrix(view, 0.0));
+}
+
 TEST(TrackReconstructor, ColdAndUnsmoothedIsReconstructItself) {
   const ReconstructionModel& model = test::SyntheticModel();
   WeakPerspectiveCamera camera;
