@@ -98,4 +98,10 @@ std::string LowerExtension(const std::string& path);
 // path and the format when options give none.
 void RequireImageSize(const std::string& path, KeypointFormat format, const KeypointReadOptions& options);
 
+// --format auto (keypoint_format_detection.cc): the format of path; a single
+// .json file's text, read to tell, is left in *text for the reader.
+KeypointFormat DetectFormat(const std::string& path, std::string* text);
+// The frame number in a single file's name (the last number of its stem), 0 without one or above the limit.
+int FrameOfSingleFile(const std::string& path);
+
 }  // namespace plcr::keypoints_internal
