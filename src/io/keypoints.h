@@ -5,7 +5,7 @@
 // inferencer JSON, MediaPipe Pose landmarks and Ultralytics YOLO pose labels
 // (docs/formats.md).
 // Every detector's keypoints are mapped to the 18 plcr joints (README
-// "Skeleton, frames and units") through one table per layout (keypoints.cc); joints a detector
+// "Skeleton, frames and units") through one table per layout (keypoint_layouts.cc); joints a detector
 // lacks (spine, chest) stay unobserved. Throws InputError naming the file,
 // the byte offset or the field, and what is wrong. Every reader keeps to the
 // limits of util/limits.h: frame numbers 0 to kMaxFrameNumber, values up to

@@ -80,7 +80,7 @@ void WriteKeypointMapping(const std::string& path, const KeypointMappingFile& ma
 }
 
 std::string BorrowedMappingLayout(const std::string& layout) {
-  // Their torso and head joints are made as COCO-17's (io/keypoints.cc): the
+  // Their torso and head joints are made as COCO-17's (io/keypoint_layouts.cc): the
   // midpoints of the shoulders, hips, ears and eyes. No real clip to learn
   // their own from yet (docs/formats.md).
   if (layout == "halpe26" || layout == "wholebody133" || layout == "mediapipe33") return "coco17";
