@@ -18,21 +18,6 @@ namespace {
 
 const Eigen::Vector2d kCentre(320, 240);
 
-std::vector<Observation> NoisyWalk(int frames, double noise_px, WeakPerspectiveCamera* camera) {
-  std::mt19937_64 rng(11);
-  const std::vector<JointPositions> walk = SyntheticMotion(SyntheticFamily::kWalk, frames, rng);
-  *camera = test::UprightCamera(0.2, 0.6, 2.0, kCentre);
-  std::normal_distribution<double> noise(0, noise_px);
-  std::vector<Observation> out;
-  for (const JointPositions& p : walk) {
-    Observation o;
-    o.keypoints_in_image = camera->Project(p.colwise() - Eigen::Vector3d(p.col(kWaist)));
-    for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
-    out.push_back(o);
-  }
-  return out;
-}
-
 ReconstructOptions DefaultMethod() {
   ReconstructOptions o;
   EXPECT_TRUE(ReconstructOptionsForMethod("default", &o));
@@ -137,7 +122,7 @@ TEST(ViewFrame, FitViewTranslationTakesOutAConstantOffset) {
 TEST(TrackReconstructor, ColdAndUnsmoothedIsReconstructItself) {
   const ReconstructionModel& model = test::SyntheticModel();
   WeakPerspectiveCamera camera;
-  const std::vector<Observation> frames = NoisyWalk(6, 1.0, &camera);
+  const std::vector<Observation> frames = test::NoisyWalk(6, 1.0, 11, &camera);
   TrackOptions cold;
   cold.warm_start = cold.smoothing = false;
   TrackReconstructor track(model, DefaultMethod(), cold, kCentre);
@@ -156,7 +141,7 @@ TEST(TrackReconstructor, ColdAndUnsmoothedIsReconstructItself) {
 TEST(TrackReconstructor, VideoPathIsWarmAndSmooth) {
   const ReconstructionModel& model = test::SyntheticModel();
   WeakPerspectiveCamera camera;
-  const std::vector<Observation> frames = NoisyWalk(30, 4.0, &camera);
+  const std::vector<Observation> frames = test::NoisyWalk(30, 4.0, 11, &camera);
   TrackOptions cold;
   cold.warm_start = cold.smoothing = false;
   TrackOptions video;

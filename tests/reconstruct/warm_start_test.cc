@@ -14,18 +14,7 @@ namespace plcr {
 namespace {
 
 std::vector<Observation> WalkSequence(int frames, WeakPerspectiveCamera* camera) {
-  std::mt19937_64 rng(5);
-  const std::vector<JointPositions> walk = SyntheticMotion(SyntheticFamily::kWalk, frames, rng);
-  *camera = test::UprightCamera(0.2, 0.6, 2.0, Eigen::Vector2d(320, 240));
-  std::normal_distribution<double> noise(0, 1.0);
-  std::vector<Observation> out;
-  for (const JointPositions& p : walk) {
-    Observation o;
-    o.keypoints_in_image = camera->Project(p.colwise() - Eigen::Vector3d(p.col(kWaist)));
-    for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) += Eigen::Vector2d(noise(rng), noise(rng));
-    out.push_back(o);
-  }
-  return out;
+  return test::NoisyWalk(frames, 1.0, 5, camera);
 }
 
 ReconstructOptions DefaultOptions() {
