@@ -74,9 +74,6 @@ bool BenchArgs::Check(std::string* error) const {
   return true;
 }
 
-// Root-relative joints, for jitter: the depth of the root is unobservable.
-JointPositions RootRelative(const JointPositions& j) { return j.colwise() - j.col(kWaist); }
-
 double MeanAcceleration(const std::vector<JointPositions>& seq, const std::vector<char>& valid) {
   double sum = 0;
   int count = 0;

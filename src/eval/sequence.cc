@@ -88,7 +88,6 @@ struct SequenceRoundContext {
   const EvalOptions& options;
   const ReconstructionModel& model;
   const ReconstructOptions& reconstruct;
-  const std::vector<SequenceVariant>& variants;
   int round = 0;
   double scale = 1;         // of the protocol camera
   JointPositions fallback;  // the pose scored when a frame fails
@@ -134,8 +133,6 @@ std::vector<Observation> WithNoise(const SequenceRoundContext& ctx, const Clip& 
   }
   return noisy;
 }
-
-JointPositions RootRelative(const JointPositions& joints) { return joints.colwise() - joints.col(kWaist); }
 
 // The depth order of the pairs in one frame (view frame: z towards the camera).
 void ScoreDepthOrder(const JointPositions& output, const JointPositions& truth, SequenceSums* s) {
@@ -218,7 +215,6 @@ void RunSequenceRound(const RoundPlan& plan, int r, const EvalOptions& options, 
   const SequenceRoundContext ctx{options,
                                  model,
                                  reconstruct,
-                                 variants,
                                  r,
                                  options.subject_height_px / StandingHeight(model.model().skeleton),
                                  ToJointPositions(model.model().global_mean)};

@@ -77,6 +77,9 @@ JointPositions ToCanonicalFrame(const JointPositions& joints_in_world, Eigen::Ma
 // Distance between chest and waist, the unit of the paper's errors.
 double ChestWaistDistance(const JointPositions& joints);
 
+// The joints relative to the waist (the waist at the origin), in the same frame and units.
+inline JointPositions RootRelative(const JointPositions& joints) { return joints.colwise() - joints.col(kWaist); }
+
 // Normalization of the paper (Sec. 3.2), as the spec reads it: every bone gets
 // the training mean length; the rigid parts (waist->hips, chest->shoulders,
 // chest->neck) also get the training mean direction, expressed in the frame of
