@@ -96,6 +96,11 @@ void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options) {
                  "mean skeleton (the blocks keep the bodies' proportions)")
       ->check(BoolValue())
       ->capture_default_str();
+  app.add_option("--subtree-per-rig", options->subtree_per_rig,
+                 "training, with --skeleton-per-rig true: the root's children are the rigs, each rig's poses "
+                 "clustered in a subtree of their own")
+      ->check(BoolValue())
+      ->capture_default_str();
 }
 
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {
@@ -185,7 +190,8 @@ int RunTrain(const TrainCommandArgs& args) {
     // The set's folder name ("cmu-bvh" for .../cmu-bvh/bvh), not the machine's path.
     fs::path dir = fs::path(source.data_dir).lexically_normal();
     if (dir.filename().empty()) dir = dir.parent_path();
-    source_names.push_back((dir.filename() == "bvh" ? dir.parent_path().filename() : dir.filename()).string());
+    const std::string name = (dir.filename() == "bvh" ? dir.parent_path().filename() : dir.filename()).string();
+    source_names.push_back(source.pose_rate > 0 ? fmt::format("{}@{}", name, source.pose_rate) : name);
   }
   model.metadata["sources"] = fmt::format("{}", fmt::join(source_names, " "));
   model.metadata["license"] = args.license.empty() ? LicenseOfTrainingData(dataset) : args.license;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 namespace plcr {
@@ -26,8 +27,22 @@ bool Contains(const std::vector<std::string>& names, const std::string& name) {
 
 }  // namespace
 
-DatasetSource DatasetSource::Parse(const std::string& text) {
+DatasetSource DatasetSource::Parse(const std::string& text_with_rate) {
   DatasetSource source;
+  std::string text = text_with_rate;
+  const size_t at = text.rfind('@');
+  if (at != std::string::npos && at > 0 && at + 1 < text.size()) {
+    const std::string rate = text.substr(at + 1);
+    char* end = nullptr;
+    const double hz = std::strtod(rate.c_str(), &end);
+    if (end == rate.c_str() + rate.size()) {
+      if (!(hz > 0 && hz <= 1000))
+        throw OptionError(OptionName("data.sources") + " " + text_with_rate,
+                          fmt::format("the set's pose rate after '@' must be in (0, 1000] Hz, got {}", rate));
+      source.pose_rate = hz;
+      text = text.substr(0, at);
+    }
+  }
   const size_t colon = text.rfind(':');
   if (colon != std::string::npos && colon + 1 < text.size() && EndsWith(text, ".csv")) {
     source.data_dir = text.substr(0, colon);
@@ -38,7 +53,10 @@ DatasetSource DatasetSource::Parse(const std::string& text) {
   return source;
 }
 
-std::string DatasetSource::ToString() const { return manifest.empty() ? data_dir : data_dir + ":" + manifest; }
+std::string DatasetSource::ToString() const {
+  const std::string where = manifest.empty() ? data_dir : data_dir + ":" + manifest;
+  return pose_rate > 0 ? fmt::format("{}@{}", where, pose_rate) : where;
+}
 
 bool DatasetSelection::Check(std::string* error) const {
   auto fail = [&](const std::string& what) {
@@ -55,10 +73,10 @@ bool DatasetSelection::Check(std::string* error) const {
   return true;
 }
 
-int DatasetSelection::StrideFor(double frame_time) const {
+int DatasetSelection::StrideFor(double frame_time, double source_rate) const {
   if (stride > 0) return stride;
   if (!(frame_time > 0) || !std::isfinite(frame_time)) return 1;
-  const double ratio = (1.0 / frame_time) / pose_rate;
+  const double ratio = (1.0 / frame_time) / (source_rate > 0 ? source_rate : pose_rate);
   return std::max(1, static_cast<int>(std::lround(std::min(ratio, 1e6))));
 }
 
@@ -108,7 +126,7 @@ Dataset LoadDatasets(const std::vector<DatasetSource>& sources, const DatasetSel
                          fmt::format("trial {} (manifest line {}) has no file {}.bvh in {} or its bvh/", entry.trial,
                                      entry.line, entry.trial, source.data_dir));
       MotionClip clip = LoadMotionClip(path.string());
-      const int stride = selection.StrideFor(clip.frame_time);
+      const int stride = selection.StrideFor(clip.frame_time, source.pose_rate);
       std::vector<JointPositions> kept;
       kept.reserve(clip.joints_in_world.size() / static_cast<size_t>(stride) + 1);
       for (size_t f = 0; f < clip.joints_in_world.size(); f += static_cast<size_t>(stride))

@@ -16,8 +16,13 @@ namespace plcr {
 struct DatasetSource {
   std::string data_dir;
   std::string manifest;  // "" = data_dir/manifest.csv or data_dir/../manifest.csv
+  // > 0: this set's own pose rate in Hz (its weight in a mix of sets), in
+  // place of the selection's; ignored when the selection gives a stride.
+  double pose_rate = 0;
 
-  // "DIR" or "DIR:MANIFEST" (split at the last ':' when what follows ends in .csv).
+  // "DIR", "DIR:MANIFEST" (split at the last ':' when what follows ends in
+  // .csv), either followed by "@HZ" (split at the last '@' when what follows
+  // is a number: the set's own pose rate).
   static DatasetSource Parse(const std::string& text);
   std::string ToString() const;
 };
@@ -32,8 +37,9 @@ struct DatasetSelection {
   int stride = 0;  // > 0: keep every stride-th frame of every file instead of pose_rate
 
   bool Check(std::string* error) const;
-  // The stride for a file whose frames are frame_time seconds apart.
-  int StrideFor(double frame_time) const;
+  // The stride for a file whose frames are frame_time seconds apart
+  // (source_rate > 0: that set's own pose rate instead of pose_rate).
+  int StrideFor(double frame_time, double source_rate = 0) const;
   bool Keeps(const ManifestEntry& entry) const;
   std::string Describe() const;  // "roles main,opt; categories any; 30 Hz"
 };

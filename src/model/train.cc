@@ -41,6 +41,7 @@ bool TrainOptions::Check(std::string* error) const {
   if (threads < 0) return fail("threads must be >= 0");
   if (!(proportion_jitter >= 0 && proportion_jitter <= 0.5))
     return fail(fmt::format("proportion_jitter must be in [0, 0.5], got {}", proportion_jitter));
+  if (subtree_per_rig && !skeleton_per_rig) return fail("subtree_per_rig needs skeleton_per_rig");
   return true;
 }
 
@@ -67,6 +68,7 @@ std::map<std::string, std::string> TrainOptions::ToMap() const {
       {"seed", std::to_string(seed)},
       {"proportion_jitter", fmt::format("{}", proportion_jitter)},
       {"skeleton_per_rig", skeleton_per_rig ? "true" : "false"},
+      {"subtree_per_rig", subtree_per_rig ? "true" : "false"},
   };
 }
 
@@ -280,10 +282,25 @@ std::vector<int> AddLevelToTree(const std::vector<int>& level, std::vector<Split
   return next_level;
 }
 
+// The root's split into one child per body group (largest first), or an
+// empty outcome when there is one group or none.
+SplitOutcome SplitByGroup(const std::vector<int>& body_groups) {
+  SplitOutcome out;
+  std::map<int, std::vector<int>> members;
+  for (int i = 0; i < static_cast<int>(body_groups.size()); ++i) members[body_groups[i]].push_back(i);
+  if (members.size() < 2) return out;
+  for (auto& [group, group_members] : members) out.children.push_back(std::move(group_members));
+  std::stable_sort(out.children.begin(), out.children.end(),
+                   [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
+  return out;
+}
+
 // The pose tree, breadth-first: nodes are numbered level by level, parents
-// first, each level's splits in parallel. Returns each node's members.
+// first, each level's splits in parallel (the root by rig with
+// subtree_per_rig). Returns each node's members.
 std::vector<std::vector<int>> GrowPoseTree(const Eigen::MatrixXd& poses, const TrainOptions& options, int threads,
-                                           const ProgressFn& progress, PoseModel* model, TrainSummary* summary) {
+                                           const std::vector<int>& body_groups, const ProgressFn& progress,
+                                           PoseModel* model, TrainSummary* summary) {
   const int n = static_cast<int>(poses.cols());
   std::vector<std::vector<int>> members_of;
   model->nodes.push_back(PoseTreeNode{});
@@ -294,10 +311,12 @@ std::vector<std::vector<int>> GrowPoseTree(const Eigen::MatrixXd& poses, const T
   for (int depth = 0; !level.empty(); ++depth) {
     Timer level_timer;
     std::vector<SplitOutcome> outcomes(level.size());
-    ParallelFor(static_cast<int>(level.size()), threads, [&](int k) {
-      const int id = level[k];
-      outcomes[k] = TrySplit(poses, members_of[id], depth, id, options);
-    });
+    if (depth == 0 && options.subtree_per_rig) outcomes[0] = SplitByGroup(body_groups);
+    if (outcomes[0].children.empty())
+      ParallelFor(static_cast<int>(level.size()), threads, [&](int k) {
+        const int id = level[k];
+        outcomes[k] = TrySplit(poses, members_of[id], depth, id, options);
+      });
     LevelStats stats;
     std::vector<int> next_level = AddLevelToTree(level, outcomes, depth, model, &members_of, summary, &stats);
     if (progress)
@@ -373,7 +392,8 @@ PoseModel TrainModel(const std::vector<JointPositions>& joints_in_world, const T
 
   const int threads = ResolveThreads(options.threads);
   Timer cluster_timer;
-  const std::vector<std::vector<int>> members_of = GrowPoseTree(poses, options, threads, progress, &model, &summary);
+  const std::vector<std::vector<int>> members_of =
+      GrowPoseTree(poses, options, threads, body_groups, progress, &model, &summary);
   summary.cluster_seconds = cluster_timer.Seconds();
 
   Timer blocks_timer;

@@ -44,6 +44,10 @@ struct TrainOptions {
   // Callers with data of several rigs (plcr train, plcr eval) normalize each
   // rig's poses to its own mean skeleton (TrainModel's body_groups).
   bool skeleton_per_rig = false;
+  // With skeleton_per_rig and several rigs: the root's children are the rigs
+  // (one per body group, largest first), each clustered in its own subtree,
+  // so one set's poses never share a node below the root with another's.
+  bool subtree_per_rig = false;
   // Misc.
   uint64_t seed = 1;
   int threads = 0;  // 0 = all hardware threads

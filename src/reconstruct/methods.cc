@@ -30,6 +30,8 @@ bool ReconstructOptions::Check(std::string* error) const {
   if (inner_iterations < 1) return fail(fmt::format("inner_iterations must be >= 1, got {}", inner_iterations));
   if (!(inner_tolerance >= 0)) return fail("inner_tolerance must be >= 0");
   if (!(prior_weight >= 0)) return fail(fmt::format("prior_weight must be >= 0, got {}", prior_weight));
+  if (!(basis_penalty >= 0 && basis_penalty <= 100))
+    return fail(fmt::format("basis_penalty must be in [0, 100], got {}", basis_penalty));
   if (anchor_score == AnchorScore::kMarginalLikelihood && !(prior_weight > 0))
     return fail("the marginal-likelihood anchor score needs prior_weight > 0");
   if (sparse_starts < 1) return fail(fmt::format("sparse_starts must be >= 1, got {}", sparse_starts));
@@ -161,6 +163,7 @@ const std::vector<OverrideEntry>& OverrideTable() {
       {{"inner", "5", "inner_iterations"}, [](V v, O o) { return v.Integer(&o->inner_iterations); }},
       {{"inner_tol", "1e-3", "inner_tolerance"}, [](V v, O o) { return v.Real(&o->inner_tolerance); }},
       {{"beta", "0.5", "prior_weight"}, [](V v, O o) { return v.Real(&o->prior_weight); }},
+      {{"cp", "2", "basis_penalty"}, [](V v, O o) { return v.Real(&o->basis_penalty); }},
       {{"cams", "2", "two_candidate_camera (1 or 2)"},
        [](V v, O o) {
          int cams = 0;

@@ -62,6 +62,16 @@ struct PmpRun {
   SmallVector w;
   PoseVector pose;
   TargetVector residual;  // c(p) - c(M pose)
+  // With basis_penalty: the state after each added basis, and the penalty of the count kept.
+  struct Step {
+    int count = 0;
+    SmallVector w;
+    WeakPerspectiveCamera camera;
+    TargetVector residual;
+    double objective = 0;
+  };
+  std::vector<Step> steps;
+  double count_penalty = 0;
 
   PmpRun(const Solver& s, const WeakPerspectiveCamera& initial, int rank)
       : solver(s),
@@ -319,8 +329,34 @@ struct PmpRun {
     for (int j : selected) r.selected_nodes.push_back(dictionary.group_of_basis[j]);
     r.coefficients = w;
     r.relative_error = residual.norm() / frame.target_norm;
-    run.objective = residual.squaredNorm() + (solver.PriorOf(selected).array() * w.array().square()).sum();
+    run.objective = Objective() + count_penalty;
     r.reprojection_rmse = residual.norm() / std::sqrt(frame.total_weight);
+  }
+
+  double Objective() const {
+    return residual.squaredNorm() + (solver.PriorOf(selected).array() * w.array().square()).sum();
+  }
+
+  // basis_penalty: back to the step whose objective + penalty k s^2 is lowest.
+  void KeepBestCount() {
+    if (steps.size() < 2) return;
+    const Step& all = steps.back();
+    // Degrees of freedom left: the centred 2D coordinates less the coefficients and the camera's rotation and scale.
+    const double dof = std::max(1.0, static_cast<double>(residual.size()) - all.count - 4.0);
+    const double s2 = all.objective / dof;
+    size_t best = steps.size() - 1;
+    double best_score = kInf;
+    for (size_t k = 0; k < steps.size(); ++k) {
+      const double score = steps[k].objective + options.basis_penalty * steps[k].count * s2;
+      if (score < best_score) best_score = score, best = k;
+    }
+    const Step& keep = steps[best];
+    selected.resize(static_cast<size_t>(keep.count));
+    w = keep.w;
+    camera = keep.camera;
+    m = camera.Projection();
+    residual = keep.residual;
+    count_penalty = options.basis_penalty * keep.count * s2;
   }
 
   // Bases one at a time, each followed by the alternation, until max_bases,
@@ -340,11 +376,14 @@ struct PmpRun {
         continue;
       }
       AlternateCoefficientsAndCamera();
+      if (options.basis_penalty > 0)
+        steps.push_back({static_cast<int>(selected.size()), w, camera, residual, Objective()});
       if (residual.norm() / frame.target_norm < options.tolerance) {
         r.termination = Termination::kTolerance;
         break;
       }
     }
+    if (options.basis_penalty > 0) KeepBestCount();
   }
 };
 

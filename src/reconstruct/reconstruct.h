@@ -69,6 +69,12 @@ struct ReconstructOptions {
   // Gaussian prior on the coefficients, beta: beta s0^2 sum_j w_j^2 / var_j
   // (s0 = the initial camera's scale); 0 = none (the paper).
   double prior_weight = 0.0;
+  // Noise-aware number of bases: after the greedy selection a run keeps its
+  // first k bases (k <= E) minimizing objective_k + basis_penalty k s^2,
+  // s^2 = the objective with all E bases per remaining degree of freedom (the
+  // 2D noise the fit cannot explain; Mallows' Cp at 2), and that penalty
+  // counts in its final objective. 0 = all the bases the selection made.
+  double basis_penalty = 0.0;
   bool two_candidate_camera = false;  // run from both torso-plane cameras, keep the better fit
   bool freeze_scale = true;           // keep the initial camera's scale (else refit it)
   bool refine_camera = true;          // false: keep the initial (e.g. a known) camera throughout
