@@ -6,7 +6,7 @@
 
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/tracking.h"
+#include "tracking/tracking.h"
 
 #include <Eigen/Geometry>
 

@@ -5,10 +5,10 @@
 #pragma once
 
 #include "io/keypoints.h"
-#include "pipeline/world_trajectory.h"
 #include "reconstruct/body.h"
 #include "reconstruct/reconstruct.h"
 #include "reconstruct/track.h"
+#include "reconstruct/world_trajectory.h"
 #include "video/image.h"
 
 #include <Eigen/Core>

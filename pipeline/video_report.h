@@ -21,7 +21,7 @@
 // k-th of kReportTrackColours, k in the order of the track ids).
 #pragma once
 
-#include "pipeline/world_trajectory.h"
+#include "reconstruct/world_trajectory.h"
 #include "skeleton/skeleton.h"
 
 #include <nlohmann/json.hpp>

@@ -9,10 +9,10 @@
 #pragma once
 
 #include "pipeline/video_frame.h"
-#include "pipeline/world_trajectory.h"
 #include "reconstruct/camera_space.h"
 #include "reconstruct/reconstruct.h"
 #include "reconstruct/track.h"
+#include "reconstruct/world_trajectory.h"
 #include "video/render.h"
 
 #include <Eigen/Core>

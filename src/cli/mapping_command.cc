@@ -3,7 +3,7 @@
 #include "cli/exit_codes.h"
 #include "cli/keypoint_options.h"
 #include "cli/progress.h"
-#include "pipeline/mapping_fit.h"
+#include "io/mapping_fit.h"
 #include "util/error.h"
 #include "util/file.h"
 

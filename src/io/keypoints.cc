@@ -467,12 +467,6 @@ bool KeypointReadOptions::Check(std::string* error) const {
   return true;
 }
 
-int KeypointSequence::NumDetections() const {
-  int n = 0;
-  for (const KeypointFrame& f : frames) n += static_cast<int>(f.people.size());
-  return n;
-}
-
 std::string_view KeypointFormatName(KeypointFormat format) {
   switch (format) {
     case KeypointFormat::kAuto: return "auto";
@@ -535,13 +529,6 @@ std::string KeypointLayoutNames() {
 
 bool KeypointFormatIsNormalized(KeypointFormat format) {
   return format == KeypointFormat::kMediapipe || format == KeypointFormat::kYolo;
-}
-
-Eigen::AlignedBox2d ObservedBox(const Observation& observation) {
-  Eigen::AlignedBox2d box;  // empty
-  for (int j = 0; j < kNumJoints; ++j)
-    if (observation.weights[j] > 0) box.extend(Eigen::Vector2d(observation.keypoints_in_image.col(j)));
-  return box;
 }
 
 KeypointSequence ReadOpenPoseFolder(const std::string& dir, const KeypointReadOptions& options) {

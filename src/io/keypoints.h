@@ -12,10 +12,8 @@
 // kMaxAbsKeypointValue, files of at most kMaxKeypointFileBytes (no devices).
 #pragma once
 
-#include "io/keypoints_csv.h"
+#include "skeleton/keypoints_2d.h"
 #include "skeleton/observation.h"
-
-#include <Eigen/Geometry>
 
 #include <cstdint>
 #include <optional>
@@ -25,9 +23,8 @@
 
 namespace plcr {
 
-enum class KeypointFormat { kAuto, kOpenPose, kCoco, kCsv, kMmpose, kMediapipe, kYolo };
-// kWholeBody133: COCO-WholeBody, of which the body (the first 17, COCO-17's) is read.
-enum class KeypointLayout { kBody25, kCoco18, kCoco17, kPlcr18, kHalpe26, kWholeBody133, kH36m17, kMediapipe33 };
+// KeypointFormat, KeypointLayout and what the readers return (Detection,
+// KeypointFrame, KeypointSequence, ConfidenceClamps): skeleton/keypoints_2d.h.
 
 // The largest image side a normalized keypoint may be scaled to, pixels.
 inline constexpr int kMaxKeypointImageSide = 65536;
@@ -44,31 +41,6 @@ struct KeypointReadOptions {
   // then refused). Both 0, or both 1 to kMaxKeypointImageSide.
   int image_width = 0, image_height = 0;
   bool Check(std::string* error) const;
-};
-
-struct Detection {
-  Observation observation;  // the 18 plcr joints, weight = confidence (0 = missing, position 0, 0)
-  int track = -1;           // -1 = untracked
-  Eigen::AlignedBox2d box;  // of the observed joints (empty if none)
-};
-
-struct KeypointFrame {
-  int frame = 0;
-  std::vector<Detection> people;  // in the file's order
-};
-
-struct KeypointSequence {
-  std::string source;  // path read
-  KeypointFormat format = KeypointFormat::kAuto;
-  KeypointLayout layout = KeypointLayout::kPlcr18;
-  bool tracked = false;  // true when every detection has a track id from the file
-  // Sorted by frame index, one entry per frame index present in the input
-  // (OpenPose: one per file, also for "people": []).
-  std::vector<KeypointFrame> frames;
-  Eigen::AlignedBox2d extent;  // of every observed joint of every frame (empty if none)
-  ConfidenceClamps clamps;     // confidences above 1, clamped to 1 (io/keypoints_csv.h)
-
-  int NumDetections() const;
 };
 
 // "auto", "openpose", "coco", "csv", "mmpose", "mediapipe", "yolo".
@@ -92,9 +64,6 @@ bool KeypointFormatIsNormalized(KeypointFormat format);
 // two keypoints gets their midpoint and the lower confidence, and is missing
 // when either is. Missing joints have weight 0 and position (0, 0).
 Observation MapKeypoints(KeypointLayout layout, const double* xyc, int count, double min_confidence);
-
-// The box of the observed joints (weight > 0) of an observation.
-Eigen::AlignedBox2d ObservedBox(const Observation& observation);
 
 // A folder of OpenPose files `*_<12 digits>_keypoints.json` (other files are
 // ignored); frame index = the number. Without any, the numbered `*.json`

@@ -14,14 +14,10 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <utility>
 
 namespace plcr {
-
-std::string ConfidenceClamps::Warning() const {
-  if (count == 0) return "";
-  return fmt::format("{} keypoint {} above 1 clamped to 1 (first: {})", count,
-                     count == 1 ? "confidence" : "confidences", first);
-}
 
 std::vector<TrackFrame> ParseKeypointsCsv(const std::string& text, const std::string& path, ConfidenceClamps* clamps) {
   static constexpr std::array<const char*, 6> kColumns = {"frame", "track", "joint", "x", "y", "confidence"};

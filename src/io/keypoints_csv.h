@@ -5,11 +5,10 @@
 // util/csv.h (the manifest's reader: double-quoted fields, blanks trimmed, blank lines skipped).
 #pragma once
 
+#include "skeleton/keypoints_2d.h"
 #include "skeleton/observation.h"
 
-#include <map>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace plcr {
@@ -18,20 +17,6 @@ struct TrackFrame {
   int frame = 0;
   int track = 0;
   Observation observation;  // weight = confidence (0 where no row)
-};
-
-// Keypoint confidences above 1 (a detector's heatmap peak may pass 1: AlphaPose
-// writes 1.05) are clamped to 1, so no joint outweighs a sure one, and
-// counted: the readers add to this, the commands warn of it.
-struct ConfidenceClamps {
-  int count = 0;
-  std::string first;  // where the first was, with its value: "a.csv:7: column 'confidence': 5"
-  void Add(const ConfidenceClamps& other) {
-    if (count == 0) first = other.first;
-    count += other.count;
-  }
-  // "N keypoint confidence(s) above 1 clamped to 1 (first: ...)", "" when none.
-  std::string Warning() const;
 };
 
 // Frames sorted by (track, frame). Throws InputError with file:line and the

@@ -6,8 +6,8 @@
 // ../shared when present.
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/tracking.h"
 #include "pipeline/video_pipeline.h"
+#include "tracking/tracking.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "video/video_io.h"

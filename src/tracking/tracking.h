@@ -5,7 +5,7 @@
 // tracks and tracks unseen for too long die.
 #pragma once
 
-#include "io/keypoints.h"
+#include "skeleton/keypoints_2d.h"
 
 #include <Eigen/Core>
 

@@ -1,4 +1,4 @@
-#include "pipeline/tracking.h"
+#include "tracking/tracking.h"
 
 #include "util/option_names.h"
 #include "util/error.h"

@@ -1,15 +1,13 @@
 // Tests of track association: the Kuhn-Munkres assignment against brute
-// force, synthetic walkers (crossing, shuffled people[], gaps, leaving), and
-// the real untracked AlphaPose file.
-#include "pipeline/tracking.h"
+// force, synthetic walkers (crossing, shuffled people[], gaps, leaving). On a
+// real untracked AlphaPose file (read by io): tests/pipeline/tracking_files_test.cc.
+#include "tracking/tracking.h"
 
-#include "io/keypoints.h"
 #include "util/error.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -18,12 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "../common/test_util.h"
-
 namespace plcr {
 namespace {
-
-const std::string kSharedDir = test::SharedDir();
 
 // The cost of an assignment (rows to columns, -1 = none).
 double AssignmentCost(const Eigen::MatrixXd& cost, const std::vector<int>& assignment) {
@@ -258,32 +252,6 @@ TEST(Tracking, TrackedSequenceIsLeftAloneAndOptionsAreChecked) {
   EXPECT_NE(why.find("min_common_joints"), std::string::npos) << why;
   KeypointSequence untracked;
   EXPECT_THROW(AssignTracks(&untracked, TrackingOptions{0.5, 10, 19}), OptionError);
-}
-
-TEST(Tracking, RealAlphaPoseFileGetsDistinctIdsPerFrame) {
-  const std::string path = test::SharedPath("data/realclips/alphapose-coco17/results.json");
-  if (kSharedDir.empty() || !std::filesystem::exists(path)) GTEST_SKIP() << "shared data not found: " << path;
-  KeypointSequence s = ReadCocoResults(path, {});
-  ASSERT_FALSE(s.tracked);
-  const TrackingSummary summary = AssignTracks(&s, {});
-  std::map<int, int> lengths;  // track -> detections
-  for (const KeypointFrame& f : s.frames) {
-    std::set<int> ids;
-    for (const Detection& d : f.people) {
-      EXPECT_GE(d.track, 0);
-      EXPECT_TRUE(ids.insert(d.track).second) << "frame " << f.frame << ": track " << d.track << " twice";
-      ++lengths[d.track];
-    }
-  }
-  EXPECT_EQ(summary.tracks, static_cast<int>(lengths.size()));
-  EXPECT_EQ(summary.births, summary.tracks);
-  int long_tracks = 0, in_long = 0;
-  for (const auto& [id, n] : lengths)
-    if (n >= 50) ++long_tracks, in_long += n;
-  std::printf("AlphaPose tracking: %d tracks, %d births, %d deaths; %d tracks of >= 50 detections hold %d of %d\n",
-              summary.tracks, summary.births, summary.deaths, long_tracks, in_long, s.NumDetections());
-  // Far fewer tracks than detections: most detections continue a track.
-  EXPECT_LT(summary.tracks, s.NumDetections() / 4);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "pipeline/mapping_fit.h"
+#include "io/mapping_fit.h"
 
 #include "io/model_file.h"
 #include "reconstruct/reconstruct.h"
@@ -7,12 +7,9 @@
 #include "util/timer.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <mutex>
 
 namespace plcr {
 
@@ -76,43 +73,9 @@ MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const Map
                      fmt::format("no detection has {} or more observed joints", options.min_observed_joints));
   summary.detections = static_cast<int>(detections.size());
 
-  KeypointOffsets offsets;
-  offsets.layout = summary.layout;
-  const int total = static_cast<int>(detections.size());
-  for (int round = 0; round <= options.rounds; ++round) {
-    ReconstructOptions o = method;
-    if (!offsets.IsZero()) o.keypoint_offsets = offsets;
-    std::vector<ReconstructResult> results(detections.size());
-    std::vector<char> ok(detections.size(), 0);
-    std::atomic<int> done{0};
-    std::mutex progress_mutex;
-    tbb::parallel_for(size_t(0), detections.size(), [&](size_t i) {
-      ok[i] = Reconstruct(o, model, detections[i], &results[i]) ? 1 : 0;
-      const int d = ++done;
-      if (progress && (d % 50 == 0 || d == total)) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(round, d, total);
-      }
-    });
-    MappingFitRound r;
-    KeypointOffsetFitter fitter;
-    for (size_t i = 0; i < detections.size(); ++i) {
-      if (!ok[i] || !std::isfinite(results[i].reprojection_rmse)) continue;
-      r.mean_reprojection_px += results[i].reprojection_rmse;
-      r.mean_reprojection_per_box += results[i].reprojection_rmse / boxes[i];
-      ++r.detections;
-      fitter.Add(results[i].joints_in_model, results[i].camera, detections[i]);
-    }
-    if (r.detections > 0) {
-      r.mean_reprojection_px /= r.detections;
-      r.mean_reprojection_per_box /= r.detections;
-    }
-    r.offsets = round < options.rounds ? fitter.Solve(options.fit) : offsets;
-    r.offsets.layout = summary.layout;
-    summary.rounds.push_back(r);
-    offsets = r.offsets;
-  }
-  summary.mapping.offsets = offsets;
+  summary.rounds =
+      FitOffsetsByRounds(model, method, detections, boxes, summary.layout, options.rounds, options.fit, progress);
+  summary.mapping.offsets = summary.rounds.back().offsets;
   nlohmann::json rounds = nlohmann::json::array();
   for (const MappingFitRound& r : summary.rounds)
     rounds.push_back({{"mean_reprojection_px", std::round(r.mean_reprojection_px * 100) / 100},

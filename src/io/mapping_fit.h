@@ -1,14 +1,16 @@
 // `plcr mapping`: learns where a detector's keypoints sit relative to the
 // model's joints (reconstruct/detector_mapping.h) from its output on real
-// video, by alternating reconstruction (with the offsets so far) and the
-// linear least-squares fit of the offsets over every detection used.
+// video: reads the detector's files, picks the well observed detections, runs
+// the fit (alternating reconstruction with the offsets so far and the linear
+// least-squares fit of the offsets: reconstruct/detector_mapping_fit.h) and
+// records how the mapping was made.
 #pragma once
 
 #include "io/keypoints.h"
 #include "io/mapping_file.h"
 #include "reconstruct/detector_mapping.h"
+#include "reconstruct/detector_mapping_fit.h"
 
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,16 +28,6 @@ struct MappingFitOptions {
   bool Check(std::string* error) const;
 };
 
-struct MappingFitRound {
-  // Of the detections used, with the offsets of the round before (round 0:
-  // none): reprojection error against the detector's points through the
-  // mapping, pixels and per box height (the detection's 2D vertical extent).
-  double mean_reprojection_px = 0;
-  double mean_reprojection_per_box = 0;
-  int detections = 0;
-  KeypointOffsets offsets;  // fitted after this round's reconstruction
-};
-
 struct MappingFitSummary {
   std::string layout;
   int detections = 0;                   // used per round
@@ -44,7 +36,6 @@ struct MappingFitSummary {
   double seconds = 0;
 };
 
-using MappingFitProgress = std::function<void(int round, int done, int total)>;
 MappingFitSummary FitKeypointMapping(const MappingFitOptions& options, const MappingFitProgress& progress = {});
 
 }  // namespace plcr

@@ -1,4 +1,4 @@
-#include "pipeline/world_trajectory.h"
+#include "reconstruct/world_trajectory.h"
 
 #include "util/option_names.h"
 
