@@ -2,7 +2,7 @@
 """Can the 3D bone lengths of plcr's reconstructions tell two people apart?
 
 The question behind stitching tracks "by position, scale and the 3D bone
-lengths" (pipeline/tracking.h CleanTracks): a track that ends and one that
+lengths" (src/tracking/tracking.h CleanTracks): a track that ends and one that
 starts later are joined when they look like the same person. Position and
 scale are in the 2D cost; this measures whether the reconstructed bones would
 add anything.

@@ -97,7 +97,8 @@ TEST(DetectorMappingFit, TheThreadsChangeNothing) {
   for (size_t r = 0; r < one.size(); ++r) {
     EXPECT_EQ(one[r].detections, two[r].detections);
     EXPECT_EQ(one[r].mean_reprojection_px, two[r].mean_reprojection_px);
-    for (int l = 0; l < kNumJoints; ++l) EXPECT_EQ(one[r].offsets.offset_in_model[l], two[r].offsets.offset_in_model[l]);
+    for (int l = 0; l < kNumJoints; ++l)
+      EXPECT_EQ(one[r].offsets.offset_in_model[l], two[r].offsets.offset_in_model[l]);
   }
 }
 
