@@ -23,8 +23,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // The layers below the CLI (the batch runner writes child command lines: exempt).
-const char* const kLayerFolders[] = {"src/util", "src/skeleton", "src/model", "src/reconstruct",
-                                     "src/io",   "src/video",    "src/eval",  "pipeline"};
+const char* const kLayerFolders[] = {"src/util", "src/skeleton", "src/tracking", "src/model", "src/reconstruct",
+                                     "src/io",   "src/video",    "src/eval",     "pipeline"};
 
 // Each source file of the layers, with its text.
 std::map<std::string, std::string> LayerSources() {
