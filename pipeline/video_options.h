@@ -4,10 +4,10 @@
 
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/video_report.h"
 #include "reconstruct/one_euro.h"
-#include "reconstruct/world_trajectory.h"
 #include "tracking/tracking.h"
+#include "pipeline/video_report.h"
+#include "reconstruct/world_trajectory.h"
 #include "util/cancel.h"
 #include "video/render.h"
 #include "video/video_io.h"

@@ -6,8 +6,8 @@
 
 #include "io/keypoint_stream.h"
 #include "io/keypoints.h"
-#include "pipeline/video_options.h"
 #include "tracking/tracking.h"
+#include "pipeline/video_options.h"
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
