@@ -2,6 +2,7 @@
 
 #include "batch/batch_record.h"
 #include "pipeline/fingerprint.h"
+#include "util/csv.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/parallel.h"
@@ -39,13 +40,6 @@ std::atomic<bool> g_batch_stop{false};
 constexpr const char* kRecordFile = "batch.json";
 constexpr const char* kLogFile = "log.txt";
 constexpr const char* kPlanFile = "batch_plan.json";
-
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
 
 nlohmann::json ClipToJson(const ClipResult& c) {
   return {{"name", c.name},        {"status", ClipStatusName(c.status)},

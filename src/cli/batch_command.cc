@@ -158,7 +158,7 @@ CommandRunner AddBatchCommand(CLI::App& app) {
                  "build DIR/batch_summary.{json,csv} from the clips' folders (after an array "
                  "job) instead of running");
   app.add_option("video_options", o.video_arguments, "plcr video options for every clip, after '--'");
-  app.add_flag("--quiet,-q", args->quiet, "no line per clip on stderr");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no line per clip on stderr");
   return [args, task_index] {
     args->task_index_given = task_index->count() > 0;
     return RunBatchCommand(*args);

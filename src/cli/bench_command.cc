@@ -56,8 +56,6 @@ bool BenchArgs::Check(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (mode != "reconstruct" && mode != "sequence")
-    return fail("--mode: expected reconstruct or sequence, got '" + mode + "'");
   if (poses < 1) return fail("--poses must be >= 1");
   if (repeats < 1) return fail("--repeats must be >= 1");
   ReconstructOptions options;
@@ -243,8 +241,6 @@ int RunBench(const BenchArgs& args) {
   const Dataset dataset = LoadDatasets(DatasetSources(args.data, args.manifest), selection);
   const std::string role = selection.Describe();
   if (args.mode == "sequence") return RunSequenceBench(args, model, dataset);
-  if (args.mode != "reconstruct")
-    throw OptionError("--mode", "expected reconstruct or sequence, got '" + args.mode + "'");
   std::vector<JointPositions> all;
   for (const DatasetTrial& t : dataset.trials)
     all.insert(all.end(), t.clip.joints_in_world.begin(), t.clip.joints_in_world.end());
@@ -295,7 +291,7 @@ int RunBench(const BenchArgs& args) {
 
 CommandRunner AddBenchCommand(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
-  app.add_option("--model", args->model_path, ModelOptionHelp());
+  AddModelOption(app, &args->model_path);
   app.add_option("--data", args->data, "held-out dataset: DIR or DIR:MANIFEST (as plcr train); repeatable")->required();
   app.add_option("--manifest", args->manifest,
                  "manifest.csv of a single --data; default: DATA/manifest.csv or DATA/../manifest.csv");
@@ -309,6 +305,7 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--mode", args->mode,
                  "reconstruct: time per pose and method; sequence: cold vs warm start vs "
                  "smoothing on held-out sequences")
+      ->check(CLI::IsMember({"reconstruct", "sequence"}))
       ->capture_default_str();
   app.add_option("--method", args->method, "sequence mode: the method")->capture_default_str();
   app.add_option("--noise", args->noise_px, "sequence mode: 2D noise std in pixels")->capture_default_str();
@@ -316,10 +313,8 @@ CommandRunner AddBenchCommand(CLI::App& app) {
   app.add_option("--warm-method", args->warm_methods,
                  "sequence mode: also this method with the warm start and One Euro smoothing (3 Hz, 0.05); repeatable, "
                  "e.g. default:warm_fallback=0.5");
-  app.add_option("--all-variants", args->all_variants,
-                 "sequence mode: false = of the fixed variants only cold + One Euro (the reference)")
-      ->check(BoolValue())
-      ->capture_default_str();
+  AddYesNoOption(app, "--all-variants", &args->all_variants,
+                 "sequence mode: every fixed variant (--no-all-variants: only cold + One Euro, the reference)");
   return [args] { return RunBench(*args); };
 }
 

@@ -5,30 +5,12 @@
 
 #include <fmt/format.h>
 
-#include <cctype>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 namespace plcr {
-
-std::string ModelOptionHelp() {
-  return "a bundled model's name (default, wide-research; the bundled one even when a file or folder of that name "
-         "is in the working folder) or a model file: a path, holding a '/' or ending in .plcr (./default for a "
-         "file named default); default: default";
-}
-
-CLI::Validator BoolValue() {
-  return CLI::Validator(
-      [](std::string& value) -> std::string {
-        std::string lower = value;
-        for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-        for (const char* ok : {"true", "false", "1", "0", "yes", "no", "on", "off"})
-          if (lower == ok) return "";
-        return "expected true or false (or 1, 0, yes, no, on, off), got '" + value + "'";
-      },
-      "BOOL");
-}
 
 int RunCli(int argc, char** argv) {
   NameOptionsAsOnTheCommandLine();  // the layers' messages name options as typed here
@@ -41,6 +23,7 @@ int RunCli(int argc, char** argv) {
   auto add = [&](CommandRunner (*make)(CLI::App&), const char* name, const char* description) {
     CLI::App* sub = app.add_subcommand(name, description);
     commands.emplace_back(sub, make(*sub));
+    sub->footer(sub->get_footer().empty() ? kYesNoOptionsHelp : sub->get_footer() + "\n" + kYesNoOptionsHelp);
   };
   add(AddVideoCommand, "video", "keypoint tracks (+ video) to an overlay video, 3D trajectories (CSV) and BVH");
   add(AddBatchCommand, "batch", "many clips: plcr video on each, N at a time or as a Slurm array job, resumable");
@@ -51,9 +34,21 @@ int RunCli(int argc, char** argv) {
   add(AddBenchCommand, "bench", "single-thread reconstruction time per method on held-out poses");
   add(AddMappingCommand, "mapping", "learn where a detector's keypoints sit relative to the model's joints");
   add(AddEvalCommand, "eval", "the paper's evaluation protocol on CMU mocap: Tables 2-5 and Fig. 3a");
+  std::vector<std::string> arguments(argv + std::min(argc, 1), argv + argc);
+  for (size_t i = 0; i < arguments.size(); ++i) {
+    if (arguments[i].rfind('-', 0) == 0) continue;  // --help, --version
+    RewrittenArguments rewritten = RewriteOldSpellings(
+        arguments[i],
+        std::vector<std::string>(arguments.begin() + static_cast<std::ptrdiff_t>(i) + 1, arguments.end()));
+    for (const std::string& warning : rewritten.warnings) PrintWarning(warning);
+    arguments.resize(i + 1);
+    arguments.insert(arguments.end(), rewritten.arguments.begin(), rewritten.arguments.end());
+    break;
+  }
+  std::reverse(arguments.begin(), arguments.end());  // CLI11 parses from the back
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ValidationError& e) {  // a value our checks refuse (BoolValue): a bad option value
+    app.parse(arguments);
+  } catch (const CLI::ValidationError& e) {  // a value our checks refuse (BoolValue, IsMember): a bad option value
     std::fprintf(stderr, "plcr: error: %s\n", e.what());
     return kExitBadOption;
   } catch (const CLI::ParseError& e) {

@@ -1,8 +1,10 @@
 // One function per subcommand, callable from tests; main.cc only dispatches.
 #pragma once
 
+#include "cli/cli_options.h"
 #include "io/dataset.h"
 #include "model/train.h"
+#include "pipeline/video_options.h"
 
 #include <CLI/CLI.hpp>
 
@@ -27,6 +29,8 @@ CommandRunner AddBatchCommand(CLI::App& app);
 // Checks a plcr video argument list as `plcr video` would before it starts (its
 // parser, then its options' Check()): "" = fine, else the message it would print.
 std::string CheckVideoCommandLine(const std::vector<std::string>& arguments);
+// The same, and the options it would run with into *options (when "").
+std::string ParseVideoCommandLine(const std::vector<std::string>& arguments, VideoOptions* options);
 
 struct TrainCommandArgs {
   std::vector<std::string> data;  // DIR or DIR:MANIFEST, one per set
@@ -52,13 +56,6 @@ int RunTrain(const TrainCommandArgs& args);
 // Prints `plcr model info` to stdout.
 int RunModelInfo(const std::string& path);
 std::string DescribeModel(const PoseModel& model, const std::string& path);
-
-// The help of --model (and of plcr model info's argument): how a name and a path are told apart.
-std::string ModelOptionHelp();
-
-// The check of an option that takes true or false (--perspective, --ground, ...): only true, false, 1, 0, yes,
-// no, on, off (any case), never CLI11's "any number > 0 is true" ("--perspective 2" is refused, exit 3).
-CLI::Validator BoolValue();
 
 // Runs the whole CLI on argv; returns the exit code (exceptions mapped).
 int RunCli(int argc, char** argv);

@@ -191,15 +191,15 @@ CommandRunner AddEvalCommand(CLI::App& app) {
                  "evenly spaced subset of each round's test poses "
                  "(0 = all), for quick checks")
       ->capture_default_str();
-  app.add_flag("--skeleton-floor", o.skeleton_floor,
-               "also report skeleton_floor: the truth at the model's bone "
-               "lengths (the error of a perfect pose of the model's body)");
-  app.add_flag("--test-at-model-skeleton", o.test_at_model_skeleton,
-               "diagnostic: test every pose on the model's "
-               "body (its bone lengths) instead of its own");
-  app.add_flag("--oracle", o.oracle,
-               "also report <method>/oracle: per pose the best of the method's PMP runs by "
-               "the true 3D error (how much the choice among runs loses)");
+  AddYesNoOption(app, "--skeleton-floor", &o.skeleton_floor,
+                 "also report skeleton_floor: the truth at the model's bone "
+                 "lengths (the error of a perfect pose of the model's body)");
+  AddYesNoOption(app, "--test-at-model-skeleton", &o.test_at_model_skeleton,
+                 "diagnostic: test every pose on the model's "
+                 "body (its bone lengths) instead of its own");
+  AddYesNoOption(app, "--oracle", &o.oracle,
+                 "also report <method>/oracle: per pose the best of the method's PMP runs by "
+                 "the true 3D error (how much the choice among runs loses)");
   // How each round's model is trained (as plcr train's options of the same names).
   app.add_option("--branch-factor,-K", o.train.branch_factor, "training: children per inner node")
       ->capture_default_str();
@@ -231,7 +231,7 @@ CommandRunner AddEvalCommand(CLI::App& app) {
                  "--markdown) the tables of the whole protocol, as an unsharded run but for "
                  "the timings; no --data needed")
       ->expected(1, -1);
-  app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no progress on stderr");
   return [args] { return RunEval(*args); };
 }
 

@@ -1,5 +1,6 @@
 #include "cli/keypoint_options.h"
 
+#include "cli/cli_options.h"
 #include "util/error.h"
 #include "util/limits.h"
 
@@ -14,6 +15,7 @@ void AddKeypointReadOptions(CLI::App& app, KeypointReadArgs& args, const std::st
                  "the keypoints' layout when the file cannot say (MMPose's 17 keypoints: coco17 or h36m17); given, "
                  "keypoints of another layout are refused: auto, " +
                      KeypointLayoutNames())
+      ->check(CLI::IsMember(NameList("auto, " + KeypointLayoutNames())))
       ->capture_default_str();
   app.add_option("--image-size", args.image_size,
                  "WxH: the size of the images normalized keypoints (MediaPipe, YOLO) are fractions of (default: " +
@@ -21,12 +23,8 @@ void AddKeypointReadOptions(CLI::App& app, KeypointReadArgs& args, const std::st
 }
 
 void ResolveKeypointReadArgs(const KeypointReadArgs& args, KeypointReadOptions* read) {
-  if (args.keypoint_layout != "auto") {
-    read->layout = KeypointLayoutFromName(args.keypoint_layout);
-    if (!read->layout)
-      throw OptionError("--keypoint-layout",
-                        "expected auto, " + KeypointLayoutNames() + ", got '" + args.keypoint_layout + "'");
-  }
+  // A name the parser checked (IsMember).
+  if (args.keypoint_layout != "auto") read->layout = KeypointLayoutFromName(args.keypoint_layout).value();
   if (args.image_size.empty()) return;
   char x = 0;
   int consumed = 0;

@@ -78,7 +78,7 @@ ReconstructOptions LiftOptions(const LiftArgs& args) {
 std::vector<TrackFrame> ReadLiftFrames(const LiftArgs& args) {
   ConfidenceClamps clamps;
   std::vector<TrackFrame> frames = ReadKeypointsCsv(args.input, &clamps);
-  if (clamps.count > 0) std::fprintf(stderr, "plcr: warning: %s: %s\n", args.input.c_str(), clamps.Warning().c_str());
+  if (clamps.count > 0) PrintWarning(args.input + ": " + clamps.Warning());
   for (TrackFrame& f : frames)
     for (int l = 0; l < kNumJoints; ++l)
       if (f.observation.weights[l] < args.min_confidence || f.observation.weights[l] <= 0) f.observation.weights[l] = 0;
@@ -186,7 +186,7 @@ int RunLift(const LiftArgs& args) {
 
 CommandRunner AddLiftCommand(CLI::App& app) {
   auto args = std::make_shared<LiftArgs>();
-  app.add_option("--model", args->model_path, ModelOptionHelp());
+  AddModelOption(app, &args->model_path);
   app.add_option("--input,-i", args->input,
                  fmt::format("2D keypoints: CSV frame,track,joint,x,y,confidence (frames 0 to {}, at most {} MiB)",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
@@ -207,13 +207,13 @@ CommandRunner AddLiftCommand(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--min-confidence", args->min_confidence, "joints below this confidence count as missing")
       ->capture_default_str();
-  app.add_flag("--warm-start", args->warm_start,
-               "start each frame from its track's previous anchor and camera (as in video; --warm-start=false: off)");
+  AddYesNoOption(app, "--warm-start", &args->warm_start,
+                 "start each frame from its track's previous anchor and camera (as in video)");
   app.add_option("--threads", args->threads, "worker threads (0 = all cores)")->capture_default_str();
   app.add_option("--progress-interval", args->progress_interval,
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();
-  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no progress or summary on stderr");
   return [args] { return RunLift(*args); };
 }
 

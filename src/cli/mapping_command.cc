@@ -61,7 +61,7 @@ CommandRunner AddMappingCommand(CLI::App& app) {
   app.add_option("--out,-o", args->out,
                  "the mapping file to write (JSON; the bundled ones: models/mapping-<layout>.json)")
       ->required();
-  app.add_option("--model", o.model, ModelOptionHelp());
+  AddModelOption(app, &o.model);
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--rounds", o.rounds, "fits, each after reconstructing every detection with the offsets so far")
       ->capture_default_str();
@@ -73,7 +73,7 @@ CommandRunner AddMappingCommand(CLI::App& app) {
   app.add_option("--min-confidence", o.read.min_confidence, "keypoints below this confidence count as missing")
       ->capture_default_str();
   AddKeypointReadOptions(app, args->keypoint_read, "none: such keypoints need it");
-  app.add_flag("--quiet,-q", args->quiet, "no progress or figures on stderr");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no progress or figures on stderr");
   return [args] { return RunMapping(*args); };
 }
 

@@ -50,7 +50,6 @@ bool SynthArgs::Check(std::string* error) const {
     return false;
   };
   const SynthSceneOptions& o = scene;
-  if (frames < 1 || frames > 1000000) return fail(fmt::format("--frames must be in [1, 1000000], got {}", frames));
   if (stride < 1) return fail(fmt::format("--stride must be >= 1, got {}", stride));
   if (start < 0) return fail(fmt::format("--start must be >= 0, got {}", start));
   // The encoder takes 1 to 16384 pixels a side; yuv420p wants them even.
@@ -65,8 +64,6 @@ bool SynthArgs::Check(std::string* error) const {
   if (!(o.drop >= 0 && o.drop <= 1)) return fail(fmt::format("--drop must be in [0, 1], got {}", o.drop));
   std::string why;
   if (!EncoderOptions{crf, "medium"}.Check(&why)) return fail("--crf: " + why);
-  if (!SynthCameraFromName(camera)) return fail("--camera: expected weak or perspective, got '" + camera + "'");
-  if (!SynthPathFromName(path)) return fail("--path: expected towards, across or none, got '" + path + "'");
   if (!(o.focal_px >= 0 && std::isfinite(o.focal_px)))
     return fail(fmt::format("--focal-px must be >= 0, got {}", o.focal_px));
   if (!(o.fov_deg > 1 && o.fov_deg < 179)) return fail(fmt::format("--fov-deg must be in (1, 179), got {}", o.fov_deg));
@@ -226,7 +223,7 @@ CommandRunner AddSynthCommand(CLI::App& app) {
   app.add_option("--bvh", a->bvh, "motion capture trial (BVH) to animate")->required();
   app.add_option("--out,-o", a->out, "output folder")->required();
   app.add_option("--start", a->start, "first frame (of the file's frames, after the T-pose)")->capture_default_str();
-  app.add_option("--frames", a->frames, "frames to make")->capture_default_str();
+  app.add_option("--frames", a->frames, "frames to make")->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--stride", a->stride, "keep every N-th frame (120 fps data: 4 = 30 fps)")->capture_default_str();
   app.add_option("--width", a->scene.width, "video width (even)")->capture_default_str();
   app.add_option("--height", a->scene.height, "video height (even)")->capture_default_str();
@@ -243,6 +240,7 @@ CommandRunner AddSynthCommand(CLI::App& app) {
   app.add_option("--camera", a->camera,
                  "weak: a weak-perspective camera fitted to the motion; perspective: a pinhole camera in a room, "
                  "the figure on --path")
+      ->check(CLI::IsMember({SynthCameraName(SynthCamera::kWeak), SynthCameraName(SynthCamera::kPerspective)}))
       ->capture_default_str();
   app.add_option("--focal-px", a->scene.focal_px, "perspective: focal length, pixels (0 = from --fov-deg)")
       ->capture_default_str();
@@ -252,6 +250,8 @@ CommandRunner AddSynthCommand(CLI::App& app) {
          "--path", a->path,
          "perspective: towards (from --far-m to --near-m, 0.3 m right of the axis), across (5 m left to right at "
          "the middle distance) or none (the clip's own motion at the middle distance)")
+      ->check(CLI::IsMember(
+          {SynthPathName(SynthPath::kTowards), SynthPathName(SynthPath::kAcross), SynthPathName(SynthPath::kNone)}))
       ->capture_default_str();
   app.add_option("--near-m", a->scene.near_m, "perspective: nearest distance, metres")->capture_default_str();
   app.add_option("--far-m", a->scene.far_m, "perspective: farthest distance, metres")->capture_default_str();

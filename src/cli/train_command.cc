@@ -42,10 +42,8 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--min-node-size", o.min_node_size, "do not split nodes with fewer poses")->capture_default_str();
   app.add_option("--min-child-size", o.min_child_size, "refuse a split that makes a smaller child")
       ->capture_default_str();
-  app.add_option("--use-subspace-count", o.use_subspace_count,
-                 "stop splitting when LRR's subspace-count estimate is < K")
-      ->check(BoolValue())
-      ->capture_default_str();
+  AddYesNoOption(app, "--use-subspace-count", &o.use_subspace_count,
+                 "stop splitting when LRR's subspace-count estimate is < K");
   app.add_option("--subspace-tau", o.subspace_tau, "tau of the subspace-count estimate")->capture_default_str();
   app.add_option("--lrr-lambda", o.lrr.lambda, "LRR weight of the ||E||_2,1 term (data at unit mean column norm)")
       ->capture_default_str();
@@ -60,9 +58,7 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   app.add_option("--explained-variance", o.explained_variance, "PCs per node: enough to explain this share")
       ->capture_default_str();
   app.add_option("--max-bases", o.max_bases_per_node, "PCs per node: at most this many")->capture_default_str();
-  app.add_option("--node-mean-column", o.node_mean_column, "first block column = node mean - global mean")
-      ->check(BoolValue())
-      ->capture_default_str();
+  AddYesNoOption(app, "--node-mean-column", &o.node_mean_column, "first block column = node mean - global mean");
   app.add_option("--category-explained-variance", o.category_explained_variance,
                  "per-action-class blocks (Ramakrishna baseline): PCs to explain this share")
       ->capture_default_str();
@@ -71,7 +67,7 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   AddBodyTrainingOptions(app, &o);
   app.add_option("--seed", o.seed, "seed of the k-means restarts")->capture_default_str();
   app.add_option("--threads", o.threads, "worker threads (0 = all cores)")->capture_default_str();
-  app.add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no progress on stderr");
   return [args] { return RunTrain(*args); };
 }
 
@@ -91,11 +87,9 @@ void AddBodyTrainingOptions(CLI::App& app, TrainOptions* options) {
                  "each body group's bones scaled by exp(N(0, J^2)) "
                  "(0 = off)")
       ->capture_default_str();
-  app.add_option("--skeleton-per-rig", options->skeleton_per_rig,
-                 "training: normalize each rig's poses to its own "
-                 "mean skeleton (the blocks keep the bodies' proportions)")
-      ->check(BoolValue())
-      ->capture_default_str();
+  AddYesNoOption(app, "--skeleton-per-rig", &options->skeleton_per_rig,
+                 "training: normalize each rig's poses to its own mean skeleton (the blocks keep the bodies' "
+                 "proportions)");
 }
 
 std::vector<DatasetSource> DatasetSources(const std::vector<std::string>& data, const std::string& manifest) {

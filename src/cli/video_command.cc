@@ -82,23 +82,19 @@ struct VideoArgs {
   bool no_bvh = false;
   std::string exports = "bvh";
   std::string canvas;
-  bool cold = false;
   std::string frame = "world";
   std::string panel = "inset";
   bool quiet = false;
   double progress_interval = 5;
 };
 
-// The VideoOptions of the parsed arguments (names to enums, --canvas, --cold),
+// The VideoOptions of the parsed arguments (names to enums, --canvas),
 // checked as a run checks them: throws OptionError naming the option.
 void ResolveVideoArgs(VideoArgs& args) {
   VideoOptions& o = args.options;
-  const std::optional<KeypointFormat> format = KeypointFormatFromName(args.format);
-  if (!format) throw OptionError("--format", "expected " + KeypointFormatNames() + ", got '" + args.format + "'");
-  o.format = *format;
+  // --format, --csv-layout, --frame and --panel are names the parser checked (IsMember).
+  o.format = KeypointFormatFromName(args.format).value();
   ResolveKeypointReadArgs(args.keypoint_read, &o.read);
-  if (args.csv_layout != "long" && args.csv_layout != "wide")
-    throw OptionError("--csv-layout", "expected long or wide, got '" + args.csv_layout + "'");
   o.csv_wide = args.csv_layout == "wide";
   o.write_video = !args.no_video;
   // --export: a comma-separated list of per-track files (--no-bvh takes bvh out of it).
@@ -134,13 +130,8 @@ void ResolveVideoArgs(VideoArgs& args) {
     o.read.image_width = o.canvas_width;
     o.read.image_height = o.canvas_height;
   }
-  if (args.cold) o.warm_start = false;
-  const std::optional<OutputFrame> frame = OutputFrameFromName(args.frame);
-  if (!frame) throw OptionError("--frame", "expected world, camera or view, got '" + args.frame + "'");
-  o.world.frame = *frame;
-  const std::optional<OverlayPanel> panel = OverlayPanelFromName(args.panel);
-  if (!panel) throw OptionError("--panel", "expected inset or side, got '" + args.panel + "'");
-  o.overlay.panel = *panel;
+  o.world.frame = OutputFrameFromName(args.frame).value();
+  o.overlay.panel = OverlayPanelFromName(args.panel).value();
   std::string why;
   if (!o.Check(&why)) throw OptionError("video", why);
   if (!(args.progress_interval > 0 && args.progress_interval <= 3600))
@@ -164,7 +155,7 @@ int RunVideo(VideoArgs args) {
   watch.reset();
   line.Finish();
   // Mismatches are printed even with --quiet: the outputs are complete, but perhaps not what was meant.
-  for (const std::string& w : s.warnings) std::fprintf(stderr, "plcr: warning: %s\n", w.c_str());
+  for (const std::string& w : s.warnings) PrintWarning(w);
   if (!args.quiet) {
     int failed = 0;
     for (const auto& [track, ts] : s.tracks) failed += ts.failed_frames;
@@ -216,6 +207,7 @@ void AddKeypointFormatOptions(CLI::App& app, VideoArgs& args) {
   app.add_option("--format", args.format,
                  "keypoint format: " + KeypointFormatNames() +
                      " (auto: by the file name, structure and number of keypoints; docs/formats.md)")
+      ->check(CLI::IsMember(NameList(KeypointFormatNames())))
       ->capture_default_str();
   AddKeypointReadOptions(app, args.keypoint_read, "--canvas, else the --video's frame size, also from a pipe");
 }
@@ -233,9 +225,9 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
                              "stitching, no --min-track-frames unless --stream-track-delay",
                              kMaxFrameNumber, kMaxKeypointFileBytes >> 20))
       ->required();
-  app.add_flag("--follow", o.follow,
-               "--keypoints is an OpenPose folder still being written: files are read in frame order as they "
-               "appear, tracked online (as for -); ends at a file named END or after --idle-timeout");
+  AddYesNoOption(app, "--follow", &o.follow,
+                 "--keypoints is an OpenPose folder still being written: files are read in frame order as they "
+                 "appear, tracked online (as for -); ends at a file named END or after --idle-timeout");
   app.add_option("--idle-timeout", o.stream.idle_timeout_seconds,
                  "a stream (- or --follow) ends after this many seconds without new keypoints, a --video pipe or URL "
                  "after this many without data (the frames so far kept, a warning); --follow waits this long for "
@@ -254,14 +246,14 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
   app.add_option("--canvas", args->canvas,
                  "WxH: without --video, the size of the images the keypoints are in (needed for a stream; a file's "
                  "default is the keypoints' extent)");
-  app.add_flag("--no-bvh", args->no_bvh, "skip track_<id>.bvh (whatever --export says)");
+  AddYesNoOption(app, "--no-bvh", &args->no_bvh, "skip track_<id>.bvh (whatever --export says)");
   app.add_option("--export", args->exports,
                  "per-track files, comma-separated: bvh (track_<id>.bvh, an animated skeleton), trc "
                  "(track_<id>.trc, the 18 joints as OpenSim markers, mm, y up) and glb (track_<id>.glb, the BVH's "
                  "skeleton as an animated glTF 2.0 armature for Blender and web viewers, m, y up)")
       ->capture_default_str();
-  app.add_flag("--fragmented-mp4", o.encoder.fragmented,
-               "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
+  AddYesNoOption(app, "--fragmented-mp4", &o.encoder.fragmented,
+                 "overlay.mp4 as a fragmented MP4 that plays while it is written (its .part-<pid> file)");
   app.add_option(
       "--video", o.video,
       fmt::format(
@@ -275,7 +267,7 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
                  "the files of those names (and leftover temporaries) are removed at the start, other files are "
                  "kept; an input there under an output's name is refused")
       ->required();
-  app.add_option("--model", o.model, ModelOptionHelp());
+  AddModelOption(app, &o.model);
   AddKeypointFormatOptions(app, *args);
   app.add_option("--method", o.method, "reconstruction method (see plcr lift --help)")->capture_default_str();
   app.add_option("--mapping", o.mapping,
@@ -290,24 +282,25 @@ void AddVideoInputOptions(CLI::App& app, VideoArgs& a) {
 std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoArgs& a) {
   VideoArgs* args = &a;
   VideoOptions& o = a.options;
-  app.add_flag("--no-video", args->no_video, "skip overlay.mp4");
-  app.add_flag("--report", o.report.write,
-               "also write report.html: one offline page with the run's headline, per track the reprojection "
-               "error, confidence and joint heights over time, the path on the floor, and a 3D view of the "
-               "skeletons with a frame slider that follows overlay.mp4 (keeps every frame's joints in memory)");
+  AddYesNoOption(app, "--no-video", &args->no_video, "skip overlay.mp4");
+  AddYesNoOption(app, "--report", &o.report.write,
+                 "also write report.html: one offline page with the run's headline, per track the reprojection "
+                 "error, confidence and joint heights over time, the path on the floor, and a 3D view of the "
+                 "skeletons with a frame slider that follows overlay.mp4 (keeps every frame's joints in memory)");
   app.add_option("--report-plot-points", o.report.max_plot_points,
                  "report.html: the most points a line of its time plots draws (a long clip's frames in buckets); "
                  "the 3D view has every frame")
       ->capture_default_str();
-  app.add_flag("--warm-start", o.warm_start,
-               "start each frame from its track's previous anchor and camera (the default): about half the PMP runs "
-               "of a cold frame, as accurate after smoothing; frames one at a time, a frame's runs in parallel "
-               "(--warm-start=false or --cold: off)");
-  app.add_flag("--cold", args->cold, "every frame from scratch, frames in parallel (overrides --warm-start)");
+  AddYesNoOption(app, "--warm-start", &o.warm_start,
+                 "start each frame from its track's previous anchor and camera: about half the PMP runs of a cold "
+                 "frame, as accurate after smoothing; frames one at a time, a frame's runs in parallel "
+                 "(--no-warm-start: every frame from scratch, frames in parallel)");
   app.add_option(
          "--frame", args->frame,
          "coordinates of the CSV and BVH: world (y up, metres, the floor at y = 0, the origin below the camera), "
          "camera (x right, y down, z forward, metres) or view (cm, image-centred, no depth: before 2026-12-16)")
+      ->check(CLI::IsMember({OutputFrameName(OutputFrame::kWorld), OutputFrameName(OutputFrame::kCamera),
+                             OutputFrameName(OutputFrame::kView)}))
       ->capture_default_str();
   CLI::Option* focal =
       app.add_option("--focal-px", o.world.focal_px,
@@ -321,15 +314,11 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
                                     "metadata has no focal length (given, it comes before the metadata), degrees "
                                     "(65: about a phone's main camera)")
                          ->capture_default_str();
-  app.add_option("--perspective", o.world.perspective,
-                 "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length")
-      ->check(BoolValue())
-      ->capture_default_str();
-  app.add_option(
-         "--ground", o.world.ground,
-         "world: estimate the floor from the feet (false: y up along the camera's -y, the origin at the camera)")
-      ->check(BoolValue())
-      ->capture_default_str();
+  AddYesNoOption(app, "--perspective", &o.world.perspective,
+                 "world/camera: refine each pose's rotation and position with a pinhole camera of that focal length");
+  AddYesNoOption(app, "--ground", &o.world.ground,
+                 "world: estimate the floor from the feet (--no-ground: y up along the camera's -y, the origin at "
+                 "the camera)");
   app.add_option("--ground-frames", o.world.ground_frames,
                  "world: poses the floor is estimated from; the CSV rows wait for them (a stream's first rows too)")
       ->capture_default_str();
@@ -340,14 +329,10 @@ std::pair<CLI::Option*, CLI::Option*> AddVideoFrameOptions(CLI::App& app, VideoA
 void AddVideoRunOptions(CLI::App& app, VideoArgs& a) {
   VideoArgs* args = &a;
   VideoOptions& o = a.options;
-  app.add_option("--smooth", o.smoothing, "One Euro filter on the 3D joints")
-      ->check(BoolValue())
-      ->capture_default_str();
-  app.add_option("--track-body", o.track_body,
+  AddYesNoOption(app, "--smooth", &o.smoothing, "One Euro filter on the 3D joints");
+  AddYesNoOption(app, "--track-body", &o.track_body,
                  "one body per track: constant bone lengths, from the track's frames so far (running mean of fitted "
-                 "bone scales); for animation, at a cost in 2D fit (docs/wide-prior.md)")
-      ->check(BoolValue())
-      ->capture_default_str();
+                 "bone scales); for animation, at a cost in 2D fit (docs/wide-prior.md)");
   app.add_option("--one-euro-min-cutoff", o.one_euro.min_cutoff, "One Euro: cutoff at rest, Hz")->capture_default_str();
   app.add_option("--one-euro-beta", o.one_euro.beta, "One Euro: speed coefficient")->capture_default_str();
   app.add_option("--fps", o.fps,
@@ -356,11 +341,13 @@ void AddVideoRunOptions(CLI::App& app, VideoArgs& a) {
   app.add_option("--crf", o.encoder.crf, "x264 CRF of overlay.mp4")->capture_default_str();
   app.add_option("--preset", o.encoder.preset, "x264 preset of overlay.mp4")->capture_default_str();
   app.add_option("--panel", args->panel, "3D panel: inset (over the frame's corner) or side (beside it)")
+      ->check(CLI::IsMember({OverlayPanelName(OverlayPanel::kInset), OverlayPanelName(OverlayPanel::kSide)}))
       ->capture_default_str();
   app.add_option("--panel-scale", o.overlay.panel_scale, "3D panel size relative to the default, 1 to 3")
       ->capture_default_str();
   app.add_option("--csv-layout", args->csv_layout,
                  "trajectories.csv: long (a row per joint) or wide (a row per frame and track)")
+      ->check(CLI::IsMember({"long", "wide"}))
       ->capture_default_str();
   app.add_option("--max-frames-in-flight", o.max_frames_in_flight, "frames decoded ahead at most")
       ->capture_default_str();
@@ -379,7 +366,7 @@ void AddVideoRunOptions(CLI::App& app, VideoArgs& a) {
   app.add_option("--progress-interval", args->progress_interval,
                  "seconds between two progress lines when stderr is not a terminal (a log)")
       ->capture_default_str();
-  app.add_flag("--quiet,-q", args->quiet, "no progress or summary on stderr (warnings are still printed)");
+  AddYesNoOption(app, "--quiet,-q", &args->quiet, "no progress or summary on stderr (warnings are still printed)");
 }
 
 VideoCommandLine AddVideoOptions(CLI::App& app) {
@@ -400,10 +387,12 @@ CommandRunner AddVideoCommand(CLI::App& app) {
   };
 }
 
-std::string CheckVideoCommandLine(const std::vector<std::string>& arguments) {
+std::string ParseVideoCommandLine(const std::vector<std::string>& arguments, VideoOptions* options) {
   CLI::App app;
   const VideoCommandLine line = AddVideoOptions(app);
-  std::vector<std::string> reversed(arguments.rbegin(), arguments.rend());  // CLI11 parses from the back
+  // The old spellings as plcr video takes them (its warnings are in the clip's log).
+  const std::vector<std::string> rewritten = RewriteOldSpellings("video", arguments).arguments;
+  std::vector<std::string> reversed(rewritten.rbegin(), rewritten.rend());  // CLI11 parses from the back
   try {
     app.parse(reversed);
   } catch (const CLI::CallForHelp&) {
@@ -417,7 +406,13 @@ std::string CheckVideoCommandLine(const std::vector<std::string>& arguments) {
   } catch (const InputError& e) {
     return e.what();
   }
+  *options = line.args->options;
   return "";
+}
+
+std::string CheckVideoCommandLine(const std::vector<std::string>& arguments) {
+  VideoOptions options;
+  return ParseVideoCommandLine(arguments, &options);
 }
 
 }  // namespace plcr

@@ -17,6 +17,10 @@ struct CsvRecord {
   int line = 0;  // line where the record starts
 };
 
+// A field as a CSV writer puts it (batch_summary.csv): in double quotes, a '"' doubled, when it holds a comma, a
+// quote or a line break; else as it is. CsvReader reads it back (but for blanks at its ends, which it trims).
+std::string CsvField(std::string_view value);
+
 // Reads records from text (not copied: it must outlive the reader).
 class CsvReader {
  public:

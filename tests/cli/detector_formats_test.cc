@@ -207,7 +207,7 @@ TEST_F(DetectorFormats, NormalizedKeypointsTakeTheVideoSizeOrSayTheyNeedOne) {
   const test::CommandResult bad = test::RunPlcr("video -k x --image-size 0x5 --out " + (dir_ / "o3"));
   EXPECT_NE(bad.output.find("--image-size"), std::string::npos) << bad.output;
   const test::CommandResult layout = test::RunPlcr("video -k x --keypoint-layout coco99 --out " + (dir_ / "o3"));
-  EXPECT_NE(layout.output.find("expected auto, body25"), std::string::npos) << layout.output;
+  EXPECT_NE(layout.output.find("--keypoint-layout: coco99 not in {auto,body25,"), std::string::npos) << layout.output;
 }
 
 }  // namespace

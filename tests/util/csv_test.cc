@@ -69,5 +69,19 @@ TEST(Csv, CommentLinesAreSkippedOnlyWhenAsked) {
   EXPECT_EQ(r.fields, (std::vector<std::string>{"# x"}));
 }
 
+// CsvField (the writer's quoting, batch_summary.csv) is read back as it was written.
+TEST(Csv, AFieldWrittenIsReadBack) {
+  const std::vector<std::string> fields = {"plain", "a,b", "say \"hi\"", "two\nlines", "", "\"", ",", "x\"\"y"};
+  std::string line;
+  for (const std::string& f : fields) line += (line.empty() ? "" : ",") + CsvField(f);
+  EXPECT_EQ(CsvField("plain"), "plain");
+  EXPECT_EQ(CsvField("a,b"), "\"a,b\"");
+  EXPECT_EQ(CsvField("say \"hi\""), "\"say \"\"hi\"\"\"");
+  const std::vector<CsvRecord> records = ReadAll(line + "\nnext\n");
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].fields, fields);
+  EXPECT_EQ(records[1].line, 3);  // the quoted line break counted
+}
+
 }  // namespace
 }  // namespace plcr
