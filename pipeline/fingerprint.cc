@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <utility>
+#include <vector>
 
 namespace plcr {
 namespace {
@@ -46,61 +48,37 @@ nlohmann::json InputFingerprint(const std::string& role, const std::string& path
   return j;
 }
 
+namespace {
+
+// (field, its text) of every field of the table (video_options.h), in its order.
+std::vector<std::pair<VideoOptionField, std::string>> FieldTexts(const VideoOptions& options) {
+  VideoOptions copy = options;
+  std::vector<std::pair<VideoOptionField, std::string>> texts;
+  VisitVideoOptionFields(copy, [&texts](const VideoOptionField& field, const auto& value) {
+    texts.emplace_back(field, VideoOptionText(field, value));
+  });
+  return texts;
+}
+
+}  // namespace
+
 std::string VideoOptionsText(const VideoOptions& o) {
-  // One "name=value" a line, in a fixed order; %.17g keeps every double exact.
+  // One "key=value" a line, in the table's order (VisitVideoOptionFields); %.17g keeps every double exact.
+  static const std::vector<std::pair<VideoOptionField, std::string>> defaults = FieldTexts(VideoOptions());
+  const std::vector<std::pair<VideoOptionField, std::string>> texts = FieldTexts(o);
   std::string s;
-  auto add = [&s](const char* name, const std::string& value) { s += fmt::format("{}={}\n", name, value); };
-  auto num = [](double v) { return fmt::format("{:.17g}", v); };
-  add("format", std::string(KeypointFormatName(o.format)));
-  add("method", o.method);
-  add("mapping", o.mapping);
-  add("min_confidence", num(o.read.min_confidence));
-  add("tracking.max_cost", num(o.tracking.max_cost));
-  add("tracking.max_gap", std::to_string(o.tracking.max_gap));
-  add("tracking.min_common_joints", std::to_string(o.tracking.min_common_joints));
-  add("tracking.stitch_max_gap", std::to_string(o.tracking.stitch_max_gap));
-  add("tracking.stitch_max_cost", num(o.tracking.stitch_max_cost));
-  add("tracking.min_track_frames", std::to_string(o.tracking.min_track_frames));
-  add("warm_start", o.warm_start ? "true" : "false");
-  add("track_body", o.track_body ? "true" : "false");
-  add("smoothing", o.smoothing ? "true" : "false");
-  add("one_euro.min_cutoff", num(o.one_euro.min_cutoff));
-  add("one_euro.beta", num(o.one_euro.beta));
-  add("one_euro.derivative_cutoff", num(o.one_euro.derivative_cutoff));
-  add("write_video", o.write_video ? "true" : "false");
-  add("fps", num(o.fps));
-  add("crf", std::to_string(o.encoder.crf));
-  add("preset", o.encoder.preset);
-  add("panel", OverlayPanelName(o.overlay.panel));
-  add("panel_width", std::to_string(o.overlay.panel_width));
-  add("draw_detections", o.overlay.draw_detections ? "true" : "false");
-  add("csv_layout", o.csv_wide ? "wide" : "long");
-  add("frame", OutputFrameName(o.world.frame));
-  add("focal_px", num(o.world.focal_px));
-  add("fov_deg", num(o.world.fov_deg));
-  add("perspective", o.world.perspective ? "true" : "false");
-  add("ground", o.world.ground ? "true" : "false");
-  add("ground_frames", std::to_string(o.world.ground_frames));
-  if (o.overlay.panel_scale != 1) add("panel_scale", num(o.overlay.panel_scale));
-  // Options added with the streams: only when not their default, so that the
-  // fingerprints of earlier runs still match.
-  if (o.canvas_width > 0) add("canvas", fmt::format("{}x{}", o.canvas_width, o.canvas_height));
-  if (!o.write_bvh) add("bvh", "false");
-  if (o.stream_track_delay > 0) add("stream_track_delay", std::to_string(o.stream_track_delay));
-  if (o.encoder.fragmented) add("fragmented_mp4", "true");
-  if (o.stream_max_tracks != VideoOptions().stream_max_tracks)
-    add("stream_max_tracks", std::to_string(o.stream_max_tracks));
-  // The focal length's sources besides focal_px and fov_deg (the video's metadata is its input fingerprint).
-  if (!o.world.focal_from_metadata) add("focal_from_metadata", "false");
-  if (o.world.focal_35mm_mm > 0) add("focal_35mm_mm", num(o.world.focal_35mm_mm));
-  // The detector layouts' reading (only when given).
-  if (o.read.layout) add("keypoint_layout", std::string(KeypointLayoutName(*o.read.layout)));
-  if (o.read.image_width > 0) add("image_size", fmt::format("{}x{}", o.read.image_width, o.read.image_height));
-  if (o.write_trc) add("trc", "true");
-  if (o.write_glb) add("glb", "true");
-  if (o.report.write) add("report", "true");
-  if (o.report.write && o.report.max_plot_points != ReportOptions().max_plot_points)
-    add("report_plot_points", std::to_string(o.report.max_plot_points));
+  for (size_t i = 0; i < texts.size(); ++i) {
+    const auto& [field, text] = texts[i];
+    const bool changed = text != defaults[i].second;
+    bool write = false;
+    switch (field.fingerprint) {
+      case FingerprintUse::kNone: break;
+      case FingerprintUse::kAlways: write = true; break;
+      case FingerprintUse::kWhenNotDefault: write = changed; break;
+      case FingerprintUse::kWhenReportNotDefault: write = changed && o.report.write; break;
+    }
+    if (write) s += fmt::format("{}={}\n", field.fingerprint_key, text);
+  }
   return s;
 }
 

@@ -4,7 +4,8 @@
 //                   "options": "<16 hex digits>", "options_text": "..."}
 // An input folder (OpenPose JSON) counts its regular files: size summed, mtime
 // the newest, "files" their number. The options are every VideoOptions field
-// that changes an output (not --out, --threads, --max-frames-in-flight).
+// that changes an output (not --out, --threads, --max-frames-in-flight): the
+// fields of the table of video_options.h (VisitVideoOptionFields) it marks so.
 #pragma once
 
 #include "pipeline/video_pipeline.h"

@@ -8,6 +8,27 @@
 
 namespace plcr {
 
+std::string VideoOptionText(const VideoOptionField& field, bool value) {
+  if (field.true_text != nullptr) return value ? field.true_text : field.false_text;
+  return value ? "true" : "false";
+}
+std::string VideoOptionText(const VideoOptionField&, int value) { return std::to_string(value); }
+std::string VideoOptionText(const VideoOptionField&, int64_t value) { return std::to_string(value); }
+std::string VideoOptionText(const VideoOptionField&, double value) { return fmt::format("{:.17g}", value); }
+std::string VideoOptionText(const VideoOptionField&, const std::string& value) { return value; }
+std::string VideoOptionText(const VideoOptionField&, KeypointFormat value) {
+  return std::string(KeypointFormatName(value));
+}
+std::string VideoOptionText(const VideoOptionField&, const std::optional<KeypointLayout>& value) {
+  return value ? std::string(KeypointLayoutName(*value)) : std::string();
+}
+std::string VideoOptionText(const VideoOptionField&, OutputFrame value) { return OutputFrameName(value); }
+std::string VideoOptionText(const VideoOptionField&, OverlayPanel value) { return OverlayPanelName(value); }
+std::string VideoOptionText(const VideoOptionField&, const SizeRef& value) {
+  return fmt::format("{}x{}", value.width, value.height);
+}
+std::string VideoOptionText(const VideoOptionField&, const CancelToken&) { return ""; }
+
 bool VideoOptions::Check(std::string* error) const {
   auto fail = [&](const std::string& what) {
     if (error) *error = what;

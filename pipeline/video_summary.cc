@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace plcr {
 
@@ -19,34 +21,46 @@ void ClearNegativeZeros(nlohmann::json* j) {
     for (nlohmann::json& child : *j) ClearNegativeZeros(&child);
 }
 
+// A field's value in summary.json: numbers and bools as such (a bool with two words as its word), the rest as the
+// fingerprint writes it.
+nlohmann::json FieldJson(const VideoOptionField& field, bool value) {
+  if (field.true_text != nullptr) return VideoOptionText(field, value);
+  return value;
+}
+nlohmann::json FieldJson(const VideoOptionField&, int value) { return value; }
+nlohmann::json FieldJson(const VideoOptionField&, int64_t value) { return value; }
+nlohmann::json FieldJson(const VideoOptionField&, double value) { return value; }
+template <class T>
+nlohmann::json FieldJson(const VideoOptionField& field, const T& value) {
+  return VideoOptionText(field, value);
+}
+
+// (field, value) of the fields of the table (video_options.h) with a summary key, in its order.
+std::vector<std::pair<VideoOptionField, nlohmann::json>> SummaryFields(const VideoOptions& options) {
+  VideoOptions copy = options;
+  std::vector<std::pair<VideoOptionField, nlohmann::json>> fields;
+  VisitVideoOptionFields(copy, [&fields](const VideoOptionField& field, const auto& value) {
+    if (field.summary != SummaryUse::kNone) fields.emplace_back(field, FieldJson(field, value));
+  });
+  return fields;
+}
+
+// The options of the table with a summary key, and what the run found: the keypoints' format and layout, the
+// mapping file.
 nlohmann::json OptionsJson(const VideoSummary& s, const VideoOptions& o) {
-  nlohmann::json j = {{"keypoints", o.keypoints},
-                      {"format", std::string(KeypointFormatName(s.format))},
-                      {"layout", std::string(KeypointLayoutName(s.layout))},
-                      {"video", o.video},
-                      {"method", o.method},
-                      {"mapping", s.mapping_path.empty() ? std::string("none") : s.mapping_path},
-                      {"min_confidence", o.read.min_confidence},
-                      {"warm_start", o.warm_start},
-                      {"frame", OutputFrameName(o.world.frame)},
-                      {"smoothing", o.smoothing},
-                      {"track_body", o.track_body},
-                      {"one_euro_min_cutoff", o.one_euro.min_cutoff},
-                      {"one_euro_beta", o.one_euro.beta},
-                      {"crf", o.encoder.crf},
-                      {"preset", o.encoder.preset},
-                      {"csv_layout", o.csv_wide ? "wide" : "long"},
-                      {"panel", OverlayPanelName(o.overlay.panel)},
-                      {"max_frames_in_flight", o.max_frames_in_flight}};
-  if (s.streaming) {
-    j["follow"] = o.follow;
-    j["idle_timeout_seconds"] = o.stream.idle_timeout_seconds;
+  static const std::vector<std::pair<VideoOptionField, nlohmann::json>> defaults = SummaryFields(VideoOptions());
+  const std::vector<std::pair<VideoOptionField, nlohmann::json>> fields = SummaryFields(o);
+  nlohmann::json j = nlohmann::json::object();
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const auto& [field, value] = fields[i];
+    if (field.summary == SummaryUse::kAlways ||
+        (field.summary == SummaryUse::kWhenNotDefault && value != defaults[i].second) ||
+        (field.summary == SummaryUse::kWhenStreaming && s.streaming))
+      j[field.summary_key] = value;
   }
-  if (o.encoder.fragmented) j["fragmented_mp4"] = true;
-  if (!o.write_bvh) j["bvh"] = false;
-  if (o.write_trc) j["trc"] = true;
-  if (o.write_glb) j["glb"] = true;
-  if (o.report.write) j["report"] = true;
+  j["format"] = std::string(KeypointFormatName(s.format));
+  j["layout"] = std::string(KeypointLayoutName(s.layout));
+  j["mapping"] = s.mapping_path.empty() ? std::string("none") : s.mapping_path;
   return j;
 }
 

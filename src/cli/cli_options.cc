@@ -114,7 +114,9 @@ RewrittenArguments RewriteOldSpellings(std::string_view command, const std::vect
       out.arguments.push_back(name + "=" + value);
       const int yes = YesNoWord(value);
       warn(name, fmt::format("'{} {}' is the old spelling of {}", name, value,
-                             yes == 1 ? name : yes == 0 ? Negation(name) : name + "=BOOL"));
+                             yes == 1   ? name
+                             : yes == 0 ? Negation(name)
+                                        : name + "=BOOL"));
     } else {  // an old flag: --cold, --cold=BOOL
       const int yes = equals == std::string::npos ? 1 : YesNoWord(a.substr(equals + 1));
       if (yes < 0) {

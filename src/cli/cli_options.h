@@ -38,7 +38,7 @@ CLI::Option* AddModelOption(CLI::App& app, std::string* path);
 // flag now ("--smooth false" is "--no-smooth"), or a flag that is another option's negation now ("--cold" is
 // "--no-warm-start").
 struct OldSpelling {
-  const char* command;  // "video"
+  const char* command;   // "video"
   const char* old_name;  // "--smooth", "--cold"
   // "" = old_name took a value (--NAME VALUE -> --NAME=VALUE); else the flag that old_name means now, put last
   // among the arguments (the old flag overrode the new one wherever it stood).

@@ -199,7 +199,8 @@ CommandRunner AddLiftCommand(CLI::App& app) {
   for (const MethodPreset& m : MethodPresets()) methods.push_back(m.name);
   methods.push_back("default");
   app.add_option("--method", args->method,
-                 "reconstruction method (" + JoinMethodNames(methods) + "); overrides as name:key=value")
+                 "reconstruction method (" + JoinMethodNames(methods) +
+                     "); overrides as name:key=value[:key=value...], keys: " + MethodOverrideKeyList())
       ->capture_default_str();
   app.add_option("--mapping", args->mapping,
                  "none, or a keypoint mapping file (plcr mapping; models/mapping-<layout>.json) when the joints are "

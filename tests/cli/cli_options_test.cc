@@ -120,8 +120,8 @@ TEST(CliOptions, EveryOldSpellingIsAFlagOfItsCommand) {
 TEST(CliOptions, AnOldSpellingWarnsOncePerRun) {
   test::TempDir dir;
   const std::string sample = std::string(PLCR_SOURCE_DIR) + "/samples/cmu_13_30/openpose";
-  const test::CommandResult r = test::RunPlcr("video -q --threads 1 --no-video -k " + sample + " --out " +
-                                              (dir / "o") + " --smooth false --smooth no --cold --cold");
+  const test::CommandResult r = test::RunPlcr("video -q --threads 1 --no-video -k " + sample + " --out " + (dir / "o") +
+                                              " --smooth false --smooth no --cold --cold");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto count = [&r](const std::string& part) {
     int n = 0;
