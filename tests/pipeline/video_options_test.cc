@@ -70,9 +70,9 @@ TEST(VideoOptionFields, EveryMemberIsVisitedOnce) {
   }
   // The members of VideoOptions but its 8 option structs, and those structs' members.
   const int leaves = MemberCount<VideoOptions>() - 8 + MemberCount<KeypointStreamOptions>() +
-                     MemberCount<KeypointReadOptions>() + MemberCount<TrackingOptions>() +
-                     MemberCount<WorldOptions>() + MemberCount<OneEuroParameters>() + MemberCount<EncoderOptions>() +
-                     MemberCount<OverlayOptions>() + MemberCount<ReportOptions>();
+                     MemberCount<KeypointReadOptions>() + MemberCount<TrackingOptions>() + MemberCount<WorldOptions>() +
+                     MemberCount<OneEuroParameters>() + MemberCount<EncoderOptions>() + MemberCount<OverlayOptions>() +
+                     MemberCount<ReportOptions>();
   EXPECT_EQ(static_cast<int>(members.size()), leaves);
   EXPECT_EQ(visits, leaves - 2);  // two sizes of two ints each
 }
@@ -112,7 +112,8 @@ TEST(VideoOptionFields, TheFingerprintOfEarlierRunsIsKept) {
       "focal_px=0\nfov_deg=65\nperspective=true\nground=true\nground_frames=60\n";
   EXPECT_EQ(VideoOptionsText(VideoOptions()), defaults);
   EXPECT_EQ(Fnv1a64Hex(defaults), "92bcd7df3d964d57");  // the sample's summary.json before the table
-  VideoOptions o;  // --no-warm-start --track-body --no-ground --export bvh,trc,glb
+  // --no-warm-start --track-body --no-ground --export bvh,trc,glb (the sample's run with them, before the table)
+  VideoOptions o;
   o.warm_start = false;
   o.track_body = true;
   o.world.ground = false;
@@ -133,10 +134,10 @@ TEST(VideoOptionFields, SummaryOptionsKeepTheirKeys) {
   std::set<std::string> keys;
   const nlohmann::json defaults = s.ToJson(o)["options"];
   for (const auto& [key, value] : defaults.items()) keys.insert(key);
-  EXPECT_EQ(keys, (std::set<std::string>{"keypoints", "format", "layout", "video", "method", "mapping",
-                                         "min_confidence", "warm_start", "frame", "smoothing", "track_body",
-                                         "one_euro_min_cutoff", "one_euro_beta", "crf", "preset", "csv_layout",
-                                         "panel", "max_frames_in_flight"}));
+  EXPECT_EQ(keys,
+            (std::set<std::string>{"keypoints", "format", "layout", "video", "method", "mapping", "min_confidence",
+                                   "warm_start", "frame", "smoothing", "track_body", "one_euro_min_cutoff",
+                                   "one_euro_beta", "crf", "preset", "csv_layout", "panel", "max_frames_in_flight"}));
   s.streaming = true;
   o.csv_wide = true;
   o.write_bvh = false;
