@@ -16,10 +16,10 @@ H36M="$D/h36m-bvh/bvh"
 cmu() { echo "--data $D/cmu-bvh/bvh@$1 --data $D/cmu-bvh-wide/bvh@$1"; }
 run() {
   name="$1"; shift
-  echo "== $name: plcr eval --protocol loso $* --test-data $H36M --skeleton-per-rig true --pose-rate 10 --noise 0,0.05 --methods default --noise-methods default --max-poses-per-round $max" >&2
+  echo "== $name: plcr eval --protocol loso $* --test-data $H36M --skeleton-per-rig --pose-rate 10 --noise 0,0.05 --methods default --noise-methods default --max-poses-per-round $max" >&2
   start=$(date +%s)
   # shellcheck disable=SC2068
-  "$plcr" eval --protocol loso $@ --test-data "$H36M" --skeleton-per-rig true --pose-rate 10 --noise 0,0.05 --methods default --noise-methods default \
+  "$plcr" eval --protocol loso $@ --test-data "$H36M" --skeleton-per-rig --pose-rate 10 --noise 0,0.05 --methods default --noise-methods default \
     --max-poses-per-round "$max" --quiet --json "bench/results/research_$name.json" \
     --markdown "bench/results/research_$name.md" >/dev/null
   echo "   $(( $(date +%s) - start )) s" >&2
@@ -33,10 +33,10 @@ for n in $names; do
     cmu3_h36m10) run "$n" $(cmu 3.3333) --data "$H36M@10" ;;
     cmu30_h36m10) run "$n" $(cmu 30) --data "$H36M@10" ;;
     # Each rig's poses in a subtree of their own below the root.
-    cmu10_h36m10_subtrees) run "$n" $(cmu 10) --data "$H36M@10" --subtree-per-rig true ;;
-    cmu30_h36m10_subtrees) run "$n" $(cmu 30) --data "$H36M@10" --subtree-per-rig true ;;
+    cmu10_h36m10_subtrees) run "$n" $(cmu 10) --data "$H36M@10" --subtree-per-rig ;;
+    cmu30_h36m10_subtrees) run "$n" $(cmu 30) --data "$H36M@10" --subtree-per-rig ;;
     # ... one level deeper, so each rig's subtree is as deep as a tree of its own.
-    cmu10_h36m10_subtrees_d8) run "$n" $(cmu 10) --data "$H36M@10" --subtree-per-rig true --max-depth 8 ;;
+    cmu10_h36m10_subtrees_d8) run "$n" $(cmu 10) --data "$H36M@10" --subtree-per-rig --max-depth 8 ;;
     cmu10_h36m10_d8) run "$n" $(cmu 10) --data "$H36M@10" --max-depth 8 ;;
     h36m10_d8) run "$n" --data "$H36M@10" --max-depth 8 ;;
     *) echo "unknown mix $n" >&2; exit 3 ;;
