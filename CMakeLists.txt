@@ -197,6 +197,12 @@ if(PLCR_BUILD_TESTS)
   # and the check that a failed SetUpTestSuite fails its tests (an object library: every executable).
   set(PLCR_SHARED_DATA_TESTS "BvhShared.*:KeypointsReal.*:VideoIoShared.*:Manifest.RealFile:Tracking.RealAlphaPoseFileGetsDistinctIdsPerFrame")
   set(PLCR_SLOW_TESTS "BadInput.OversizedAndNonRegularKeypointFiles:BatchTruth.KilledAtRandomMomentsAndResumedEndsAsACleanRun:Batch.TaskIndexAndChunkPickTheClipsAndMergeEqualsTheLocalBatch:Batch.AStoppedBatchIsFinishedByTheNextRunWithoutRedoingFinishedClips:VideoInputs.DecoderLinesDoNotReachStderr:VideoInputs.LiftPrintsProgressIntoALog")
+  # Sanitizers run the tests several times slower: their timeouts grow with them.
+  if(PLCR_SANITIZE OR PLCR_TSAN)
+    set(PLCR_TEST_TIMEOUT_SCALE 8)
+  else()
+    set(PLCR_TEST_TIMEOUT_SCALE 1)
+  endif()
   add_library(plcr_test_support OBJECT tests/common/suite_setup_check.cc)
   target_link_libraries(plcr_test_support PRIVATE GTest::gtest)
   function(plcr_add_tests folder)
@@ -213,12 +219,27 @@ if(PLCR_BUILD_TESTS)
         PLCR_TEST_BINARY_NAME="${target}"
         PLCR_BINARY="$<TARGET_FILE:plcr>")
     add_dependencies(${target} plcr)  # the tests that run the executable
+    # Labels and timeouts are set by a file of our own included after the discovered tests: CMake
+    # 3.25's PROPERTIES passes a list on as words (LABELS "unit;io" became LABELS unit, io, ...).
+    math(EXPR unit_timeout "120 * ${PLCR_TEST_TIMEOUT_SCALE}")
+    math(EXPR shared_timeout "300 * ${PLCR_TEST_TIMEOUT_SCALE}")
+    math(EXPR slow_timeout "600 * ${PLCR_TEST_TIMEOUT_SCALE}")
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${PLCR_SHARED_DATA_TESTS}:${PLCR_SLOW_TESTS}"
-                         PROPERTIES LABELS "unit;${folder}" TIMEOUT 120)
+                         TEST_LIST ${target}_unit)
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SHARED_DATA_TESTS}"
-                         PROPERTIES LABELS "shared-data;${folder}" TIMEOUT 300)
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SLOW_TESTS}"
-                         PROPERTIES LABELS "slow;${folder}" TIMEOUT 600)
+                         TEST_LIST ${target}_shared)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${PLCR_SLOW_TESTS}" TEST_LIST ${target}_slow)
+    set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake)
+    file(WRITE ${labels_file} "")
+    foreach(kind_label_timeout unit:unit:${unit_timeout} shared:shared-data:${shared_timeout} slow:slow:${slow_timeout})
+      string(REPLACE ":" ";" parts ${kind_label_timeout})
+      list(GET parts 0 kind)
+      list(GET parts 1 label)
+      list(GET parts 2 timeout)
+      file(APPEND ${labels_file} "if(${target}_${kind})\n  set_tests_properties(\${${target}_${kind}} PROPERTIES "
+                                 "LABELS \"${label};${folder}\" TIMEOUT ${timeout})\nendif()\n")
+    endforeach()
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
   endfunction()
   if(PLCR_TSAN)  # ThreadSanitizer is run on the threaded code only: the pipeline's tests (and the tracker's)
     plcr_add_tests(tracking LINK_LIBS plcr::tracking)

@@ -106,6 +106,52 @@ TEST(Train, FirstSplitSeparatesMotionFamilies) {
   EXPECT_GE(purity, 0.9);
 }
 
+TEST(Train, SubtreePerRigKeepsEachRigsPosesBelowItsOwnChild) {
+  const std::vector<JointPositions> poses = ThreeFamilies(100, 5);
+  std::vector<int> rigs(poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) rigs[i] = i % 3 == 0 ? 7 : 2;  // rig 2 has twice the poses, every family
+  TrainOptions options = SmallTreeOptions();
+  options.skeleton_per_rig = true;
+  options.subtree_per_rig = true;
+  TrainSummary summary;
+  const PoseModel model = TrainModel(poses, options, &summary, nullptr, {}, rigs);
+  ASSERT_EQ(model.nodes[0].children.size(), 2u);
+  const int big = model.nodes[0].children[0], small = model.nodes[0].children[1];
+  EXPECT_EQ(model.nodes[big].num_poses, 200);  // the larger rig first
+  EXPECT_EQ(model.nodes[small].num_poses, 100);
+  EXPECT_FALSE(model.nodes[big].children.empty());  // each rig's subtree is clustered on
+  EXPECT_EQ(model.training_options.at("subtree_per_rig"), "true");
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const std::vector<int> path = model.PathFromRoot(summary.leaf_of_pose[i]);
+    ASSERT_GE(path.size(), 2u);
+    EXPECT_EQ(path[1], rigs[i] == 2 ? big : small) << "pose " << i;
+  }
+  // Without it the rigs share nodes below the root.
+  options.subtree_per_rig = false;
+  TrainSummary mixed_summary;
+  const PoseModel mixed = TrainModel(poses, options, &mixed_summary, nullptr, {}, rigs);
+  std::set<int> rigs_in_first_child;
+  for (size_t i = 0; i < poses.size(); ++i)
+    if (mixed.PathFromRoot(mixed_summary.leaf_of_pose[i])[1] == mixed.nodes[0].children[0])
+      rigs_in_first_child.insert(rigs[i]);
+  EXPECT_EQ(rigs_in_first_child.size(), 2u);
+  // One rig: the same tree as without the option; and it needs the per-rig skeletons.
+  const std::vector<int> one(poses.size(), 0);
+  TrainOptions plain = SmallTreeOptions();
+  plain.skeleton_per_rig = true;
+  TrainOptions subtrees = plain;
+  subtrees.subtree_per_rig = true;
+  const PoseModel a = TrainModel(poses, plain, nullptr, nullptr, {}, one);
+  const PoseModel b = TrainModel(poses, subtrees, nullptr, nullptr, {}, one);
+  ASSERT_EQ(a.NumNodes(), b.NumNodes());
+  for (int n = 0; n < a.NumNodes(); ++n) EXPECT_EQ(a.nodes[n].num_poses, b.nodes[n].num_poses) << "node " << n;
+  options.skeleton_per_rig = false;
+  options.subtree_per_rig = true;
+  std::string why;
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_NE(why.find("skeleton_per_rig"), std::string::npos) << why;
+}
+
 TEST(Train, NodeDistanceAndPath) {
   const PoseModel model = TrainModel(ThreeFamilies(100, 3), SmallTreeOptions());
   ASSERT_GE(model.NumNodes(), 3);

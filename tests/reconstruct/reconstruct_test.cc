@@ -79,6 +79,45 @@ TEST(Reconstruct, AMissingJointChangesNothingWhenConsistent) {
   EXPECT_LT((b.joints_in_model - truth).colwise().norm().maxCoeff(), 1e-6);
 }
 
+TEST(Reconstruct, BasisPenaltyKeepsFewerBasesOnlyWhenTheFitCannotExplainThe2D) {
+  const ReconstructionModel& model = SyntheticModel();
+  const int node = 2;
+  const JointPositions truth = PoseInBlock(model, node, 11);
+  const WeakPerspectiveCamera camera = TestCamera(0.4);
+  ReconstructOptions options;
+  options.prior_weight = 20;
+  options.max_bases = 8;
+  options.tolerance = 0;
+  auto run = [&](const Observation& o, double penalty) {
+    ReconstructOptions with = options;
+    with.basis_penalty = penalty;
+    ReconstructResult r;
+    EXPECT_TRUE(Reconstruct(with, model, o, &r));
+    return r;
+  };
+  // Exact 2D: every basis the selection makes is kept, the result is the same.
+  Observation exact;
+  exact.keypoints_in_image = camera.Project(truth);
+  const ReconstructResult all = run(exact, 0), cp = run(exact, 2);
+  EXPECT_EQ(cp.selected_bases, all.selected_bases);
+  EXPECT_LT((cp.joints_in_model - all.joints_in_model).cwiseAbs().maxCoeff(), 1e-9);
+  // Noisy 2D (10 px on a figure of about 250): fewer bases, a larger 2D error; a huge penalty keeps one.
+  Observation noisy = exact;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> px(0, 10);
+  for (int l = 0; l < kNumJoints; ++l) noisy.keypoints_in_image.col(l) += Eigen::Vector2d(px(rng), px(rng));
+  const ReconstructResult noisy_all = run(noisy, 0), noisy_cp = run(noisy, 2), noisy_one = run(noisy, 100);
+  EXPECT_EQ(static_cast<int>(noisy_all.selected_bases.size()), options.max_bases);
+  EXPECT_LT(noisy_cp.selected_bases.size(), noisy_all.selected_bases.size());
+  EXPECT_GE(noisy_cp.reprojection_rmse, noisy_all.reprojection_rmse);
+  EXPECT_EQ(noisy_one.selected_bases.size(), 1u);
+  ReconstructOptions bad = options;
+  bad.basis_penalty = -1;
+  std::string why;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("basis_penalty"), std::string::npos) << why;
+}
+
 TEST(Reconstruct, EveryMethodRunsAndIsDeterministicAndThreadSafe) {
   const ReconstructionModel& model = SyntheticModel();
   std::mt19937_64 rng(9);
