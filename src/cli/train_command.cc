@@ -20,7 +20,8 @@ CommandRunner AddTrainCommand(CLI::App& app) {
   TrainOptions& o = args->options;
   app.add_option("--data", args->data,
                  "a dataset: DIR or DIR:MANIFEST (a folder of <trial>.bvh files or with a bvh/ subfolder; the "
-                 "manifest defaults to DIR/manifest.csv or DIR/../manifest.csv); repeat for several sets")
+                 "manifest defaults to DIR/manifest.csv or DIR/../manifest.csv), either with @HZ for the set's own "
+                 "pose rate (its weight in a mix, e.g. DIR@10); repeat for several sets")
       ->required();
   app.add_option("--manifest", args->manifest, "manifest.csv of a single --data (category, role, subject, trial)");
   app.add_option("--out,-o", args->out, "model file to write")->capture_default_str();
