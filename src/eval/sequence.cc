@@ -37,25 +37,14 @@ void SequenceSums::Add(const SequenceSums& o) {
 }
 
 std::vector<SequenceVariant> SequenceVariants() {
-  TrackOptions cold, cold_smooth, video, video_body, video_2d, video_2d_body, video_2d_fast, only_2d;
+  TrackOptions cold, cold_smooth, video, video_body;
   cold.warm_start = cold.smoothing = false;
   cold_smooth.warm_start = false;
   video_body.track_body = true;
-  video_2d.filter_keypoints = true;
-  video_2d_body = video_2d;
-  video_2d_body.track_body = true;
-  video_2d_fast = video_2d;
-  video_2d_fast.keypoints_one_euro = {8.0, 0.1, 1.0};
-  only_2d = video_2d_fast;
-  only_2d.smoothing = false;
   return {{"independent frames", cold},
           {"cold + One Euro", cold_smooth},
           {"video (warm + One Euro)", video},
-          {"video + one body", video_body},
-          {"video + 2D One Euro", video_2d},
-          {"video + 2D One Euro + one body", video_2d_body},
-          {"video + 2D One Euro 8 Hz", video_2d_fast},
-          {"warm + 2D One Euro 8 Hz only", only_2d}};
+          {"video + one body", video_body}};
 }
 
 SequenceSums SequenceReport::Pooled(const std::string& variant, size_t level) const {

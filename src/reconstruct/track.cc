@@ -2,9 +2,7 @@
 
 #include "reconstruct/detector_mapping.h"
 
-#include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace plcr {
 
@@ -93,58 +91,11 @@ void JointsOneEuro::Reset() {
   for (auto& f : filters_) f.Reset();
 }
 
-KeypointsOneEuro::KeypointsOneEuro(const OneEuroParameters& parameters) {
-  for (auto& f : filters_) f = OneEuroFilter(parameters);
-}
-
-void KeypointsOneEuro::Reset() {
-  for (auto& f : filters_) f.Reset();
-  running_.fill(false);
-  units_per_px_ = 0;
-}
-
-Observation KeypointsOneEuro::Filter(const Observation& observation, double time_s) {
-  Observation out = observation;
-  if (units_per_px_ == 0) {
-    Eigen::Vector2d low = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), high = -low;
-    for (int l = 0; l < kNumJoints; ++l)
-      if (observation.weights[l] > 0) {
-        low = low.cwiseMin(observation.keypoints_in_image.col(l));
-        high = high.cwiseMax(observation.keypoints_in_image.col(l));
-      }
-    const double extent = (high - low).maxCoeff();            // the box's larger side: its height unless lying down
-    if (!(extent > 0) || !std::isfinite(extent)) return out;  // nothing to size the figure by yet
-    units_per_px_ = 170.0 / extent;
-    last_time_s_ = time_s;
-  }
-  const double dt = time_s - last_time_s_;
-  last_time_s_ = time_s;
-  for (int l = 0; l < kNumJoints; ++l) {
-    if (!(observation.weights[l] > 0)) {
-      filters_[2 * l].Reset();
-      filters_[2 * l + 1].Reset();
-      running_[l] = false;
-      continue;
-    }
-    const double step = running_[l] ? dt : 0.0;  // 0: the filter starts at the value
-    for (int d = 0; d < 2; ++d)
-      out.keypoints_in_image(d, l) =
-          filters_[2 * l + d].Filter(observation.keypoints_in_image(d, l) * units_per_px_, step) / units_per_px_;
-    running_[l] = true;
-  }
-  return out;
-}
-
 bool TrackOptions::Check(std::string* error) const {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   if (smoothing && !(positive(one_euro.min_cutoff) && std::isfinite(one_euro.beta) && one_euro.beta >= 0 &&
                      positive(one_euro.derivative_cutoff))) {
     *error = "track.one_euro: min_cutoff and derivative_cutoff must be > 0 and beta >= 0";
-    return false;
-  }
-  if (filter_keypoints && !(positive(keypoints_one_euro.min_cutoff) && std::isfinite(keypoints_one_euro.beta) &&
-                            keypoints_one_euro.beta >= 0 && positive(keypoints_one_euro.derivative_cutoff))) {
-    *error = "track.keypoints_one_euro: min_cutoff and derivative_cutoff must be > 0 and beta >= 0";
     return false;
   }
   return true;
@@ -156,21 +107,18 @@ TrackReconstructor::TrackReconstructor(const ReconstructionModel& model, const R
       reconstruct_(reconstruct),
       options_(options),
       image_centre_(image_centre),
-      filter_(options.one_euro),
-      keypoints_filter_(options.keypoints_one_euro) {
+      filter_(options.one_euro) {
   std::string why;
   if (!options_.Check(&why)) throw std::invalid_argument(why);
 }
 
-TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& observed) {
+TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& observation) {
   TrackStep out;
-  const Observation observation = options_.filter_keypoints ? keypoints_filter_.Filter(observed, time_s) : observed;
   const WarmStart* warm = options_.warm_start ? warm_.For(frame) : nullptr;
   out.ok = Reconstruct(reconstruct_, model_, observation, &out.result, warm);
   if (options_.warm_start) warm_.Update(frame, out.ok, out.result);
   if (!out.ok) {
     filter_.Reset();
-    keypoints_filter_.Reset();
     last_time_s_ = time_s;
     return out;
   }

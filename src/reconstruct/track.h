@@ -79,34 +79,12 @@ class JointsOneEuro {
   std::array<OneEuroFilter, kPoseDim> filters_;
 };
 
-// A One Euro filter per image coordinate of the 18 keypoints, before the
-// reconstruction: the 2D noise of a detector is taken out of what PMP fits.
-// Coordinates are filtered in units of the track's figure (the larger side
-// of its first frame's box, after a reset, is 170 units: the parameters mean what
-// they mean for the joints in cm); a joint not observed resets its filters.
-class KeypointsOneEuro {
- public:
-  explicit KeypointsOneEuro(const OneEuroParameters& parameters = OneEuroParameters{});
-  // The observation with its observed keypoints filtered; time_s in seconds.
-  Observation Filter(const Observation& observation, double time_s);
-  void Reset();
-
- private:
-  std::array<OneEuroFilter, 2 * kNumJoints> filters_;
-  std::array<bool, kNumJoints> running_{};
-  double units_per_px_ = 0;  // 0: set by the next observation
-  double last_time_s_ = 0;
-};
-
 // What a track's frames go through after the reconstruction (the defaults of plcr video).
 struct TrackOptions {
   bool warm_start = true;
   bool track_body = false;
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
-  // Filter the 2D keypoints before the reconstruction (KeypointsOneEuro).
-  bool filter_keypoints = false;
-  OneEuroParameters keypoints_one_euro{3.0, 0.05, 1.0};
   bool Check(std::string* error) const;
 };
 
@@ -138,7 +116,6 @@ class TrackReconstructor {
   TrackWarmStart warm_;
   TrackBody body_;
   JointsOneEuro filter_;
-  KeypointsOneEuro keypoints_filter_;
   double last_time_s_ = -1e9;
 };
 

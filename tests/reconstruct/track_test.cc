@@ -84,49 +84,6 @@ TEST(JointsOneEuro, KeepsAStillPoseAndSmoothsNoise) {
   EXPECT_DOUBLE_EQ(again(0, 0), 13.0);
 }
 
-// The RMS distance of the filtered keypoints from still ones, over frames 10.. of 60 with 4 px noise.
-double StillFigureError(double size, bool filtered) {
-  Observation still;
-  for (int l = 0; l < kNumJoints; ++l) still.keypoints_in_image.col(l) = size * Eigen::Vector2d(l % 3, l);
-  KeypointsOneEuro filter({1.0, 0.0, 1.0});
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> px(0, 4 * size / 17);
-  double sum = 0;
-  int n = 0;
-  for (int f = 0; f < 60; ++f) {
-    Observation noisy = still;
-    for (int l = 0; l < kNumJoints; ++l) noisy.keypoints_in_image.col(l) += Eigen::Vector2d(px(rng), px(rng));
-    const Observation out = filtered ? filter.Filter(noisy, f / 25.0) : noisy;
-    if (f >= 10) sum += (out.keypoints_in_image - still.keypoints_in_image).squaredNorm(), n += kNumJoints;
-  }
-  return std::sqrt(sum / n);
-}
-
-TEST(KeypointsOneEuro, SmoothsNoiseTheSameAtAnyFigureSizeAndRestartsAJointThatWasMissing) {
-  const double raw = StillFigureError(17, false), filtered = StillFigureError(17, true);
-  EXPECT_LT(filtered, 0.6 * raw);
-  // The filter works in units of the figure: ten times the figure, ten times the error.
-  EXPECT_NEAR(StillFigureError(170, true), 10 * filtered, 1e-6 * filtered);
-  // A joint that was not observed starts again at its value; the others keep filtering.
-  KeypointsOneEuro filter({1.0, 0.0, 1.0});
-  Observation o;
-  for (int l = 0; l < kNumJoints; ++l) o.keypoints_in_image.col(l) = Eigen::Vector2d(10 * l, 20 * l);
-  filter.Filter(o, 0.0);
-  Observation gone = o;
-  gone.weights[kLWrist] = 0;
-  filter.Filter(gone, 0.04);
-  Observation moved = o;
-  moved.keypoints_in_image.array() += 30;
-  const Observation back = filter.Filter(moved, 0.08);
-  EXPECT_THAT(Eigen::Vector2d(back.keypoints_in_image.col(kLWrist)),
-              test::IsNearMatrix(Eigen::Vector2d(moved.keypoints_in_image.col(kLWrist)), 1e-12));
-  EXPECT_LT(back.keypoints_in_image(0, kRWrist), moved.keypoints_in_image(0, kRWrist) - 1);  // lags behind
-  // After a reset every joint starts again.
-  filter.Reset();
-  const Observation restarted = filter.Filter(o, 0.12);
-  EXPECT_THAT(restarted.keypoints_in_image, test::IsNearMatrix(o.keypoints_in_image, 1e-12));
-}
-
 TEST(ViewFrame, ProjectsWhereTheCameraDoes) {
   std::mt19937_64 rng(3);
   const JointPositions pose = SyntheticMotion(SyntheticFamily::kPunch, 1, rng)[0];
@@ -219,10 +176,6 @@ TEST(TrackOptions, CheckRefusesABadFilter) {
   EXPECT_THAT(why, testing::HasSubstr("min_cutoff"));
   o.smoothing = false;
   EXPECT_TRUE(o.Check(&why));
-  o.filter_keypoints = true;
-  o.keypoints_one_euro.beta = -1;
-  EXPECT_FALSE(o.Check(&why));
-  EXPECT_THAT(why, testing::HasSubstr("keypoints_one_euro"));
 }
 
 }  // namespace
