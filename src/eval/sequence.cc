@@ -37,17 +37,14 @@ void SequenceSums::Add(const SequenceSums& o) {
 }
 
 std::vector<SequenceVariant> SequenceVariants() {
-  TrackOptions cold, cold_smooth, video, video_body, video_body_fit;
+  TrackOptions cold, cold_smooth, video, video_body;
   cold.warm_start = cold.smoothing = false;
   cold_smooth.warm_start = false;
   video_body.track_body = true;
-  video_body_fit = video_body;
-  video_body_fit.body_in_fit = true;
   return {{"independent frames", cold},
           {"cold + One Euro", cold_smooth},
           {"video (warm + One Euro)", video},
-          {"video + one body", video_body},
-          {"video + one body in the fit", video_body_fit}};
+          {"video + one body", video_body}};
 }
 
 SequenceSums SequenceReport::Pooled(const std::string& variant, size_t level) const {

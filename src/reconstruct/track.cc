@@ -115,24 +115,14 @@ TrackReconstructor::TrackReconstructor(const ReconstructionModel& model, const R
 TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& observation) {
   TrackStep out;
   const WarmStart* warm = options_.warm_start ? warm_.For(frame) : nullptr;
-  const bool move_to_model_body = options_.track_body && options_.body_in_fit && have_previous_ &&
-                                  frame - previous_frame_ <= TrackWarmStart::kMaxWarmGapFrames;
-  out.ok = Reconstruct(reconstruct_, model_,
-                       move_to_model_body
-                           ? ToModelBody(observation, previous_joints_in_model_, previous_camera_, body_so_far_)
-                           : observation,
-                       &out.result, warm);
+  out.ok = Reconstruct(reconstruct_, model_, observation, &out.result, warm);
   if (options_.warm_start) warm_.Update(frame, out.ok, out.result);
-  have_previous_ = out.ok;
   if (!out.ok) {
     filter_.Reset();
     last_time_s_ = time_s;
     return out;
   }
   const ReconstructResult& r = out.result;
-  previous_frame_ = frame;
-  previous_joints_in_model_ = r.joints_in_model;
-  previous_camera_ = r.camera;
   out.joints_in_view = ToViewFrame(r.joints_in_model, r.camera, image_centre_);
   out.reprojection_error = r.reprojection_rmse;
   if (options_.track_body) {
@@ -140,7 +130,6 @@ TrackStep TrackReconstructor::Step(int frame, double time_s, const Observation& 
                                    ? ToModelJoints(observation, r.camera, *reconstruct_.keypoint_offsets)
                                    : observation;
     const BodyScales body = body_.Add(FitBodyScales(r.joints_in_model, r.camera, fitted, BodyFitOptions{}));
-    body_so_far_ = body;
     out.joints_in_view =
         FitViewTranslation(WithBoneLengths(out.joints_in_view, model_.model().skeleton.mean_bone_length(), body),
                            r.camera.scale, image_centre_, fitted);

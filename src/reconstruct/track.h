@@ -83,11 +83,6 @@ class JointsOneEuro {
 struct TrackOptions {
   bool warm_start = true;
   bool track_body = false;
-  // With track_body: each frame's 2D moved to what the model's body would
-  // show with the track's body so far (ToModelBody, through the previous
-  // frame's pose and camera) before it is reconstructed, so the fit is of
-  // one body per track, not the frame's.
-  bool body_in_fit = false;
   bool smoothing = true;
   OneEuroParameters one_euro{3.0, 0.05, 1.0};
   bool Check(std::string* error) const;
@@ -120,12 +115,6 @@ class TrackReconstructor {
   Eigen::Vector2d image_centre_;
   TrackWarmStart warm_;
   TrackBody body_;
-  BodyScales body_so_far_ = UnitBodyScales();
-  // The last reconstructed frame (body_in_fit).
-  bool have_previous_ = false;
-  int previous_frame_ = -1000;
-  JointPositions previous_joints_in_model_;
-  WeakPerspectiveCamera previous_camera_;
   JointsOneEuro filter_;
   double last_time_s_ = -1e9;
 };
