@@ -12,7 +12,7 @@ cross=$((max * 4))          # cross: one round, as many test poses as the four l
 methods="${METHODS:-plcr_hybrid,sparse_hybrid}"
 # How the bundled models are trained (README "Bundled models"): each round's model here the same way.
 DEFAULT_TRAIN="--proportion-jitter 0.2 --max-depth 6 --max-bases 6"
-RESEARCH_TRAIN="--skeleton-per-rig --pose-rate 10"
+RESEARCH_TRAIN="--skeleton-per-rig --pose-rate 10 --max-depth 8"
 CMU_MAIN="--data $D/cmu-bvh/bvh --role main"
 CMU_ALL="--data $D/cmu-bvh/bvh --data $D/cmu-bvh-wide/bvh"
 H36M="$D/h36m-bvh/bvh"
