@@ -144,7 +144,7 @@ def main():
                     clip = os.path.join(tmp, name)
                     subprocess.run([a.plcr, "synth", "--bvh", bvh, "--frames", str(a.frames), "--azimuth",
                                     str(azimuth), "--out", clip], check=True, capture_output=True)
-                    for variant, extra in (("default", []), ("track-body", ["--track-body", "true"])):
+                    for variant, extra in (("default", []), ("track-body", ["--track-body"])):
                         out = clip + "_" + variant
                         subprocess.run([a.plcr, "video", "--keypoints", os.path.join(clip, "openpose"), "--no-video",
                                         "--no-bvh", "--frame", "view", "--quiet", "--out", out] + extra,

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # plcr video on the real clips (../shared/data/realclips), every frame cold
-# (--cold) vs the warm start (the default): frames reconstructed, the mean 2D
+# (--no-warm-start) vs the warm start (the default): frames reconstructed, the mean 2D
 # reprojection error over them (summary.json, pixels) and the process's CPU
 # time (user + sys, /usr/bin/time: less sensitive to other load than wall time).
 # usage: bench/warm_start_clips.sh [OUT_DIR]
@@ -16,7 +16,7 @@ for clip in "raga:$clips/raga-1person/output_json" "dgs:$clips/dgs-gebaerden/out
   name="${clip%%:*}" keypoints="${clip#*:}"
   for start in cold warm; do
     extra=""
-    [ "$start" = cold ] && extra="--cold"
+    [ "$start" = cold ] && extra="--no-warm-start"
     /usr/bin/time -o "$out/${name}_$start.time" -f "%U %S" "$plcr" video --keypoints "$keypoints" \
       --out "$out/${name}_$start" --no-video --quiet $extra >/dev/null 2>&1
     cpu=$(awk '{print $1 + $2}' "$out/${name}_$start.time")

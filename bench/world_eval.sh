@@ -3,8 +3,8 @@
 # put on a path towards the camera from 8 to 2 m, and across it at 5 m; the
 # camera 1.5 m above the floor, 8 degrees down, 60 degrees wide, 960x540),
 # then plcr video --frame world with the synthetic camera's focal length, the
-# depth from the weak-perspective scale only (--perspective false) and refined
-# by the pinhole fit (--perspective true); bench/world_eval.py compares the
+# depth from the weak-perspective scale only (--no-perspective) and refined
+# by the pinhole fit (--perspective); bench/world_eval.py compares the
 # CSV with the truth.  usage: bench/world_eval.sh [OUT_DIR]
 set -euo pipefail
 . "$(dirname "$0")/lib.sh"
@@ -19,7 +19,7 @@ for path in towards across; do
   focal=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['focal_px'])" "$out/synth_$path/camera.json")
   for perspective in false true; do
     "$plcr" video --keypoints "$out/synth_$path/openpose" --no-video --canvas 960x540 --fps 30 --focal-px "$focal" \
-      --perspective "$perspective" --quiet --out "$out/video_${path}_$perspective" >/dev/null
+      --perspective="$perspective" --quiet --out "$out/video_${path}_$perspective" >/dev/null
     label="$path, $([ "$perspective" = true ] && echo "pinhole fit" || echo "weak scale")"
     row=$(python3 "$root/bench/world_eval.py" "$out/synth_$path" "$out/video_${path}_$perspective" "$label")
     height=$(python3 -c "import json,sys; print('%.2f' % json.load(open(sys.argv[1]))['coordinates']['camera_height_m'])" \
