@@ -53,10 +53,9 @@ struct VideoSummary {
   int video_frames = 0;
   int frames_without_keypoints = 0;      // video frames beyond the keypoints or with no entry
   int keypoint_frames_beyond_video = 0;  // keypoint frames past the video's last frame (ignored)
-  int confidences_clamped =
-      0;  // keypoint confidences above 1 in a file, clamped to 1 (ConfidenceClamps, skeleton/keypoints_2d.h)
-  bool video_truncated = false;  // the video ended early (a cut file)
-  std::string video_ended_by;    // with a video: interrupted, idle_timeout, truncated, end_of_input
+  int confidences_clamped = 0;           // confidences above 1 in a file, clamped (skeleton/keypoints_2d.h)
+  bool video_truncated = false;          // the video ended early (a cut file)
+  std::string video_ended_by;            // with a video: interrupted, idle_timeout, truncated, end_of_input
   std::map<int, TrackSummary> tracks;
   TrackingSummary tracking;
   // The inputs as read: format and layout, tracked in the file, their extent
