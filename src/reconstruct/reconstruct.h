@@ -126,7 +126,7 @@ struct ReconstructOptions {
 
 // Named method presets ("plcr", "sparse", "ramakrishna", "plcr_prior", ...),
 // optionally followed by overrides "name:key=value:key=value" (keys: E,
-// lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cams, freeze_scale, limb,
+// lambda, sigma, dM, widen, tau, inner, inner_tol, beta, cp, cams, freeze_scale, limb,
 // min_joints, anchors, starts, free, refine, refine_nodes, joint,
 // anchor=topdown|all, score=reprojection|ml, select=objective|plausible,
 // bone_w, density_w, hypotheses, body, body_prior, warm_anchors, warm_free, warm_fallback,
