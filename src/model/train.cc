@@ -46,7 +46,7 @@ bool TrainOptions::Check(std::string* error) const {
 }
 
 std::map<std::string, std::string> TrainOptions::ToMap() const {
-  return {
+  std::map<std::string, std::string> map = {
       {"branch_factor", std::to_string(branch_factor)},
       {"max_depth", std::to_string(max_depth)},
       {"min_node_size", std::to_string(min_node_size)},
@@ -68,8 +68,11 @@ std::map<std::string, std::string> TrainOptions::ToMap() const {
       {"seed", std::to_string(seed)},
       {"proportion_jitter", fmt::format("{}", proportion_jitter)},
       {"skeleton_per_rig", skeleton_per_rig ? "true" : "false"},
-      {"subtree_per_rig", subtree_per_rig ? "true" : "false"},
   };
+  // Options newer than the bundled models are written only when set, so a model trained
+  // without them is byte-identical to one trained before they existed.
+  if (subtree_per_rig) map["subtree_per_rig"] = "true";
+  return map;
 }
 
 PoseVector PrepareTrainingPose(const SkeletonNormalizer& skeleton, const JointPositions& joints_in_world) {

@@ -126,10 +126,11 @@ TEST(Train, SubtreePerRigKeepsEachRigsPosesBelowItsOwnChild) {
     ASSERT_GE(path.size(), 2u);
     EXPECT_EQ(path[1], rigs[i] == 2 ? big : small) << "pose " << i;
   }
-  // Without it the rigs share nodes below the root.
+  // Without it the rigs share nodes below the root (and the option is not written).
   options.subtree_per_rig = false;
   TrainSummary mixed_summary;
   const PoseModel mixed = TrainModel(poses, options, &mixed_summary, nullptr, {}, rigs);
+  EXPECT_EQ(mixed.training_options.count("subtree_per_rig"), 0u);
   std::set<int> rigs_in_first_child;
   for (size_t i = 0; i < poses.size(); ++i)
     if (mixed.PathFromRoot(mixed_summary.leaf_of_pose[i])[1] == mixed.nodes[0].children[0])
