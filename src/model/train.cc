@@ -314,8 +314,9 @@ std::vector<std::vector<int>> GrowPoseTree(const Eigen::MatrixXd& poses, const T
   for (int depth = 0; !level.empty(); ++depth) {
     Timer level_timer;
     std::vector<SplitOutcome> outcomes(level.size());
-    if (depth == 0 && options.subtree_per_rig) outcomes[0] = SplitByGroup(body_groups);
-    if (outcomes[0].children.empty())
+    const bool by_rig = depth == 0 && options.subtree_per_rig;
+    if (by_rig) outcomes[0] = SplitByGroup(body_groups);
+    if (!by_rig || outcomes[0].children.empty())  // one rig (or none): the root splits as any node
       ParallelFor(static_cast<int>(level.size()), threads, [&](int k) {
         const int id = level[k];
         outcomes[k] = TrySplit(poses, members_of[id], depth, id, options);
